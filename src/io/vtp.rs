@@ -1,0 +1,91 @@
+//! VTK XML PolyData (.vtp): triangle surfaces with point and cell data.
+
+use std::path::Path;
+
+use vtkio::model::{Attributes, ByteOrder, DataSet, PolyDataPiece, Version, VertexNumbers, Vtk};
+
+use super::atomic::write_atomic;
+use super::error::{At, IoError};
+use super::field::Field;
+use crate::mesh::SurfaceMesh;
+
+/// Reads the triangles (polygons are fan-triangulated) of a .vtp file, and its per-point
+/// colour if a 3-component unsigned-char point array is present.
+pub fn read_vtp(path: &Path) -> Result<SurfaceMesh, IoError> {
+    let whole = |msg: String| IoError::malformed(path, At::Whole, msg);
+    let vtk = Vtk::import(path).map_err(|e| whole(format!("not a readable VTK XML PolyData file: {e}")))?;
+    let DataSet::PolyData { pieces, .. } = vtk.data else {
+        return Err(whole("not PolyData (expected a surface)".into()));
+    };
+    let mut mesh = SurfaceMesh::default();
+    let mut colour: Vec<[u8; 3]> = Vec::new();
+    for piece in pieces {
+        let piece = piece.into_loaded_piece_data(path.parent()).map_err(|e| whole(format!("piece cannot be loaded: {e}")))?;
+        let base = mesh.v.len() as u64;
+        let pts: Vec<f64> = piece.points.cast_into().ok_or_else(|| whole("points are not numbers".into()))?;
+        let n = pts.len() as u64 / 3;
+        for c in pts.chunks_exact(3) {
+            if c.iter().any(|x| !x.is_finite()) {
+                return Err(whole(format!("point {} is not finite", mesh.v.len())));
+            }
+            mesh.v.push([c[0], c[1], c[2]]);
+        }
+        if let Some(polys) = piece.polys {
+            let (conn, offsets) = polys.into_xml();
+            let mut start = 0usize;
+            for (ci, &end) in offsets.iter().enumerate() {
+                let cell = conn.get(start..end as usize).ok_or_else(|| whole(format!("polygon {ci}: offsets run past the connectivity")))?;
+                if cell.len() < 3 || cell.iter().any(|&i| i >= n) {
+                    return Err(whole(format!("polygon {ci} has {} corners or an index beyond the {n} points", cell.len())));
+                }
+                for k in 1..cell.len() - 1 {
+                    mesh.f.push([cell[0], cell[k], cell[k + 1]].map(|i| (i + base) as u32));
+                }
+                start = end as usize;
+            }
+        }
+        let rgb = piece.data.point.iter().find_map(|a| match a {
+            vtkio::model::Attribute::DataArray(d) if d.elem.num_comp() == 3 => match &d.data {
+                vtkio::model::IOBuffer::U8(v) => Some(v.clone()),
+                _ => None,
+            },
+            _ => None,
+        });
+        if let Some(rgb) = rgb {
+            colour.extend(rgb.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
+        }
+    }
+    if mesh.f.is_empty() {
+        return Err(whole("no polygons".into()));
+    }
+    if colour.len() == mesh.v.len() {
+        mesh.colour = Some(colour);
+    }
+    Ok(mesh)
+}
+
+/// Writes `mesh` as uncompressed binary .vtp; per-vertex colour goes out as a point array
+/// `colour`, followed by `point_data` and `cell_data`.
+pub fn write_vtp(path: &Path, mesh: &SurfaceMesh, point_data: &[Field], cell_data: &[Field]) -> Result<(), IoError> {
+    let mut attrs = Attributes::new();
+    if let Some(c) = &mesh.colour {
+        attrs.point.push(Field::u8("colour", 3, c.as_flattened().to_vec()).to_attribute());
+    }
+    attrs.point.extend(point_data.iter().map(Field::to_attribute));
+    attrs.cell.extend(cell_data.iter().map(Field::to_attribute));
+    let piece = PolyDataPiece {
+        points: mesh.v.as_flattened().to_vec().into(),
+        polys: Some(VertexNumbers::XML {
+            connectivity: mesh.f.as_flattened().iter().map(|&i| i as u64).collect(),
+            offsets: (1..=mesh.f.len() as u64).map(|i| 3 * i).collect(),
+        }),
+        data: attrs,
+        ..Default::default()
+    };
+    write_xml(path, DataSet::inline(piece))
+}
+
+pub(crate) fn write_xml(path: &Path, data: DataSet) -> Result<(), IoError> {
+    let vtk = Vtk { version: Version::new_xml(1, 0), byte_order: ByteOrder::LittleEndian, title: String::new(), file_path: None, data };
+    write_atomic(path, |w| vtk.write_xml(w).map_err(|e| std::io::Error::other(format!("{e:?}"))))
+}

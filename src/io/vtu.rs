@@ -1,0 +1,33 @@
+//! VTK XML UnstructuredGrid (.vtu): tetrahedral meshes with point and cell data.
+
+use std::path::Path;
+
+use vtkio::model::{Attributes, CellType, Cells, DataSet, UnstructuredGridPiece, VertexNumbers};
+
+use super::error::IoError;
+use super::field::Field;
+use super::vtp::write_xml;
+use crate::mesh::TetMesh;
+
+/// Writes the tets of `mesh` as uncompressed binary .vtu, with the tet tags as cell array
+/// `region`, then `point_data` and `cell_data`.
+pub fn write_vtu(path: &Path, mesh: &TetMesh, point_data: &[Field], cell_data: &[Field]) -> Result<(), IoError> {
+    let mut attrs = Attributes::new();
+    attrs.point.extend(point_data.iter().map(Field::to_attribute));
+    if mesh.tet_tag.len() == mesh.t.len() {
+        attrs.cell.push(Field::i32("region", mesh.tet_tag.clone()).to_attribute());
+    }
+    attrs.cell.extend(cell_data.iter().map(Field::to_attribute));
+    let piece = UnstructuredGridPiece {
+        points: mesh.p.as_flattened().to_vec().into(),
+        cells: Cells {
+            cell_verts: VertexNumbers::XML {
+                connectivity: mesh.t.as_flattened().iter().map(|&i| i as u64).collect(),
+                offsets: (1..=mesh.t.len() as u64).map(|i| 4 * i).collect(),
+            },
+            types: vec![CellType::Tetra; mesh.t.len()],
+        },
+        data: attrs,
+    };
+    write_xml(path, DataSet::inline(piece))
+}

@@ -1,0 +1,13 @@
+//! eitmesh: patient-specific tetrahedral meshes for breast EIT from optical 3D scans.
+//!
+//! Data flows one way through plain types: scan ([`mesh::SurfaceMesh`]) → surface →
+//! electrodes → volume ([`mesh::TetMesh`]) → outputs.
+
+pub mod bridge;
+pub mod electrodes;
+pub mod info;
+pub mod io;
+pub mod mesh;
+pub mod phantom;
+pub mod progress;
+pub mod surface;

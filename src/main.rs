@@ -1,0 +1,125 @@
+//! The `eitmesh` command line: subcommands only; the work is in the library.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use eitmesh::io::texture::ImageFormat;
+use eitmesh::progress::Stage;
+use eitmesh::{info, io, phantom};
+
+#[derive(Parser)]
+#[command(name = "eitmesh", version, about = "Patient-specific tetrahedral meshes for breast EIT from optical 3D scans")]
+struct Cli {
+    /// More log lines (-v: stages, -vv: details).
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ScanFormat {
+    Obj,
+    Ply,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Write a synthetic hand-held breast scan (scan.obj + mtl + texture, or scan.ply) and truth.json.
+    Phantom {
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long, default_value = "phantom")]
+        out: PathBuf,
+        /// Number of electrode markers (1-64).
+        #[arg(long, default_value_t = 32)]
+        electrodes: usize,
+        /// Marker (electrode) diameter in mm.
+        #[arg(long, default_value_t = 10.0)]
+        diameter: f64,
+        /// Triangle edge length in mm.
+        #[arg(long, default_value_t = 1.0)]
+        resolution: f64,
+        /// Texture width and height in pixels.
+        #[arg(long, default_value_t = 2048)]
+        texture_size: u32,
+        #[arg(long, value_enum, default_value = "png")]
+        texture_format: ImageFormat,
+        /// obj: textured OBJ; ply: per-vertex colour, no texture.
+        #[arg(long, value_enum, default_value = "obj")]
+        format: ScanFormat,
+        /// A closed surface (capped at the chest, no holes) for mesher tests.
+        #[arg(long)]
+        closed: bool,
+    },
+    /// Print what a surface file holds (counts, topology, colour, bounding box).
+    Info {
+        file: PathBuf,
+        /// Texture image for an OBJ or PLY file that names none.
+        #[arg(long)]
+        texture: Option<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let level = match cli.verbose {
+        0 => "warn",
+        1 => "info",
+        _ => "debug",
+    };
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(level)).format_timestamp(None).init();
+    match run(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
+    match command {
+        Command::Phantom { seed, out, electrodes, diameter, resolution, texture_size, texture_format, format, closed } => {
+            let params = phantom::Params { seed, electrodes, diameter, resolution, texture_size, closed };
+            let stage = Stage::start("phantom");
+            let ph = phantom::generate(&params)?;
+            stage.finish(format!(
+                "{} vertices, {} triangles, {} markers, {} holes, texture {texture_size} px",
+                ph.scan.v.len(),
+                ph.scan.f.len(),
+                ph.truth.electrodes.len(),
+                ph.truth.holes.len()
+            ));
+            let stage = Stage::start("write");
+            let files = phantom::write(&ph, &out, texture_format, format == ScanFormat::Ply)?;
+            stage.finish(format!("{} files in {}", files.len(), out.display()));
+            for f in files {
+                println!("{}", f.display());
+            }
+            Ok(())
+        }
+        Command::Info { file, texture, json } => {
+            let mesh = io::read_surface(&file, texture.as_deref())?;
+            let i = info::info(&mesh);
+            if json {
+                println!("{}", serde_json::to_string_pretty(&i)?);
+            } else {
+                println!("{}", file.display());
+                println!("  vertices            {}", i.vertices);
+                println!("  triangles           {}", i.triangles);
+                println!("  boundary loops      {}", i.boundary_loops);
+                println!("  non-manifold edges  {}", i.non_manifold_edges);
+                println!("  components          {}", i.components);
+                println!("  colour              {}", if i.has_texture { "texture" } else if i.has_colour { "per vertex" } else { "none" });
+                let [lo, hi] = i.bounding_box;
+                println!("  bounding box        [{:.4}, {:.4}, {:.4}] .. [{:.4}, {:.4}, {:.4}]", lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
+            }
+            Ok(())
+        }
+    }
+}

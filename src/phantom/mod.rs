@@ -1,0 +1,347 @@
+//! The built-in synthetic scan: a pendant breast on a rim of chest, as a hand-held scanner
+//! exports it (irregular ~1 mm triangles, 0.1 mm noise, a jagged open base, small holes, a
+//! shaded skin texture with the electrode markers), and the truth it was made from.
+
+pub mod layout;
+pub mod shape;
+pub mod texture;
+pub mod triangulate;
+
+use std::f64::consts::TAU;
+use std::path::Path;
+
+use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::electrodes::codebook::{code_of, code_string};
+use crate::io::texture::{write_image, ImageFormat};
+use crate::io::IoError;
+use crate::mesh::{SurfaceMesh, Texture};
+use shape::{dot, Shape};
+
+/// What to make. `Default` is the demo's phantom.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Params {
+    pub seed: u64,
+    pub electrodes: usize,
+    /// Electrode (marker) diameter, mm.
+    pub diameter: f64,
+    /// Target triangle edge length, mm.
+    pub resolution: f64,
+    pub texture_size: u32,
+    /// Closed surface (breast capped at the chest plane, no holes) instead of a raw scan.
+    pub closed: bool,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params { seed: 1, electrodes: 32, diameter: 10.0, resolution: 1.0, texture_size: 2048, closed: false }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TruthElectrode {
+    pub id: u32,
+    pub code: String,
+    pub centre: [f64; 3],
+    pub normal: [f64; 3],
+    /// Marker radius: surface points within this straight-line distance of the centre.
+    pub radius: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TruthHole {
+    pub centre: [f64; 3],
+    pub diameter: f64,
+}
+
+/// `truth.json`: what the phantom was made from, in the scan's frame and units.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Truth {
+    pub electrodes: Vec<TruthElectrode>,
+    /// `[nx, ny, nz, d]`: the chest plane at the breast's base, n·x + d = 0, n into the breast.
+    pub base_plane: [f64; 4],
+    pub units: String,
+    pub seed: u64,
+    pub nipple: [f64; 3],
+    pub base_diameter: f64,
+    pub projection: f64,
+    pub holes: Vec<TruthHole>,
+    pub closed: bool,
+}
+
+#[derive(Debug, Clone)]
+pub struct Phantom {
+    pub scan: SurfaceMesh,
+    pub truth: Truth,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum PhantomError {
+    #[error("invalid phantom parameters: {0}")]
+    Params(String),
+    #[error(transparent)]
+    Io(#[from] IoError),
+}
+
+/// Makes the phantom for `params`; the same parameters always give the same phantom.
+pub fn generate(params: &Params) -> Result<Phantom, PhantomError> {
+    check(params)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+    let radius = params.diameter / 2.0;
+    // A small breast may not take many large markers: draw shapes until one does.
+    let mut attempt = 0;
+    let (shape, markers) = loop {
+        let shape = Shape::random(&mut rng);
+        match layout::place_markers(&shape, params.electrodes, params.diameter, &mut rng) {
+            Ok(m) => break (shape, m),
+            Err(e) if attempt == 200 => return Err(PhantomError::Params(e)),
+            Err(_) => attempt += 1,
+        }
+    };
+    let look = texture::Look::random(&mut rng);
+    let n_holes = if params.closed { 0 } else { rng.random_range(2..=5) };
+    let holes = layout::place_holes(&shape, n_holes, &markers, radius, &mut rng);
+
+    // The scan's jagged edge lies on the chest rim, past the fold.
+    let rim_start = shape.sigma_of_tau(2.0);
+    let jag: Vec<(f64, f64, f64)> = (1..=24).map(|k| (k as f64, rng.random_range(0.0..TAU), 0.25 * shape.rim / k as f64)).collect();
+    let edge = move |phi: f64| {
+        let wiggle: f64 = jag.iter().map(|(k, ph, a)| a * (k * phi + ph).sin()).sum();
+        (rim_start + 0.55 * shape.rim + wiggle).clamp(rim_start + 2.0, rim_start + shape.rim)
+    };
+    let cut_sigma = shape.sigma_of_tau(1.5);
+    let half = if params.closed { cut_sigma } else { rim_start + shape.rim } + 2.0 * params.resolution;
+
+    let skin = if params.closed {
+        closed_mesh(&shape, cut_sigma, params.resolution, &mut rng)
+    } else {
+        open_mesh(&shape, params.resolution, &edge, &holes, &mut rng)
+    };
+    let SkinMesh { chart, f, on_rim, cap } = skin;
+
+    // Geometry: analytic points, 0.1 mm normal noise on the skin, then a rigid motion
+    // (scans come in the scanner's frame, not the body's).
+    let motion = rigid_motion(&mut rng);
+    let mut v = Vec::with_capacity(chart.len() + cap.as_ref().map_or(0, |c| c.0.len()));
+    for (i, c) in chart.iter().enumerate() {
+        let p = shape.point(c[0], c[1]);
+        let noise = if on_rim[i] { 0.0 } else { 0.1 * rng.sample::<f64, _>(rand_distr::StandardNormal) };
+        let n = shape.normal(c[0], c[1]);
+        v.push([0, 1, 2].map(|k| p[k] + noise * n[k]));
+    }
+    let mut uv: Vec<[[f64; 2]; 3]> = f.iter().map(|t| t.map(|i| chart_uv(chart[i as usize], half))).collect();
+    let mut f = f;
+    if let Some((cap_points, cap_tris)) = cap {
+        // Cap triangles index the rim vertices (0..rim) and the cap's interior points after
+        // all chart vertices; the cap has no texture (UV of a background corner texel).
+        let z = shape.point(cut_sigma, 0.0)[2];
+        let base = v.len() as u32;
+        let rim: Vec<u32> = (0..chart.len() as u32).filter(|&i| on_rim[i as usize]).collect();
+        v.extend(cap_points.iter().map(|p| [p[0], p[1], z]));
+        for t in cap_tris {
+            let tri = t.map(|i| if (i as usize) < rim.len() { rim[i as usize] } else { base + i - rim.len() as u32 });
+            // The cap faces down (out of the body): reverse the planar counter-clockwise order.
+            f.push([tri[0], tri[2], tri[1]]);
+            uv.push([[0.0005, 0.0005]; 3]);
+        }
+    }
+    for p in v.iter_mut() {
+        *p = motion.apply(*p);
+    }
+
+    let codes: Vec<_> = markers.iter().map(|m| code_of(m.id).expect("ids 1..=64")).collect();
+    let image = texture::render(&shape, half, params.texture_size, &markers, &codes, radius, &look, params.seed);
+
+    let truth = Truth {
+        electrodes: markers
+            .iter()
+            .zip(&codes)
+            .map(|(m, c)| TruthElectrode { id: m.id, code: code_string(*c), centre: motion.apply(m.centre), normal: motion.rotate(m.normal), radius })
+            .collect(),
+        base_plane: {
+            let n = motion.rotate([0.0, 0.0, 1.0]);
+            let o = motion.apply([0.0, 0.0, -shape.fold]);
+            [n[0], n[1], n[2], -dot(n, o)]
+        },
+        units: "mm".into(),
+        seed: params.seed,
+        nipple: motion.apply(shape.point(0.0, 0.0)),
+        base_diameter: shape.base_diameter(),
+        projection: shape.projection(),
+        holes: holes.iter().map(|h| TruthHole { centre: motion.apply(h.centre), diameter: h.diameter }).collect(),
+        closed: params.closed,
+    };
+    let scan = SurfaceMesh { v, f, colour: None, uv: Some(uv), texture: Some(Texture { image, source: None }) };
+    Ok(Phantom { scan, truth })
+}
+
+fn check(p: &Params) -> Result<(), PhantomError> {
+    let bad = |m: String| Err(PhantomError::Params(m));
+    if !(1..=64).contains(&p.electrodes) {
+        return bad(format!("--electrodes {} is out of range (1 to 64, one per marker ID)", p.electrodes));
+    }
+    if !(0.05..=5.0).contains(&p.resolution) {
+        return bad(format!("--resolution {} mm is out of range (0.05 to 5)", p.resolution));
+    }
+    if !(3.0..=30.0).contains(&p.diameter) {
+        return bad(format!("--diameter {} mm is out of range (3 to 30)", p.diameter));
+    }
+    if !(64..=16384).contains(&p.texture_size) {
+        return bad(format!("--texture-size {} is out of range (64 to 16384 pixels)", p.texture_size));
+    }
+    Ok(())
+}
+
+/// Texture coordinate of a chart point: the chart square [-half, half]² is the whole image.
+fn chart_uv(c: [f64; 2], half: f64) -> [f64; 2] {
+    [0.5 + c[0] / (2.0 * half), 0.5 + c[1] / (2.0 * half)]
+}
+
+struct SkinMesh {
+    chart: Vec<[f64; 2]>,
+    f: Vec<[u32; 3]>,
+    /// Vertices on the cap's rim (closed phantom): kept exactly planar.
+    on_rim: Vec<bool>,
+    cap: Option<(Vec<[f64; 2]>, Vec<[u32; 3]>)>,
+}
+
+fn open_mesh(shape: &Shape, h: f64, edge: &impl Fn(f64) -> f64, holes: &[layout::Hole], rng: &mut impl Rng) -> SkinMesh {
+    let reach = edge_max(edge) + 2.0 * h;
+    let pts = triangulate::hex_points(reach, h, 0.22, rng, |x, y| x.hypot(y) <= edge(y.atan2(x)) + 2.0 * h);
+    let centroid = |t: &[u32; 3]| [0, 1].map(|k| t.iter().map(|&i| pts[i as usize][k]).sum::<f64>() / 3.0);
+    let mut tris: Vec<[u32; 3]> = triangulate::delaunay(&pts)
+        .into_iter()
+        .filter(|t| {
+            let c = centroid(t);
+            c[0].hypot(c[1]) <= edge(c[1].atan2(c[0]))
+        })
+        .collect();
+    for hole in holes {
+        // Triangles whose centroid lies in the hole go; a hole smaller than the triangles
+        // takes the one nearest its centre, so that every hole is really there.
+        let dist: Vec<f64> = tris.iter().map(|t| {
+            let c = centroid(t);
+            let d = shape::sub(shape.point(c[0], c[1]), hole.centre);
+            dot(d, d).sqrt()
+        }).collect();
+        let nearest = (0..tris.len()).min_by(|&a, &b| dist[a].total_cmp(&dist[b]));
+        let mut k = 0;
+        tris.retain(|_| {
+            let keep = dist[k] > hole.diameter / 2.0 && Some(k) != nearest;
+            k += 1;
+            keep
+        });
+    }
+    let (old, f) = triangulate::largest_component(pts.len(), &tris);
+    let chart: Vec<[f64; 2]> = old.iter().map(|&i| pts[i as usize]).collect();
+    let on_rim = vec![false; chart.len()];
+    SkinMesh { chart, f, on_rim, cap: None }
+}
+
+fn edge_max(edge: &impl Fn(f64) -> f64) -> f64 {
+    (0..720).map(|i| edge(TAU * i as f64 / 720.0)).fold(0.0, f64::max)
+}
+
+fn closed_mesh(shape: &Shape, cut: f64, h: f64, rng: &mut impl Rng) -> SkinMesh {
+    // Rim points at spacing h along the cut circle (in 3D), interior points inside it.
+    let rim_len: f64 = {
+        let n = 256;
+        (0..n)
+            .map(|i| {
+                let (a, b) = (TAU * i as f64 / n as f64, TAU * (i + 1) as f64 / n as f64);
+                let d = shape::sub(shape.point(cut * b.cos(), cut * b.sin()), shape.point(cut * a.cos(), cut * a.sin()));
+                dot(d, d).sqrt()
+            })
+            .sum()
+    };
+    let n_rim = (rim_len / h).round().max(12.0) as usize;
+    let mut chart: Vec<[f64; 2]> = (0..n_rim).map(|i| { let a = TAU * i as f64 / n_rim as f64; [cut * a.cos(), cut * a.sin()] }).collect();
+    let chart_step = TAU * cut / n_rim as f64;
+    chart.extend(triangulate::hex_points(cut, h, 0.22, rng, |x, y| x.hypot(y) < cut - 0.6 * chart_step.min(h)));
+    let f = triangulate::delaunay(&chart);
+    let mut on_rim = vec![false; chart.len()];
+    on_rim[..n_rim].iter_mut().for_each(|r| *r = true);
+    let ring: Vec<[f64; 2]> = chart[..n_rim].iter().map(|c| { let p = shape.point(c[0], c[1]); [p[0], p[1]] }).collect();
+    let cap = triangulate::cap(&ring, h, rng);
+    SkinMesh { chart, f, on_rim, cap: Some(cap) }
+}
+
+/// A rotation of up to 20° about a random axis and a shift of up to 100 mm.
+struct Motion {
+    rotation: Matrix3<f64>,
+    shift: Vector3<f64>,
+}
+
+impl Motion {
+    fn rotate(&self, p: [f64; 3]) -> [f64; 3] {
+        let r = self.rotation * Vector3::from(p);
+        [r.x, r.y, r.z]
+    }
+    fn apply(&self, p: [f64; 3]) -> [f64; 3] {
+        let r = self.rotation * Vector3::from(p) + self.shift;
+        [r.x, r.y, r.z]
+    }
+}
+
+fn rigid_motion(rng: &mut impl Rng) -> Motion {
+    let axis = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+    let angle = rng.random_range(0.0..20f64.to_radians());
+    let rotation = match Unit::try_new(axis, 1e-6) {
+        Some(a) => *Rotation3::from_axis_angle(&a, angle).matrix(),
+        None => Matrix3::identity(),
+    };
+    let shift = Vector3::new(rng.random_range(-100.0..100.0), rng.random_range(-100.0..100.0), rng.random_range(-100.0..100.0));
+    Motion { rotation, shift }
+}
+
+/// Writes `scan.obj` + `scan.mtl` + `scan_texture.<ext>` and `truth.json` into `dir`, or
+/// with `ply`, `scan.ply` with per-vertex colour sampled from the texture instead.
+pub fn write(phantom: &Phantom, dir: &Path, format: ImageFormat, ply: bool) -> Result<Vec<std::path::PathBuf>, IoError> {
+    std::fs::create_dir_all(dir).map_err(|source| IoError::Write { path: dir.into(), source })?;
+    let mut written = Vec::new();
+    let texture = phantom.scan.texture.as_ref().expect("the phantom has a texture");
+    if ply {
+        let mut mesh = phantom.scan.clone();
+        mesh.colour = Some(vertex_colours(&mesh, &texture.image));
+        mesh.uv = None;
+        mesh.texture = None;
+        let path = dir.join("scan.ply");
+        crate::io::ply::write_ply(&path, &mesh, None)?;
+        written.push(path);
+    } else {
+        let tex_name = format!("scan_texture.{}", format.extension());
+        let tex_path = dir.join(&tex_name);
+        write_image(&tex_path, &texture.image, format)?;
+        let path = dir.join("scan.obj");
+        crate::io::obj::write_obj(&path, &phantom.scan, Some(&tex_name))?;
+        written.extend([path, dir.join("scan.mtl"), tex_path]);
+    }
+    let truth_path = dir.join("truth.json");
+    let json = serde_json::to_string_pretty(&phantom.truth).expect("truth serialises");
+    crate::io::atomic::write_atomic(&truth_path, |w| std::io::Write::write_all(w, json.as_bytes()))?;
+    written.push(truth_path);
+    Ok(written)
+}
+
+/// Colour of each vertex: the texel under its UV (any corner's; the phantom's are shared).
+fn vertex_colours(mesh: &SurfaceMesh, img: &image::RgbImage) -> Vec<[u8; 3]> {
+    let mut colour = vec![[0u8; 3]; mesh.v.len()];
+    let uv = mesh.uv.as_ref().expect("uv");
+    for (t, tri) in mesh.f.iter().enumerate() {
+        for k in 0..3 {
+            colour[tri[k] as usize] = sample(img, uv[t][k]);
+        }
+    }
+    colour
+}
+
+/// Nearest texel at texture coordinate `uv` (v up).
+pub fn sample(img: &image::RgbImage, uv: [f64; 2]) -> [u8; 3] {
+    let (w, h) = img.dimensions();
+    let x = ((uv[0] * w as f64).floor() as i64).clamp(0, w as i64 - 1) as u32;
+    let y = (((1.0 - uv[1]) * h as f64).floor() as i64).clamp(0, h as i64 - 1) as u32;
+    img.get_pixel(x, y).0
+}

@@ -1,0 +1,3 @@
+//! Surface stage: checks now; clip, cap, fill holes and remesh to come.
+
+pub mod topology;

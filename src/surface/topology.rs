@@ -1,0 +1,81 @@
+//! Edge-based topology of a triangle surface: boundary loops, non-manifold edges, components.
+
+use std::collections::HashMap;
+
+/// What the edges of a triangle surface say about it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Topology {
+    /// Connected pieces of the boundary (edges used by one triangle).
+    pub boundary_loops: usize,
+    pub boundary_edges: usize,
+    /// Edges used by more than two triangles.
+    pub non_manifold_edges: usize,
+    /// Pieces connected through shared vertices of triangles (unreferenced vertices ignored).
+    pub components: usize,
+}
+
+/// Each undirected edge and the number of triangles using it.
+pub fn edge_use(f: &[[u32; 3]]) -> HashMap<(u32, u32), u32> {
+    let mut uses = HashMap::with_capacity(f.len() * 3 / 2 + 1);
+    for t in f {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *uses.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    uses
+}
+
+pub fn topology(n_vertices: usize, f: &[[u32; 3]]) -> Topology {
+    let uses = edge_use(f);
+    let mut boundary = UnionFind::new(n_vertices);
+    let mut boundary_edges = 0;
+    let mut non_manifold_edges = 0;
+    let mut on_boundary = vec![false; n_vertices];
+    for (&(a, b), &n) in &uses {
+        if n == 1 {
+            boundary_edges += 1;
+            boundary.union(a as usize, b as usize);
+            on_boundary[a as usize] = true;
+            on_boundary[b as usize] = true;
+        } else if n > 2 {
+            non_manifold_edges += 1;
+        }
+    }
+    let boundary_loops = (0..n_vertices).filter(|&i| on_boundary[i] && boundary.find(i) == i).count();
+
+    let mut pieces = UnionFind::new(n_vertices);
+    let mut used = vec![false; n_vertices];
+    for t in f {
+        pieces.union(t[0] as usize, t[1] as usize);
+        pieces.union(t[0] as usize, t[2] as usize);
+        for &i in t {
+            used[i as usize] = true;
+        }
+    }
+    let components = (0..n_vertices).filter(|&i| used[i] && pieces.find(i) == i).count();
+    Topology { boundary_loops, boundary_edges, non_manifold_edges, components }
+}
+
+struct UnionFind {
+    parent: Vec<usize>,
+}
+
+impl UnionFind {
+    fn new(n: usize) -> Self {
+        UnionFind { parent: (0..n).collect() }
+    }
+    fn find(&mut self, mut i: usize) -> usize {
+        while self.parent[i] != i {
+            self.parent[i] = self.parent[self.parent[i]];
+            i = self.parent[i];
+        }
+        i
+    }
+    fn union(&mut self, a: usize, b: usize) {
+        let (ra, rb) = (self.find(a), self.find(b));
+        if ra != rb {
+            self.parent[ra.max(rb)] = ra.min(rb);
+        }
+    }
+}
