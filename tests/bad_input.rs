@@ -1,0 +1,148 @@
+//! Malformed input gives an error that names the file, where in it, and what was expected;
+//! never a panic, never a partial output file.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::data;
+use eitmesh::io::{self, atomic::write_atomic};
+
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+/// Reads `bytes` as file `name` and returns the error message, which must name the file.
+fn error_of(name: &str, bytes: &[u8]) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), name, bytes);
+    let err = io::read_surface(&path, None).expect_err(&format!("{name} should be rejected")).to_string();
+    assert!(err.contains(name), "error names the file: {err}");
+    err
+}
+
+fn expect(name: &str, bytes: &[u8], fragments: &[&str]) {
+    let err = error_of(name, bytes);
+    for f in fragments {
+        assert!(err.contains(f), "error for {name} should contain '{f}': {err}");
+    }
+}
+
+const PLY_HEAD: &str = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+
+#[test]
+fn obj_errors() {
+    expect("empty.obj", b"", &["no surface"]);
+    expect("short.obj", b"v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", &["line 1", "3 coordinates"]);
+    expect("nan.obj", b"v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n", &["line 2", "finite"]);
+    expect("range.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", &["line 4", "index 4 is out of range"]);
+    expect("word.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n", &["line 4", "'x'"]);
+    expect("mtl.obj", b"mtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", &["line 1", "missing.mtl"]);
+}
+
+#[test]
+fn obj_with_missing_texture() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "m.mtl", b"newmtl a\nmap_Kd gone.png\n");
+    let obj = write(dir.path(), "t.obj", b"mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n");
+    let err = io::read_surface(&obj, None).unwrap_err().to_string();
+    assert!(err.contains("gone.png") && err.contains("does not exist"), "{err}");
+    // A texture given on the command line that is not an image.
+    let not_image = write(dir.path(), "fake.png", b"not a png");
+    let err = io::read_surface(&obj, Some(&not_image)).unwrap_err().to_string();
+    assert!(err.contains("fake.png") && err.contains("image"), "{err}");
+}
+
+#[test]
+fn ply_errors() {
+    expect("empty.ply", b"", &["byte 0", "'ply'"]);
+    expect("nohead.ply", b"ply\nformat ascii 1.0\nelement vertex 3\n", &["end_header"]);
+    expect("format.ply", b"ply\nformat binary_middle_endian 1.0\nend_header\n", &["line 2", "binary_middle_endian"]);
+    expect("type.ply", b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float128 x\nend_header\n", &["line 4", "float128"]);
+    let body = format!("{PLY_HEAD}0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n");
+    expect("range.ply", body.as_bytes(), &["face 0", "vertex 7"]);
+    let body = format!("{PLY_HEAD}0 0 0\n1 inf 0\n0 1 0\n3 0 1 2\n");
+    expect("inf.ply", body.as_bytes(), &["vertex 1", "not finite"]);
+    let body = format!("{PLY_HEAD}0 0 0\n1 0 0\n0 1 0\n");
+    expect("truncated_ascii.ply", body.as_bytes(), &["line 13", "ends while reading"]);
+    let body = format!("{PLY_HEAD}0 0 0\n1 zero 0\n0 1 0\n3 0 1 2\n");
+    expect("word.ply", body.as_bytes(), &["line 11", "'zero'"]);
+    let mut bin = std::fs::read(data("owl_decimated.ply")).unwrap();
+    bin.truncate(bin.len() - 100);
+    expect("truncated.ply", &bin, &["byte", "truncated"]);
+    // A binary file that claims more vertices than it holds.
+    let mut bin = b"ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n".to_vec();
+    bin.extend([0u8; 12]);
+    expect("count.ply", &bin, &["byte 127", "vertex 1"]);
+}
+
+#[test]
+fn stl_errors() {
+    expect("tiny.stl", b"sol", &["must start with 'solid'"]);
+    let mut bin = vec![0u8; 80];
+    bin.extend(10u32.to_le_bytes());
+    bin.extend([0u8; 50 * 3]);
+    expect("short.stl", &bin, &["announces 10 triangles", "truncated"]);
+    expect("ascii.stl", b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 zz\n", &["line 5", "'zz'"]);
+    expect("open.stl", b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n", &["truncated"]);
+    expect("empty.stl", b"solid x\nendsolid x\n", &["no triangles"]);
+}
+
+#[test]
+fn off_errors() {
+    expect("magic.off", b"COFF\n3 1 0\n", &["line 1", "'OFF'"]);
+    expect("short.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n", &["truncated"]);
+    expect("range.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n", &["line 6", "vertex 3"]);
+    expect("nan.off", b"OFF\n3 1 0\n0 0 0\n1 NaN 0\n0 1 0\n3 0 1 2\n", &["line 4", "finite"]);
+}
+
+#[test]
+fn other_errors() {
+    expect("garbage.vtp", b"<VTKFile type=\"PolyData\"><nonsense", &["VTK XML"]);
+    expect("mesh.xyz", b"1 2 3\n", &["unknown file type", ".obj"]);
+    let err = io::read_surface(Path::new("/nonexistent/scan.ply"), None).unwrap_err().to_string();
+    assert!(err.contains("/nonexistent/scan.ply") && err.contains("cannot read"), "{err}");
+}
+
+#[test]
+fn failed_write_leaves_no_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let target = dir.path().join("out.vtp");
+    let err = write_atomic(&target, |w| {
+        std::io::Write::write_all(w, b"half a file")?;
+        Err(std::io::Error::other("disk full"))
+    })
+    .unwrap_err();
+    assert!(err.to_string().contains("disk full"));
+    assert!(!target.exists());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no temporary file left behind");
+}
+
+fn eitmesh(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_eitmesh")).args(args).output().unwrap()
+}
+
+#[test]
+fn cli_reports_errors_with_nonzero_exit_and_no_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = write(dir.path(), "bad.ply", b"ply\nformat ascii 1.0\nelement vertex 1\nproperty quad x\nend_header\n");
+    let out = eitmesh(&["info", bad.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.starts_with("error: ") && stderr.contains("bad.ply: line 4") && !stderr.contains("panicked"), "{stderr}");
+
+    let out = eitmesh(&["phantom", "--electrodes", "65", "--out", dir.path().join("p").to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("1 to 64"));
+    assert!(!dir.path().join("p").exists(), "nothing written for bad parameters");
+
+    // --out is an existing file: an error, and the file is untouched.
+    let file = write(dir.path(), "occupied", b"keep me");
+    let out = eitmesh(&["phantom", "--texture-size", "128", "--resolution", "3", "--out", file.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+    assert_eq!(std::fs::read(&file).unwrap(), b"keep me");
+}
