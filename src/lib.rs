@@ -9,5 +9,6 @@ pub mod info;
 pub mod io;
 pub mod mesh;
 pub mod phantom;
+pub mod pipeline;
 pub mod progress;
 pub mod surface;

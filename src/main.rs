@@ -7,7 +7,7 @@ use clap::{Parser, Subcommand};
 
 use eitmesh::io::texture::ImageFormat;
 use eitmesh::progress::Stage;
-use eitmesh::{info, io, phantom};
+use eitmesh::{info, io, phantom, pipeline};
 
 #[derive(Parser)]
 #[command(name = "eitmesh", version, about = "Patient-specific tetrahedral meshes for breast EIT from optical 3D scans")]
@@ -54,6 +54,13 @@ enum Command {
         #[arg(long)]
         closed: bool,
     },
+    /// Run the pipeline on the built-in phantom (the stages that exist so far).
+    Demo {
+        #[arg(long, default_value = "demo")]
+        out: PathBuf,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
     /// Print what a surface file holds (counts, topology, colour, bounding box).
     Info {
         file: PathBuf,
@@ -68,6 +75,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let level = match cli.verbose {
+        0 if matches!(cli.command, Command::Demo { .. }) => "info",
         0 => "warn",
         1 => "info",
         _ => "debug",
@@ -101,6 +109,18 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             for f in files {
                 println!("{}", f.display());
             }
+            Ok(())
+        }
+        Command::Demo { out, seed } => {
+            let summary = pipeline::demo(&out, seed)?;
+            println!(
+                "demo: phantom scan with {} markers: {} vertices, {} triangles, {} boundary loops (base + holes)",
+                summary.electrodes, summary.scan.vertices, summary.scan.triangles, summary.scan.boundary_loops
+            );
+            for f in summary.files {
+                println!("  {}", f.display());
+            }
+            println!("open scan.vtp in ParaView (colour: 'colour' as RGB, electrodes: 'electrode')");
             Ok(())
         }
         Command::Info { file, texture, json } => {

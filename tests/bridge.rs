@@ -2,7 +2,8 @@
 
 mod common;
 
-use common::{data, icosphere, volume};
+use common::{data, icosphere};
+use eitmesh::surface::orient::signed_volume as volume;
 use eitmesh::bridge::vtk::{clip_plane, fill_holes, ImplicitDistance};
 use eitmesh::info::info;
 use eitmesh::io::read_surface;
@@ -24,7 +25,9 @@ fn holed_sphere(centres: &[[f64; 3]], r: f64) -> SurfaceMesh {
 fn fill_holes_closes_small_holes_only() {
     let holed = holed_sphere(&[[10.0, 0.0, 0.0], [0.0, 10.0, 0.0], [0.0, 0.0, -10.0]], 1.2);
     assert_eq!(info(&holed).boundary_loops, 3);
-    let (v, f) = fill_holes(&holed.v, &holed.f, 5.0).unwrap();
+    let (v, mut f) = fill_holes(&holed.v, &holed.f, 5.0).unwrap();
+    // VTK leaves the patches' orientation to us.
+    assert!(eitmesh::surface::orient::orient_consistently(&mut f) > 0);
     let filled = SurfaceMesh::new(v, f);
     let i = info(&filled);
     assert_eq!((i.boundary_loops, i.non_manifold_edges, i.components), (0, 0, 1));

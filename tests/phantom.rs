@@ -195,7 +195,7 @@ fn closed_phantom_is_a_closed_outward_manifold() {
     let i = info(&ph.scan);
     assert_eq!((i.boundary_loops, i.non_manifold_edges, i.components), (0, 0, 1));
     assert!(ph.truth.holes.is_empty());
-    let vol = common::volume(&ph.scan.v, &ph.scan.f);
+    let vol = eitmesh::surface::orient::signed_volume(&ph.scan.v, &ph.scan.f);
     assert!(vol > 1e5, "outward orientation gives a positive volume: {vol}");
     // Every edge used exactly twice, in opposite directions (consistent orientation).
     let mut directed = std::collections::HashSet::new();

@@ -1,3 +1,4 @@
 //! Surface stage: checks now; clip, cap, fill holes and remesh to come.
 
+pub mod orient;
 pub mod topology;

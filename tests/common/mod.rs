@@ -45,13 +45,3 @@ pub fn icosphere(r: f64, levels: u32) -> SurfaceMesh {
     }
     SurfaceMesh::new(v, f)
 }
-
-/// Signed volume enclosed by a closed, outward-oriented triangle surface.
-pub fn volume(v: &[[f64; 3]], f: &[[u32; 3]]) -> f64 {
-    f.iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| v[i as usize]);
-            (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0])) / 6.0
-        })
-        .sum()
-}
