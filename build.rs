@@ -19,7 +19,8 @@ const VTK_LIBS: &[&str] = &[
 
 fn main() {
     if !Path::new(VTK_INCLUDE).join("vtkPolyData.h").exists() {
-        panic!("VTK 9.1 headers not found in {VTK_INCLUDE}: install them with `apt-get install libvtk9-dev`");
+        eprintln!("eitmesh: VTK 9.1 headers not found in {VTK_INCLUDE}: install them with `apt-get install libvtk9-dev` (or run `bash .ci/install`)");
+        std::process::exit(1);
     }
     cxx_build::bridge("src/bridge/vtk.rs")
         .file("cpp/vtk_bridge.cc")

@@ -45,7 +45,6 @@ fn counts_match_sources() {
 fn bunny_holes_have_the_listed_sizes() {
     let mesh = read_surface(&data("bun_zipper.ply"), None).unwrap();
     let uses = eitmesh::surface::topology::edge_use(&mesh.f);
-    let mut loop_vertices: std::collections::BTreeMap<u32, usize> = Default::default();
     // Boundary vertices per loop, found by flood fill over boundary edges.
     let mut adj: std::collections::HashMap<u32, Vec<u32>> = Default::default();
     for (&(a, b), &n) in &uses {
@@ -71,7 +70,6 @@ fn bunny_holes_have_the_listed_sizes() {
             }
         }
         sizes.push(n);
-        loop_vertices.insert(start, n);
     }
     sizes.sort_unstable();
     assert_eq!(sizes, vec![22, 39, 40, 42, 80]);

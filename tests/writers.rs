@@ -43,7 +43,7 @@ fn vtp_is_read_by_vtk_with_points_cells_and_arrays() {
 
 #[test]
 fn vtu_is_read_by_vtk_with_tets_and_arrays() {
-    // A cube split into 6 tets (Kuhn triangulation), positively oriented.
+    // A unit cube split into 6 tets around its diagonal 0-7.
     let p: Vec<[f64; 3]> = (0..8).map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64]).collect();
     let t: Vec<[u32; 4]> = vec![[0, 1, 3, 7], [0, 1, 7, 5], [0, 2, 7, 3], [0, 2, 6, 7], [0, 4, 5, 7], [0, 4, 7, 6]];
     let mesh = TetMesh { p: p.clone(), t: t.clone(), tet_tag: vec![1; 6], faces: vec![], face_tag: vec![] };
