@@ -41,7 +41,7 @@ fn main() {
 
 /// TetGen and CGAL, only with `--features reference` (AGPL-3 / GPL-3).
 fn reference() {
-    for (header, package) in [("/usr/include/tetgen.h", "libtet1.5-dev"), ("/usr/include/CGAL/version.h", "libcgal-dev"), ("/usr/include/gmp.h", "libgmp-dev"), ("/usr/include/mpfr.h", "libmpfr-dev")] {
+    for (header, package) in [("/usr/include/tetgen.h", "libtet1.5-dev"), ("/usr/include/CGAL/version.h", "libcgal-dev"), ("/usr/include/gmpxx.h", "libgmp-dev"), ("/usr/include/mpfr.h", "libmpfr-dev")] {
         if !Path::new(header).exists() {
             eprintln!("eitmesh: {header} not found (feature `reference`): install it with `apt-get install {package}` (or run `bash .ci/install`)");
             std::process::exit(1);

@@ -38,9 +38,16 @@ impl From<cxx::Exception> for CgalError {
 }
 
 impl Mesh3Criteria {
-    /// Criteria for a target edge length `h`, as CGAL's examples pair them.
+    /// Criteria for a target edge length `h`: CGAL's sizes are circumradii, so a facet of
+    /// edge h has size h/√3 and a regular tet of edge h has size h·√(3/8).
     pub fn for_size(h: f64) -> Self {
-        Mesh3Criteria { facet_angle: 25.0, facet_size: h, facet_distance: h / 10.0, cell_radius_edge_ratio: 3.0, cell_size: h }
+        Mesh3Criteria {
+            facet_angle: 25.0,
+            facet_size: h / 3f64.sqrt(),
+            facet_distance: h / 20.0,
+            cell_radius_edge_ratio: 3.0,
+            cell_size: h * (3.0f64 / 8.0).sqrt(),
+        }
     }
 }
 
