@@ -50,13 +50,15 @@ fn reference() {
     cxx_build::bridge("src/bridge/tetgen.rs")
         .file("cpp/tetgen_bridge.cc")
         .std("c++17")
+        .define("NDEBUG", None)
         .flag_if_supported("-Wno-unused-parameter")
         .compile("eitmesh_tetgen");
     cxx_build::bridges(["src/bridge/cgal.rs"])
         .file("cpp/cgal_delaunay.cc")
         .file("cpp/cgal_mesh3.cc")
         .std("c++17")
-        .define("CGAL_DISABLE_ROUNDING_MATH_CHECK", None)
+        // Release builds of the peers, as their users would run them.
+        .define("NDEBUG", None)
         .flag_if_supported("-Wno-deprecated-declarations")
         .compile("eitmesh_cgal");
     for lib in ["tet", "mpfr", "gmp"] {

@@ -3,6 +3,7 @@
 //! Data flows one way through plain types: scan ([`mesh::SurfaceMesh`]) → surface →
 //! electrodes → volume ([`mesh::TetMesh`]) → outputs.
 
+pub mod bench;
 pub mod bridge;
 pub mod electrodes;
 pub mod info;
@@ -12,3 +13,4 @@ pub mod phantom;
 pub mod pipeline;
 pub mod progress;
 pub mod surface;
+pub mod volume;

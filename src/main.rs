@@ -61,6 +61,11 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// Benchmarks, peers side by side in one run.
+    Bench {
+        #[command(subcommand)]
+        what: BenchCommand,
+    },
     /// Print what a surface file holds (counts, topology, colour, bounding box).
     Info {
         file: PathBuf,
@@ -69,6 +74,21 @@ enum Command {
         texture: Option<PathBuf>,
         #[arg(long)]
         json: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Our Delaunay kernel against CGAL and TetGen (with the `reference` feature).
+    Delaunay {
+        /// Point counts, comma-separated (e.g. 10000,50000,1000000).
+        #[arg(long, value_delimiter = ',', default_value = "50000")]
+        points: Vec<usize>,
+        #[arg(long, value_enum, default_value = "uniform")]
+        dist: eitmesh::bench::points::Distribution,
+        /// Repeats per kernel (median reported); default 5 below 200k points, else 1.
+        #[arg(long)]
+        repeats: Option<usize>,
     },
 }
 
@@ -121,6 +141,20 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
                 println!("  {}", f.display());
             }
             println!("open scan.vtp in ParaView (colour: 'colour' as RGB, electrodes: 'electrode')");
+            Ok(())
+        }
+        Command::Bench { what: BenchCommand::Delaunay { points, dist, repeats } } => {
+            println!("kernel, points, tets, seconds, bytes_per_tet");
+            for n in points {
+                let rows = eitmesh::bench::delaunay::run(n, dist, repeats.unwrap_or(if n < 200_000 { 5 } else { 1 }))?;
+                for r in &rows {
+                    let bytes = r.bytes_per_tet.map_or(String::new(), |b| format!("{b:.0}"));
+                    println!("{}, {}, {}, {:.3}, {bytes}", r.kernel, r.points, r.tets, r.seconds);
+                }
+                if let Some(cgal) = rows.iter().find(|r| r.kernel == "cgal") {
+                    println!("eitmesh/cgal time ratio at {n}: {:.2}", rows[0].seconds / cgal.seconds);
+                }
+            }
             Ok(())
         }
         Command::Info { file, texture, json } => {

@@ -1,0 +1,4 @@
+//! Benchmarks run by `eitmesh bench`: medians of repeats, peers side by side in one run.
+
+pub mod delaunay;
+pub mod points;

@@ -1,0 +1,119 @@
+//! Insertion order for incremental Delaunay: BRIO rounds (Amenta, Choi, Rote), each round
+//! sorted along a 3D Hilbert curve, so that consecutive points are close and walks short.
+
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+const BITS: u32 = 21;
+
+/// Position of the grid cell `x` (each coordinate below 2^BITS) along the Hilbert curve
+/// (Skilling's transpose algorithm).
+pub fn hilbert_key(mut x: [u32; 3]) -> u64 {
+    let m = 1u32 << (BITS - 1);
+    let mut q = m;
+    while q > 1 {
+        let p = q - 1;
+        for i in 0..3 {
+            if x[i] & q != 0 {
+                x[0] ^= p;
+            } else {
+                let t = (x[0] ^ x[i]) & p;
+                x[0] ^= t;
+                x[i] ^= t;
+            }
+        }
+        q >>= 1;
+    }
+    for i in 1..3 {
+        x[i] ^= x[i - 1];
+    }
+    let mut t = 0;
+    let mut q = m;
+    while q > 1 {
+        if x[2] & q != 0 {
+            t ^= q - 1;
+        }
+        q >>= 1;
+    }
+    for c in x.iter_mut() {
+        *c ^= t;
+    }
+    let mut key = 0u64;
+    for b in (0..BITS).rev() {
+        for c in x {
+            key = (key << 1) | ((c >> b) & 1) as u64;
+        }
+    }
+    key
+}
+
+/// Indices of `points` in BRIO order: a fixed-seed shuffle, then recursively the first
+/// eighth ordered the same way and the rest along the Hilbert curve. Deterministic.
+pub fn brio_order(points: &[[f64; 3]]) -> Vec<u32> {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in points {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let scale: [f64; 3] = std::array::from_fn(|k| {
+        let extent = hi[k] - lo[k];
+        if extent > 0.0 { ((1u32 << BITS) - 1) as f64 / extent } else { 0.0 }
+    });
+    let key = |i: u32| {
+        let p = points[i as usize];
+        hilbert_key(std::array::from_fn(|k| ((p[k] - lo[k]) * scale[k]) as u32))
+    };
+    let mut order: Vec<u32> = (0..points.len() as u32).collect();
+    order.shuffle(&mut ChaCha8Rng::seed_from_u64(0x5EED));
+    let mut keys: Vec<(u64, u32)> = Vec::with_capacity(order.len());
+    let mut end = order.len();
+    while end > 0 {
+        let start = if end > 64 { end / 8 } else { 0 };
+        keys.clear();
+        keys.extend(order[start..end].iter().map(|&i| (key(i), i)));
+        keys.sort_unstable();
+        for (slot, (_, i)) in order[start..end].iter_mut().zip(&keys) {
+            *slot = *i;
+        }
+        end = start;
+    }
+    order
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hilbert_curve_visits_neighbours_in_turn() {
+        // On a 4×4×4 corner of the grid, consecutive keys are adjacent cells.
+        let shift = BITS - 2;
+        let mut cells: Vec<(u64, [u32; 3])> = Vec::new();
+        for x in 0..4u32 {
+            for y in 0..4u32 {
+                for z in 0..4u32 {
+                    cells.push((hilbert_key([x << shift, y << shift, z << shift]), [x, y, z]));
+                }
+            }
+        }
+        cells.sort();
+        for w in cells.windows(2) {
+            let d: u32 = (0..3).map(|k| w[0].1[k].abs_diff(w[1].1[k])).sum();
+            assert_eq!(d, 1, "{:?} -> {:?}", w[0].1, w[1].1);
+        }
+    }
+
+    #[test]
+    fn brio_is_a_deterministic_permutation() {
+        let pts: Vec<[f64; 3]> = (0..1000).map(|i| [(i % 10) as f64, ((i / 10) % 10) as f64, (i / 100) as f64]).collect();
+        let a = brio_order(&pts);
+        assert_eq!(a, brio_order(&pts));
+        let mut sorted = a.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..1000).collect::<Vec<u32>>());
+    }
+}

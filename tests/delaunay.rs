@@ -1,0 +1,173 @@
+//! The Delaunay kernel: exact empty spheres on hard point sets, the same triangulation as
+//! CGAL's (reference feature), determinism, degenerate input.
+
+use eitmesh::bench::points::{points, Distribution};
+use eitmesh::volume::delaunay::{Delaunay, DelaunayError, Inserted, Location, Moved};
+
+fn sorted_tets(it: impl Iterator<Item = [u32; 4]>) -> Vec<[u32; 4]> {
+    let mut v: Vec<[u32; 4]> = it
+        .map(|mut t| {
+            t.sort_unstable();
+            t
+        })
+        .collect();
+    v.sort_unstable();
+    v
+}
+
+fn hull_volume(dt: &Delaunay) -> f64 {
+    dt.finite_tets().map(|t| dt.volume(t)).sum()
+}
+
+/// Points nearly on one plane: z is a rounding error away from 0.
+fn nearly_coplanar(n: usize) -> Vec<[f64; 3]> {
+    let mut p = points(n, Distribution::Uniform, 7);
+    for (i, q) in p.iter_mut().enumerate() {
+        q[2] = if i % 50 == 0 { 1e-3 * q[2] } else { q[2] * 1e-15 };
+    }
+    p
+}
+
+#[test]
+fn empty_spheres_on_hard_sets() {
+    let sets = [
+        ("uniform", points(20_000, Distribution::Uniform, 1)),
+        ("clustered", points(20_000, Distribution::Clustered, 2)),
+        ("sphere", points(5_000, Distribution::Surface, 3)),
+        ("grid", points(4096, Distribution::Grid, 0)),
+        ("nearly coplanar", nearly_coplanar(3000)),
+    ];
+    for (name, pts) in sets {
+        let dt = Delaunay::new(&pts).unwrap();
+        dt.check().unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(dt.num_finite_tets() > pts.len(), "{name}");
+        assert!(dt.finite_tets().all(|t| dt.volume(t) > 0.0), "{name}: positive tets");
+    }
+}
+
+#[test]
+fn grid_fills_its_box_exactly() {
+    let pts = points(1000, Distribution::Grid, 0);
+    let dt = Delaunay::new(&pts).unwrap();
+    assert!((hull_volume(&dt) - 729.0).abs() < 1e-9);
+    // Every unit cube of a grid is cut into tets of its own 8 corners (no flat tets).
+    assert!(dt.finite_tets().all(|t| (dt.volume(t) * 6.0).round() >= 1.0));
+}
+
+#[test]
+fn same_triangulation_whatever_the_input_order() {
+    let pts = points(5000, Distribution::Grid, 0);
+    let a = Delaunay::new(&pts).unwrap();
+    let mut perm: Vec<usize> = (0..pts.len()).collect();
+    perm.reverse();
+    let shuffled: Vec<[f64; 3]> = perm.iter().map(|&i| pts[i]).collect();
+    let b = Delaunay::new(&shuffled).unwrap();
+    let back = sorted_tets(b.finite_tets().map(|t| t.map(|i| perm[i as usize] as u32)));
+    assert_eq!(sorted_tets(a.finite_tets()), back, "perturbation is by position, not by index");
+}
+
+#[test]
+fn deterministic_across_threads() {
+    let pts = points(30_000, Distribution::Clustered, 5);
+    let reference: Vec<[u32; 4]> = Delaunay::new(&pts).unwrap().finite_tets().collect();
+    let runs: Vec<Vec<[u32; 4]>> = std::thread::scope(|s| {
+        let hs: Vec<_> = (0..2).map(|_| s.spawn(|| Delaunay::new(&pts).unwrap().finite_tets().collect())).collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for r in runs {
+        assert_eq!(r, reference);
+    }
+}
+
+#[test]
+fn duplicates_are_reported_and_skipped() {
+    let mut pts = points(1000, Distribution::Uniform, 9);
+    pts.push(pts[10]);
+    pts.push(pts[500]);
+    let dt = Delaunay::new(&pts).unwrap();
+    let mut d = dt.duplicates().to_vec();
+    d.sort_unstable();
+    assert_eq!(d.len(), 2);
+    for (dup, of) in d {
+        assert_eq!(pts[dup as usize], pts[of as usize]);
+    }
+    dt.check().unwrap();
+}
+
+#[test]
+fn degenerate_input_is_an_error() {
+    let flat: Vec<[f64; 3]> = (0..100).map(|i| [(i % 10) as f64, (i / 10) as f64, 0.0]).collect();
+    assert!(matches!(Delaunay::new(&flat), Err(DelaunayError::Degenerate { what: "coplanar", .. })));
+    let line: Vec<[f64; 3]> = (0..10).map(|i| [i as f64, 2.0 * i as f64, 0.5]).collect();
+    assert!(matches!(Delaunay::new(&line), Err(DelaunayError::Degenerate { what: "collinear", .. })));
+    let mut bad = points(10, Distribution::Uniform, 1);
+    bad[3][1] = f64::NAN;
+    assert!(matches!(Delaunay::new(&bad), Err(DelaunayError::NonFinite { index: 3, .. })));
+    assert!(Delaunay::new(&[]).is_err());
+}
+
+#[test]
+fn insert_locate_and_move() {
+    let pts = points(2000, Distribution::Uniform, 11);
+    let mut dt = Delaunay::new(&pts[..1000]).unwrap();
+    for p in &pts[1000..] {
+        assert_eq!(dt.insert(*p).unwrap(), Inserted::Vertex);
+    }
+    assert_eq!(dt.insert(pts[0]).unwrap(), Inserted::Duplicate { of: 0 });
+    dt.check().unwrap();
+    let all = Delaunay::new(&pts).unwrap();
+    assert_eq!(sorted_tets(dt.finite_tets()), sorted_tets(all.finite_tets()), "incremental = batch");
+
+    match dt.locate([0.5, 0.5, 0.5]) {
+        Location::Inside(t) => {
+            let v = dt.tet(t);
+            assert!(dt.volume(v) > 0.0);
+            for n in dt.neighbours(t).into_iter().flatten() {
+                let shared = dt.tet(n).iter().filter(|x| v.contains(x)).count();
+                assert_eq!(shared, 3);
+            }
+        }
+        other => panic!("centre located {other:?}"),
+    }
+    assert!(matches!(dt.locate([5.0, 0.5, 0.5]), Location::Outside(_)));
+
+    // A tiny move keeps the connectivity; a big one needs a rebuild; both end Delaunay.
+    let nudged: Vec<[f64; 3]> = pts.iter().map(|p| [p[0] + 1e-12, p[1], p[2]]).collect();
+    assert_eq!(dt.move_points(&nudged).unwrap(), Moved::Kept);
+    dt.check().unwrap();
+    let shaken = points(2000, Distribution::Uniform, 12);
+    assert_eq!(dt.move_points(&shaken).unwrap(), Moved::Rebuilt);
+    dt.check().unwrap();
+    assert_eq!(sorted_tets(dt.finite_tets()), sorted_tets(Delaunay::new(&shaken).unwrap().finite_tets()));
+}
+
+#[cfg(feature = "reference")]
+#[test]
+fn same_tets_as_cgal() {
+    for (name, pts) in [
+        ("uniform", points(50_000, Distribution::Uniform, 1)),
+        ("clustered", points(30_000, Distribution::Clustered, 2)),
+        ("sphere", points(10_000, Distribution::Surface, 3)),
+    ] {
+        let ours = Delaunay::new(&pts).unwrap();
+        let theirs = eitmesh::bridge::cgal::delaunay(&pts).unwrap();
+        assert_eq!(ours.num_finite_tets(), theirs.len(), "{name}: tet count");
+        let vol: f64 = theirs.iter().map(|&t| ours.volume(t).abs()).sum();
+        assert!((hull_volume(&ours) - vol).abs() <= 1e-12 * vol.max(1.0) * 100.0, "{name}: hull volume");
+        // In general position the Delaunay triangulation is unique: the same tets.
+        assert_eq!(sorted_tets(ours.finite_tets()), sorted_tets(theirs.into_iter()), "{name}: tets");
+    }
+}
+
+#[cfg(feature = "reference")]
+#[test]
+fn cospherical_grid_like_cgal() {
+    // Both break the ties of a grid by the same symbolic perturbation, so even here the
+    // triangulations agree in count and volume.
+    let pts = points(3375, Distribution::Grid, 0);
+    let ours = Delaunay::new(&pts).unwrap();
+    let theirs = eitmesh::bridge::cgal::delaunay(&pts).unwrap();
+    assert_eq!(ours.num_finite_tets(), theirs.len());
+    let vol: f64 = theirs.iter().map(|&t| ours.volume(t).abs()).sum();
+    assert!((hull_volume(&ours) - vol).abs() < 1e-9);
+}
