@@ -133,6 +133,10 @@ impl Delaunay {
                 dt.insert_index(i);
             }
         }
+        // The reservation guessed 7 tets a point; hand back what was not used.
+        dt.tets.shrink_to_fit();
+        dt.adj.shrink_to_fit();
+        dt.mark.shrink_to_fit();
         Ok(dt)
     }
 
