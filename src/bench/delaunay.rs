@@ -50,6 +50,7 @@ pub fn run(n: usize, dist: Distribution, repeats: usize) -> Result<Vec<Row>, Str
         }
     }
     let npts = pts.len();
+    #[cfg_attr(not(feature = "reference"), allow(unused_mut))]
     let mut rows = vec![Row { kernel: "eitmesh", points: npts, tets, seconds: median(ours), bytes_per_tet: Some(bytes) }];
     #[cfg(feature = "reference")]
     {

@@ -1,4 +1,14 @@
-//! Electrode stage: the marker standard (palette, codebook); detection to come.
+//! Electrode stage: the marker standard (palette, codebook), detection from the colour
+//! markers (frame, projection, segmentation, watershed, locate, identify), electrode
+//! positions from a file, the overlay picture and the printable marker sheet.
 
 pub mod codebook;
+pub mod detect;
+pub mod frame;
+pub mod identify;
+pub mod lab;
+pub mod locate;
 pub mod palette;
+pub mod projection;
+pub mod segmentation;
+pub mod watershed;

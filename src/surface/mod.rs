@@ -1,4 +1,5 @@
 //! Surface stage: checks now; clip, cap, fill holes and remesh to come.
 
+pub mod closest_point;
 pub mod orient;
 pub mod topology;

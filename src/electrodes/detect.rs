@@ -1,0 +1,155 @@
+//! Electrode detection, the stages in order: frame → projection → segmentation →
+//! regions (watershed) → discs on the surface → codes → IDs, with every doubt reported.
+
+use serde::{Deserialize, Serialize};
+
+use super::frame::{breast_frame, Frame};
+use super::identify::read;
+use super::locate::disc;
+use super::projection::{project, Projected};
+use super::segmentation::{segment, SKIN};
+use super::watershed::{close, regions};
+use crate::mesh::SurfaceMesh;
+
+/// One identified electrode, in the scan's frame and units.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Electrode {
+    pub id: u32,
+    pub code: String,
+    pub centre: [f64; 3],
+    pub normal: [f64; 3],
+    pub radius: f64,
+    /// Share of the marker's pixels that agree with the code read (1 = all).
+    pub confidence: f64,
+}
+
+/// A marker-like region that did not give an electrode, and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Rejected {
+    pub centre: [f64; 3],
+    pub colours_read: String,
+    pub reason: String,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// Marker diameter (scan units, mm).
+    pub diameter: f64,
+    /// Projection pixel size; default diameter / 50.
+    pub pixel: Option<f64>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options { diameter: 10.0, pixel: None }
+    }
+}
+
+/// Everything detection found, with the projected image and region map for the overlay.
+#[derive(Debug, Clone)]
+pub struct Detection {
+    pub electrodes: Vec<Electrode>,
+    pub rejected: Vec<Rejected>,
+    pub image: Projected,
+    pub labels: Vec<u32>,
+    /// Per region label (index = label): the electrode ID, or 0 if rejected, or None if ignored.
+    pub region_id: Vec<Option<u32>>,
+    pub frame: Frame,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DetectError {
+    #[error("the surface has no colour (neither per-vertex colours nor UVs with a texture): markers cannot be seen; give the texture with --texture, or electrode positions with --from")]
+    NoColour,
+    #[error("the surface is empty")]
+    Empty,
+}
+
+pub fn detect(mesh: &SurfaceMesh, opts: &Options) -> Result<Detection, DetectError> {
+    if !mesh.has_colour() {
+        return Err(DetectError::NoColour);
+    }
+    let frame = breast_frame(mesh).ok_or(DetectError::Empty)?;
+    let pixel = opts.pixel.unwrap_or(opts.diameter / 50.0);
+    let image = project(mesh, &frame, pixel);
+    let r = opts.diameter / 2.0;
+    let r_px = r / pixel;
+    let seg = segment(&image, (2.0 * r_px) as usize);
+    let mask: Vec<bool> = seg.class.iter().map(|&c| c < SKIN).collect();
+    let mask = close(&mask, image.width, image.height, (0.06 * r_px).max(1.5) as f32);
+    let mask: Vec<bool> = mask.iter().zip(&image.triangle).map(|(&m, &t)| m && t != super::projection::NO_TRIANGLE).collect();
+    let (labels, count) = regions(&mask, image.width, image.height, (0.3 * r_px) as f32);
+    let mut pixels: Vec<Vec<usize>> = vec![Vec::new(); count as usize + 1];
+    for (i, &l) in labels.iter().enumerate() {
+        if l > 0 {
+            pixels[l as usize].push(i);
+        }
+    }
+
+    let expected = std::f64::consts::PI * r * r;
+    let mut found: Vec<(u32, Electrode)> = Vec::new();
+    let mut rejected = Vec::new();
+    let mut region_id: Vec<Option<u32>> = vec![None; count as usize + 1];
+    for label in 1..=count as usize {
+        let px = &pixels[label];
+        // Specks far smaller than a marker are noise, not candidates.
+        if (px.len() as f64) < 0.1 * std::f64::consts::PI * r_px * r_px {
+            continue;
+        }
+        let d = disc(mesh, &image, px, frame.origin);
+        if d.area < 0.15 * expected {
+            continue;
+        }
+        region_id[label] = Some(0);
+        let n = d.normal;
+        let t1 = {
+            let e = frame.e1;
+            let s = e[0] * n[0] + e[1] * n[1] + e[2] * n[2];
+            let t = [e[0] - s * n[0], e[1] - s * n[1], e[2] - s * n[2]];
+            let l = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+            t.map(|x| x / l)
+        };
+        let t2 = [n[1] * t1[2] - n[2] * t1[1], n[2] * t1[0] - n[0] * t1[2], n[0] * t1[1] - n[1] * t1[0]];
+        let samples: Vec<(f64, u8)> = px
+            .iter()
+            .filter_map(|&i| {
+                let p = image.point[i].map(f64::from);
+                let v = [p[0] - d.centre[0], p[1] - d.centre[1], p[2] - d.centre[2]];
+                let (x, y) = (v[0] * t1[0] + v[1] * t1[1] + v[2] * t1[2], v[0] * t2[0] + v[1] * t2[1] + v[2] * t2[2]);
+                let rho = x.hypot(y);
+                (rho > 0.2 * d.radius && rho < 0.85 * d.radius).then(|| (y.atan2(x), seg.class[i]))
+            })
+            .collect();
+        let reading = read(&samples);
+        let reject = |reason: String| Rejected { centre: d.centre, colours_read: reading.letters(), reason };
+        if d.cut {
+            rejected.push(reject("the marker is cut by a hole or by the edge of the scan".into()));
+        } else if !(0.6..=1.5).contains(&(d.area / expected)) {
+            rejected.push(reject(format!("area {:.1} mm² does not fit a {:.1} mm marker ({:.1} mm²)", d.area, opts.diameter, expected)));
+        } else if reading.purity < 0.6 {
+            rejected.push(reject(format!("sectors unreadable ({:.0} % of pixels agree)", 100.0 * reading.purity)));
+        } else {
+            match reading.id {
+                Some(id) => {
+                    region_id[label] = Some(id);
+                    let e = Electrode { id, code: reading.letters(), centre: d.centre, normal: d.normal, radius: d.radius, confidence: reading.purity };
+                    found.push((label as u32, e));
+                }
+                None => rejected.push(reject(format!("code {} is not in the marker table", reading.letters()))),
+            }
+        }
+    }
+    // Two markers with one ID: neither can be trusted.
+    let mut electrodes = Vec::new();
+    for (label, e) in &found {
+        let same: Vec<&Electrode> = found.iter().filter(|(_, o)| o.id == e.id).map(|(_, o)| o).collect();
+        if same.len() > 1 {
+            region_id[*label as usize] = Some(0);
+            rejected.push(Rejected { centre: e.centre, colours_read: e.code.clone(), reason: format!("ID {} is read on {} markers", e.id, same.len()) });
+        } else {
+            electrodes.push(e.clone());
+        }
+    }
+    electrodes.sort_by_key(|e| e.id);
+    Ok(Detection { electrodes, rejected, image, labels, region_id, frame })
+}
