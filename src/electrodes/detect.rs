@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::frame::{breast_frame, Frame};
 use super::identify::read;
-use super::locate::disc;
+use super::locate::{disc, unmixed_area, Disc};
 use super::projection::{project, Projected};
 use super::segmentation::{segment, SKIN};
 use super::watershed::{close, regions};
@@ -110,17 +110,33 @@ pub fn detect(mesh: &SurfaceMesh, opts: &Options) -> Result<Detection, DetectErr
             t.map(|x| x / l)
         };
         let t2 = [n[1] * t1[2] - n[2] * t1[1], n[2] * t1[0] - n[0] * t1[2], n[0] * t1[1] - n[1] * t1[0]];
+        // Polar coordinates of a pixel's point in the disc's tangent plane.
+        let polar = |i: usize| {
+            let p = image.point[i].map(f64::from);
+            let v = [p[0] - d.centre[0], p[1] - d.centre[1], p[2] - d.centre[2]];
+            let (x, y) = (v[0] * t1[0] + v[1] * t1[1] + v[2] * t1[2], v[0] * t2[0] + v[1] * t2[1] + v[2] * t2[2]);
+            (x.hypot(y), y.atan2(x))
+        };
         let samples: Vec<(f64, u8)> = px
             .iter()
             .filter_map(|&i| {
-                let p = image.point[i].map(f64::from);
-                let v = [p[0] - d.centre[0], p[1] - d.centre[1], p[2] - d.centre[2]];
-                let (x, y) = (v[0] * t1[0] + v[1] * t1[1] + v[2] * t1[2], v[0] * t2[0] + v[1] * t2[1] + v[2] * t2[2]);
-                let rho = x.hypot(y);
-                (rho > 0.2 * d.radius && rho < 0.85 * d.radius).then(|| (y.atan2(x), seg.class[i]))
+                let (rho, angle) = polar(i);
+                (rho > 0.2 * d.radius && rho < 0.85 * d.radius).then(|| (angle, seg.class[i]))
             })
             .collect();
         let reading = read(&samples);
+        // One colour all over is a nipple, a mole, a shadow or a highlight: not a marker.
+        if reading.dominant_share > 0.8 {
+            region_id[label] = None;
+            log::debug!("ignored a uniform {} region of {:.0} mm² at {:?}", reading.letters(), d.area, d.centre);
+            continue;
+        }
+        let sector_of = |i: usize| {
+            let (rho, angle) = polar(i);
+            (rho < 1.3 * r).then(|| (((angle - reading.start).rem_euclid(std::f64::consts::TAU) / std::f64::consts::FRAC_PI_2) as usize).min(3))
+        };
+        let area = unmixed_area(&image, px, &seg.linear, &seg.local_skin, sector_of, 3, d.normal);
+        let d = Disc { area, radius: (area / std::f64::consts::PI).sqrt(), ..d };
         let reject = |reason: String| Rejected { centre: d.centre, colours_read: reading.letters(), reason };
         if d.cut {
             rejected.push(reject("the marker is cut by a hole or by the edge of the scan".into()));

@@ -12,6 +12,10 @@ pub struct Reading {
     pub sectors: [u8; 4],
     /// Share of the marker's pixels that agree with their sector's colour.
     pub purity: f64,
+    /// Share of the marker's pixels of its most common colour (1/4 for a clean marker).
+    pub dominant_share: f64,
+    /// Angle (radians) where sector 0 starts.
+    pub start: f64,
     pub id: Option<u32>,
 }
 
@@ -44,7 +48,9 @@ pub fn read(samples: &[(f64, u8)]) -> Reading {
         }
     }
     let total: u32 = hist.iter().flatten().sum();
-    let mut best = (0u32, [SKIN; 4]);
+    let per_class: Vec<u32> = (0..9).map(|c| hist.iter().map(|h| h[c]).sum()).collect();
+    let dominant_share = if total > 0 { *per_class.iter().max().unwrap_or(&0) as f64 / total as f64 } else { 1.0 };
+    let mut best = (0u32, [SKIN; 4], 0usize);
     for shift in 0..BINS / 4 {
         let mut score = 0;
         let mut sectors = [SKIN; 4];
@@ -61,7 +67,7 @@ pub fn read(samples: &[(f64, u8)]) -> Reading {
             score += n;
         }
         if score > best.0 {
-            best = (score, sectors);
+            best = (score, sectors, shift);
         }
     }
     let sectors = best.1;
@@ -69,7 +75,8 @@ pub fn read(samples: &[(f64, u8)]) -> Reading {
     let mut distinct = sectors.to_vec();
     distinct.sort_unstable();
     distinct.dedup();
-    let reading = Reading { sectors, purity, id: None };
+    let start = best.2 as f64 / BINS as f64 * std::f64::consts::TAU;
+    let reading = Reading { sectors, purity, dominant_share, start, id: None };
     let id = match reading.code() {
         Some(code) if distinct.len() == 4 => lookup(code),
         _ => None,

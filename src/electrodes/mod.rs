@@ -8,6 +8,7 @@ pub mod frame;
 pub mod identify;
 pub mod lab;
 pub mod locate;
+pub mod overlay;
 pub mod palette;
 pub mod projection;
 pub mod segmentation;

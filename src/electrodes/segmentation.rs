@@ -21,6 +21,9 @@ pub struct Segmented {
     pub class: Vec<u8>,
     /// Fitted skin albedo (linear RGB).
     pub skin_albedo: [f32; 3],
+    /// Each pixel's colour in linear RGB, and the local skin colour under the same light.
+    pub linear: Vec<[f32; 3]>,
+    pub local_skin: Vec<[f32; 3]>,
 }
 
 /// Segments `img`; `block` is the size (pixels) over which the light is taken as constant,
@@ -87,7 +90,7 @@ pub fn segment(img: &Projected, block: usize) -> Segmented {
             albedo = std::array::from_fn(|k| ((num[k] / den[k]) as f32).clamp(0.05, 1.0));
         }
     }
-    Segmented { class, skin_albedo: albedo }
+    Segmented { class, skin_albedo: albedo, linear, local_skin: local }
 }
 
 /// The skin colour under the local light at each pixel: the mean of skin-like pixels per
