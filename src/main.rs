@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 
 use eitmesh::io::texture::ImageFormat;
 use eitmesh::progress::Stage;
+use eitmesh::electrodes::set::{parse_ids, Expect};
 use eitmesh::{info, io, phantom, pipeline};
 
 #[derive(Parser)]
@@ -61,6 +62,39 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// Find and identify the electrodes from their colour markers (or snap given centres).
+    Electrodes {
+        scan: PathBuf,
+        #[arg(long, default_value = "electrodes.json")]
+        out: PathBuf,
+        /// Write the projected scan with the markers outlined and labelled.
+        #[arg(long)]
+        png: Option<PathBuf>,
+        /// Marker (electrode) diameter in mm.
+        #[arg(long, default_value_t = 10.0)]
+        diameter: f64,
+        /// Fail unless at least this many electrodes are identified.
+        #[arg(long, conflicts_with = "expect_ids")]
+        expect: Option<usize>,
+        /// Fail unless these IDs are all identified, e.g. 1-32.
+        #[arg(long)]
+        expect_ids: Option<String>,
+        /// Electrode centres from a file (x,y,z[,id] per line) instead of detection.
+        #[arg(long)]
+        from: Option<PathBuf>,
+        /// Texture image for an OBJ or PLY scan that names none.
+        #[arg(long)]
+        texture: Option<PathBuf>,
+    },
+    /// Write a printable sheet of markers (SVG, true scale).
+    Markers {
+        #[arg(long, default_value = "1-64")]
+        ids: String,
+        #[arg(long, default_value_t = 10.0)]
+        diameter: f64,
+        #[arg(long, default_value = "markers.svg")]
+        out: PathBuf,
+    },
     /// Benchmarks, peers side by side in one run.
     Bench {
         #[command(subcommand)]
@@ -95,7 +129,7 @@ enum BenchCommand {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let level = match cli.verbose {
-        0 if matches!(cli.command, Command::Demo { .. }) => "info",
+        0 if matches!(cli.command, Command::Demo { .. } | Command::Electrodes { .. }) => "info",
         0 => "warn",
         1 => "info",
         _ => "debug",
@@ -113,7 +147,7 @@ fn main() -> ExitCode {
 fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
     match command {
         Command::Phantom { seed, out, electrodes, diameter, resolution, texture_size, texture_format, format, closed } => {
-            let params = phantom::Params { seed, electrodes, diameter, resolution, texture_size, closed };
+            let params = phantom::Params { seed, electrodes, diameter, resolution, texture_size, closed, ids: None };
             let stage = Stage::start("phantom");
             let ph = phantom::generate(&params)?;
             stage.finish(format!(
@@ -141,6 +175,30 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
                 println!("  {}", f.display());
             }
             println!("open scan.vtp in ParaView (colour: 'colour' as RGB, electrodes: 'electrode')");
+            Ok(())
+        }
+        Command::Electrodes { scan, out, png, diameter, expect, expect_ids, from, texture } => {
+            let expect = match (expect, expect_ids) {
+                (Some(n), _) => Expect::Count(n),
+                (None, Some(ids)) => Expect::Ids(parse_ids(&ids)?),
+                (None, None) => Expect::Anything,
+            };
+            if !(1.0..=50.0).contains(&diameter) {
+                return Err(format!("--diameter {diameter} mm is out of range (1 to 50)").into());
+            }
+            let job = pipeline::ElectrodeJob { scan, texture, out: out.clone(), png, diameter, expect, from };
+            let set = pipeline::electrodes(&job)?;
+            println!("{} electrodes identified ({}), {} rejected: {}", set.electrodes.len(), if set.complete { "complete" } else { "incomplete" }, set.rejected.len(), out.display());
+            Ok(())
+        }
+        Command::Markers { ids, diameter, out } => {
+            let ids = parse_ids(&ids)?;
+            if !(1.0..=50.0).contains(&diameter) {
+                return Err(format!("--diameter {diameter} mm is out of range (1 to 50)").into());
+            }
+            let svg = eitmesh::electrodes::sheet::sheet_svg(&ids, diameter);
+            io::atomic::write_atomic(&out, |w| std::io::Write::write_all(w, svg.as_bytes()))?;
+            println!("{} markers of {diameter} mm: {} (print at 100 % scale)", ids.len(), out.display());
             Ok(())
         }
         Command::Bench { what: BenchCommand::Delaunay { points, dist, repeats } } => {

@@ -3,7 +3,12 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::electrodes::detect::{detect, Options};
+use crate::electrodes::overlay::overlay;
+use crate::electrodes::positions::from_positions;
+use crate::electrodes::set::{ElectrodeSet, Expect};
 use crate::info::{info, Info};
+use crate::io::electrodes_json::write_electrodes;
 use crate::io::texture::ImageFormat;
 use crate::io::{read_surface, Field};
 use crate::phantom::{self, sample, Params};
@@ -15,6 +20,62 @@ pub enum PipelineError {
     Phantom(#[from] phantom::PhantomError),
     #[error(transparent)]
     Io(#[from] crate::io::IoError),
+    #[error(transparent)]
+    Detect(#[from] crate::electrodes::detect::DetectError),
+    #[error("{}: electrodes incomplete: {why} (electrodes.json lists what was found, marked incomplete)", scan.display())]
+    Incomplete { scan: PathBuf, why: String },
+}
+
+/// What `eitmesh electrodes` is asked for.
+#[derive(Debug, Clone)]
+pub struct ElectrodeJob {
+    pub scan: PathBuf,
+    pub texture: Option<PathBuf>,
+    pub out: PathBuf,
+    pub png: Option<PathBuf>,
+    pub diameter: f64,
+    pub expect: Expect,
+    /// Electrode centres from a file instead of detection.
+    pub from: Option<PathBuf>,
+}
+
+/// Finds the electrodes of a scan (from its markers, or from a positions file), writes
+/// electrodes.json (and the overlay), and fails if what was expected is not all there.
+pub fn electrodes(job: &ElectrodeJob) -> Result<ElectrodeSet, PipelineError> {
+    let stage = Stage::start("read scan");
+    let scan = read_surface(&job.scan, job.texture.as_deref())?;
+    stage.finish(format!("{} vertices, {} triangles", scan.v.len(), scan.f.len()));
+    let set = match &job.from {
+        Some(csv) => {
+            let stage = Stage::start("electrode positions");
+            let found = from_positions(&scan, csv, job.diameter)?;
+            stage.finish(format!("{} centres from {} snapped to the surface", found.len(), csv.display()));
+            ElectrodeSet::new(found, Vec::new(), "mm", &job.expect)
+        }
+        None => {
+            let stage = Stage::start("detect markers");
+            let det = detect(&scan, &Options { diameter: job.diameter, pixel: None })?;
+            stage.finish(format!(
+                "{} identified, {} rejected ({}×{} px projection)",
+                det.electrodes.len(),
+                det.rejected.len(),
+                det.image.width,
+                det.image.height
+            ));
+            if let Some(png) = &job.png {
+                crate::io::texture::write_image(png, &overlay(&det), ImageFormat::Png)?;
+            }
+            ElectrodeSet::new(det.electrodes, det.rejected, "mm", &job.expect)
+        }
+    };
+    for r in &set.rejected {
+        log::warn!("marker at [{:.1}, {:.1}, {:.1}] rejected ({}): {}", r.centre[0], r.centre[1], r.centre[2], r.colours_read, r.reason);
+    }
+    write_electrodes(&job.out, &set)?;
+    match set.shortfall(&job.expect) {
+        Some(why) => Err(PipelineError::Incomplete { scan: job.scan.clone(), why }),
+        None => Ok(set),
+    }
 }
 
 /// What the demo made.

@@ -112,3 +112,133 @@ fn per_vertex_colour_scans() {
     }
 }
 
+
+#[test]
+fn duplicate_ids_are_refused_with_their_positions() {
+    let mut ids: Vec<u32> = (1..=12).collect();
+    ids[7] = 3;
+    let ph = phantom::generate(&Params { seed: 4, electrodes: 12, ids: Some(ids), ..Params::default() }).unwrap();
+    let d = detect(&ph.scan, &Options::default()).unwrap();
+    assert!(!d.electrodes.iter().any(|e| e.id == 3), "a doubled ID is not handed on");
+    assert_eq!(d.electrodes.len(), 10);
+    let dups: Vec<_> = d.rejected.iter().filter(|r| r.reason.contains("ID 3 is read on 2 markers")).collect();
+    assert_eq!(dups.len(), 2);
+    for t in ph.truth.electrodes.iter().filter(|t| t.id == 3) {
+        assert!(dups.iter().any(|r| dist(r.centre, t.centre) < 0.5), "each doubled marker is reported where it is");
+    }
+}
+
+#[test]
+fn marker_cut_by_a_hole_is_reported() {
+    let ph = phantom::generate(&Params { seed: 2, electrodes: 8, ..Params::default() }).unwrap();
+    let victim = &ph.truth.electrodes[5];
+    let mut scan = ph.scan.clone();
+    // A 3 mm hole at the marker's edge.
+    let n = victim.normal;
+    let side = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+    let d = [n[1] * side[2] - n[2] * side[1], n[2] * side[0] - n[0] * side[2], n[0] * side[1] - n[1] * side[0]];
+    let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let hole = [0, 1, 2].map(|k| victim.centre[k] + victim.radius * d[k] / l);
+    let keep: Vec<bool> = scan.f.iter().map(|t| t.iter().all(|&i| dist(scan.v[i as usize], hole) > 1.5)).collect();
+    let uv = scan.uv.take().unwrap();
+    scan.uv = Some(uv.iter().zip(&keep).filter(|(_, k)| **k).map(|(u, _)| *u).collect());
+    scan.f = scan.f.iter().zip(&keep).filter(|(_, k)| **k).map(|(t, _)| *t).collect();
+    let det = detect(&scan, &Options::default()).unwrap();
+    assert!(!det.electrodes.iter().any(|e| e.id == victim.id));
+    let r = det.rejected.iter().find(|r| dist(r.centre, victim.centre) < 2.0).expect("the cut marker is reported");
+    assert!(r.reason.contains("cut by a hole"), "{}", r.reason);
+    assert_eq!(det.electrodes.len(), 7);
+}
+
+fn eitmesh(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).args(args).output().unwrap()
+}
+
+#[test]
+fn cli_writes_json_and_overlay_and_fails_when_short() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let s = |p: &str| d.join(p).to_str().unwrap().to_string();
+    let out = eitmesh(&["phantom", "--seed", "6", "--electrodes", "16", "--out", &s("ph")]);
+    assert!(out.status.success());
+    let out = eitmesh(&["electrodes", &s("ph/scan.obj"), "--out", &s("e.json"), "--png", &s("o.png"), "--expect-ids", "1-16"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let set = eitmesh::io::electrodes_json::read_electrodes(&d.join("e.json")).unwrap();
+    assert!(set.complete && set.electrodes.len() == 16 && set.units == "mm");
+    let png = image::open(d.join("o.png")).unwrap().to_rgb8();
+    assert!(png.pixels().filter(|p| p.0 == [0, 255, 0]).count() > 16 * 50, "green outlines drawn");
+
+    let out = eitmesh(&["electrodes", &s("ph/scan.obj"), "--out", &s("f.json"), "--expect", "20"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("16 electrodes found, 20 expected"));
+    let set = eitmesh::io::electrodes_json::read_electrodes(&d.join("f.json")).unwrap();
+    assert!(!set.complete && set.electrodes.len() == 16, "what was found is still listed, marked incomplete");
+
+    // No colour at all: a clear error, no file.
+    let out = eitmesh(&["electrodes", "data/NNscalp.stl", "--out", &s("g.json")]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no colour"));
+    assert!(!d.join("g.json").exists());
+}
+
+#[test]
+fn positions_from_a_file_are_snapped_to_the_surface() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("nn.json");
+    let out = eitmesh(&["electrodes", "data/NNscalp.stl", "--from", "data/NNelecposorig.txt", "--out", json.to_str().unwrap(), "--expect", "33"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let set = eitmesh::io::electrodes_json::read_electrodes(&json).unwrap();
+    assert_eq!(set.electrodes.len(), 33);
+    let scalp = eitmesh::io::read_surface(std::path::Path::new("data/NNscalp.stl"), None).unwrap();
+    let given: Vec<[f64; 3]> = std::fs::read_to_string("data/NNelecposorig.txt")
+        .unwrap()
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.trim().parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect();
+    let centroid = [0, 1, 2].map(|k| scalp.v.iter().map(|p| p[k]).sum::<f64>() / scalp.v.len() as f64);
+    for (e, g) in set.electrodes.iter().zip(&given) {
+        // On the surface: some triangle passes through the snapped centre.
+        let on = scalp.f.iter().any(|t| {
+            let [a, b, c] = t.map(|i| scalp.v[i as usize]);
+            eitmesh::surface::closest_point::closest_point_on_triangle(e.centre, a, b, c).iter().zip(&e.centre).all(|(x, y)| (x - y).abs() < 1e-9)
+        });
+        assert!(on, "electrode {} is on the scalp", e.id);
+        let moved = dist(e.centre, *g);
+        assert!(moved <= 2.5, "electrode {} moved {moved} mm (the file's points are 0.3-2.2 mm off)", e.id);
+        let out = [0, 1, 2].map(|k| e.centre[k] - centroid[k]);
+        assert!((0..3).map(|k| out[k] * e.normal[k]).sum::<f64>() > 0.0, "electrode {} normal points out of the head", e.id);
+        assert_eq!(e.radius, 5.0);
+    }
+}
+
+#[test]
+fn printed_sheet_reads_back_counter_clockwise() {
+    let svg = eitmesh::electrodes::sheet::sheet_svg(&(1..=64).collect::<Vec<_>>(), 10.0);
+    assert!(svg.contains("width=\"210mm\""));
+    // Decode each marker from its four sector paths: mid-angle of each arc, y up.
+    let mut found = 0;
+    for group in svg.split("<g id=\"marker-").skip(1) {
+        let id: u32 = group[..group.find('"').unwrap()].parse().unwrap();
+        let mut sectors: Vec<(f64, eitmesh::electrodes::palette::Colour)> = Vec::new();
+        for path in group.split("<path d=\"").skip(1) {
+            let nums: Vec<f64> = path[..path.find('"').unwrap()].split_whitespace().filter_map(|w| w.parse().ok()).collect();
+            // M cx cy L x0 y0 A r r 0 0 0 x1 y1
+            let (cx, cy, x0, y0, x1, y1) = (nums[0], nums[1], nums[2], nums[3], nums[9], nums[10]);
+            let mid = ((y0 - cy) + (y1 - cy)).atan2((x0 - cx) + (x1 - cx));
+            let angle = -mid; // page y points down
+            let fill = &path[path.find("rgb(").unwrap() + 4..];
+            let rgb: Vec<u8> = fill[..fill.find(')').unwrap()].split(',').map(|x| x.parse().unwrap()).collect();
+            let colour = eitmesh::electrodes::palette::PALETTE.iter().copied().find(|c| c.rgb().to_vec() == rgb).unwrap();
+            sectors.push((angle.rem_euclid(std::f64::consts::TAU), colour));
+        }
+        sectors.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let code = [sectors[0].1, sectors[1].1, sectors[2].1, sectors[3].1];
+        assert_eq!(eitmesh::electrodes::codebook::lookup(code), Some(id));
+        found += 1;
+    }
+    assert_eq!(found, 64);
+}

@@ -111,4 +111,25 @@ mod tests {
         let mirrored: Vec<(f64, u8)> = samples.iter().map(|&(a, c)| (-a, c)).collect();
         assert_ne!(read(&mirrored).id, Some(1));
     }
+
+    #[test]
+    fn codes_outside_the_table_give_no_id() {
+        let sectors = |code: [u8; 4]| -> Vec<(f64, u8)> { (0..360).map(|d| ((d as f64).to_radians(), code[d / 90])).collect() };
+        // A repeated colour.
+        let r = read(&sectors([0, 1, 0, 2]));
+        assert_eq!(r.id, None);
+        // Four different colours that the table does not hold.
+        let unused = (0u8..8)
+            .flat_map(|a| (0u8..8).flat_map(move |b| (0u8..8).flat_map(move |c| (0u8..8).map(move |d| [a, b, c, d]))))
+            .find(|c| {
+                let mut s = c.to_vec();
+                s.sort();
+                s.dedup();
+                s.len() == 4 && lookup(c.map(|i| PALETTE[i as usize])).is_none()
+            })
+            .unwrap();
+        let r = read(&sectors(unused));
+        assert_eq!((r.id, r.code().is_some()), (None, true));
+        assert!(r.purity > 0.99);
+    }
 }

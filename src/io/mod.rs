@@ -1,6 +1,7 @@
 //! Readers and writers, one file per format, all to and from [`crate::mesh`] types.
 
 pub mod atomic;
+pub mod electrodes_json;
 pub mod error;
 pub mod field;
 pub mod obj;

@@ -33,11 +33,14 @@ pub struct Params {
     pub texture_size: u32,
     /// Closed surface (breast capped at the chest plane, no holes) instead of a raw scan.
     pub closed: bool,
+    /// The marker IDs to draw, in placement order; default 1..=electrodes. (Tests draw
+    /// one ID twice to see that detection refuses it.)
+    pub ids: Option<Vec<u32>>,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { seed: 1, electrodes: 32, diameter: 10.0, resolution: 1.0, texture_size: 2048, closed: false }
+        Params { seed: 1, electrodes: 32, diameter: 10.0, resolution: 1.0, texture_size: 2048, closed: false, ids: None }
     }
 }
 
@@ -152,6 +155,12 @@ pub fn generate(params: &Params) -> Result<Phantom, PhantomError> {
         *p = motion.apply(*p);
     }
 
+    let mut markers = markers;
+    if let Some(ids) = &params.ids {
+        for (m, &id) in markers.iter_mut().zip(ids) {
+            m.id = id;
+        }
+    }
     let codes: Vec<_> = markers.iter().map(|m| code_of(m.id).expect("ids 1..=64")).collect();
     let image = texture::render(&shape, half, params.texture_size, &markers, &codes, radius, &look, params.seed);
 
@@ -180,6 +189,11 @@ pub fn generate(params: &Params) -> Result<Phantom, PhantomError> {
 
 fn check(p: &Params) -> Result<(), PhantomError> {
     let bad = |m: String| Err(PhantomError::Params(m));
+    if let Some(ids) = &p.ids {
+        if ids.len() != p.electrodes || ids.iter().any(|i| !(1..=64).contains(i)) {
+            return bad(format!("{} marker IDs for {} electrodes (IDs are 1 to 64)", ids.len(), p.electrodes));
+        }
+    }
     if !(1..=64).contains(&p.electrodes) {
         return bad(format!("--electrodes {} is out of range (1 to 64, one per marker ID)", p.electrodes));
     }
