@@ -113,6 +113,16 @@ enum Command {
 
 #[derive(Subcommand)]
 enum BenchCommand {
+    /// Electrode detection on a 4k-textured phantom and a ~1M-vertex coloured one.
+    Electrodes {
+        #[arg(long, default_value_t = 4096)]
+        texture_size: u32,
+        /// Triangle size of the vertex-colour phantom (0.2 mm: about a million vertices).
+        #[arg(long, default_value_t = 0.2)]
+        resolution: f64,
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+    },
     /// Our Delaunay kernel against CGAL and TetGen (with the `reference` feature).
     Delaunay {
         /// Point counts, comma-separated (e.g. 10000,50000,1000000).
@@ -199,6 +209,14 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             let svg = eitmesh::electrodes::sheet::sheet_svg(&ids, diameter);
             io::atomic::write_atomic(&out, |w| std::io::Write::write_all(w, svg.as_bytes()))?;
             println!("{} markers of {diameter} mm: {} (print at 100 % scale)", ids.len(), out.display());
+            Ok(())
+        }
+        Command::Bench { what: BenchCommand::Electrodes { texture_size, resolution, repeats } } => {
+            println!("case, vertices, texture, found/expected, seconds (median of {repeats})");
+            for r in eitmesh::bench::electrodes::run(texture_size, resolution, repeats) {
+                let tex = r.texture.map_or("-".to_string(), |t| format!("{t}x{t}"));
+                println!("{}, {}, {tex}, {}/{}, {:.3}", r.case, r.vertices, r.found, r.expected, r.seconds);
+            }
             Ok(())
         }
         Command::Bench { what: BenchCommand::Delaunay { points, dist, repeats } } => {

@@ -1,4 +1,5 @@
 //! Benchmarks run by `eitmesh bench`: medians of repeats, peers side by side in one run.
 
 pub mod delaunay;
+pub mod electrodes;
 pub mod points;
