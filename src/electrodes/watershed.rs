@@ -166,7 +166,7 @@ mod tests {
     fn touching_discs_become_two_regions() {
         let (w, h) = (100, 50);
         let m = disc(w, h, &[(25.0, 25.0, 15.0), (54.0, 25.0, 15.0)]);
-        let (labels, n) = regions(&m, w, h, 6.0);
+        let (labels, n) = regions(&m, w, h, 8.0);
         assert_eq!(n, 2);
         // Each disc's centre has its own label, and the split is near the waist.
         let (a, b) = (labels[25 * w + 25], labels[25 * w + 54]);

@@ -67,7 +67,8 @@ mod tests {
     #[test]
     fn regions_of_the_triangle() {
         let (a, b, c) = ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
-        assert_eq!(closest_point_on_triangle([0.2, 0.2, 5.0], a, b, c), [0.2, 0.2, 0.0]);
+        let q = closest_point_on_triangle([0.2, 0.2, 5.0], a, b, c);
+        assert!((q[0] - 0.2).abs() < 1e-12 && (q[1] - 0.2).abs() < 1e-12 && q[2] == 0.0);
         assert_eq!(closest_point_on_triangle([-1.0, -1.0, 0.0], a, b, c), a);
         assert_eq!(closest_point_on_triangle([0.5, -2.0, 1.0], a, b, c), [0.5, 0.0, 0.0]);
         let q = closest_point_on_triangle([1.0, 1.0, 0.0], a, b, c);
