@@ -1,5 +1,10 @@
 //! Volume stage: the exact 3D Delaunay kernel (spring mesher, sizing and quality to come).
 
 pub mod delaunay;
+pub mod level_set;
 pub mod predicates;
+pub mod quality;
+pub mod sizing;
+pub mod slivers;
 pub mod spatial_sort;
+pub mod spring;

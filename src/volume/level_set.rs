@@ -1,0 +1,49 @@
+//! The domain as a level set: signed distance to a closed surface, negative inside, and the
+//! closest surface point. Backed by parry's BVH over the triangles with pseudo-normals for
+//! the sign (thread-safe, so one instance serves all workers); the tests check it against
+//! VTK's `vtkImplicitPolyDataDistance`.
+
+use parry3d_f64::math::Vector;
+use parry3d_f64::query::PointQuery;
+use parry3d_f64::shape::{TriMesh, TriMeshFlags};
+
+use crate::surface::orient::signed_volume;
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LevelSetError {
+    #[error("the surface cannot serve as a level set: {0}")]
+    Surface(String),
+}
+
+pub struct LevelSet {
+    mesh: TriMesh,
+}
+
+impl std::fmt::Debug for LevelSet {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "LevelSet({} triangles)", self.mesh.indices().len())
+    }
+}
+
+impl LevelSet {
+    /// The level set of the closed surface `(v, f)`; inward-facing surfaces are turned round.
+    pub fn new(v: &[[f64; 3]], f: &[[u32; 3]]) -> Result<LevelSet, LevelSetError> {
+        let inward = signed_volume(v, f) < 0.0;
+        let verts: Vec<Vector> = v.iter().map(|p| Vector::new(p[0], p[1], p[2])).collect();
+        let tris: Vec<[u32; 3]> = f.iter().map(|t| if inward { [t[0], t[2], t[1]] } else { *t }).collect();
+        let mesh = TriMesh::with_flags(verts, tris, TriMeshFlags::ORIENTED).map_err(|e| LevelSetError::Surface(format!("{e:?}")))?;
+        Ok(LevelSet { mesh })
+    }
+
+    /// Signed distance (negative inside) and the closest surface point.
+    pub fn query(&self, p: [f64; 3]) -> (f64, [f64; 3]) {
+        let q = Vector::new(p[0], p[1], p[2]);
+        let proj = self.mesh.project_local_point(q, false);
+        let d = (proj.point - q).length();
+        (if proj.is_inside { -d } else { d }, [proj.point.x, proj.point.y, proj.point.z])
+    }
+
+    pub fn distance(&self, p: [f64; 3]) -> f64 {
+        self.query(p).0
+    }
+}

@@ -1,0 +1,139 @@
+//! Tet quality, the same measure for every mesher: radius ratio 3·r_in/R_circ (1 for the
+//! regular tet, 0 for a flat one) and the six dihedral angles.
+
+use serde::Serialize;
+
+type P3 = [f64; 3];
+
+fn sub(a: P3, b: P3) -> P3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot(a: P3, b: P3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: P3, b: P3) -> P3 {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+fn norm(a: P3) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// Signed volume of tet `(a, b, c, d)`.
+pub fn volume(a: P3, b: P3, c: P3, d: P3) -> f64 {
+    dot(sub(b, a), cross(sub(c, a), sub(d, a))) / 6.0
+}
+
+/// 3·r_in/R_circ; 0 for a degenerate or inverted tet.
+pub fn radius_ratio(a: P3, b: P3, c: P3, d: P3) -> f64 {
+    let v = volume(a, b, c, d);
+    if v <= 0.0 {
+        return 0.0;
+    }
+    let area = |p: P3, q: P3, r: P3| 0.5 * norm(cross(sub(q, p), sub(r, p)));
+    let s = area(b, c, d) + area(a, c, d) + area(a, b, d) + area(a, b, c);
+    let r_in = 3.0 * v / s;
+    // Circumradius: |a|²(b×c) + |b|²(c×a) + |c|²(a×b) over 12 V, with a at the origin.
+    let (u, w, x) = (sub(b, a), sub(c, a), sub(d, a));
+    let num = [0, 1, 2].map(|k| dot(u, u) * cross(w, x)[k] + dot(w, w) * cross(x, u)[k] + dot(x, x) * cross(u, w)[k]);
+    let r_circ = norm(num) / (12.0 * v);
+    (3.0 * r_in / r_circ).min(1.0)
+}
+
+/// The six dihedral angles (degrees) of tet `(a, b, c, d)`, at edges ab, ac, ad, bc, bd, cd.
+pub fn dihedral_angles(a: P3, b: P3, c: P3, d: P3) -> [f64; 6] {
+    let p = [a, b, c, d];
+    // Outward face normals; face i is opposite vertex i.
+    let n: Vec<P3> = (0..4)
+        .map(|i| {
+            let f: Vec<usize> = (0..4).filter(|&j| j != i).collect();
+            let nn = cross(sub(p[f[1]], p[f[0]]), sub(p[f[2]], p[f[0]]));
+            let s = if dot(nn, sub(p[i], p[f[0]])) > 0.0 { -1.0 } else { 1.0 };
+            let l = norm(nn).max(1e-300);
+            nn.map(|x| s * x / l)
+        })
+        .collect();
+    // The dihedral at edge (i, j) is between the two faces that contain it: those opposite k, l.
+    let edges = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+    edges.map(|(i, j)| {
+        let others: Vec<usize> = (0..4).filter(|&k| k != i && k != j).collect();
+        let c = dot(n[others[0]], n[others[1]]).clamp(-1.0, 1.0);
+        180.0 - c.acos().to_degrees()
+    })
+}
+
+/// Summary statistics of a tet mesh's quality.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct QualityReport {
+    pub tets: usize,
+    pub radius_ratio_mean: f64,
+    pub radius_ratio_min: f64,
+    /// Counts in 20 bins of width 0.05 over [0, 1].
+    pub radius_ratio_histogram: Vec<usize>,
+    pub dihedral_min: f64,
+    pub dihedral_max: f64,
+    pub tets_with_dihedral_under_10: usize,
+    pub tets_with_dihedral_under_18: usize,
+}
+
+/// Per-tet radius ratio and minimum dihedral, and their summary.
+pub fn quality(p: &[P3], t: &[[u32; 4]]) -> (Vec<f64>, Vec<f64>, QualityReport) {
+    use rayon::prelude::*;
+    let per: Vec<(f64, f64, f64)> = t
+        .par_iter()
+        .map(|tet| {
+            let [a, b, c, d] = tet.map(|i| p[i as usize]);
+            let dih = dihedral_angles(a, b, c, d);
+            let lo = dih.iter().cloned().fold(f64::MAX, f64::min);
+            let hi = dih.iter().cloned().fold(f64::MIN, f64::max);
+            (radius_ratio(a, b, c, d), lo, hi)
+        })
+        .collect();
+    let rr: Vec<f64> = per.iter().map(|x| x.0).collect();
+    let dmin: Vec<f64> = per.iter().map(|x| x.1).collect();
+    let mut hist = vec![0usize; 20];
+    for &r in &rr {
+        hist[((r * 20.0) as usize).min(19)] += 1;
+    }
+    let n = t.len().max(1) as f64;
+    let report = QualityReport {
+        tets: t.len(),
+        radius_ratio_mean: rr.iter().sum::<f64>() / n,
+        radius_ratio_min: rr.iter().cloned().fold(f64::MAX, f64::min),
+        radius_ratio_histogram: hist,
+        dihedral_min: dmin.iter().cloned().fold(f64::MAX, f64::min),
+        dihedral_max: per.iter().map(|x| x.2).fold(f64::MIN, f64::max),
+        tets_with_dihedral_under_10: dmin.iter().filter(|&&d| d < 10.0).count(),
+        tets_with_dihedral_under_18: dmin.iter().filter(|&&d| d < 18.0).count(),
+    };
+    (rr, dmin, report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn regular_tet_is_one_and_70_degrees() {
+        let s = 1.0 / 2f64.sqrt();
+        let (a, b, c, d) = ([1.0, 0.0, -s], [-1.0, 0.0, -s], [0.0, 1.0, s], [0.0, -1.0, s]);
+        let (a, b) = if volume(a, b, c, d) > 0.0 { (a, b) } else { (b, a) };
+        assert!((radius_ratio(a, b, c, d) - 1.0).abs() < 1e-12);
+        for angle in dihedral_angles(a, b, c, d) {
+            assert!((angle - (1.0f64 / 3.0).acos().to_degrees()).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn corner_tet_and_sliver() {
+        let (a, b, c, d) = ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]);
+        let dih = dihedral_angles(a, b, c, d);
+        // Right angles at the three edges through the corner, 60° dihedral... at edge bc: acos(1/√3).
+        assert!((dih[0] - 90.0).abs() < 1e-9 && (dih[1] - 90.0).abs() < 1e-9 && (dih[2] - 90.0).abs() < 1e-9);
+        assert!((dih[5] - (1.0f64 / 3f64.sqrt()).acos().to_degrees()).abs() < 1e-9);
+        // A sliver: four nearly coplanar points spread in a square.
+        let (a, b, c, d) = ([0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [1.0, 0.0, 0.01], [0.0, 1.0, 0.01]);
+        let (c, d) = if volume(a, b, c, d) > 0.0 { (c, d) } else { (d, c) };
+        assert!(radius_ratio(a, b, c, d) < 0.05);
+        assert!(dihedral_angles(a, b, c, d).iter().cloned().fold(f64::MAX, f64::min) < 3.0);
+    }
+}

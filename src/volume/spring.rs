@@ -1,0 +1,255 @@
+//! The spring mesher (DistMesh, Persson and Strang 2004, in 3D): nodes joined by the edges
+//! of their Delaunay triangulation repel like compressed springs, F = k (L0 − L) for L < L0,
+//! L0 following h(x); nodes that leave the domain are put back on the surface (its closest
+//! point); electrode contour nodes stay fixed. Repeated, retriangulating when nodes have
+//! moved enough, until the nodes are at rest.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use super::delaunay::{Delaunay, DelaunayError};
+use super::level_set::LevelSet;
+use super::sizing::Sizing;
+
+type P3 = [f64; 3];
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpringParams {
+    pub max_iterations: usize,
+    /// Stop when no interior node moves more than this share of h in an iteration.
+    pub tolerance: f64,
+    pub seed: u64,
+}
+
+impl Default for SpringParams {
+    fn default() -> Self {
+        SpringParams { max_iterations: 200, tolerance: 1e-3, seed: 1 }
+    }
+}
+
+/// Nodes at rest and their triangulation (tets inside the domain).
+#[derive(Debug, Clone)]
+pub struct SpringResult {
+    pub p: Vec<P3>,
+    pub t: Vec<[u32; 4]>,
+    pub fixed: usize,
+    pub iterations: usize,
+    pub retriangulations: usize,
+    /// The tets of the first triangulation, for the before/after quality picture.
+    pub first: (Vec<P3>, Vec<[u32; 4]>),
+    pub distance_queries: usize,
+    /// Nodes put back on the surface (the boundary nodes).
+    pub on_surface: Vec<bool>,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SpringError {
+    #[error("no node falls inside the surface at h = {0}: is the surface closed, and h smaller than it?")]
+    Empty(f64),
+    #[error(transparent)]
+    Delaunay(#[from] DelaunayError),
+}
+
+const DELTA_T: f64 = 0.1;
+const F_SCALE: f64 = 1.1;
+const RETRIANGULATE: f64 = 0.1;
+
+/// Meshes the inside of `level_set` to `sizing`, with `fixed` nodes that never move.
+/// `bbox` bounds the surface. `progress` is told the iteration number.
+pub fn spring_mesh(
+    level_set: &LevelSet,
+    bbox: (P3, P3),
+    sizing: &Sizing,
+    fixed: &[P3],
+    params: &SpringParams,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<SpringResult, SpringError> {
+    let (h_min, _) = sizing.range();
+    let geps = 0.1 * h_min;
+    let mut p = initial_nodes(level_set, bbox, sizing, fixed, params.seed);
+    let nfix = fixed.len();
+    if p.len() <= nfix + 4 {
+        return Err(SpringError::Empty(h_min));
+    }
+    // Last signed distance of each node and how far it has moved since.
+    let mut dist: Vec<f64> = p.par_iter().map(|&x| level_set.distance(x)).collect();
+    let mut queries = p.len();
+    let mut moved_since = vec![0.0f64; p.len()];
+    let mut at_triangulation = p.clone();
+    let mut tets = inside_tets(level_set, &p, &depth(&dist, &moved_since), geps)?;
+    let first = (p.clone(), tets.clone());
+    let mut edges = edges_of(&tets);
+    let mut retriangulations = 1;
+    let mut iterations = 0;
+    for it in 0..params.max_iterations {
+        iterations = it + 1;
+        progress(iterations);
+        let moved_far = p.par_iter().zip(&at_triangulation).any(|(a, b)| sq(sub(*a, *b)) > (RETRIANGULATE * h_min).powi(2));
+        if it > 0 && moved_far {
+            tets = inside_tets(level_set, &p, &depth(&dist, &moved_since), geps)?;
+            edges = edges_of(&tets);
+            at_triangulation = p.clone();
+            retriangulations += 1;
+        }
+        let force = forces(&p, &edges, sizing);
+        let mut max_move = 0.0f64;
+        for i in nfix..p.len() {
+            let step = force[i].map(|f| DELTA_T * f);
+            p[i] = [p[i][0] + step[0], p[i][1] + step[1], p[i][2] + step[2]];
+            let len = sq(step).sqrt();
+            moved_since[i] += len;
+            if dist[i] < -geps {
+                max_move = max_move.max(len / sizing.at(p[i]));
+            }
+        }
+        // A node whose last |d| exceeds its movement since cannot have crossed the surface.
+        let need: Vec<usize> = (nfix..p.len()).filter(|&i| moved_since[i] >= -dist[i]).collect();
+        queries += need.len();
+        let answers: Vec<(f64, P3)> = need.par_iter().map(|&i| level_set.query(p[i])).collect();
+        for (&i, (d, q)) in need.iter().zip(answers) {
+            if d > 0.0 {
+                p[i] = q;
+                dist[i] = 0.0;
+            } else {
+                dist[i] = d;
+            }
+            moved_since[i] = 0.0;
+        }
+        if max_move < params.tolerance {
+            break;
+        }
+    }
+    // The final cut keeps every tet whose centroid is inside: the boundary then follows the
+    // surface without the dents a margin would leave (flat tets it lets in are slivers,
+    // which sliver removal deals with).
+    let t = inside_tets(level_set, &p, &depth(&dist, &moved_since), 0.0)?;
+    let on_surface = (0..p.len()).map(|i| i < nfix || dist[i] == 0.0).collect();
+    Ok(SpringResult { p, t, fixed: nfix, iterations, retriangulations: retriangulations + 1, first, distance_queries: queries, on_surface })
+}
+
+fn sub(a: P3, b: P3) -> P3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn sq(a: P3) -> f64 {
+    a[0] * a[0] + a[1] * a[1] + a[2] * a[2]
+}
+
+/// Fixed nodes first, then a body-centred cubic lattice at the smallest h, thinned to the
+/// local h(x) (kept with probability (h_min / h)³), inside the surface and clear of the
+/// fixed nodes.
+fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &[P3], seed: u64) -> Vec<P3> {
+    let (h_min, _) = sizing.range();
+    let a = 1.1 * h_min;
+    let (lo, hi) = bbox;
+    let n: [usize; 3] = std::array::from_fn(|k| ((hi[k] - lo[k]) / a).ceil() as usize + 1);
+    let mut lattice = Vec::new();
+    for i in 0..n[0] {
+        for j in 0..n[1] {
+            for k in 0..n[2] {
+                let base = [lo[0] + i as f64 * a, lo[1] + j as f64 * a, lo[2] + k as f64 * a];
+                lattice.push(base);
+                lattice.push([base[0] + a / 2.0, base[1] + a / 2.0, base[2] + a / 2.0]);
+            }
+        }
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let draws: Vec<f64> = (0..lattice.len()).map(|_| rng.random()).collect();
+    let kept: Vec<P3> = lattice
+        .par_iter()
+        .zip(&draws)
+        .filter(|(x, u)| {
+            let h = sizing.at(**x);
+            **u < (h_min / h).powi(3) && level_set.distance(**x) < -0.2 * h
+        })
+        .map(|(x, _)| *x)
+        .collect();
+    let mut p: Vec<P3> = fixed.to_vec();
+    p.extend(kept.into_iter().filter(|x| fixed.iter().all(|f| sq(sub(*x, *f)) > (0.6 * sizing.at(*f)).powi(2))));
+    p
+}
+
+/// Delaunay tets of `p` whose centroid lies inside by more than `geps`. `depth[i]` is a
+/// lower bound of node i's distance inside the surface (0 if unknown): a tet whose longest
+/// edge is shorter than its vertices' depth lies inside without asking the level set.
+pub fn inside_tets(level_set: &LevelSet, p: &[P3], depth: &[f64], geps: f64) -> Result<Vec<[u32; 4]>, SpringError> {
+    let dt = Delaunay::new(p)?;
+    let all: Vec<[u32; 4]> = dt.finite_tets().collect();
+    Ok(all
+        .into_par_iter()
+        .filter(|t| {
+            let deep = t.iter().map(|&i| depth[i as usize]).fold(f64::MAX, f64::min);
+            let longest = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
+                .iter()
+                .map(|&(a, b)| sq(sub(p[t[a] as usize], p[t[b] as usize])))
+                .fold(0.0, f64::max)
+                .sqrt();
+            if deep > longest + geps {
+                return true;
+            }
+            let c = [0, 1, 2].map(|k| t.iter().map(|&i| p[i as usize][k]).sum::<f64>() / 4.0);
+            level_set.distance(c) < -geps
+        })
+        .collect())
+}
+
+pub fn depth(dist: &[f64], moved_since: &[f64]) -> Vec<f64> {
+    dist.iter().zip(moved_since).map(|(d, m)| (-d - m).max(0.0)).collect()
+}
+
+fn edges_of(t: &[[u32; 4]]) -> Vec<[u32; 2]> {
+    let mut e: Vec<[u32; 2]> = t
+        .iter()
+        .flat_map(|t| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| [t[a].min(t[b]), t[a].max(t[b])]))
+        .collect();
+    e.par_sort_unstable();
+    e.dedup();
+    e
+}
+
+/// Net spring force on each node: repulsive only, L0 scaled so that the springs' total
+/// volume matches the nodes' (DistMesh's Fscale · (ΣL³/Σh³)^⅓).
+fn forces(p: &[P3], edges: &[[u32; 2]], sizing: &Sizing) -> Vec<P3> {
+    let lh: Vec<(f64, f64)> = edges
+        .par_iter()
+        .map(|&[a, b]| {
+            let (pa, pb) = (p[a as usize], p[b as usize]);
+            let mid = [0, 1, 2].map(|k| 0.5 * (pa[k] + pb[k]));
+            (sq(sub(pa, pb)).sqrt(), sizing.at(mid))
+        })
+        .collect();
+    let (sl, sh) = lh.par_iter().map(|(l, h)| (l.powi(3), h.powi(3))).reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+    let scale = F_SCALE * (sl / sh).cbrt();
+    let threads = rayon::current_num_threads().max(1);
+    let chunk = edges.len().div_ceil(threads).max(1);
+    edges
+        .par_chunks(chunk)
+        .zip(lh.par_chunks(chunk))
+        .map(|(es, ls)| {
+            let mut f = vec![[0.0f64; 3]; p.len()];
+            for (&[a, b], &(l, h)) in es.iter().zip(ls) {
+                let l0 = h * scale;
+                if l >= l0 || l <= 0.0 {
+                    continue;
+                }
+                let s = (l0 - l) / l;
+                let d = sub(p[a as usize], p[b as usize]);
+                for k in 0..3 {
+                    f[a as usize][k] += s * d[k];
+                    f[b as usize][k] -= s * d[k];
+                }
+            }
+            f
+        })
+        .reduce(
+            || vec![[0.0f64; 3]; p.len()],
+            |mut x, y| {
+                for (a, b) in x.iter_mut().zip(&y) {
+                    for k in 0..3 {
+                        a[k] += b[k];
+                    }
+                }
+                x
+            },
+        )
+}
