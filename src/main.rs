@@ -86,6 +86,21 @@ enum Command {
         #[arg(long)]
         texture: Option<PathBuf>,
     },
+    /// Mesh the volume of a closed surface, finer under the electrodes; write mesh.vtu,
+    /// boundary.vtp, mesh.msh, electrodes.json, report.json, quality.png.
+    Mesh {
+        surface: PathBuf,
+        #[arg(long)]
+        electrodes: Option<PathBuf>,
+        #[arg(long, default_value = "mesh")]
+        out: PathBuf,
+        /// Edge length under the electrodes (mm); default a fifth of the electrode diameter.
+        #[arg(long)]
+        h: Option<f64>,
+        /// Edge length away from the electrodes, as a multiple of h.
+        #[arg(long, default_value_t = 3.0)]
+        ratio: f64,
+    },
     /// Write a printable sheet of markers (SVG, true scale).
     Markers {
         #[arg(long, default_value = "1-64")]
@@ -139,7 +154,7 @@ enum BenchCommand {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let level = match cli.verbose {
-        0 if matches!(cli.command, Command::Demo { .. } | Command::Electrodes { .. }) => "info",
+        0 if matches!(cli.command, Command::Demo { .. } | Command::Electrodes { .. } | Command::Mesh { .. }) => "info",
         0 => "warn",
         1 => "info",
         _ => "debug",
@@ -199,6 +214,17 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             let job = pipeline::ElectrodeJob { scan, texture, out: out.clone(), png, diameter, expect, from };
             let set = pipeline::electrodes(&job)?;
             println!("{} electrodes identified ({}), {} rejected: {}", set.electrodes.len(), if set.complete { "complete" } else { "incomplete" }, set.rejected.len(), out.display());
+            Ok(())
+        }
+        Command::Mesh { surface, electrodes, out, h, ratio } => {
+            let (report, files) = pipeline::mesh(&pipeline::MeshJob { surface, electrodes, out, h, ratio })?;
+            println!(
+                "{} nodes, {} tets: radius ratio mean {:.3}, min {:.3}; dihedral min {:.1}°",
+                report.nodes, report.tets, report.quality.radius_ratio_mean, report.quality.radius_ratio_min, report.quality.dihedral_min
+            );
+            for f in files {
+                println!("  {}", f.display());
+            }
             Ok(())
         }
         Command::Markers { ids, diameter, out } => {

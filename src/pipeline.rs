@@ -22,6 +22,8 @@ pub enum PipelineError {
     Io(#[from] crate::io::IoError),
     #[error(transparent)]
     Detect(#[from] crate::electrodes::detect::DetectError),
+    #[error(transparent)]
+    Mesh(#[from] crate::volume::mesher::MeshError),
     #[error("{}: electrodes incomplete: {why} (electrodes.json lists what was found, marked incomplete)", scan.display())]
     Incomplete { scan: PathBuf, why: String },
 }
@@ -128,4 +130,98 @@ pub fn demo(out: &Path, seed: u64) -> Result<DemoSummary, PipelineError> {
     files.push(vtp);
     stage.finish("scan.vtp with colour and electrode point data");
     Ok(DemoSummary { files, scan: scan_info, electrodes: ph.truth.electrodes.len() })
+}
+
+/// Writes a checked volume mesh and its companions into `dir`: mesh.vtu, boundary.vtp,
+/// mesh.msh, electrodes.json, report.json, quality.png.
+pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, electrodes: &ElectrodeSet) -> Result<Vec<PathBuf>, PipelineError> {
+    std::fs::create_dir_all(dir).map_err(|source| crate::io::IoError::Write { path: dir.into(), source })?;
+    let m = &vm.mesh;
+    let mut node_electrode = vec![0i32; m.p.len()];
+    for (f, &tag) in m.faces.iter().zip(&m.face_tag) {
+        if tag != 0 {
+            for &i in f {
+                node_electrode[i as usize] = tag;
+            }
+        }
+    }
+    let files = [
+        "mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png",
+    ].map(|f| dir.join(f));
+    crate::io::vtu::write_vtu(
+        &files[0],
+        m,
+        &[Field::i32("electrode", node_electrode)],
+        &[Field::f64("radius_ratio", 1, vm.radius_ratio.clone()), Field::f64("min_dihedral", 1, vm.min_dihedral.clone())],
+    )?;
+    let boundary = crate::mesh::SurfaceMesh::new(m.p.clone(), m.faces.clone());
+    crate::io::vtp::write_vtp(&files[1], &boundary, &[], &[Field::i32("electrode", m.face_tag.clone())])?;
+    crate::io::msh::write_msh(&files[2], m)?;
+    write_electrodes(&files[3], electrodes)?;
+    let json = serde_json::to_string_pretty(&vm.report).expect("report serialises");
+    crate::io::atomic::write_atomic(&files[4], |w| std::io::Write::write_all(w, json.as_bytes()))?;
+    crate::io::quality_png::write_quality_png(&files[5], &vm.first_radius_ratio, &vm.radius_ratio)?;
+    Ok(files.to_vec())
+}
+
+/// What `eitmesh mesh` is asked for.
+#[derive(Debug, Clone)]
+pub struct MeshJob {
+    pub surface: PathBuf,
+    pub electrodes: Option<PathBuf>,
+    pub out: PathBuf,
+    pub h: Option<f64>,
+    pub ratio: f64,
+}
+
+/// Default h: a fifth of the electrode diameter (16 nodes round a contour), or a thirtieth
+/// of the surface's extent without electrodes.
+pub fn default_h(surface: &crate::mesh::SurfaceMesh, electrodes: &ElectrodeSet) -> f64 {
+    match electrodes.electrodes.iter().map(|e| e.radius).fold(None, |a: Option<f64>, r| Some(a.map_or(r, |a| a.min(r)))) {
+        Some(r) => 2.0 * r / 5.0,
+        None => {
+            let (lo, hi) = surface.bounding_box().unwrap_or_default();
+            (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max) / 30.0
+        }
+    }
+}
+
+/// Meshes a closed surface with its electrodes and writes the outputs.
+pub fn mesh(job: &MeshJob) -> Result<(crate::volume::mesher::MeshReport, Vec<PathBuf>), PipelineError> {
+    let stage = Stage::start("read surface");
+    let surface = read_surface(&job.surface, None)?;
+    stage.finish(format!("{} vertices, {} triangles", surface.v.len(), surface.f.len()));
+    let electrodes = match &job.electrodes {
+        Some(p) => crate::io::electrodes_json::read_electrodes(p)?,
+        None => ElectrodeSet::new(Vec::new(), Vec::new(), "mm", &Expect::Anything),
+    };
+    mesh_surface(&surface, &electrodes, job.h, job.ratio, &job.out)
+}
+
+/// The volume stage on surfaces in memory, with a progress bar over the spring iterations.
+pub fn mesh_surface(
+    surface: &crate::mesh::SurfaceMesh,
+    electrodes: &ElectrodeSet,
+    h: Option<f64>,
+    ratio: f64,
+    out: &Path,
+) -> Result<(crate::volume::mesher::MeshReport, Vec<PathBuf>), PipelineError> {
+    let h = h.unwrap_or_else(|| default_h(surface, electrodes));
+    let params = crate::volume::mesher::MeshParams::new(h, ratio);
+    let bar = indicatif::ProgressBar::new(params.spring.max_iterations as u64);
+    bar.set_style(indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} iterations {elapsed}").expect("template"));
+    bar.set_message("spring mesher");
+    let stage = Stage::start("mesh volume");
+    let vm = crate::volume::mesher::mesh_volume(surface, &electrodes.electrodes, &params, &|_, i| bar.set_position(i as u64));
+    bar.finish_and_clear();
+    let vm = vm?;
+    let r = &vm.report;
+    stage.finish(format!(
+        "{} nodes, {} tets, radius ratio mean {:.3} min {:.3}, dihedral min {:.1}°, {} iterations, slivers {} → {}",
+        r.nodes, r.tets, r.quality.radius_ratio_mean, r.quality.radius_ratio_min, r.quality.dihedral_min, r.iterations, r.slivers.before, r.slivers.after
+    ));
+    let stage = Stage::start("write mesh");
+    let files = write_mesh_outputs(out, &vm, electrodes)?;
+    stage.finish(format!("{} files in {}", files.len(), out.display()));
+    Ok((vm.report, files))
 }

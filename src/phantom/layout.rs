@@ -25,12 +25,13 @@ pub struct Hole {
     pub diameter: f64,
 }
 
-/// Places `n` markers of diameter `d` in rings from near the areola to near the fold, the
+/// Places `n` markers of diameter `d` in rings from near the areola to the profile's τ =
+/// `top_tau` (the fold starts at 1), the
 /// number per ring proportional to its circumference, so that neighbours stay about 1.3 d apart.
-pub fn place_markers(shape: &Shape, n: usize, d: f64, rng: &mut impl Rng) -> Result<Vec<Placed>, String> {
+pub fn place_markers(shape: &Shape, n: usize, d: f64, top_tau: f64, rng: &mut impl Rng) -> Result<Vec<Placed>, String> {
     let pitch = 1.3 * d;
     let lo = shape.areola_radius + d / 2.0 + 3.0;
-    let hi = shape.sigma_of_tau(1.15) - d / 2.0 - 2.0;
+    let hi = shape.sigma_of_tau(top_tau) - d / 2.0 - 2.0;
     let rings = (((hi - lo) / pitch).floor() as usize + 1).max(1);
     let sigma: Vec<f64> = (0..rings).map(|i| if rings == 1 { lo } else { lo + (hi - lo) * i as f64 / (rings - 1) as f64 }).collect();
     // Keep a tenth of the pitch spare for the jitter below.

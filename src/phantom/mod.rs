@@ -98,7 +98,9 @@ pub fn generate(params: &Params) -> Result<Phantom, PhantomError> {
     let mut attempt = 0;
     let (shape, markers) = loop {
         let shape = Shape::random(&mut rng);
-        match layout::place_markers(&shape, params.electrodes, params.diameter, &mut rng) {
+        // A closed phantom is cut where the breast meets the chest; its markers stay above.
+        let top = if params.closed { 0.95 } else { 1.15 };
+        match layout::place_markers(&shape, params.electrodes, params.diameter, top, &mut rng) {
             Ok(m) => break (shape, m),
             Err(e) if attempt == 200 => return Err(PhantomError::Params(e)),
             Err(_) => attempt += 1,
@@ -115,7 +117,8 @@ pub fn generate(params: &Params) -> Result<Phantom, PhantomError> {
         let wiggle: f64 = jag.iter().map(|(k, ph, a)| a * (k * phi + ph).sin()).sum();
         (rim_start + 0.55 * shape.rim + wiggle).clamp(rim_start + 2.0, rim_start + shape.rim)
     };
-    let cut_sigma = shape.sigma_of_tau(1.5);
+    // Closed: cut where the wall is vertical, so the cap meets the skin at a right angle.
+    let cut_sigma = shape.sigma_of_tau(1.0);
     let half = if params.closed { cut_sigma } else { rim_start + shape.rim } + 2.0 * params.resolution;
 
     let skin = if params.closed {

@@ -1,5 +1,6 @@
 //! Surface stage: checks now; clip, cap, fill holes and remesh to come.
 
 pub mod closest_point;
+pub mod features;
 pub mod orient;
 pub mod topology;

@@ -54,6 +54,8 @@ pub enum SpringError {
 const DELTA_T: f64 = 0.1;
 const F_SCALE: f64 = 1.1;
 const RETRIANGULATE: f64 = 0.1;
+/// Tets whose centroid is at most this share of h outside are kept.
+pub const KEEP_OUTSIDE: f64 = 0.05;
 
 /// Meshes the inside of `level_set` to `sizing`, with `fixed` nodes that never move.
 /// `bbox` bounds the surface. `progress` is told the iteration number.
@@ -120,10 +122,11 @@ pub fn spring_mesh(
             break;
         }
     }
-    // The final cut keeps every tet whose centroid is inside: the boundary then follows the
-    // surface without the dents a margin would leave (flat tets it lets in are slivers,
-    // which sliver removal deals with).
-    let t = inside_tets(level_set, &p, &depth(&dist, &moved_since), 0.0)?;
+    // The final cut keeps every tet whose centroid is inside or within a twentieth of h
+    // outside: flat tets on a scan's noisy surface then close the boundary instead of leaving
+    // cracks, and the boundary follows the surface without the dents a margin would leave
+    // (the flat tets let in are slivers, which sliver removal deals with).
+    let t = inside_tets(level_set, &p, &depth(&dist, &moved_since), -KEEP_OUTSIDE * h_min)?;
     let on_surface = (0..p.len()).map(|i| i < nfix || dist[i] == 0.0).collect();
     Ok(SpringResult { p, t, fixed: nfix, iterations, retriangulations: retriangulations + 1, first, distance_queries: queries, on_surface })
 }
@@ -147,7 +150,8 @@ fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &
     for i in 0..n[0] {
         for j in 0..n[1] {
             for k in 0..n[2] {
-                let base = [lo[0] + i as f64 * a, lo[1] + j as f64 * a, lo[2] + k as f64 * a];
+                // A little jitter keeps the lattice out of exact cospherical ties.
+                let base = [lo[0] + i as f64 * a + 1e-3 * a * ((i * 7 + j * 3 + k) % 11) as f64, lo[1] + j as f64 * a + 1e-3 * a * ((j * 5 + k) % 7) as f64, lo[2] + k as f64 * a + 1e-3 * a * ((k * 3 + i) % 5) as f64];
                 lattice.push(base);
                 lattice.push([base[0] + a / 2.0, base[1] + a / 2.0, base[2] + a / 2.0]);
             }

@@ -1,0 +1,103 @@
+//! Sharp feature lines of a surface (such as the rim where a cap meets the skin): edges
+//! whose two faces meet at more than a given angle, and points along them at a spacing.
+
+use std::collections::HashMap;
+
+type P3 = [f64; 3];
+
+fn normal(v: &[P3], t: [u32; 3]) -> P3 {
+    let [a, b, c] = t.map(|i| v[i as usize]);
+    let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+    let n = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
+    let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt().max(1e-300);
+    n.map(|x| x / l)
+}
+
+/// Edges `(a, b)` where the faces' normals differ by more than `angle` degrees.
+pub fn sharp_edges(v: &[P3], f: &[[u32; 3]], angle: f64) -> Vec<(u32, u32)> {
+    let mut faces: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    for (i, t) in f.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            faces.entry((a.min(b), a.max(b))).or_default().push(i);
+        }
+    }
+    let cos = angle.to_radians().cos();
+    let mut out: Vec<(u32, u32)> = faces
+        .into_iter()
+        .filter(|(_, fs)| {
+            fs.len() == 2 && {
+                let (n1, n2) = (normal(v, f[fs[0]]), normal(v, f[fs[1]]));
+                n1[0] * n2[0] + n1[1] * n2[1] + n1[2] * n2[2] < cos
+            }
+        })
+        .map(|(e, _)| e)
+        .collect();
+    out.sort_unstable();
+    out
+}
+
+/// Points along the `edges` at about `spacing(x)` apart: every edge end that is a corner
+/// or lies a spacing from the last point kept, walking each feature polyline. Polylines
+/// shorter than three spacings are scan noise, not features, and give no points.
+pub fn feature_points(v: &[P3], edges: &[(u32, u32)], spacing: &dyn Fn(P3) -> f64) -> Vec<P3> {
+    let mut adj: HashMap<u32, Vec<u32>> = HashMap::new();
+    for &(a, b) in edges {
+        adj.entry(a).or_default().push(b);
+        adj.entry(b).or_default().push(a);
+    }
+    let mut starts: Vec<u32> = adj.keys().copied().collect();
+    // Corners and ends first, so that every polyline starts at one if it has one.
+    starts.sort_unstable_by_key(|k| (adj[k].len() == 2, *k));
+    let mut used: std::collections::HashSet<(u32, u32)> = std::collections::HashSet::new();
+    let mut out = Vec::new();
+    let dist = |a: P3, b: P3| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+    for s in starts {
+        for &first in &adj[&s] {
+            if used.contains(&(s.min(first), s.max(first))) {
+                continue;
+            }
+            let mut last = v[s as usize];
+            let mut line = vec![last];
+            let mut length = 0.0;
+            let (mut prev, mut cur) = (s, first);
+            let mut run = 0.0;
+            loop {
+                used.insert((prev.min(cur), prev.max(cur)));
+                run += dist(v[prev as usize], v[cur as usize]);
+                length += dist(v[prev as usize], v[cur as usize]);
+                let corner = adj[&cur].len() != 2;
+                if corner || run >= spacing(v[cur as usize]) {
+                    if dist(v[cur as usize], last) > 0.3 * spacing(last) {
+                        line.push(v[cur as usize]);
+                        last = v[cur as usize];
+                    }
+                    run = 0.0;
+                }
+                if corner {
+                    break;
+                }
+                let next = adj[&cur].iter().copied().find(|&n| n != prev && !used.contains(&(cur.min(n), cur.max(n))));
+                match next {
+                    Some(n) => {
+                        prev = cur;
+                        cur = n;
+                    }
+                    None => break,
+                }
+            }
+            if length >= 3.0 * spacing(v[s as usize]) {
+                out.extend(line);
+            }
+        }
+    }
+    // Closed loops revisit their start: drop points closer than a third of the spacing.
+    let mut kept: Vec<P3> = Vec::with_capacity(out.len());
+    for p in out {
+        if kept.iter().all(|&q| dist(p, q) > 0.3 * spacing(p)) {
+            kept.push(p);
+        }
+    }
+    kept
+}

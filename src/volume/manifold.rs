@@ -1,0 +1,75 @@
+//! Making the boundary of the kept tets a closed 2-manifold: where the centroid rule leaves
+//! an edge with other than two boundary faces round it, the tet round that edge whose
+//! centroid is nearest the surface (the least certain call) changes side; repeated.
+
+use std::collections::{HashMap, HashSet};
+
+use super::delaunay::Delaunay;
+use super::level_set::LevelSet;
+
+type P3 = [f64; 3];
+
+fn boundary_edge_counts(t: &[[u32; 4]], inside: &[bool]) -> HashMap<(u32, u32), u32> {
+    let mut faces: HashMap<[u32; 3], u32> = HashMap::new();
+    for (tet, _) in t.iter().zip(inside).filter(|(_, &k)| k) {
+        for skip in 0..4 {
+            let mut f = [0u32; 3];
+            let mut n = 0;
+            for (j, &v) in tet.iter().enumerate() {
+                if j != skip {
+                    f[n] = v;
+                    n += 1;
+                }
+            }
+            f.sort_unstable();
+            *faces.entry(f).or_insert(0) += 1;
+        }
+    }
+    let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+    for (f, n) in faces {
+        if n == 1 {
+            for (a, b) in [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])] {
+                *edges.entry((a, b)).or_insert(0) += 1;
+            }
+        }
+    }
+    edges
+}
+
+/// The tets of the Delaunay triangulation of `p` on the inside (centroid at most
+/// `keep_outside` outside), with the boundary repaired;
+/// returns them and the number of tets that changed side.
+pub fn manifold_inside(level_set: &LevelSet, p: &[P3], keep_outside: f64, rounds: usize) -> (Vec<[u32; 4]>, usize) {
+    let Ok(dt) = Delaunay::new(p) else { return (Vec::new(), 0) };
+    let t: Vec<[u32; 4]> = dt.finite_tets().collect();
+    use rayon::prelude::*;
+    let d: Vec<f64> = t
+        .par_iter()
+        .map(|tet| level_set.distance([0, 1, 2].map(|k| tet.iter().map(|&i| p[i as usize][k]).sum::<f64>() / 4.0)))
+        .collect();
+    let mut inside: Vec<bool> = d.iter().map(|&x| x < keep_outside).collect();
+    let mut around: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    for (i, tet) in t.iter().enumerate() {
+        for a in 0..4 {
+            for b in a + 1..4 {
+                around.entry((tet[a].min(tet[b]), tet[a].max(tet[b]))).or_default().push(i);
+            }
+        }
+    }
+    let mut toggled: HashSet<usize> = HashSet::new();
+    for _ in 0..rounds {
+        let bad: Vec<(u32, u32)> = boundary_edge_counts(&t, &inside).into_iter().filter(|(_, n)| *n != 2).map(|(e, _)| e).collect();
+        if bad.is_empty() {
+            break;
+        }
+        for e in bad {
+            let Some(ring) = around.get(&e) else { continue };
+            if let Some(&i) = ring.iter().filter(|i| !toggled.contains(i)).min_by(|&&a, &&b| (d[a] - keep_outside).abs().total_cmp(&(d[b] - keep_outside).abs())) {
+                inside[i] = !inside[i];
+                toggled.insert(i);
+            }
+        }
+    }
+    let kept = t.iter().zip(&inside).filter(|(_, &k)| k).map(|(x, _)| *x).collect();
+    (kept, toggled.len())
+}

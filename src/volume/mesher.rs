@@ -1,0 +1,217 @@
+//! The volume stage in order: level set → sizing → electrode contours → spring mesher →
+//! sliver removal → tets, boundary faces and electrode tags → checks.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::boundary::{area, boundary_faces, electrode_tags};
+use super::level_set::{LevelSet, LevelSetError};
+use super::quality::{quality, QualityReport};
+use super::sizing::Sizing;
+use super::slivers::{remove_slivers, SliverReport};
+use super::spring::{inside_tets, spring_mesh, SpringError, SpringParams, KEEP_OUTSIDE};
+use super::validate::{validate, Validation, ValidationError};
+use crate::electrodes::detect::Electrode;
+use crate::mesh::{bounding_box, SurfaceMesh, TetMesh};
+use crate::surface::orient::signed_volume;
+
+type P3 = [f64; 3];
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshParams {
+    /// Edge length under the electrodes.
+    pub h: f64,
+    /// Edge length away from them, as a multiple of h.
+    pub ratio: f64,
+    pub spring: SpringParams,
+    /// No tet keeps a dihedral angle under this (degrees).
+    pub min_dihedral: f64,
+}
+
+impl MeshParams {
+    pub fn new(h: f64, ratio: f64) -> MeshParams {
+        MeshParams { h, ratio, spring: SpringParams::default(), min_dihedral: 18.0 }
+    }
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ElectrodeArea {
+    pub id: u32,
+    pub faces: usize,
+    pub area: f64,
+    pub disc_area: f64,
+    pub error_percent: f64,
+}
+
+/// What `report.json` says about a volume mesh.
+#[derive(Debug, Clone, Serialize)]
+pub struct MeshReport {
+    pub nodes: usize,
+    pub tets: usize,
+    pub boundary_faces: usize,
+    pub first: QualityReport,
+    pub quality: QualityReport,
+    pub slivers: SliverReport,
+    pub iterations: usize,
+    pub retriangulations: usize,
+    pub distance_queries: usize,
+    pub electrodes: Vec<ElectrodeArea>,
+    /// Mean edge length under the electrodes and elsewhere, and their ratio.
+    pub edge_under_electrodes: f64,
+    pub edge_elsewhere: f64,
+    pub size_ratio: f64,
+    pub validation: Validation,
+    pub seconds: Vec<(String, f64)>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum MeshError {
+    #[error(transparent)]
+    LevelSet(#[from] LevelSetError),
+    #[error(transparent)]
+    Spring(#[from] SpringError),
+    #[error(transparent)]
+    Invalid(#[from] ValidationError),
+    #[error("invalid mesh parameters: {0}")]
+    Params(String),
+}
+
+/// A checked volume mesh, with per-tet quality for the output files.
+#[derive(Debug, Clone)]
+pub struct VolumeMesh {
+    pub mesh: TetMesh,
+    pub radius_ratio: Vec<f64>,
+    pub min_dihedral: Vec<f64>,
+    /// The first triangulation's radius ratios (for the before/after histogram).
+    pub first_radius_ratio: Vec<f64>,
+    pub report: MeshReport,
+}
+
+/// Nodes round each electrode's outline: the circle of its radius in its tangent plane,
+/// moved onto the surface, at spacing about h.
+fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<P3> {
+    let mut out = Vec::new();
+    for e in electrodes {
+        let n = e.normal;
+        let helper = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+        let t1 = {
+            let c = [n[1] * helper[2] - n[2] * helper[1], n[2] * helper[0] - n[0] * helper[2], n[0] * helper[1] - n[1] * helper[0]];
+            let l = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+            c.map(|x| x / l)
+        };
+        let t2 = [n[1] * t1[2] - n[2] * t1[1], n[2] * t1[0] - n[0] * t1[2], n[0] * t1[1] - n[1] * t1[0]];
+        let count = ((std::f64::consts::TAU * e.radius / h).ceil() as usize).max(6);
+        for k in 0..count {
+            let a = std::f64::consts::TAU * k as f64 / count as f64;
+            let q = [0, 1, 2].map(|j| e.centre[j] + e.radius * (a.cos() * t1[j] + a.sin() * t2[j]));
+            out.push(level_set.query(q).1);
+        }
+    }
+    out
+}
+
+/// Meshes the inside of the closed `surface`, finer under `electrodes`.
+pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams, progress: &(dyn Fn(&str, usize) + Sync)) -> Result<VolumeMesh, MeshError> {
+    if !(params.h > 0.0 && params.h.is_finite()) || params.ratio < 1.0 {
+        return Err(MeshError::Params(format!("h = {} must be positive and ratio = {} at least 1", params.h, params.ratio)));
+    }
+    let mut seconds = Vec::new();
+    let mut clock = Instant::now();
+    let mut lap = |name: &str, clock: &mut Instant| {
+        log::info!("volume: {name} done ({:.2} s)", clock.elapsed().as_secs_f64());
+        seconds.push((name.to_string(), clock.elapsed().as_secs_f64()));
+        *clock = Instant::now();
+    };
+    let level_set = LevelSet::new(&surface.v, &surface.f)?;
+    let surface_volume = signed_volume(&surface.v, &surface.f).abs();
+    let bbox = bounding_box(&surface.v).ok_or_else(|| MeshError::Params("empty surface".into()))?;
+    let sizing = Sizing::new(params.h, params.ratio, electrodes.iter().map(|e| (e.centre, e.radius)).collect());
+    let mut fixed = contours(&level_set, electrodes, params.h);
+    // Sharp creases (the base's rim) are kept by nodes fixed along them.
+    let creases = crate::surface::features::sharp_edges(&surface.v, &surface.f, 60.0);
+    let along = crate::surface::features::feature_points(&surface.v, &creases, &|x| sizing.at(x));
+    let clear = |x: &P3| fixed.iter().all(|f| (0..3).map(|k| (f[k] - x[k]).powi(2)).sum::<f64>() > (0.5 * sizing.at(*x)).powi(2));
+    let along: Vec<P3> = along.into_iter().filter(clear).collect();
+    fixed.extend(along);
+    lap("level set", &mut clock);
+
+    let spring = spring_mesh(&level_set, bbox, &sizing, &fixed, &params.spring, &|i| progress("spring", i))?;
+    lap("spring", &mut clock);
+
+    let mut p = spring.p.clone();
+    let mut t = spring.t.clone();
+    let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, spring.fixed, &spring.on_surface, params.min_dihedral, 12, params.spring.seed, &|pp| {
+        inside_tets(&level_set, pp, &vec![0.0; pp.len()], -KEEP_OUTSIDE * params.h).unwrap_or_default()
+    });
+    lap("slivers", &mut clock);
+    let (repaired, changed) = super::manifold::manifold_inside(&level_set, &p, KEEP_OUTSIDE * params.h, 20);
+    if changed > 0 {
+        log::info!("boundary repair: {changed} tets changed side");
+        t = repaired;
+    }
+
+    // Keep the nodes the tets use, in order.
+    let mut index = vec![u32::MAX; p.len()];
+    let mut pts = Vec::new();
+    for tet in &t {
+        for &i in tet {
+            if index[i as usize] == u32::MAX {
+                index[i as usize] = pts.len() as u32;
+                pts.push(p[i as usize]);
+            }
+        }
+    }
+    let tets: Vec<[u32; 4]> = t.iter().map(|tet| tet.map(|i| index[i as usize])).collect();
+    let faces = boundary_faces(&pts, &tets);
+    let discs: Vec<(u32, P3, P3, f64)> = electrodes.iter().map(|e| (e.id, e.centre, e.normal, e.radius)).collect();
+    let face_tag = electrode_tags(&pts, &faces, &discs);
+    let mesh = TetMesh { tet_tag: vec![1; tets.len()], p: pts, t: tets, faces, face_tag };
+    let (rr, dmin, q) = quality(&mesh.p, &mesh.t);
+    let (first_rr, _, q0) = quality(&spring.first.0, &spring.first.1);
+    let expected: Vec<u32> = electrodes.iter().map(|e| e.id).collect();
+    let (validation, valid) = validate(&mesh, &level_set, surface_volume, &expected, sizing.range().0);
+    lap("checks", &mut clock);
+    valid?;
+
+    let electrodes_report = electrodes
+        .iter()
+        .map(|e| {
+            let (n, a) = mesh.faces.iter().zip(&mesh.face_tag).filter(|(_, &tag)| tag == e.id as i32).fold((0, 0.0), |(n, a), (f, _)| (n + 1, a + area(&mesh.p, *f)));
+            let disc = std::f64::consts::PI * e.radius * e.radius;
+            ElectrodeArea { id: e.id, faces: n, area: a, disc_area: disc, error_percent: 100.0 * (a - disc) / disc }
+        })
+        .collect();
+    let (mut under, mut elsewhere) = ((0.0, 0usize), (0.0, 0usize));
+    for (f, &tag) in mesh.faces.iter().zip(&mesh.face_tag) {
+        for k in 0..3 {
+            let (a, b) = (mesh.p[f[k] as usize], mesh.p[f[(k + 1) % 3] as usize]);
+            let l = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+            let mid = [0, 1, 2].map(|j| 0.5 * (a[j] + b[j]));
+            if tag != 0 {
+                under = (under.0 + l, under.1 + 1);
+            } else if sizing.at(mid) >= 0.99 * sizing.range().1 {
+                elsewhere = (elsewhere.0 + l, elsewhere.1 + 1);
+            }
+        }
+    }
+    let mean = |s: (f64, usize)| if s.1 > 0 { s.0 / s.1 as f64 } else { 0.0 };
+    let report = MeshReport {
+        nodes: mesh.p.len(),
+        tets: mesh.t.len(),
+        boundary_faces: mesh.faces.len(),
+        first: q0,
+        quality: q,
+        slivers,
+        iterations: spring.iterations,
+        retriangulations: spring.retriangulations,
+        distance_queries: spring.distance_queries,
+        electrodes: electrodes_report,
+        edge_under_electrodes: mean(under),
+        edge_elsewhere: mean(elsewhere),
+        size_ratio: if mean(under) > 0.0 { mean(elsewhere) / mean(under) } else { 0.0 },
+        validation,
+        seconds,
+    };
+    Ok(VolumeMesh { mesh, radius_ratio: rr, min_dihedral: dmin, first_radius_ratio: first_rr, report })
+}

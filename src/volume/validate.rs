@@ -1,0 +1,84 @@
+//! Checks a tet mesh before anything is written: positive tets (exact), a closed manifold
+//! boundary on the surface, every electrode present, the surface's volume.
+
+use std::collections::HashMap;
+
+use super::level_set::LevelSet;
+use super::predicates::orient;
+use super::quality::volume;
+use crate::mesh::TetMesh;
+
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Validation {
+    pub negative_tets: usize,
+    pub boundary_edges_not_shared_twice: usize,
+    pub boundary_distance_max: f64,
+    pub volume: f64,
+    pub surface_volume: f64,
+    pub volume_error_percent: f64,
+    pub electrodes_missing: Vec<u32>,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ValidationError {
+    #[error("the mesh failed its checks, nothing was written: {0}")]
+    Failed(String),
+}
+
+/// Measures `mesh` against the level set of its surface; `expected` electrode IDs must each
+/// have boundary faces; `h` sets the boundary tolerance (0.1 h).
+pub fn validate(mesh: &TetMesh, level_set: &LevelSet, surface_volume: f64, expected: &[u32], h: f64) -> (Validation, Result<(), ValidationError>) {
+    let negative_tets = mesh.t.iter().filter(|t| {
+        let [a, b, c, d] = t.map(|i| mesh.p[i as usize]);
+        orient(a, b, c, d) <= 0
+    }).count();
+    let mut edge_use: HashMap<(u32, u32), u32> = HashMap::new();
+    for f in &mesh.faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            *edge_use.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    let bad_edges = edge_use.values().filter(|&&n| n != 2).count();
+    let boundary_distance_max = mesh
+        .faces
+        .iter()
+        .flat_map(|f| {
+            let c = [0, 1, 2].map(|k| f.iter().map(|&i| mesh.p[i as usize][k]).sum::<f64>() / 3.0);
+            [c, mesh.p[f[0] as usize]]
+        })
+        .map(|x| level_set.distance(x).abs())
+        .fold(0.0, f64::max);
+    let vol: f64 = mesh.t.iter().map(|t| {
+        let [a, b, c, d] = t.map(|i| mesh.p[i as usize]);
+        volume(a, b, c, d)
+    }).sum();
+    let missing: Vec<u32> = expected.iter().copied().filter(|id| !mesh.face_tag.contains(&(*id as i32))).collect();
+    let v = Validation {
+        negative_tets,
+        boundary_edges_not_shared_twice: bad_edges,
+        boundary_distance_max,
+        volume: vol,
+        surface_volume,
+        volume_error_percent: 100.0 * (vol - surface_volume) / surface_volume,
+        electrodes_missing: missing.clone(),
+    };
+    let mut why = Vec::new();
+    if negative_tets > 0 {
+        why.push(format!("{negative_tets} tets are not positively oriented"));
+    }
+    if bad_edges > 0 {
+        why.push(format!("the boundary is not a closed manifold ({bad_edges} edges not shared by exactly two faces)"));
+    }
+    if boundary_distance_max > 0.1 * h {
+        why.push(format!("the boundary lies up to {boundary_distance_max:.3} from the surface (limit 0.1 h = {:.3})", 0.1 * h));
+    }
+    if v.volume_error_percent.abs() > 0.5 {
+        why.push(format!("the volume differs from the surface's by {:.2} % (limit 0.5 %)", v.volume_error_percent));
+    }
+    if !missing.is_empty() {
+        why.push(format!("electrodes without faces: {missing:?}"));
+    }
+    let result = if why.is_empty() { Ok(()) } else { Err(ValidationError::Failed(why.join("; "))) };
+    (v, result)
+}

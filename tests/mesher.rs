@@ -1,0 +1,137 @@
+//! The spring mesher on a ball (analytic truth): valid, good and sliver-free; its outputs
+//! read back by VTK's readers and an independent Gmsh 4.1 parse; against TetGen's volume.
+
+mod common;
+
+use common::icosphere;
+use eitmesh::bridge::vtk;
+use eitmesh::electrodes::detect::Electrode;
+use eitmesh::electrodes::set::{ElectrodeSet, Expect};
+use eitmesh::volume::mesher::{mesh_volume, MeshParams};
+use eitmesh::volume::quality::volume;
+
+fn ball_electrodes() -> Vec<Electrode> {
+    // Four electrodes of radius 5 on a ball of radius 50.
+    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-0.6, -0.8, 0.0]]
+        .iter()
+        .enumerate()
+        .map(|(i, n)| Electrode { id: i as u32 + 1, code: String::new(), centre: n.map(|c| 50.0 * c), normal: *n, radius: 5.0, confidence: 1.0 })
+        .collect()
+}
+
+#[test]
+fn ball_is_valid_good_and_sliver_free() {
+    let s = icosphere(50.0, 5);
+    let vm = mesh_volume(&s, &[], &MeshParams::new(4.0, 1.0), &|_, _| {}).unwrap();
+    let r = &vm.report;
+    assert_eq!(r.validation.negative_tets, 0);
+    assert_eq!(r.validation.boundary_edges_not_shared_twice, 0);
+    assert!(r.validation.volume_error_percent.abs() <= 0.5, "volume error {:.3} %", r.validation.volume_error_percent);
+    assert!(r.quality.radius_ratio_mean >= 0.90, "mean radius ratio {:.3}", r.quality.radius_ratio_mean);
+    assert!(r.quality.dihedral_min >= 18.0, "min dihedral {:.2}°", r.quality.dihedral_min);
+    // Every tet positive by its own volume too, and the tets fill the ball.
+    let total: f64 = vm.mesh.t.iter().map(|t| {
+        let [a, b, c, d] = t.map(|i| vm.mesh.p[i as usize]);
+        let v = volume(a, b, c, d);
+        assert!(v > 0.0);
+        v
+    }).sum();
+    assert!((total - r.validation.volume).abs() < 1e-6 * total);
+    // Boundary nodes lie on the sphere.
+    for f in &vm.mesh.faces {
+        for &i in f {
+            let p = vm.mesh.p[i as usize];
+            let rho = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+            assert!((rho - 50.0).abs() < 0.3, "boundary node at radius {rho}");
+        }
+    }
+}
+
+#[test]
+fn electrodes_get_finer_elements_and_their_faces() {
+    let s = icosphere(50.0, 5);
+    let electrodes = ball_electrodes();
+    let vm = mesh_volume(&s, &electrodes, &MeshParams::new(2.0, 2.0), &|_, _| {}).unwrap();
+    let r = &vm.report;
+    for e in &r.electrodes {
+        assert!(e.faces > 0, "electrode {} has faces", e.id);
+        assert!(e.error_percent.abs() < 15.0, "electrode {} area {:.1} vs {:.1}", e.id, e.area, e.disc_area);
+    }
+    assert!(r.size_ratio > 1.5, "elements away from the electrodes are coarser: ratio {:.2}", r.size_ratio);
+    assert!(r.quality.dihedral_min >= 18.0, "min dihedral {:.2}°", r.quality.dihedral_min);
+}
+
+#[test]
+fn outputs_are_read_by_vtk_and_as_gmsh_4_1() {
+    let s = icosphere(50.0, 5);
+    let electrodes = ball_electrodes();
+    let vm = mesh_volume(&s, &electrodes, &MeshParams::new(3.0, 1.3), &|_, _| {}).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let set = ElectrodeSet::new(electrodes.clone(), Vec::new(), "mm", &Expect::Anything);
+    let files = eitmesh::pipeline::write_mesh_outputs(dir.path(), &vm, &set).unwrap();
+    assert!(files.iter().all(|f| f.exists()));
+
+    let vtu = vtk::read_file(&dir.path().join("mesh.vtu")).unwrap();
+    assert_eq!(vtu.cell_types.len(), vm.mesh.t.len());
+    assert!(vtu.cell_types.iter().all(|&c| c == 10));
+    for name in ["radius_ratio", "min_dihedral", "region"] {
+        assert!(vtu.arrays.iter().any(|a| a.name == name && a.association == 1), "{name}");
+    }
+    let vtp = vtk::read_file(&dir.path().join("boundary.vtp")).unwrap();
+    assert_eq!(vtp.cell_types.len(), vm.mesh.faces.len());
+
+    // Gmsh 4.1 parsed here, independently of the writer: sections, groups and counts.
+    let text = std::fs::read_to_string(dir.path().join("mesh.msh")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(&lines[..3], &["$MeshFormat", "4.1 0 8", "$EndMeshFormat"]);
+    let start = lines.iter().position(|l| *l == "$PhysicalNames").unwrap();
+    let n: usize = lines[start + 1].parse().unwrap();
+    let names: Vec<&str> = lines[start + 2..start + 2 + n].to_vec();
+    assert!(names.contains(&"3 1 \"volume\"") && names.contains(&"2 1 \"skin\""));
+    for e in &electrodes {
+        assert!(names.contains(&format!("2 {} \"electrode-{}\"", 100 + e.id, e.id).as_str()));
+    }
+    let el = lines.iter().position(|l| *l == "$Elements").unwrap();
+    let header: Vec<usize> = lines[el + 1].split(' ').map(|x| x.parse().unwrap()).collect();
+    assert_eq!(header[1], vm.mesh.t.len() + vm.mesh.faces.len());
+    let (mut i, mut tets, mut tris) = (el + 2, 0, 0);
+    let nodes = vm.mesh.p.len();
+    for _ in 0..header[0] {
+        let b: Vec<usize> = lines[i].split(' ').map(|x| x.parse().unwrap()).collect();
+        let (dim, etype, count) = (b[0], b[2], b[3]);
+        for l in &lines[i + 1..i + 1 + count] {
+            let ids: Vec<usize> = l.split(' ').map(|x| x.parse().unwrap()).collect();
+            assert_eq!(ids.len(), if etype == 4 { 5 } else { 4 });
+            assert!(ids[1..].iter().all(|&k| (1..=nodes).contains(&k)));
+        }
+        if dim == 3 { tets += count } else { tris += count }
+        i += count + 1;
+    }
+    assert_eq!((tets, tris), (vm.mesh.t.len(), vm.mesh.faces.len()));
+    assert_eq!(lines[i], "$EndElements");
+
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["tets"].as_u64().unwrap() as usize, vm.mesh.t.len());
+    let png = image::open(dir.path().join("quality.png")).unwrap();
+    assert_eq!(png.width(), 820);
+}
+
+#[test]
+fn an_open_surface_is_refused_without_output() {
+    let s = icosphere(50.0, 3);
+    let mut open = s.clone();
+    open.f.truncate(open.f.len() - 10);
+    let err = mesh_volume(&open, &[], &MeshParams::new(8.0, 1.0), &|_, _| {});
+    assert!(err.is_err(), "an open surface gives no mesh");
+}
+
+#[cfg(feature = "reference")]
+#[test]
+fn same_volume_as_tetgen() {
+    let s = icosphere(50.0, 5);
+    let vm = mesh_volume(&s, &[], &MeshParams::new(4.0, 1.0), &|_, _| {}).unwrap();
+    let (p, t) = eitmesh::bridge::tetgen::mesh_surface(&s.v, &s.f, eitmesh::bridge::tetgen::Quality { radius_edge: 1.414, max_volume: Some(8.0), keep_surface: true }).unwrap();
+    let theirs: f64 = t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); volume(a, b, c, d) }).sum();
+    let ours = vm.report.validation.volume;
+    assert!((ours - theirs).abs() / theirs < 0.005, "ours {ours}, TetGen {theirs}");
+}
