@@ -138,6 +138,16 @@ enum BenchCommand {
         #[arg(long, default_value_t = 3)]
         repeats: usize,
     },
+    /// A closed surface meshed by eitmesh and (with `reference`) TetGen and CGAL Mesh_3.
+    Mesh {
+        surface: PathBuf,
+        /// Target edge length.
+        #[arg(long)]
+        h: f64,
+        /// Also write the rows as JSON.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Our Delaunay kernel against CGAL and TetGen (with the `reference` feature).
     Delaunay {
         /// Point counts, comma-separated (e.g. 10000,50000,1000000).
@@ -242,6 +252,16 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             for r in eitmesh::bench::electrodes::run(texture_size, resolution, repeats) {
                 let tex = r.texture.map_or("-".to_string(), |t| format!("{t}x{t}"));
                 println!("{}, {}, {tex}, {}/{}, {:.3}", r.case, r.vertices, r.found, r.expected, r.seconds);
+            }
+            Ok(())
+        }
+        Command::Bench { what: BenchCommand::Mesh { surface, h, out } } => {
+            let s = io::read_surface(&surface, None)?;
+            let rows = eitmesh::bench::mesh::run(&s, h)?;
+            print!("{}", eitmesh::bench::mesh::table(&rows));
+            if let Some(out) = out {
+                let json = serde_json::to_string_pretty(&rows)?;
+                io::atomic::write_atomic(&out, |w| std::io::Write::write_all(w, json.as_bytes()))?;
             }
             Ok(())
         }

@@ -2,4 +2,5 @@
 
 pub mod delaunay;
 pub mod electrodes;
+pub mod mesh;
 pub mod points;
