@@ -1,12 +1,11 @@
 //! Sliver removal by vertex perturbation: for each tet with a dihedral angle under the
 //! limit, try small random moves of its free vertices (along the surface for boundary
-//! vertices), judge each by the smallest dihedral of the vertex's new Delaunay star
-//! (triangulating its neighbourhood), keep the best, and retriangulate; repeat.
+//! vertices), judge each by the smallest dihedral over the tets round the vertex (none may
+//! turn over), keep the best, and retriangulate (Delaunay) after each round; repeat.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::delaunay::Delaunay;
 use super::level_set::LevelSet;
 use super::quality::dihedral_angles;
 use super::sizing::Sizing;
@@ -52,20 +51,12 @@ pub fn remove_slivers(
             break;
         }
         done_rounds += 1;
-        // Neighbours of each node, from the current tets.
-        let mut nbrs: Vec<Vec<u32>> = vec![Vec::new(); p.len()];
-        for x in t.iter() {
+        // The tets round each node.
+        let mut star: Vec<Vec<u32>> = vec![Vec::new(); p.len()];
+        for (i, x) in t.iter().enumerate() {
             for &a in x {
-                for &b in x {
-                    if a != b {
-                        nbrs[a as usize].push(b);
-                    }
-                }
+                star[a as usize].push(i as u32);
             }
-        }
-        for n in nbrs.iter_mut() {
-            n.sort_unstable();
-            n.dedup();
         }
         for s in slivers {
             if min_dihedral(p, s) >= limit {
@@ -77,15 +68,7 @@ pub fn remove_slivers(
                 if v < fixed {
                     continue;
                 }
-                // The 2-ring decides the vertex's Delaunay star.
-                let mut ring: Vec<u32> = nbrs[v].clone();
-                for &n in &nbrs[v] {
-                    ring.extend_from_slice(&nbrs[n as usize]);
-                }
-                ring.sort_unstable();
-                ring.dedup();
-                ring.retain(|&x| x as usize != v);
-                let current = star_quality(level_set, p, v, p[v], &ring);
+                let current = star_quality(p, t, &star[v], v, p[v]);
                 if best.is_none_or(|b| current > b.0) {
                     best = Some((current, v, p[v]));
                 }
@@ -98,7 +81,7 @@ pub fn remove_slivers(
                     } else if level_set.distance(q) > -0.05 * h {
                         continue;
                     }
-                    let score = star_quality(level_set, p, v, q, &ring);
+                    let score = star_quality(p, t, &star[v], v, q);
                     if best.is_none_or(|b| score > b.0) {
                         best = Some((score, v, q));
                     }
@@ -117,21 +100,16 @@ pub fn remove_slivers(
     SliverReport { before, after: count(p, t), rounds: done_rounds, moves }
 }
 
-/// Smallest dihedral of the tets round node `v` placed at `q`, in the Delaunay
-/// triangulation of `q` and its `ring`, counting only tets inside the domain.
-fn star_quality(level_set: &LevelSet, p: &[P3], v: usize, q: P3, ring: &[u32]) -> f64 {
-    let mut pts: Vec<P3> = Vec::with_capacity(ring.len() + 1);
-    pts.push(q);
-    pts.extend(ring.iter().map(|&i| p[i as usize]));
-    let Ok(dt) = Delaunay::new(&pts) else { return 0.0 };
-    let _ = v;
+/// Smallest dihedral of the tets `star` round node `v` with `v` moved to `q`; -1 if one
+/// of them turns over.
+fn star_quality(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3) -> f64 {
     let mut worst = 180.0f64;
-    for t in dt.finite_tets().filter(|t| t.contains(&0)) {
-        let c = [0, 1, 2].map(|k| t.iter().map(|&i| pts[i as usize][k]).sum::<f64>() / 4.0);
-        if level_set.distance(c) > 0.0 {
-            continue;
+    for &i in star {
+        let pts = t[i as usize].map(|k| if k as usize == v { q } else { p[k as usize] });
+        if super::quality::volume(pts[0], pts[1], pts[2], pts[3]) <= 0.0 {
+            return -1.0;
         }
-        worst = worst.min(min_dihedral(&pts, t));
+        worst = worst.min(dihedral_angles(pts[0], pts[1], pts[2], pts[3]).iter().cloned().fold(f64::MAX, f64::min));
     }
     worst
 }
