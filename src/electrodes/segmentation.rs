@@ -77,15 +77,16 @@ pub fn segment(img: &Projected, block: usize) -> Segmented {
             break;
         }
         // Least squares per channel: printed ≈ albedo · (measured / local skin).
-        let (num, den) = (0..n)
-            .into_par_iter()
-            .filter(|&i| class[i] < SKIN)
-            .map(|i| {
-                let p = palette_lin[class[i] as usize];
-                let r: [f32; 3] = std::array::from_fn(|k| linear[i][k] / local[i][k].max(1e-4));
-                ([0, 1, 2].map(|k| (p[k] * r[k]) as f64), [0, 1, 2].map(|k| (r[k] * r[k]) as f64))
-            })
-            .reduce(|| ([0.0; 3], [0.0; 3]), |a, b| ([0, 1, 2].map(|k| a.0[k] + b.0[k]), [0, 1, 2].map(|k| a.1[k] + b.1[k])));
+        let mut num = [0f64; 3];
+        let mut den = [0f64; 3];
+        for i in (0..n).filter(|&i| class[i] < SKIN) {
+            let p = palette_lin[class[i] as usize];
+            for k in 0..3 {
+                let r = linear[i][k] / local[i][k].max(1e-4);
+                num[k] += (p[k] * r) as f64;
+                den[k] += (r * r) as f64;
+            }
+        }
         if den.iter().all(|&d| d > 0.0) {
             albedo = std::array::from_fn(|k| ((num[k] / den[k]) as f32).clamp(0.05, 1.0));
         }

@@ -101,3 +101,60 @@ pub fn feature_points(v: &[P3], edges: &[(u32, u32)], spacing: &dyn Fn(P3) -> f6
     }
     kept
 }
+
+/// The edge length each vertex's neighbourhood asks for: a chord of length L on curvature κ
+/// strays L²κ/8 from the surface, so L = √(8·tolerance/κ), with κ ≈ 2δ/s² from the largest
+/// distance δ of the vertices within `scale` from their least-squares plane (measured at
+/// that scale, so scan noise of less than the tolerance does not count).
+pub fn curvature_sizes(v: &[P3], f: &[[u32; 3]], scale: f64, tolerance: f64) -> Vec<f64> {
+    use rayon::prelude::*;
+    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); v.len()];
+    for t in f {
+        for k in 0..3 {
+            adj[t[k] as usize].push(t[(k + 1) % 3]);
+            adj[t[(k + 1) % 3] as usize].push(t[k]);
+        }
+    }
+    (0..v.len())
+        .into_par_iter()
+        .map(|i| {
+            if adj[i].is_empty() {
+                return f64::INFINITY;
+            }
+            let c = v[i];
+            let d2 = |p: P3| (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
+            let mut near = vec![i as u32];
+            let mut seen = std::collections::HashSet::from([i as u32]);
+            let mut k = 0;
+            while k < near.len() && near.len() < 400 {
+                for &n in &adj[near[k] as usize] {
+                    if d2(v[n as usize]) <= scale * scale && seen.insert(n) {
+                        near.push(n);
+                    }
+                }
+                k += 1;
+            }
+            if near.len() < 6 {
+                return f64::INFINITY;
+            }
+            let g = [0, 1, 2].map(|j| near.iter().map(|&n| v[n as usize][j]).sum::<f64>() / near.len() as f64);
+            let mut cov = nalgebra::Matrix3::<f64>::zeros();
+            for &n in &near {
+                let d = nalgebra::Vector3::new(v[n as usize][0] - g[0], v[n as usize][1] - g[1], v[n as usize][2] - g[2]);
+                cov += d * d.transpose();
+            }
+            let eig = nalgebra::SymmetricEigen::new(cov);
+            let m = (0..3).min_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b])).unwrap_or(0);
+            let nrm = eig.eigenvectors.column(m);
+            let delta = near
+                .iter()
+                .map(|&n| ((v[n as usize][0] - g[0]) * nrm[0] + (v[n as usize][1] - g[1]) * nrm[1] + (v[n as usize][2] - g[2]) * nrm[2]).abs())
+                .fold(0.0, f64::max);
+            if delta <= tolerance {
+                return f64::INFINITY;
+            }
+            let kappa = 2.0 * delta / (scale * scale);
+            (8.0 * tolerance / kappa).sqrt()
+        })
+        .collect()
+}

@@ -73,3 +73,34 @@ pub fn manifold_inside(level_set: &LevelSet, p: &[P3], keep_outside: f64, rounds
     let kept = t.iter().zip(&inside).filter(|(_, &k)| k).map(|(x, _)| *x).collect();
     (kept, toggled.len())
 }
+
+/// Moves boundary nodes that are off the surface (more than `tolerance`) onto it, when no
+/// tet round them turns over; returns how many moved. The first `fixed` nodes stay.
+pub fn snap_boundary(level_set: &LevelSet, p: &mut [P3], t: &[[u32; 4]], fixed: usize, tolerance: f64) -> usize {
+    let faces = super::boundary::boundary_faces(p, t);
+    let mut on: Vec<u32> = faces.iter().flatten().copied().filter(|&i| i as usize >= fixed).collect();
+    on.sort_unstable();
+    on.dedup();
+    let mut star: HashMap<u32, Vec<usize>> = HashMap::new();
+    for (k, tet) in t.iter().enumerate() {
+        for &v in tet {
+            star.entry(v).or_default().push(k);
+        }
+    }
+    let mut moved = 0;
+    for v in on {
+        let (d, q) = level_set.query(p[v as usize]);
+        if d.abs() <= tolerance {
+            continue;
+        }
+        let ok = star[&v].iter().all(|&k| {
+            let x = t[k].map(|i| if i == v { q } else { p[i as usize] });
+            super::quality::volume(x[0], x[1], x[2], x[3]) > 0.0
+        });
+        if ok {
+            p[v as usize] = q;
+            moved += 1;
+        }
+    }
+    moved
+}

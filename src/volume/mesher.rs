@@ -126,17 +126,23 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let level_set = LevelSet::new(&surface.v, &surface.f)?;
     let surface_volume = signed_volume(&surface.v, &surface.f).abs();
     let bbox = bounding_box(&surface.v).ok_or_else(|| MeshError::Params("empty surface".into()))?;
-    let sizing = Sizing::new(params.h, params.ratio, electrodes.iter().map(|e| (e.centre, e.radius)).collect());
-    let mut fixed = contours(&level_set, electrodes, params.h);
-    // Sharp creases (the base's rim) are kept by nodes fixed along them.
+    // Sharp creases (the base's rim) are kept by nodes fixed along them, at the fine size.
     let creases = crate::surface::features::sharp_edges(&surface.v, &surface.f, 60.0);
-    let along = crate::surface::features::feature_points(&surface.v, &creases, &|x| sizing.at(x));
-    let clear = |x: &P3| fixed.iter().all(|f| (0..3).map(|k| (f[k] - x[k]).powi(2)).sum::<f64>() > (0.5 * sizing.at(*x)).powi(2));
+    let along = crate::surface::features::feature_points(&surface.v, &creases, &|_| params.h);
+    let mut sources: Vec<(P3, f64)> = electrodes.iter().map(|e| (e.centre, e.radius)).collect();
+    sources.extend(along.iter().map(|&x| (x, 0.0)));
+    // Curved places (the nipple, the rim) want edges short enough to follow the surface
+    // within the 0.1 h that the checks allow (with a margin).
+    let want = crate::surface::features::curvature_sizes(&surface.v, &surface.f, 1.5 * params.h, 0.05 * params.h);
+    let curved = surface.v.iter().zip(&want).filter(|(_, w)| **w < params.ratio * params.h).map(|(x, w)| (*x, 0.0, *w));
+    let sizing = Sizing::new(params.h, params.ratio, sources).with_sources(curved).tabulated(bbox);
+    let mut fixed = contours(&level_set, electrodes, params.h);
+    let clear = |x: &P3| fixed.iter().all(|f| (0..3).map(|k| (f[k] - x[k]).powi(2)).sum::<f64>() > (0.5 * params.h).powi(2));
     let along: Vec<P3> = along.into_iter().filter(clear).collect();
     fixed.extend(along);
     lap("level set", &mut clock);
 
-    let spring = spring_mesh(&level_set, bbox, &sizing, &fixed, &params.spring, &|i| progress("spring", i))?;
+    let spring = spring_mesh(&level_set, bbox, &sizing, &fixed, &surface.v, &params.spring, &|i| progress("spring", i))?;
     lap("spring", &mut clock);
 
     let mut p = spring.p.clone();
@@ -149,6 +155,10 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     if changed > 0 {
         log::info!("boundary repair: {changed} tets changed side");
         t = repaired;
+    }
+    let snapped = super::manifold::snap_boundary(&level_set, &mut p, &t, spring.fixed, 0.02 * params.h);
+    if snapped > 0 {
+        log::info!("boundary: {snapped} nodes moved onto the surface");
     }
 
     // Keep the nodes the tets use, in order.

@@ -64,12 +64,13 @@ pub fn spring_mesh(
     bbox: (P3, P3),
     sizing: &Sizing,
     fixed: &[P3],
+    surface: &[P3],
     params: &SpringParams,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<SpringResult, SpringError> {
     let (h_min, _) = sizing.range();
     let geps = 0.1 * h_min;
-    let mut p = initial_nodes(level_set, bbox, sizing, fixed, params.seed);
+    let mut p = initial_nodes(level_set, bbox, sizing, fixed, surface, params.seed);
     let nfix = fixed.len();
     if p.len() <= nfix + 4 {
         return Err(SpringError::Empty(h_min));
@@ -138,10 +139,11 @@ fn sq(a: P3) -> f64 {
     a[0] * a[0] + a[1] * a[1] + a[2] * a[2]
 }
 
-/// Fixed nodes first, then a body-centred cubic lattice at the smallest h, thinned to the
-/// local h(x) (kept with probability (h_min / h)³), inside the surface and clear of the
-/// fixed nodes.
-fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &[P3], seed: u64) -> Vec<P3> {
+/// Fixed nodes first; then surface points thinned to h(x) (so that thin parts such as the
+/// nipple have boundary nodes from the start); then a body-centred cubic lattice at the
+/// smallest h, thinned to the local h(x) (kept with probability (h_min / h)³), inside the
+/// surface and clear of the nodes before it.
+fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &[P3], surface: &[P3], seed: u64) -> Vec<P3> {
     let (h_min, _) = sizing.range();
     let a = 1.1 * h_min;
     let (lo, hi) = bbox;
@@ -168,8 +170,40 @@ fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &
         })
         .map(|(x, _)| *x)
         .collect();
-    let mut p: Vec<P3> = fixed.to_vec();
-    p.extend(kept.into_iter().filter(|x| fixed.iter().all(|f| sq(sub(*x, *f)) > (0.6 * sizing.at(*f)).powi(2))));
+    // Greedy thinning on a hash grid of cell h_min: a point is taken if no taken point lies
+    // within `share`·h of it.
+    let mut grid: std::collections::HashMap<[i64; 3], Vec<P3>> = std::collections::HashMap::new();
+    let cell = |x: &P3| x.map(|c| (c / h_min).floor() as i64);
+    let mut p: Vec<P3> = Vec::new();
+    let mut take = |x: P3, share: f64, force: bool, p: &mut Vec<P3>| {
+        let r = share * sizing.at(x);
+        let reach = (r / h_min).ceil() as i64;
+        let c = cell(&x);
+        if !force {
+            for dx in -reach..=reach {
+                for dy in -reach..=reach {
+                    for dz in -reach..=reach {
+                        if let Some(list) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
+                            if list.iter().any(|q| sq(sub(*q, x)) < r * r) {
+                                return;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        grid.entry(c).or_default().push(x);
+        p.push(x);
+    };
+    for &f in fixed {
+        take(f, 0.0, true, &mut p);
+    }
+    for &s in surface {
+        take(s, 0.8, false, &mut p);
+    }
+    for x in kept {
+        take(x, 0.6, false, &mut p);
+    }
     p
 }
 
@@ -222,15 +256,15 @@ fn forces(p: &[P3], edges: &[[u32; 2]], sizing: &Sizing) -> Vec<P3> {
             (sq(sub(pa, pb)).sqrt(), sizing.at(mid))
         })
         .collect();
-    let (sl, sh) = lh.par_iter().map(|(l, h)| (l.powi(3), h.powi(3))).reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+    let (sl, sh) = lh.iter().fold((0.0, 0.0), |a, (l, h)| (a.0 + l.powi(3), a.1 + h.powi(3)));
     let scale = F_SCALE * (sl / sh).cbrt();
-    let threads = rayon::current_num_threads().max(1);
-    let chunk = edges.len().div_ceil(threads).max(1);
-    edges
+    // Fixed chunks, summed in order: the same forces whatever the thread count.
+    let chunk = 1 << 16;
+    let partial: Vec<Vec<(u32, P3)>> = edges
         .par_chunks(chunk)
         .zip(lh.par_chunks(chunk))
         .map(|(es, ls)| {
-            let mut f = vec![[0.0f64; 3]; p.len()];
+            let mut out = Vec::with_capacity(2 * es.len());
             for (&[a, b], &(l, h)) in es.iter().zip(ls) {
                 let l0 = h * scale;
                 if l >= l0 || l <= 0.0 {
@@ -238,22 +272,19 @@ fn forces(p: &[P3], edges: &[[u32; 2]], sizing: &Sizing) -> Vec<P3> {
                 }
                 let s = (l0 - l) / l;
                 let d = sub(p[a as usize], p[b as usize]);
-                for k in 0..3 {
-                    f[a as usize][k] += s * d[k];
-                    f[b as usize][k] -= s * d[k];
-                }
+                out.push((a, d.map(|x| s * x)));
+                out.push((b, d.map(|x| -s * x)));
             }
-            f
+            out
         })
-        .reduce(
-            || vec![[0.0f64; 3]; p.len()],
-            |mut x, y| {
-                for (a, b) in x.iter_mut().zip(&y) {
-                    for k in 0..3 {
-                        a[k] += b[k];
-                    }
-                }
-                x
-            },
-        )
+        .collect();
+    let mut f = vec![[0.0f64; 3]; p.len()];
+    for part in partial {
+        for (i, v) in part {
+            for k in 0..3 {
+                f[i as usize][k] += v[k];
+            }
+        }
+    }
+    f
 }

@@ -40,15 +40,21 @@ pub fn validate(mesh: &TetMesh, level_set: &LevelSet, surface_volume: f64, expec
         }
     }
     let bad_edges = edge_use.values().filter(|&&n| n != 2).count();
-    let boundary_distance_max = mesh
+    let (boundary_distance_max, worst_at, worst_face) = mesh
         .faces
         .iter()
         .flat_map(|f| {
             let c = [0, 1, 2].map(|k| f.iter().map(|&i| mesh.p[i as usize][k]).sum::<f64>() / 3.0);
-            [c, mesh.p[f[0] as usize]]
+            [(c, *f), (mesh.p[f[0] as usize], *f)]
         })
-        .map(|x| level_set.distance(x).abs())
-        .fold(0.0, f64::max);
+        .map(|(x, f)| (level_set.distance(x).abs(), x, f))
+        .fold((0.0, [0.0; 3], [0u32; 3]), |a, b| if b.0 > a.0 { b } else { a });
+    log::debug!(
+        "farthest boundary face {:?}: vertex distances {:?}, corners {:?}",
+        worst_face,
+        worst_face.map(|i| level_set.distance(mesh.p[i as usize])),
+        worst_face.map(|i| mesh.p[i as usize])
+    );
     let vol: f64 = mesh.t.iter().map(|t| {
         let [a, b, c, d] = t.map(|i| mesh.p[i as usize]);
         volume(a, b, c, d)
@@ -71,7 +77,10 @@ pub fn validate(mesh: &TetMesh, level_set: &LevelSet, surface_volume: f64, expec
         why.push(format!("the boundary is not a closed manifold ({bad_edges} edges not shared by exactly two faces)"));
     }
     if boundary_distance_max > 0.1 * h {
-        why.push(format!("the boundary lies up to {boundary_distance_max:.3} from the surface (limit 0.1 h = {:.3})", 0.1 * h));
+        why.push(format!(
+            "the boundary lies up to {boundary_distance_max:.3} from the surface, at [{:.1}, {:.1}, {:.1}] (limit 0.1 h = {:.3})",
+            worst_at[0], worst_at[1], worst_at[2], 0.1 * h
+        ));
     }
     if v.volume_error_percent.abs() > 0.5 {
         why.push(format!("the volume differs from the surface's by {:.2} % (limit 0.5 %)", v.volume_error_percent));
