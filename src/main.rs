@@ -203,13 +203,13 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
         Command::Demo { out, seed } => {
             let summary = pipeline::demo(&out, seed)?;
             println!(
-                "demo: phantom scan with {} markers: {} vertices, {} triangles, {} boundary loops (base + holes)",
-                summary.electrodes, summary.scan.vertices, summary.scan.triangles, summary.scan.boundary_loops
+                "demo: phantom scan with {} markers ({} vertices, {} triangles, {} boundary loops: base + holes); {} electrodes identified",
+                summary.electrodes, summary.scan.vertices, summary.scan.triangles, summary.scan.boundary_loops, summary.identified
             );
             for f in summary.files {
                 println!("  {}", f.display());
             }
-            println!("open scan.vtp in ParaView (colour: 'colour' as RGB, electrodes: 'electrode')");
+            println!("open scan.vtp in ParaView (colour: 'colour' as RGB, electrodes: 'electrode'); overlay.png shows what was identified");
             Ok(())
         }
         Command::Electrodes { scan, out, png, diameter, expect, expect_ids, from, texture } => {

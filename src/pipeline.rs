@@ -86,25 +86,34 @@ pub struct DemoSummary {
     pub files: Vec<PathBuf>,
     pub scan: Info,
     pub electrodes: usize,
+    pub identified: usize,
 }
 
-/// Writes the built-in phantom scan to `out`, reads it back as a user's scan would be read,
-/// and writes `scan.vtp` (colour per vertex, and the truth's electrode ID under each marker).
+/// The pipeline so far on the built-in phantom: writes the scan to `out`, reads it back as a
+/// user's scan would be read, finds and identifies the electrodes (electrodes.json and the
+/// overlay), and writes `scan.vtp` (colour per vertex, and the detected electrode ID under
+/// each marker) for ParaView.
 pub fn demo(out: &Path, seed: u64) -> Result<DemoSummary, PipelineError> {
     let stage = Stage::start("phantom");
     let ph = phantom::generate(&Params { seed, ..Params::default() })?;
     let mut files = phantom::write(&ph, out, ImageFormat::Png, false)?;
     stage.finish(format!("{} triangles, {} markers, {} holes", ph.scan.f.len(), ph.truth.electrodes.len(), ph.truth.holes.len()));
 
-    let stage = Stage::start("read scan");
-    let mut scan = read_surface(&out.join("scan.obj"), None)?;
-    let scan_info = info(&scan);
-    stage.finish(format!(
-        "{} vertices, {} triangles, {} boundary loops, {} non-manifold edges",
-        scan_info.vertices, scan_info.triangles, scan_info.boundary_loops, scan_info.non_manifold_edges
-    ));
+    let job = ElectrodeJob {
+        scan: out.join("scan.obj"),
+        texture: None,
+        out: out.join("electrodes.json"),
+        png: Some(out.join("overlay.png")),
+        diameter: 10.0,
+        expect: Expect::Count(ph.truth.electrodes.len()),
+        from: None,
+    };
+    let set = electrodes(&job)?;
+    files.extend([job.out.clone(), out.join("overlay.png")]);
 
     let stage = Stage::start("surface for ParaView");
+    let mut scan = read_surface(&job.scan, None)?;
+    let scan_info = info(&scan);
     let img = &scan.texture.as_ref().expect("the phantom is textured").image;
     let uv = scan.uv.as_ref().expect("the phantom has UVs");
     let mut colour = vec![[0u8; 3]; scan.v.len()];
@@ -117,8 +126,7 @@ pub fn demo(out: &Path, seed: u64) -> Result<DemoSummary, PipelineError> {
         .v
         .iter()
         .map(|p| {
-            ph.truth
-                .electrodes
+            set.electrodes
                 .iter()
                 .find(|e| (0..3).map(|k| (p[k] - e.centre[k]).powi(2)).sum::<f64>() <= e.radius * e.radius)
                 .map_or(0, |e| e.id as i32)
@@ -128,8 +136,11 @@ pub fn demo(out: &Path, seed: u64) -> Result<DemoSummary, PipelineError> {
     let vtp = out.join("scan.vtp");
     crate::io::vtp::write_vtp(&vtp, &scan, &[Field::i32("electrode", electrode)], &[])?;
     files.push(vtp);
-    stage.finish("scan.vtp with colour and electrode point data");
-    Ok(DemoSummary { files, scan: scan_info, electrodes: ph.truth.electrodes.len() })
+    stage.finish(format!(
+        "scan.vtp: {} vertices, {} boundary loops, colour and electrode point data",
+        scan_info.vertices, scan_info.boundary_loops
+    ));
+    Ok(DemoSummary { files, scan: scan_info, electrodes: ph.truth.electrodes.len(), identified: set.electrodes.len() })
 }
 
 /// Writes a checked volume mesh and its companions into `dir`: mesh.vtu, boundary.vtp,
