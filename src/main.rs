@@ -140,6 +140,7 @@ enum BenchCommand {
     },
     /// A closed surface meshed by eitmesh and (with `reference`) TetGen and CGAL Mesh_3.
     Mesh {
+        /// A closed surface file, or `ball` for a ball of radius 50 mm.
         surface: PathBuf,
         /// Target edge length.
         #[arg(long)]
@@ -256,7 +257,7 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             Ok(())
         }
         Command::Bench { what: BenchCommand::Mesh { surface, h, out } } => {
-            let s = io::read_surface(&surface, None)?;
+            let s = if surface.as_os_str() == "ball" { eitmesh::surface::icosphere::icosphere(50.0, 5) } else { io::read_surface(&surface, None)? };
             let rows = eitmesh::bench::mesh::run(&s, h)?;
             print!("{}", eitmesh::bench::mesh::table(&rows));
             if let Some(out) = out {

@@ -2,5 +2,6 @@
 
 pub mod closest_point;
 pub mod features;
+pub mod icosphere;
 pub mod orient;
 pub mod topology;
