@@ -154,25 +154,27 @@ bool ends_with(const std::string &s, const std::string &suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
+// Runs a VTK reader on `path`, turning its errors into an exception.
 template <class Reader>
-VtkData read_with(const std::string &path) {
+vtkSmartPointer<Reader> run_reader(const std::string &path) {
   vtkNew<ErrorCatcher> catcher;
-  vtkNew<Reader> reader;
+  auto reader = vtkSmartPointer<Reader>::New();
   watch(reader, catcher);
   reader->SetFileName(path.c_str());
   reader->Update();
   check(catcher, ("VTK could not read " + path).c_str());
+  return reader;
+}
+
+template <class Reader>
+VtkData read_with(const std::string &path) {
+  auto reader = run_reader<Reader>(path);
   return from_dataset(vtkDataSet::SafeDownCast(reader->GetOutputDataObject(0)));
 }
 
 template <class Reader>
 VtkData read_image_with(const std::string &path) {
-  vtkNew<ErrorCatcher> catcher;
-  vtkNew<Reader> reader;
-  watch(reader, catcher);
-  reader->SetFileName(path.c_str());
-  reader->Update();
-  check(catcher, ("VTK could not read " + path).c_str());
+  auto reader = run_reader<Reader>(path);
   vtkImageData *img = reader->GetOutput();
   int dims[3];
   img->GetDimensions(dims);

@@ -69,6 +69,20 @@ pub fn close(mask: &[bool], width: usize, height: usize, radius: f32) -> Vec<boo
     depth.iter().map(|&d| d > r2).collect()
 }
 
+/// Gives `value` to the unlabelled pixels connected to `start` through pixels that pass `keep`.
+fn fill(label: &mut [u32], start: usize, value: u32, keep: &dyn Fn(usize) -> bool, neighbours: &dyn Fn(usize) -> [usize; 4]) {
+    label[start] = value;
+    let mut stack = vec![start];
+    while let Some(i) = stack.pop() {
+        for j in neighbours(i) {
+            if j != usize::MAX && label[j] == 0 && keep(j) {
+                label[j] = value;
+                stack.push(j);
+            }
+        }
+    }
+}
+
 /// Region label per pixel (0 = not in `mask`) and the number of regions. Pixels deeper than
 /// `core` pixels inside the mask seed the regions; the rest is flooded from the seeds in
 /// order of decreasing depth; mask pixels no seed reaches form regions of their own.
@@ -87,20 +101,11 @@ pub fn regions(mask: &[bool], width: usize, height: usize, core: f32) -> (Vec<u3
         n
     };
     // Seeds: connected pieces of the cores.
+    let core = |i: usize| mask[i] && dist[i] >= core2;
     for start in 0..mask.len() {
-        if label[start] != 0 || !mask[start] || dist[start] < core2 {
-            continue;
-        }
-        count += 1;
-        label[start] = count;
-        let mut stack = vec![start];
-        while let Some(i) = stack.pop() {
-            for j in neighbours(i) {
-                if j != usize::MAX && label[j] == 0 && mask[j] && dist[j] >= core2 {
-                    label[j] = count;
-                    stack.push(j);
-                }
-            }
+        if label[start] == 0 && core(start) {
+            count += 1;
+            fill(&mut label, start, count, &core, &neighbours);
         }
     }
     // Flood, deepest first.
@@ -120,20 +125,11 @@ pub fn regions(mask: &[bool], width: usize, height: usize, core: f32) -> (Vec<u3
         }
     }
     // Small blobs without a core.
+    let in_mask = |i: usize| mask[i];
     for start in 0..mask.len() {
-        if label[start] != 0 || !mask[start] {
-            continue;
-        }
-        count += 1;
-        label[start] = count;
-        let mut stack = vec![start];
-        while let Some(i) = stack.pop() {
-            for j in neighbours(i) {
-                if j != usize::MAX && label[j] == 0 && mask[j] {
-                    label[j] = count;
-                    stack.push(j);
-                }
-            }
+        if label[start] == 0 && mask[start] {
+            count += 1;
+            fill(&mut label, start, count, &in_mask, &neighbours);
         }
     }
     (label, count)
