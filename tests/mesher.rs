@@ -135,3 +135,23 @@ fn same_volume_as_tetgen() {
     let ours = vm.report.validation.volume;
     assert!((ours - theirs).abs() / theirs < 0.005, "ours {ours}, TetGen {theirs}");
 }
+
+#[test]
+fn level_set_agrees_with_vtk() {
+    use rand::{Rng, SeedableRng};
+    // The closed phantom (noisy skin, a flat cap, a sharp rim) and a ball.
+    let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params { closed: true, texture_size: 64, resolution: 2.0, ..Default::default() }).unwrap();
+    for s in [ph.scan, icosphere(50.0, 4)] {
+        let ours = eitmesh::volume::level_set::LevelSet::new(&s.v, &s.f).unwrap();
+        let mut theirs = vtk::ImplicitDistance::new(&s.v, &s.f).unwrap();
+        let (lo, hi) = s.bounding_box().unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let pts: Vec<[f64; 3]> = (0..5000).map(|_| std::array::from_fn(|k| lo[k] - 5.0 + rng.random::<f64>() * (hi[k] - lo[k] + 10.0))).collect();
+        let mut d = vec![0.0; pts.len()];
+        theirs.evaluate(&pts, &mut d).unwrap();
+        for (p, v) in pts.iter().zip(&d) {
+            let o = ours.distance(*p);
+            assert!((o - v).abs() < 1e-9, "at {p:?}: parry {o}, VTK {v}");
+        }
+    }
+}

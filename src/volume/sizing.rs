@@ -84,7 +84,7 @@ impl Sizing {
     pub fn at(&self, x: P3) -> f64 {
         let Some(g) = &self.grid else { return self.direct(x) };
         let f: [f64; 3] = std::array::from_fn(|k| ((x[k] - g.lo[k]) / g.step).clamp(0.0, (g.n[k] - 2) as f64));
-        let i: [usize; 3] = f.map(|v| (v as usize).min(usize::MAX));
+        let i: [usize; 3] = f.map(|v| v as usize);
         let i = [i[0].min(g.n[0] - 2), i[1].min(g.n[1] - 2), i[2].min(g.n[2] - 2)];
         let t: [f64; 3] = std::array::from_fn(|k| f[k] - i[k] as f64);
         let at = |a: usize, b: usize, c: usize| g.values[(i[2] + c) * g.n[0] * g.n[1] + (i[1] + b) * g.n[0] + i[0] + a];
