@@ -104,3 +104,40 @@ pub fn snap_boundary(level_set: &LevelSet, p: &mut [P3], t: &[[u32; 4]], fixed: 
     }
     moved
 }
+
+/// Removes tets that bridge over the surface: those owning a boundary face whose centre lies
+/// more than `tolerance` from the surface while their own centroid is no deeper than that.
+/// Returns how many went.
+pub fn carve_bridges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, tolerance: f64) -> usize {
+    let mut owner: HashMap<[u32; 3], usize> = HashMap::new();
+    let mut count: HashMap<[u32; 3], u32> = HashMap::new();
+    for (k, tet) in t.iter().enumerate() {
+        for skip in 0..4 {
+            let mut f = [0u32; 3];
+            let mut n = 0;
+            for (j, &v) in tet.iter().enumerate() {
+                if j != skip {
+                    f[n] = v;
+                    n += 1;
+                }
+            }
+            f.sort_unstable();
+            *count.entry(f).or_insert(0) += 1;
+            owner.insert(f, k);
+        }
+    }
+    let centre = |idx: &[u32]| [0, 1, 2].map(|k| idx.iter().map(|&i| p[i as usize][k]).sum::<f64>() / idx.len() as f64);
+    let mut gone: Vec<usize> = count
+        .iter()
+        .filter(|(_, &n)| n == 1)
+        .filter(|(f, _)| level_set.distance(centre(&f[..])).abs() > tolerance)
+        .map(|(f, _)| owner[f])
+        .filter(|&k| level_set.distance(centre(&t[k])) > -tolerance)
+        .collect();
+    gone.sort_unstable();
+    gone.dedup();
+    for &k in gone.iter().rev() {
+        t.swap_remove(k);
+    }
+    gone.len()
+}

@@ -156,6 +156,17 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         log::info!("boundary repair: {changed} tets changed side");
         t = repaired;
     }
+    // Flat tets bridging over the surface (at a thin part such as the nipple) go, then the
+    // boundary is made manifold again.
+    for _ in 0..4 {
+        if super::manifold::carve_bridges(&level_set, &p, &mut t, 0.08 * params.h) == 0 {
+            break;
+        }
+        let kept: std::collections::HashSet<[u32; 4]> = t.iter().map(|x| { let mut y = *x; y.sort_unstable(); y }).collect();
+        let (repaired, _) = super::manifold::manifold_inside(&level_set, &p, KEEP_OUTSIDE * params.h, 20);
+        // Keep the carving: a repaired tet comes back only if it was kept before.
+        t = repaired.into_iter().filter(|x| { let mut y = *x; y.sort_unstable(); kept.contains(&y) }).collect();
+    }
     let snapped = super::manifold::snap_boundary(&level_set, &mut p, &t, spring.fixed, 0.02 * params.h);
     if snapped > 0 {
         log::info!("boundary: {snapped} nodes moved onto the surface");

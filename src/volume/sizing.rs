@@ -30,10 +30,11 @@ impl Sizing {
         Sizing { h, ratio: ratio.max(1.0), gradient: 0.3, sources: sources.into_iter().map(|(c, r)| (c, r, h)).collect(), grid: None }
     }
 
-    /// Adds places that want size `size` (at least h) within `radius` of `centre`.
+    /// Adds places that want size `size` (at least h/3: a tight curve such as the nipple's
+    /// tip may need less than h to stay within 0.1 h of the surface) within `radius` of `centre`.
     pub fn with_sources(mut self, more: impl IntoIterator<Item = (P3, f64, f64)>) -> Sizing {
-        let h = self.h;
-        self.sources.extend(more.into_iter().map(|(c, r, s)| (c, r, s.max(h))));
+        let floor = self.h / 3.0;
+        self.sources.extend(more.into_iter().map(|(c, r, s)| (c, r, s.max(floor))));
         self
     }
 
