@@ -9,19 +9,19 @@ use super::level_set::LevelSet;
 
 type P3 = [f64; 3];
 
+/// The four faces of a tet, each with its vertices sorted (a key shared by both sides).
+fn sorted_faces(tet: &[u32; 4]) -> [[u32; 3]; 4] {
+    let mut f = [[tet[1], tet[2], tet[3]], [tet[0], tet[2], tet[3]], [tet[0], tet[1], tet[3]], [tet[0], tet[1], tet[2]]];
+    for x in f.iter_mut() {
+        x.sort_unstable();
+    }
+    f
+}
+
 fn boundary_edge_counts(t: &[[u32; 4]], inside: &[bool]) -> HashMap<(u32, u32), u32> {
     let mut faces: HashMap<[u32; 3], u32> = HashMap::new();
     for (tet, _) in t.iter().zip(inside).filter(|(_, &k)| k) {
-        for skip in 0..4 {
-            let mut f = [0u32; 3];
-            let mut n = 0;
-            for (j, &v) in tet.iter().enumerate() {
-                if j != skip {
-                    f[n] = v;
-                    n += 1;
-                }
-            }
-            f.sort_unstable();
+        for f in sorted_faces(tet) {
             *faces.entry(f).or_insert(0) += 1;
         }
     }
@@ -112,16 +112,7 @@ pub fn carve_bridges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, tole
     let mut owner: HashMap<[u32; 3], usize> = HashMap::new();
     let mut count: HashMap<[u32; 3], u32> = HashMap::new();
     for (k, tet) in t.iter().enumerate() {
-        for skip in 0..4 {
-            let mut f = [0u32; 3];
-            let mut n = 0;
-            for (j, &v) in tet.iter().enumerate() {
-                if j != skip {
-                    f[n] = v;
-                    n += 1;
-                }
-            }
-            f.sort_unstable();
+        for f in sorted_faces(tet) {
             *count.entry(f).or_insert(0) += 1;
             owner.insert(f, k);
         }
