@@ -13,4 +13,5 @@ pub mod phantom;
 pub mod pipeline;
 pub mod progress;
 pub mod surface;
+pub mod vec3;
 pub mod volume;

@@ -5,6 +5,7 @@
 use super::projection::Projected;
 use crate::mesh::SurfaceMesh;
 use crate::surface::closest_point::closest_point;
+use crate::vec3::{cross, norm, sub};
 
 type P3 = [f64; 3];
 
@@ -22,17 +23,8 @@ fn f64p(p: [f32; 3]) -> P3 {
     p.map(f64::from)
 }
 
-fn sub(a: P3, b: P3) -> P3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
 
-fn cross(a: P3, b: P3) -> P3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
 
-fn norm(a: P3) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
 
 /// Surface area a pixel shows, from its neighbours' 3D points (mean of the four
 /// one-sided estimates that exist); with `onto`, the area projected onto the plane of that

@@ -4,7 +4,8 @@ use std::f64::consts::TAU;
 
 use rand::Rng;
 
-use super::shape::{cross, dot, normalise, sub, Shape};
+use super::shape::Shape;
+use crate::vec3::{cross, dot, normalise, sub};
 
 /// A marker placed on the shape (local frame): chart position, centre, normal and the
 /// in-plane direction of its first sector's start edge.

@@ -19,7 +19,8 @@ use crate::electrodes::codebook::{code_of, code_string};
 use crate::io::texture::{write_image, ImageFormat};
 use crate::io::IoError;
 use crate::mesh::{SurfaceMesh, Texture};
-use shape::{dot, Shape};
+use crate::vec3::{dot, sub};
+use shape::Shape;
 
 /// What to make. `Default` is the demo's phantom.
 #[derive(Debug, Clone, PartialEq)]
@@ -241,7 +242,7 @@ fn open_mesh(shape: &Shape, h: f64, edge: &impl Fn(f64) -> f64, holes: &[layout:
         // takes the one nearest its centre, so that every hole is really there.
         let dist: Vec<f64> = tris.iter().map(|t| {
             let c = centroid(t);
-            let d = shape::sub(shape.point(c[0], c[1]), hole.centre);
+            let d = sub(shape.point(c[0], c[1]), hole.centre);
             dot(d, d).sqrt()
         }).collect();
         let nearest = (0..tris.len()).min_by(|&a, &b| dist[a].total_cmp(&dist[b]));
@@ -269,7 +270,7 @@ fn closed_mesh(shape: &Shape, cut: f64, h: f64, rng: &mut impl Rng) -> SkinMesh 
         (0..n)
             .map(|i| {
                 let (a, b) = (TAU * i as f64 / n as f64, TAU * (i + 1) as f64 / n as f64);
-                let d = shape::sub(shape.point(cut * b.cos(), cut * b.sin()), shape.point(cut * a.cos(), cut * a.sin()));
+                let d = sub(shape.point(cut * b.cos(), cut * b.sin()), shape.point(cut * a.cos(), cut * a.sin()));
                 dot(d, d).sqrt()
             })
             .sum()

@@ -7,6 +7,7 @@
 //! with a nipple bump and a pendant droop. Near σ = 0 the map is smooth (r ≈ σ).
 
 use rand::Rng;
+use crate::vec3::{cross, normalise, sub};
 
 type P3 = [f64; 3];
 
@@ -146,19 +147,6 @@ impl Shape {
     }
 }
 
-pub fn sub(a: P3, b: P3) -> P3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
 
-pub fn cross(a: P3, b: P3) -> P3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
 
-pub fn dot(a: P3, b: P3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
 
-pub fn normalise(a: P3) -> P3 {
-    let n = dot(a, a).sqrt();
-    [a[0] / n, a[1] / n, a[2] / n]
-}

@@ -8,7 +8,8 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use super::layout::Placed;
-use super::shape::{dot, sub, Shape};
+use super::shape::Shape;
+use crate::vec3::{dot, sub};
 use crate::electrodes::codebook::Code;
 
 /// How this scan looks: drawn once per seed.

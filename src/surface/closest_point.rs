@@ -1,13 +1,9 @@
 //! Closest point on a triangle (Ericson, Real-Time Collision Detection, 5.1.5).
 
+use crate::vec3::{dot, sub};
+
 type P3 = [f64; 3];
 
-fn sub(a: P3, b: P3) -> P3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: P3, b: P3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
 fn add_scaled(a: P3, u: P3, s: f64, v: P3, t: f64) -> P3 {
     [a[0] + s * u[0] + t * v[0], a[1] + s * u[1] + t * v[1], a[2] + s * u[2] + t * v[2]]
 }

@@ -2,21 +2,10 @@
 //! regular tet, 0 for a flat one) and the six dihedral angles.
 
 use serde::Serialize;
+use crate::vec3::{cross, dot, norm, sub};
 
 type P3 = [f64; 3];
 
-fn sub(a: P3, b: P3) -> P3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: P3, b: P3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: P3, b: P3) -> P3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-fn norm(a: P3) -> f64 {
-    dot(a, a).sqrt()
-}
 
 /// Signed volume of tet `(a, b, c, d)`.
 pub fn volume(a: P3, b: P3, c: P3, d: P3) -> f64 {

@@ -11,6 +11,7 @@ use rayon::prelude::*;
 use super::delaunay::{Delaunay, DelaunayError};
 use super::level_set::LevelSet;
 use super::sizing::Sizing;
+use crate::vec3::{sq, sub};
 
 type P3 = [f64; 3];
 
@@ -132,12 +133,6 @@ pub fn spring_mesh(
     Ok(SpringResult { p, t, fixed: nfix, iterations, retriangulations: retriangulations + 1, first, distance_queries: queries, on_surface })
 }
 
-fn sub(a: P3, b: P3) -> P3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn sq(a: P3) -> f64 {
-    a[0] * a[0] + a[1] * a[1] + a[2] * a[2]
-}
 
 /// Fixed nodes first; then surface points thinned to h(x) (so that thin parts such as the
 /// nipple have boundary nodes from the start); then a body-centred cubic lattice at the

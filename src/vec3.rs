@@ -1,0 +1,29 @@
+//! The few 3-vector operations the stages share, on plain `[f64; 3]`.
+
+pub type P3 = [f64; 3];
+
+pub fn sub(a: P3, b: P3) -> P3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+pub fn dot(a: P3, b: P3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+pub fn cross(a: P3, b: P3) -> P3 {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+/// Squared length.
+pub fn sq(a: P3) -> f64 {
+    dot(a, a)
+}
+
+pub fn norm(a: P3) -> f64 {
+    dot(a, a).sqrt()
+}
+
+pub fn normalise(a: P3) -> P3 {
+    let n = norm(a);
+    [a[0] / n, a[1] / n, a[2] / n]
+}
