@@ -86,6 +86,28 @@ enum Command {
         #[arg(long)]
         texture: Option<PathBuf>,
     },
+    /// Fix a raw scan into a closed surface: clean, clip the base with a plane, cap it, fill
+    /// small holes, remesh to edge length h, check; colour is kept per vertex.
+    Fix {
+        scan: PathBuf,
+        #[arg(long, default_value = "fixed.vtp")]
+        out: PathBuf,
+        /// Target edge length in mm (default: about 10,000 triangles).
+        #[arg(long)]
+        h: Option<f64>,
+        /// auto (fitted to the open edge), none, or nx,ny,nz,d (keeps n·x ≥ d).
+        #[arg(long, default_value = "auto")]
+        plane: String,
+        /// Largest hole, in mm across, filled without asking (default 6 h).
+        #[arg(long)]
+        max_hole: Option<f64>,
+        /// Write what was done and measured as JSON.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Texture image for an OBJ or PLY scan that names none.
+        #[arg(long)]
+        texture: Option<PathBuf>,
+    },
     /// Mesh the volume of a closed surface, finer under the electrodes; write mesh.vtu,
     /// boundary.vtp, mesh.msh, electrodes.json, report.json, quality.png.
     Mesh {
@@ -165,7 +187,7 @@ enum BenchCommand {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let level = match cli.verbose {
-        0 if matches!(cli.command, Command::Demo { .. } | Command::Electrodes { .. } | Command::Mesh { .. }) => "info",
+        0 if matches!(cli.command, Command::Demo { .. } | Command::Electrodes { .. } | Command::Mesh { .. } | Command::Fix { .. }) => "info",
         0 => "warn",
         1 => "info",
         _ => "debug",
@@ -176,6 +198,19 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE
+        }
+    }
+}
+
+fn parse_plane(s: &str) -> Result<eitmesh::surface::fix::PlaneChoice, String> {
+    use eitmesh::surface::fix::PlaneChoice;
+    match s {
+        "auto" => Ok(PlaneChoice::Auto),
+        "none" => Ok(PlaneChoice::None),
+        _ => {
+            let c: Vec<f64> = s.split(',').map(|x| x.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| format!("--plane {s}: expected auto, none or nx,ny,nz,d"))?;
+            let c: [f64; 4] = c.try_into().map_err(|_| format!("--plane {s}: expected four numbers nx,ny,nz,d"))?;
+            eitmesh::surface::base_plane::Plane::from_coefficients(c).map(PlaneChoice::Given).ok_or_else(|| format!("--plane {s}: the normal must be non-zero and the numbers finite"))
         }
     }
 }
@@ -225,6 +260,20 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             let job = pipeline::ElectrodeJob { scan, texture, out: out.clone(), png, diameter, expect, from };
             let set = pipeline::electrodes(&job)?;
             println!("{} electrodes identified ({}), {} rejected: {}", set.electrodes.len(), if set.complete { "complete" } else { "incomplete" }, set.rejected.len(), out.display());
+            Ok(())
+        }
+        Command::Fix { scan, out, h, plane, max_hole, report, texture } => {
+            let params = eitmesh::surface::fix::FixParams { h, plane: parse_plane(&plane)?, max_hole, ..Default::default() };
+            let (fixed, r) = pipeline::fix(&pipeline::FixJob { scan, texture, out: out.clone(), report, params })?;
+            println!(
+                "{}: {} vertices, {} triangles, closed; {:.1} % of triangles with all angles ≥ 30°, smallest angle {:.1}°; volume {}",
+                out.display(),
+                fixed.v.len(),
+                fixed.f.len(),
+                100.0 * r.angles.share_at_least_30,
+                r.angles.min_angle,
+                eitmesh::surface::fix::g(r.volume)
+            );
             Ok(())
         }
         Command::Mesh { surface, electrodes, out, h, ratio } => {

@@ -24,6 +24,8 @@ pub enum PipelineError {
     Detect(#[from] crate::electrodes::detect::DetectError),
     #[error(transparent)]
     Mesh(#[from] crate::volume::mesher::MeshError),
+    #[error("{}: {source}", scan.display())]
+    Fix { scan: PathBuf, source: crate::surface::fix::FixError },
     #[error("{}: electrodes incomplete: {why} (electrodes.json lists what was found, marked incomplete)", scan.display())]
     Incomplete { scan: PathBuf, why: String },
 }
@@ -235,4 +237,42 @@ pub fn mesh_surface(
     let files = write_mesh_outputs(out, &vm, electrodes)?;
     stage.finish(format!("{} files in {}", files.len(), out.display()));
     Ok((vm.report, files))
+}
+
+/// What `eitmesh fix` is asked for.
+#[derive(Debug, Clone)]
+pub struct FixJob {
+    pub scan: PathBuf,
+    pub texture: Option<PathBuf>,
+    pub out: PathBuf,
+    pub report: Option<PathBuf>,
+    pub params: crate::surface::fix::FixParams,
+}
+
+/// Reads a scan, fixes it into a closed surface and writes it (.vtp with the scan's colour
+/// per vertex, or any surface format by extension) and the report.
+pub fn fix(job: &FixJob) -> Result<(crate::mesh::SurfaceMesh, crate::surface::fix::FixReport), PipelineError> {
+    let stage = Stage::start("read scan");
+    let scan = read_surface(&job.scan, job.texture.as_deref())?;
+    stage.finish(format!("{} vertices, {} triangles", scan.v.len(), scan.f.len()));
+    let stage = Stage::start("fix surface");
+    let (fixed, report) = crate::surface::fix::fix(&scan, &job.params, None).map_err(|source| PipelineError::Fix { scan: job.scan.clone(), source })?;
+    stage.finish(format!(
+        "{} → {} triangles at h = {:.2} mm: {} loops ({} holes filled, cap of {} triangles), angles ≥ 30° {:.1} %, min {:.1}°, {:.3} mm from the scan at most",
+        report.input.triangles,
+        report.output.triangles,
+        report.h,
+        report.loops.len(),
+        report.holes.len(),
+        report.cap_triangles,
+        100.0 * report.angles.share_at_least_30,
+        report.angles.min_angle,
+        report.distance_to_scan_max
+    ));
+    crate::io::write_surface(&job.out, &fixed)?;
+    if let Some(path) = &job.report {
+        let json = serde_json::to_string_pretty(&report).expect("report serialises");
+        crate::io::atomic::write_atomic(path, |w| std::io::Write::write_all(w, json.as_bytes()))?;
+    }
+    Ok((fixed, report))
 }

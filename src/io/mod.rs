@@ -37,6 +37,17 @@ pub fn read_surface(path: &Path, texture: Option<&Path>) -> Result<SurfaceMesh, 
     Ok(mesh)
 }
 
+/// Writes a surface by its extension (.vtp, .ply, .obj); per-vertex colour goes with it.
+pub fn write_surface(path: &Path, mesh: &SurfaceMesh) -> Result<(), IoError> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("vtp") => vtp::write_vtp(path, mesh, &[], &[]),
+        Some("ply") => ply::write_ply(path, mesh, None),
+        Some("obj") => obj::write_obj(path, mesh, None),
+        _ => Err(IoError::UnknownFormat { path: path.into(), expected: ".vtp, .ply, .obj" }),
+    }
+}
+
 /// Scans are in mm; a body part under half a metre across but under 1 unit suggests metres.
 fn warn_if_metres(path: &Path, mesh: &SurfaceMesh) {
     if let Some((lo, hi)) = mesh.bounding_box() {

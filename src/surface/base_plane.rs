@@ -1,0 +1,87 @@
+//! The base plane of an open scan: fitted to its largest boundary loop (the scan's open
+//! edge) and moved inward just past that loop's deepest point, so that the jagged rim is
+//! cut away entirely.
+
+use nalgebra::{Matrix3, SymmetricEigen};
+use serde::Serialize;
+
+use crate::vec3::{dot, P3};
+
+/// Points x with `dot(normal, x - origin) >= 0` are kept.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Plane {
+    pub origin: P3,
+    /// Unit normal, pointing into the part that is kept.
+    pub normal: P3,
+}
+
+impl Plane {
+    /// From `nx, ny, nz, d` with the plane n·x = d, keeping n·x ≥ d.
+    pub fn from_coefficients(c: [f64; 4]) -> Option<Plane> {
+        let len = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+        if !(len > 0.0 && len.is_finite() && c[3].is_finite()) {
+            return None;
+        }
+        let n = [c[0] / len, c[1] / len, c[2] / len];
+        let d = c[3] / len;
+        Some(Plane { origin: n.map(|x| x * d), normal: n })
+    }
+
+    pub fn height(&self, x: P3) -> f64 {
+        dot(self.normal, [x[0] - self.origin[0], x[1] - self.origin[1], x[2] - self.origin[2]])
+    }
+
+    /// `[nx, ny, nz, d]`.
+    pub fn coefficients(&self) -> [f64; 4] {
+        [self.normal[0], self.normal[1], self.normal[2], dot(self.normal, self.origin)]
+    }
+}
+
+/// The least-squares plane of `rim` (the open edge), with its normal toward the bulk of
+/// `v`, moved along the normal until every rim point is below it by `margin`.
+pub fn base_plane(v: &[P3], rim: &[u32], margin: f64) -> Plane {
+    let n = rim.len().max(1) as f64;
+    let c = [0, 1, 2].map(|k| rim.iter().map(|&i| v[i as usize][k]).sum::<f64>() / n);
+    let mut m = Matrix3::<f64>::zeros();
+    for &i in rim {
+        let d = [0, 1, 2].map(|k| v[i as usize][k] - c[k]);
+        for a in 0..3 {
+            for b in 0..3 {
+                m[(a, b)] += d[a] * d[b];
+            }
+        }
+    }
+    let eig = SymmetricEigen::new(m);
+    let k = (0..3usize).min_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b])).unwrap_or(0);
+    let mut normal = [eig.eigenvectors[(0, k)], eig.eigenvectors[(1, k)], eig.eigenvectors[(2, k)]];
+    let bulk: f64 = v.iter().map(|x| dot(normal, [x[0] - c[0], x[1] - c[1], x[2] - c[2]])).sum();
+    if bulk < 0.0 {
+        normal = normal.map(|x| -x);
+    }
+    let plane = Plane { origin: c, normal };
+    let deepest = rim.iter().map(|&i| plane.height(v[i as usize])).fold(f64::MIN, f64::max);
+    let lift = deepest + margin;
+    Plane { origin: [0, 1, 2].map(|k| c[k] + lift * normal[k]), normal }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_wavy_rim_gives_a_plane_above_its_highest_point() {
+        // A rim round z ≈ 0 with ±1 waves; the bulk is above (z up to 10).
+        let mut v: Vec<P3> = (0..64).map(|i| {
+            let a = i as f64 / 64.0 * std::f64::consts::TAU;
+            [10.0 * a.cos(), 10.0 * a.sin(), (3.0 * a).sin()]
+        }).collect();
+        v.push([0.0, 0.0, 10.0]);
+        let rim: Vec<u32> = (0..64).collect();
+        let p = base_plane(&v, &rim, 0.5);
+        assert!(p.normal[2] > 0.999);
+        let highest = v[..64].iter().map(|x| x[2]).fold(f64::MIN, f64::max);
+        assert!((p.origin[2] - (highest + 0.5)).abs() < 1e-6);
+        let q = Plane::from_coefficients([0.0, 0.0, 2.0, 4.0]).unwrap();
+        assert!((q.height([1.0, 1.0, 3.0]) - 1.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,325 @@
+//! Cleaning a raw scan: merge duplicate vertices, drop degenerate and repeated triangles,
+//! cut non-manifold edges and split non-manifold vertices, orient consistently, keep the
+//! largest piece. Colour (per-vertex, or per-corner UVs) follows the triangles it belongs to.
+
+use std::collections::HashMap;
+
+use serde::Serialize;
+
+use crate::mesh::SurfaceMesh;
+use crate::surface::orient::orient_consistently;
+use crate::vec3::{cross, norm, sub, P3};
+
+/// What cleaning did, with the places where it changed the surface.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct CleanReport {
+    pub merged_vertices: usize,
+    pub degenerate_triangles: usize,
+    pub duplicate_triangles: usize,
+    /// Edges used by more than two triangles: where, and how many triangles were dropped.
+    pub non_manifold_edges: Vec<P3>,
+    pub non_manifold_triangles_dropped: usize,
+    /// Vertices where separate fans of triangles met, each split into one vertex per fan.
+    pub split_vertices: usize,
+    pub flipped_triangles: usize,
+    /// Smaller pieces dropped: triangle count and centre of each.
+    pub dropped_components: Vec<(usize, P3)>,
+    pub unused_vertices: usize,
+}
+
+/// Cleans `scan`; the result has manifold edges and vertices and one piece.
+pub fn clean(scan: &SurfaceMesh) -> (SurfaceMesh, CleanReport) {
+    let mut report = CleanReport::default();
+    let mean_edge = mean_edge(&scan.v, &scan.f);
+    let rep = merge_vertices(&scan.v, 1e-4 * mean_edge);
+    report.merged_vertices = rep.iter().enumerate().filter(|(i, r)| **r as usize != *i).count();
+
+    // Triangles on merged vertices; degenerate and repeated ones go.
+    let mut faces: Vec<([u32; 3], usize)> = Vec::with_capacity(scan.f.len());
+    let mut seen = HashMap::with_capacity(scan.f.len());
+    for (i, t) in scan.f.iter().enumerate() {
+        let t = t.map(|k| rep[k as usize]);
+        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || area(&scan.v, t) <= 1e-12 * mean_edge * mean_edge {
+            report.degenerate_triangles += 1;
+            continue;
+        }
+        let mut key = t;
+        key.sort_unstable();
+        if seen.insert(key, i).is_some() {
+            report.duplicate_triangles += 1;
+            continue;
+        }
+        faces.push((t, i));
+    }
+
+    // Non-manifold edges: the two largest triangles stay.
+    let mut edge_faces: HashMap<(u32, u32), Vec<usize>> = HashMap::with_capacity(faces.len() * 2);
+    for (j, (t, _)) in faces.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            edge_faces.entry((a.min(b), a.max(b))).or_default().push(j);
+        }
+    }
+    let mut drop = vec![false; faces.len()];
+    let mut bad: Vec<_> = edge_faces.iter().filter(|(_, u)| u.len() > 2).collect();
+    bad.sort_by_key(|(e, _)| **e);
+    for (&(a, b), users) in bad {
+        report.non_manifold_edges.push(mid(scan.v[a as usize], scan.v[b as usize]));
+        let mut by_area: Vec<usize> = users.clone();
+        by_area.sort_by(|x, y| area(&scan.v, faces[*y].0).total_cmp(&area(&scan.v, faces[*x].0)));
+        for &j in &by_area[2..] {
+            if !drop[j] {
+                drop[j] = true;
+                report.non_manifold_triangles_dropped += 1;
+            }
+        }
+    }
+    let mut faces: Vec<([u32; 3], usize)> = faces.into_iter().zip(drop).filter(|(_, d)| !d).map(|(x, _)| x).collect();
+
+    let mut f: Vec<[u32; 3]> = faces.iter().map(|x| x.0).collect();
+    report.flipped_triangles = orient_consistently(&mut f);
+    for (x, t) in faces.iter_mut().zip(&f) {
+        x.0 = *t;
+    }
+
+    // Non-manifold vertices: one copy per fan of triangles around them.
+    let mut v = scan.v.clone();
+    let mut origin: Vec<u32> = (0..v.len() as u32).collect();
+    report.split_vertices = split_fans(&mut v, &mut origin, &mut f);
+
+    // The largest piece by area.
+    let pieces = components(v.len(), &f);
+    let mut piece_area: HashMap<u32, (f64, usize, P3)> = HashMap::new();
+    for (t, &c) in f.iter().zip(&pieces) {
+        let e = piece_area.entry(c).or_insert((0.0, 0, [0.0; 3]));
+        let a = area(&v, *t);
+        e.0 += a;
+        e.1 += 1;
+        let m = centroid(&v, *t);
+        for k in 0..3 {
+            e.2[k] += m[k];
+        }
+    }
+    let keep = piece_area.iter().max_by(|a, b| a.1 .0.total_cmp(&b.1 .0).then(b.0.cmp(a.0))).map(|(c, _)| *c);
+    let mut dropped: Vec<(usize, P3)> = piece_area.iter().filter(|(c, _)| Some(**c) != keep).map(|(_, (_, n, s))| (*n, s.map(|x| x / *n as f64))).collect();
+    dropped.sort_by(|a, b| b.0.cmp(&a.0).then(a.1[0].total_cmp(&b.1[0])));
+    report.dropped_components = dropped;
+
+    // Compact: kept triangles, the vertices they use, colour carried along.
+    let mut index = vec![u32::MAX; v.len()];
+    let mut out = SurfaceMesh::default();
+    let mut colour = scan.colour.as_ref().map(|_| Vec::new());
+    let mut uv = scan.uv.as_ref().map(|_| Vec::new());
+    for ((t, &c), (_, source)) in f.iter().zip(&pieces).zip(&faces) {
+        if Some(c) != keep {
+            continue;
+        }
+        let nt = t.map(|i| {
+            if index[i as usize] == u32::MAX {
+                index[i as usize] = out.v.len() as u32;
+                out.v.push(v[i as usize]);
+                if let (Some(col), Some(src)) = (colour.as_mut(), scan.colour.as_ref()) {
+                    col.push(src[origin[i as usize] as usize]);
+                }
+            }
+            index[i as usize]
+        });
+        if let (Some(uv), Some(src)) = (uv.as_mut(), scan.uv.as_ref()) {
+            // The corners of the source triangle, in the order `nt` now has them.
+            let s = scan.f[*source];
+            let corner = |i: u32| (0..3).find(|&k| rep[s[k] as usize] == origin[i as usize]).unwrap_or(0);
+            uv.push(t.map(|i| src[*source][corner(i)]));
+        }
+        out.f.push(nt);
+    }
+    report.unused_vertices = scan.v.len() + report.split_vertices - report.merged_vertices - out.v.len();
+    out.colour = colour;
+    out.uv = uv;
+    out.texture = scan.texture.clone();
+    (out, report)
+}
+
+pub fn mean_edge(v: &[P3], f: &[[u32; 3]]) -> f64 {
+    if f.is_empty() {
+        return 1.0;
+    }
+    let s: f64 = f.iter().map(|t| (0..3).map(|k| norm(sub(v[t[k] as usize], v[t[(k + 1) % 3] as usize]))).sum::<f64>()).sum();
+    let m = s / (3 * f.len()) as f64;
+    if m > 0.0 { m } else { 1.0 }
+}
+
+fn area(v: &[P3], t: [u32; 3]) -> f64 {
+    let [a, b, c] = t.map(|i| v[i as usize]);
+    0.5 * norm(cross(sub(b, a), sub(c, a)))
+}
+
+fn centroid(v: &[P3], t: [u32; 3]) -> P3 {
+    let [a, b, c] = t.map(|i| v[i as usize]);
+    [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0)
+}
+
+fn mid(a: P3, b: P3) -> P3 {
+    [0, 1, 2].map(|k| 0.5 * (a[k] + b[k]))
+}
+
+/// For each vertex, the first vertex within `tol` of it (itself if none): a hash grid of
+/// cell `tol`, searched in the 27 cells round each point.
+pub fn merge_vertices(v: &[P3], tol: f64) -> Vec<u32> {
+    let cell = |p: &P3| p.map(|x| (x / tol).floor() as i64);
+    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::with_capacity(v.len());
+    let mut rep = Vec::with_capacity(v.len());
+    for (i, p) in v.iter().enumerate() {
+        let c = cell(p);
+        let mut found = None;
+        'search: for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    if let Some(list) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
+                        for &j in list {
+                            if norm(sub(v[j as usize], *p)) <= tol {
+                                found = Some(j);
+                                break 'search;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        match found {
+            Some(j) => rep.push(j),
+            None => {
+                grid.entry(c).or_default().push(i as u32);
+                rep.push(i as u32);
+            }
+        }
+    }
+    rep
+}
+
+/// Splits every vertex whose triangles form more than one edge-connected fan; the copies
+/// go to the end of `v`, `origin` says which vertex each copy came from. Returns the number
+/// of copies made.
+fn split_fans(v: &mut Vec<P3>, origin: &mut Vec<u32>, f: &mut [[u32; 3]]) -> usize {
+    let mut vf: Vec<Vec<u32>> = vec![Vec::new(); v.len()];
+    for (j, t) in f.iter().enumerate() {
+        for &i in t {
+            vf[i as usize].push(j as u32);
+        }
+    }
+    let mut copies = 0;
+    for i in 0..vf.len() {
+        let around = std::mem::take(&mut vf[i]);
+        if around.len() < 2 {
+            continue;
+        }
+        // Fans: triangles round i joined when they share an edge through i.
+        let mut fan = vec![usize::MAX; around.len()];
+        let mut n = 0;
+        for s in 0..around.len() {
+            if fan[s] != usize::MAX {
+                continue;
+            }
+            fan[s] = n;
+            let mut stack = vec![s];
+            while let Some(x) = stack.pop() {
+                let tx = f[around[x] as usize];
+                for y in 0..around.len() {
+                    if fan[y] == usize::MAX {
+                        let ty = f[around[y] as usize];
+                        let shared = tx.iter().filter(|&&a| a != i as u32 && ty.contains(&a)).count();
+                        if shared > 0 {
+                            fan[y] = n;
+                            stack.push(y);
+                        }
+                    }
+                }
+            }
+            n += 1;
+        }
+        for k in 1..n {
+            let copy = v.len() as u32;
+            v.push(v[i]);
+            origin.push(origin[i]);
+            copies += 1;
+            for (x, &j) in around.iter().enumerate() {
+                if fan[x] == k {
+                    for c in f[j as usize].iter_mut() {
+                        if *c == i as u32 {
+                            *c = copy;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    copies
+}
+
+/// Edge-connected piece of each triangle.
+pub fn components(n_vertices: usize, f: &[[u32; 3]]) -> Vec<u32> {
+    let mut edge_first: HashMap<(u32, u32), u32> = HashMap::with_capacity(f.len() * 2);
+    let mut parent: Vec<u32> = (0..f.len() as u32).collect();
+    fn find(p: &mut [u32], mut i: u32) -> u32 {
+        while p[i as usize] != i {
+            p[i as usize] = p[p[i as usize] as usize];
+            i = p[i as usize];
+        }
+        i
+    }
+    let _ = n_vertices;
+    for (j, t) in f.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            match edge_first.entry((a.min(b), a.max(b))) {
+                std::collections::hash_map::Entry::Occupied(e) => {
+                    let (ra, rb) = (find(&mut parent, *e.get()), find(&mut parent, j as u32));
+                    if ra != rb {
+                        parent[ra.max(rb) as usize] = ra.min(rb);
+                    }
+                }
+                std::collections::hash_map::Entry::Vacant(e) => {
+                    e.insert(j as u32);
+                }
+            }
+        }
+    }
+    (0..f.len() as u32).map(|j| find(&mut parent, j)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surface::topology::topology;
+
+    #[test]
+    fn merges_drops_and_keeps_the_big_piece() {
+        // Two triangles of a square written with separate vertices, a repeated triangle,
+        // a degenerate one, and a small far triangle.
+        let v = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0], [5.0, 5.0, 5.0], [5.1, 5.0, 5.0], [5.0, 5.1, 5.0]];
+        let f = vec![[0, 1, 2], [3, 4, 5], [0, 1, 2], [0, 1, 1], [6, 7, 8]];
+        let (m, r) = clean(&SurfaceMesh::new(v, f));
+        assert_eq!(r.merged_vertices, 2);
+        assert_eq!(r.duplicate_triangles, 1);
+        assert_eq!(r.degenerate_triangles, 1);
+        assert_eq!(r.dropped_components.len(), 1);
+        assert_eq!((m.v.len(), m.f.len()), (4, 2));
+        let t = topology(m.v.len(), &m.f);
+        assert_eq!((t.boundary_loops, t.non_manifold_edges, t.components), (1, 0, 1));
+    }
+
+    #[test]
+    fn cuts_a_non_manifold_edge_and_splits_a_bowtie_vertex() {
+        // Three triangles on edge 0-1; two triangles touching at vertex 5 only.
+        let v = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 1.0, 0.0], [0.5, -1.0, 0.0], [0.5, 0.0, 0.5], [3.0, 0.0, 0.0], [4.0, 0.0, 0.0], [4.0, 1.0, 0.0], [2.0, 0.0, 0.0], [2.0, 1.0, 0.0]];
+        let f = vec![[0, 1, 2], [1, 0, 3], [0, 1, 4], [5, 6, 7], [5, 9, 8], [0, 3, 8]];
+        let (m, r) = clean(&SurfaceMesh::new(v, f));
+        assert_eq!(r.non_manifold_edges.len(), 1);
+        assert_eq!(r.non_manifold_triangles_dropped, 1);
+        let t = topology(m.v.len(), &m.f);
+        assert_eq!(t.non_manifold_edges, 0);
+        // Vertex 5 joins two lone triangles, vertex 8 one of them to the main piece.
+        assert_eq!(r.split_vertices, 2);
+        assert_eq!(r.dropped_components.len(), 2);
+        assert_eq!(m.f.len(), 3);
+    }
+}

@@ -1,0 +1,144 @@
+//! Small holes: VTK's `vtkFillHolesFilter` (the Hoppe-style filter the paper used) first;
+//! a loop it leaves open (it fails on loops that are far from planar) is triangulated in
+//! its best-fit plane by spade, or fanned from its centre when that projection folds.
+//! The remesher then refines the patches to the target density.
+
+use std::collections::HashSet;
+
+use nalgebra::{Matrix3, SymmetricEigen};
+use serde::Serialize;
+use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+
+use super::boundary_loops::{boundary_loops, loop_extent, loop_length};
+use super::orient::orient_consistently;
+use crate::bridge::vtk;
+use crate::vec3::{cross, dot, normalise, P3};
+
+/// One hole and how it was closed.
+#[derive(Debug, Clone, Serialize)]
+pub struct Hole {
+    pub centre: P3,
+    pub perimeter: f64,
+    pub vertices: usize,
+    /// "vtk", "plane" (spade in the loop's plane) or "fan".
+    pub filled_by: String,
+}
+
+/// Fills every boundary loop of `(v, f)` but those through a vertex of `keep_open` (the
+/// base); patch triangles are appended to `f`. Returns the holes.
+pub fn fill_holes(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, keep_open: &[u32]) -> Result<Vec<Hole>, vtk::VtkError> {
+    let skip: HashSet<u32> = keep_open.iter().copied().collect();
+    let holes_of = |v: &[P3], f: &[[u32; 3]]| -> Vec<Vec<u32>> { boundary_loops(v, f).into_iter().filter(|l| !l.iter().any(|i| skip.contains(i))).collect() };
+    let loops = holes_of(v, f);
+    if loops.is_empty() {
+        return Ok(Vec::new());
+    }
+    let mut holes: Vec<Hole> = loops
+        .iter()
+        .map(|l| Hole { centre: loop_extent(v, l).0, perimeter: loop_length(v, l), vertices: l.len(), filled_by: String::new() })
+        .collect();
+    let largest = loops.iter().map(|l| loop_extent(v, l).1).fold(0.0, f64::max);
+    let base = boundary_loops(v, f).into_iter().filter(|l| l.iter().any(|i| skip.contains(i))).map(|l| loop_extent(v, &l).1).fold(f64::MAX, f64::min);
+    let before: HashSet<[u32; 3]> = f.iter().map(|t| sorted(*t)).collect();
+    // VTK's filter takes a size, not a list: it is used only when that size spares the base.
+    let (vv, ff) = if 1.01 * largest < base { vtk::fill_holes(v, f, 1.01 * largest)? } else { (Vec::new(), Vec::new()) };
+    if vv.len() == v.len() {
+        let mut added: Vec<[u32; 3]> = ff.into_iter().filter(|t| !before.contains(&sorted(*t))).collect();
+        f.append(&mut added);
+        // VTK does not orient its patches; an edge counts as closed only when used both ways.
+        orient_consistently(f);
+    }
+    let open: HashSet<u32> = holes_of(v, f).into_iter().flatten().collect();
+    for (hole, l) in holes.iter_mut().zip(&loops) {
+        if !l.iter().any(|i| open.contains(i)) {
+            hole.filled_by = "vtk".into();
+        }
+    }
+    // What VTK left: the loops as they are now (a partly closed loop counts as open).
+    for l in holes_of(v, f) {
+        let how = match plane_patch(v, &l) {
+            Some(tris) => {
+                f.extend(tris);
+                "plane"
+            }
+            None => {
+                let (c, _) = loop_extent(v, &l);
+                let centre = v.len() as u32;
+                v.push(c);
+                f.extend((0..l.len()).map(|k| [l[(k + 1) % l.len()], l[k], centre]));
+                "fan"
+            }
+        };
+        for (hole, old) in holes.iter_mut().zip(&loops) {
+            if hole.filled_by.is_empty() && old.iter().any(|i| l.contains(i)) {
+                hole.filled_by = how.into();
+            }
+        }
+    }
+    orient_consistently(f);
+    Ok(holes)
+}
+
+fn sorted(mut t: [u32; 3]) -> [u32; 3] {
+    t.sort_unstable();
+    t
+}
+
+/// The loop triangulated in its least-squares plane, if it projects to a simple polygon.
+/// Triangles run opposite to the loop (the loop runs as its neighbours' edges do).
+fn plane_patch(v: &[P3], l: &[u32]) -> Option<Vec<[u32; 3]>> {
+    let (c, _) = loop_extent(v, l);
+    let mut m = Matrix3::<f64>::zeros();
+    for &i in l {
+        let d = [0, 1, 2].map(|k| v[i as usize][k] - c[k]);
+        for a in 0..3 {
+            for b in 0..3 {
+                m[(a, b)] += d[a] * d[b];
+            }
+        }
+    }
+    let eig = SymmetricEigen::new(m);
+    let k = (0..3usize).min_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]))?;
+    let n = [eig.eigenvectors[(0, k)], eig.eigenvectors[(1, k)], eig.eigenvectors[(2, k)]];
+    let helper = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+    let u = normalise(cross(helper, n));
+    let w = cross(n, u);
+    let pts: Vec<Point2<f64>> = l
+        .iter()
+        .map(|&i| {
+            let d = [0, 1, 2].map(|k| v[i as usize][k] - c[k]);
+            Point2::new(dot(d, u), dot(d, w))
+        })
+        .collect();
+    let segs: Vec<[usize; 2]> = (0..l.len()).map(|k| [k, (k + 1) % l.len()]).collect();
+    let mut conflict = false;
+    let cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(pts.clone(), segs, |_| conflict = true).ok()?;
+    if conflict || cdt.num_vertices() != l.len() {
+        return None;
+    }
+    // Signed area tells which way the loop runs in (u, w).
+    let area2: f64 = (0..l.len()).map(|k| {
+        let (a, b) = (pts[k], pts[(k + 1) % l.len()]);
+        a.x * b.y - b.x * a.y
+    }).sum();
+    let inside = |p: [f64; 2]| {
+        let mut odd = false;
+        for k in 0..l.len() {
+            let (a, b) = (pts[k], pts[(k + 1) % l.len()]);
+            if (a.y > p[1]) != (b.y > p[1]) && a.x + (p[1] - a.y) / (b.y - a.y) * (b.x - a.x) > p[0] {
+                odd = !odd;
+            }
+        }
+        odd
+    };
+    let mut out = Vec::new();
+    for face in cdt.inner_faces() {
+        let [a, b, c] = face.vertices().map(|x| x.fix().index());
+        let centre = [(pts[a].x + pts[b].x + pts[c].x) / 3.0, (pts[a].y + pts[b].y + pts[c].y) / 3.0];
+        if inside(centre) {
+            // spade's faces are counter-clockwise in (u, w); the patch must run against the loop.
+            out.push(if area2 > 0.0 { [l[a], l[c], l[b]] } else { [l[a], l[b], l[c]] });
+        }
+    }
+    if out.len() + 2 == l.len() { Some(out) } else { None }
+}

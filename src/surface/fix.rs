@@ -1,0 +1,401 @@
+//! The surface stage in order: clean → base plane → clip (VTK) → cap (spade) → small holes
+//! (VTK, then spade) → remesh to h(x) → checks → colour carried over. What it did and
+//! measured goes into a [`FixReport`] (`fix.json`).
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::base_plane::{base_plane, Plane};
+use super::boundary_loops::{boundary_loops, loop_extent, loop_length};
+use super::cap::{cap, CapError};
+use super::clean::{clean, CleanReport};
+use super::colour_transfer::transfer_colour;
+use super::fill_holes::{fill_holes, Hole};
+use super::orient::{orient_outward, signed_volume};
+use super::projector::{LineProjector, Projector};
+use super::remesh::{min_angle, remesh, Reference, RemeshReport};
+use super::self_intersection::self_intersections;
+use super::topology::topology;
+use crate::bridge::vtk::{self, VtkError};
+use crate::mesh::SurfaceMesh;
+use crate::vec3::{cross, norm, sub, P3};
+
+/// Where the base plane comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PlaneChoice {
+    /// Fitted to the largest boundary loop if that loop is larger than a small hole.
+    Auto,
+    /// No clipping: every loop is a hole to fill.
+    None,
+    Given(Plane),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct FixParams {
+    /// Target edge length; `None`: from the scan's area (about 10,000 triangles).
+    pub h: Option<f64>,
+    pub plane: PlaneChoice,
+    /// Largest hole (across, mm) filled without asking; `None`: 6 h.
+    pub max_hole: Option<f64>,
+    pub iterations: usize,
+}
+
+impl Default for FixParams {
+    fn default() -> Self {
+        FixParams { h: None, plane: PlaneChoice::Auto, max_hole: None, iterations: 6 }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum FixError {
+    #[error("the scan has no triangles left after cleaning")]
+    Empty,
+    #[error("a hole of perimeter {} ({} across) centred at ({}, {}, {}) is larger than --max-hole {} and is not the base: allow it with --max-hole {}, or cut it away with --plane", g(*perimeter), g(*across), g(centre[0]), g(centre[1]), g(centre[2]), g(*max), g(1.05 * across))]
+    HoleTooLarge { centre: P3, perimeter: f64, across: f64, max: f64 },
+    #[error("the surface strays {} from the scan at ({}, {}, {}), more than 0.1 h + 4σ = {} (scan noise σ = {}): try a smaller --h", g(*distance), g(at[0]), g(at[1]), g(at[2]), g(*allowed), g(*noise))]
+    Strays { distance: f64, at: P3, allowed: f64, noise: f64 },
+    #[error("the base plane {0:?} leaves nothing of the scan on its kept side: give --plane nx,ny,nz,d with the normal toward the breast")]
+    NothingKept([f64; 4]),
+    #[error(transparent)]
+    Vtk(#[from] VtkError),
+    #[error(transparent)]
+    Cap(#[from] CapError),
+    #[error("invalid parameter: {0}")]
+    Params(String),
+    #[error("the fixed surface fails its check: {0}; nothing was written")]
+    Check(String),
+}
+
+/// Triangle angle statistics: counts of triangles by smallest angle, in 10° bins.
+#[derive(Debug, Clone, Serialize)]
+pub struct AngleReport {
+    pub min_angle: f64,
+    pub share_at_least_30: f64,
+    pub under_15: usize,
+    /// `histogram[k]`: triangles whose smallest angle is in [10k, 10k + 10) degrees.
+    pub histogram: [usize; 6],
+}
+
+pub fn angle_report(v: &[P3], f: &[[u32; 3]]) -> AngleReport {
+    let mut r = AngleReport { min_angle: 180.0, share_at_least_30: 0.0, under_15: 0, histogram: [0; 6] };
+    let mut good = 0;
+    for t in f {
+        let a = min_angle(v[t[0] as usize], v[t[1] as usize], v[t[2] as usize]);
+        let a = if a.is_nan() { 0.0 } else { a };
+        r.min_angle = r.min_angle.min(a);
+        r.histogram[((a / 10.0) as usize).min(5)] += 1;
+        good += (a >= 30.0) as usize;
+        r.under_15 += (a < 15.0) as usize;
+    }
+    r.share_at_least_30 = if f.is_empty() { 0.0 } else { good as f64 / f.len() as f64 };
+    r
+}
+
+/// What fixing did: `fix.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct FixReport {
+    pub h: f64,
+    pub max_hole: f64,
+    pub input: Counts,
+    pub clean: CleanReport,
+    /// The plane used, as [nx, ny, nz, d] keeping n·x ≥ d.
+    pub plane: Option<[f64; 4]>,
+    /// Boundary loops after cleaning: perimeter, centre, vertices.
+    pub loops: Vec<LoopInfo>,
+    pub cap_triangles: usize,
+    pub holes: Vec<Hole>,
+    pub remesh: RemeshReport,
+    pub output: Counts,
+    pub angles_before: AngleReport,
+    pub angles: AngleReport,
+    /// Distance from the fixed surface to the scan over the part kept (max and mean, mm),
+    /// and from the kept scan to the fixed surface.
+    pub distance_to_scan_max: f64,
+    pub distance_to_scan_mean: f64,
+    pub scan_to_fixed_max: f64,
+    /// The scan's noise (σ, mm) and the distance allowed: 0.1 h + 4σ.
+    pub scan_noise: f64,
+    pub distance_allowed: f64,
+    pub volume_closed: f64,
+    pub volume: f64,
+    pub volume_change_percent: f64,
+    pub seconds: Vec<(String, f64)>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Counts {
+    pub vertices: usize,
+    pub triangles: usize,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct LoopInfo {
+    pub perimeter: f64,
+    pub centre: P3,
+    pub vertices: usize,
+    pub role: String,
+}
+
+/// A closed, manifold, outward surface made from `scan`, remeshed to `size` (or to the
+/// uniform h when `size` is `None`), with the scan's colour carried to its vertices.
+/// Without a given h, the default is shortened (up to three times, by a quarter each)
+/// until the surface keeps within its allowance of the scan.
+pub fn fix(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) -> f64 + Sync)>) -> Result<(SurfaceMesh, FixReport), FixError> {
+    if params.h.is_some() {
+        return fix_once(scan, params, size);
+    }
+    let area: f64 = scan.f.iter().map(|t| tri_area(&scan.v, *t)).sum();
+    let mut h = (area / (0.433 * 10_000.0)).sqrt();
+    let max_hole = params.max_hole.unwrap_or(6.0 * h);
+    let mut tries = 0;
+    loop {
+        let attempt = FixParams { h: Some(h), max_hole: Some(max_hole), ..params.clone() };
+        match fix_once(scan, &attempt, size) {
+            Err(FixError::Strays { distance, allowed, .. }) if tries < 3 => {
+                log::info!("fix: at h = {} the surface strays {} from the scan (allowed {}): trying h = {}", g(h), g(distance), g(allowed), g(0.75 * h));
+                h *= 0.75;
+                tries += 1;
+            }
+            other => return other,
+        }
+    }
+}
+
+fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) -> f64 + Sync)>) -> Result<(SurfaceMesh, FixReport), FixError> {
+    let mut seconds = Vec::new();
+    let mut clock = Instant::now();
+    let mut lap = |name: &str, clock: &mut Instant| {
+        let s = clock.elapsed().as_secs_f64();
+        log::info!("fix: {name} ({s:.2} s)");
+        seconds.push((name.to_string(), s));
+        *clock = Instant::now();
+    };
+    let input = Counts { vertices: scan.v.len(), triangles: scan.f.len() };
+    let (cleaned, clean_report) = clean(scan);
+    if cleaned.f.is_empty() {
+        return Err(FixError::Empty);
+    }
+    let area: f64 = cleaned.f.iter().map(|t| tri_area(&cleaned.v, *t)).sum();
+    let h = match params.h {
+        Some(h) if h > 0.0 && h.is_finite() => h,
+        Some(h) => return Err(FixError::Params(format!("--h {h} must be a positive length"))),
+        None => (area / (0.433 * 10_000.0)).sqrt(),
+    };
+    let max_hole = params.max_hole.unwrap_or(6.0 * h);
+    let scan_noise = super::noise::noise_level(&cleaned.v, &cleaned.f);
+    lap("clean", &mut clock);
+
+    let loops = boundary_loops(&cleaned.v, &cleaned.f);
+    let across = |l: &[u32]| 2.0 * loop_extent(&cleaned.v, l).1;
+    let auto_base = matches!(params.plane, PlaneChoice::Auto) && loops.first().is_some_and(|l| across(l) > max_hole);
+    let plane = match params.plane {
+        PlaneChoice::Given(p) => Some(p),
+        PlaneChoice::None => None,
+        PlaneChoice::Auto => auto_base.then(|| base_plane(&cleaned.v, &loops[0], 0.25 * h)),
+    };
+    let loop_info: Vec<LoopInfo> = loops
+        .iter()
+        .enumerate()
+        .map(|(k, l)| LoopInfo {
+            perimeter: loop_length(&cleaned.v, l),
+            centre: loop_extent(&cleaned.v, l).0,
+            vertices: l.len(),
+            role: if k == 0 && auto_base { "base".into() } else { "hole".into() },
+        })
+        .collect();
+    // Every loop but the base must be a small hole, unless the plane cuts it away.
+    let base: &[u32] = if auto_base { &loops[0] } else { &[] };
+    for (k, l) in loops.iter().enumerate() {
+        let cut_away = plane.is_some_and(|p| l.iter().all(|&i| p.height(cleaned.v[i as usize]) < 0.0));
+        if (k > 0 || !auto_base) && !cut_away && across(l) > max_hole {
+            let (centre, r) = loop_extent(&cleaned.v, l);
+            return Err(FixError::HoleTooLarge { centre, perimeter: loop_length(&cleaned.v, l), across: 2.0 * r, max: max_hole });
+        }
+    }
+
+    // Small holes first (a hole the plane cuts through then needs no special case).
+    let (mut v, mut f) = (cleaned.v.clone(), cleaned.f.clone());
+    let mut holes = fill_holes(&mut v, &mut f, base)?;
+    lap("holes", &mut clock);
+
+    // Clip at the plane, keep the largest piece on its kept side, cap the cut.
+    let mut cap_triangles = 0;
+    let mut rim_loops = Vec::new();
+    if let Some(p) = plane {
+        let (cv, cf) = vtk::clip_plane(&v, &f, p.origin, p.normal)?;
+        let (piece, _) = clean(&SurfaceMesh::new(cv, cf));
+        if piece.f.is_empty() {
+            return Err(FixError::NothingKept(p.coefficients()));
+        }
+        let tol = 1e-6 * h;
+        let (on, off): (Vec<Vec<u32>>, Vec<Vec<u32>>) = boundary_loops(&piece.v, &piece.f).into_iter().partition(|l| l.iter().all(|&i| p.height(piece.v[i as usize]).abs() <= tol));
+        v = piece.v;
+        f = piece.f;
+        lap("clip", &mut clock);
+        if let Some(l) = off.first() {
+            let (centre, _) = loop_extent(&v, l);
+            return Err(FixError::Check(format!("after clipping, an open edge of {} vertices near ({:.1}, {:.1}, {:.1}) is not on the plane", l.len(), centre[0], centre[1], centre[2])));
+        }
+        if !on.is_empty() {
+            cap_triangles = cap(&mut v, &mut f, &on, &p, h)?;
+        }
+        rim_loops = on;
+        lap("cap", &mut clock);
+    } else if !base.is_empty() {
+        holes.extend(fill_holes(&mut v, &mut f, &[])?);
+    }
+    orient_outward(&v, &mut f);
+    let closed = topology(v.len(), &f);
+    if closed.boundary_edges > 0 || closed.non_manifold_edges > 0 {
+        return Err(FixError::Check(format!("after capping and hole filling: {} open edges, {} non-manifold edges", closed.boundary_edges, closed.non_manifold_edges)));
+    }
+    let volume_closed = signed_volume(&v, &f);
+    let angles_before = angle_report(&v, &f);
+
+    // Remesh on the closed surface, the rim kept as a line.
+    let mut rim: Vec<[u32; 2]> = rim_loops.iter().flat_map(|l| (0..l.len()).map(move |k| { let (a, b) = (l[k], l[(k + 1) % l.len()]); [a.min(b), a.max(b)] })).collect();
+    if rim.is_empty() {
+        // A closed scan's own creases (the cap's rim is the crease of a capped one).
+        rim.extend(creases(&v, &f, 3.0 * h));
+    }
+    rim.sort_unstable();
+    rim.dedup();
+    let on_surface = Projector::new(&v, &f).ok_or(FixError::Empty)?;
+    let on_rim = LineProjector::new(&v, &rim);
+    let reference = Reference { surface: &on_surface, rim: &on_rim };
+    // Curved places (the nipple) get shorter edges, so that chords stay within 0.05 h of
+    // the surface; the curvature is read at scale 1.5 h, above the scan's noise.
+    let curvature = super::features::curvature_sizes(&v, &f, 1.5 * h, 0.05 * h);
+    let by_curvature = |x: P3| {
+        let t = f[on_surface.project(x).triangle];
+        t.iter().map(|&i| curvature[i as usize]).fold(h, f64::min).max(h / 4.0)
+    };
+    let size: &(dyn Fn(P3) -> f64 + Sync) = match size {
+        Some(s) => s,
+        None => &by_curvature,
+    };
+    let (rv, mut rf, _, remesh_report) = remesh(&v, &f, &rim, size, &reference, params.iterations);
+    orient_outward(&rv, &mut rf);
+    lap("remesh", &mut clock);
+
+    // Checks.
+    let t = topology(rv.len(), &rf);
+    if t.boundary_edges > 0 || t.non_manifold_edges > 0 || t.components != 1 {
+        return Err(FixError::Check(format!("{} open edges, {} non-manifold edges, {} pieces", t.boundary_edges, t.non_manifold_edges, t.components)));
+    }
+    let volume = signed_volume(&rv, &rf);
+    if volume <= 0.0 {
+        return Err(FixError::Check(format!("the surface faces inward (volume {volume:.1})")));
+    }
+    let crossings = self_intersections(&rv, &rf);
+    if let Some(&(a, b)) = crossings.first() {
+        let c = centroid(&rv, rf[a as usize]);
+        return Err(FixError::Check(format!("{} pairs of triangles intersect, the first (triangles {a} and {b}) at ({:.2}, {:.2}, {:.2})", crossings.len(), c[0], c[1], c[2])));
+    }
+    // Distance to the scan over the part kept: vertices and triangle centres of the fixed
+    // surface whose closest point on the closed surface lies on the scan itself (not on
+    // the cap or a patch).
+    let on_scan = Projector::new(&cleaned.v, &cleaned.f).ok_or(FixError::Empty)?;
+    let probes: Vec<P3> = rv.iter().copied().chain(rf.iter().map(|t| centroid(&rv, *t))).collect();
+    use rayon::prelude::*;
+    let d: Vec<(f64, P3)> = probes
+        .par_iter()
+        .filter_map(|&p| {
+            let q = on_surface.project(p).point;
+            (on_scan.project(q).distance <= 1e-6 * h).then(|| (on_scan.project(p).distance, p))
+        })
+        .collect();
+    let (distance_to_scan_max, worst) = d.iter().copied().fold((0.0, [0.0; 3]), |a, b| if b.0 > a.0 { b } else { a });
+    let distance_to_scan_mean = if d.is_empty() { 0.0 } else { d.iter().map(|x| x.0).sum::<f64>() / d.len() as f64 };
+    let on_fixed = Projector::new(&rv, &rf).ok_or(FixError::Empty)?;
+    let kept: Vec<P3> = match plane {
+        Some(p) => cleaned.v.iter().copied().filter(|x| p.height(*x) > 0.0).collect(),
+        None => cleaned.v.clone(),
+    };
+    let scan_to_fixed_max = kept.par_iter().map(|&p| on_fixed.project(p).distance).reduce(|| 0.0, f64::max);
+    // The allowance: 0.1 h, plus the scan's own noise (a smooth surface cannot follow it).
+    let allowed = 0.1 * h + 4.0 * scan_noise;
+    if distance_to_scan_max > allowed {
+        return Err(FixError::Strays { distance: distance_to_scan_max, at: worst, allowed, noise: scan_noise });
+    }
+    lap("checks", &mut clock);
+
+    let mut out = SurfaceMesh::new(rv, rf);
+    out.colour = transfer_colour(&cleaned, &on_scan, &out.v);
+    lap("colour", &mut clock);
+    let angles = angle_report(&out.v, &out.f);
+    let report = FixReport {
+        h,
+        max_hole,
+        input,
+        clean: clean_report,
+        plane: plane.map(|p| p.coefficients()),
+        loops: loop_info,
+        cap_triangles,
+        holes,
+        remesh: remesh_report,
+        output: Counts { vertices: out.v.len(), triangles: out.f.len() },
+        angles_before,
+        angles,
+        distance_to_scan_max,
+        distance_to_scan_mean,
+        scan_to_fixed_max,
+        scan_noise,
+        distance_allowed: allowed,
+        volume_closed,
+        volume,
+        volume_change_percent: 100.0 * (volume - volume_closed) / volume_closed,
+        seconds,
+    };
+    Ok((out, report))
+}
+
+/// Sharp creases (faces meeting at more than 60°) that run at least `min_length`: a scan's
+/// cut edge, not its noise.
+fn creases(v: &[P3], f: &[[u32; 3]], min_length: f64) -> Vec<[u32; 2]> {
+    let edges = super::features::sharp_edges(v, f, 60.0);
+    let mut parent: std::collections::HashMap<u32, u32> = std::collections::HashMap::new();
+    fn find(p: &mut std::collections::HashMap<u32, u32>, mut i: u32) -> u32 {
+        while let Some(&q) = p.get(&i) {
+            if q == i {
+                break;
+            }
+            i = q;
+        }
+        i
+    }
+    for &(a, b) in &edges {
+        parent.entry(a).or_insert(a);
+        parent.entry(b).or_insert(b);
+        let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+        if ra != rb {
+            parent.insert(ra.max(rb), ra.min(rb));
+        }
+    }
+    let mut length: std::collections::HashMap<u32, f64> = std::collections::HashMap::new();
+    for &(a, b) in &edges {
+        let r = find(&mut parent, a);
+        *length.entry(r).or_insert(0.0) += norm(sub(v[a as usize], v[b as usize]));
+    }
+    edges.into_iter().filter(|&(a, _)| length[&find(&mut parent, a)] >= min_length).map(|(a, b)| [a, b]).collect()
+}
+
+/// A length with four significant digits, whatever the units (mm scans, metre scans).
+pub fn g(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let digits = (3 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.digits$}")
+}
+
+fn tri_area(v: &[P3], t: [u32; 3]) -> f64 {
+    let [a, b, c] = t.map(|i| v[i as usize]);
+    0.5 * norm(cross(sub(b, a), sub(c, a)))
+}
+
+fn centroid(v: &[P3], t: [u32; 3]) -> P3 {
+    let [a, b, c] = t.map(|i| v[i as usize]);
+    [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0)
+}

@@ -1,0 +1,183 @@
+//! Exact self-intersection test of a triangle surface: candidate pairs from a uniform grid
+//! over the triangles' boxes, each pair decided by exact orientation predicates. Triangles
+//! sharing an edge intersect only if they fold onto each other; sharing a vertex, only if
+//! one's far edge meets the other.
+
+use std::collections::HashMap;
+
+use rayon::prelude::*;
+use robust::{orient3d, Coord3D};
+
+use crate::vec3::{sub, P3};
+
+fn c3(p: P3) -> Coord3D<f64> {
+    Coord3D { x: p[0], y: p[1], z: p[2] }
+}
+
+fn o3(a: P3, b: P3, c: P3, d: P3) -> i8 {
+    let x = orient3d(c3(a), c3(b), c3(c), c3(d));
+    if x > 0.0 { 1 } else if x < 0.0 { -1 } else { 0 }
+}
+
+fn o2(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> i8 {
+    let x = robust::orient2d(robust::Coord { x: a[0], y: a[1] }, robust::Coord { x: b[0], y: b[1] }, robust::Coord { x: c[0], y: c[1] });
+    if x > 0.0 { 1 } else if x < 0.0 { -1 } else { 0 }
+}
+
+/// The two coordinates to keep when looking at triangle (a, b, c) flat: drop the axis its
+/// normal is largest along (exact 2D orientation stays meaningful there).
+fn drop_axis(a: P3, b: P3, c: P3) -> usize {
+    let n = crate::vec3::cross(sub(b, a), sub(c, a));
+    (0..3).max_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs())).unwrap_or(2)
+}
+
+fn flat(p: P3, axis: usize) -> [f64; 2] {
+    match axis {
+        0 => [p[1], p[2]],
+        1 => [p[0], p[2]],
+        _ => [p[0], p[1]],
+    }
+}
+
+fn segments_meet_2d(p: [f64; 2], q: [f64; 2], a: [f64; 2], b: [f64; 2]) -> bool {
+    let (d1, d2, d3, d4) = (o2(p, q, a), o2(p, q, b), o2(a, b, p), o2(a, b, q));
+    if d1 * d2 < 0 && d3 * d4 < 0 {
+        return true;
+    }
+    let on = |x: [f64; 2], y: [f64; 2], z: [f64; 2]| z[0] >= x[0].min(y[0]) && z[0] <= x[0].max(y[0]) && z[1] >= x[1].min(y[1]) && z[1] <= x[1].max(y[1]);
+    (d1 == 0 && on(p, q, a)) || (d2 == 0 && on(p, q, b)) || (d3 == 0 && on(a, b, p)) || (d4 == 0 && on(a, b, q))
+}
+
+fn point_in_triangle_2d(p: [f64; 2], a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> bool {
+    let (x, y, z) = (o2(a, b, p), o2(b, c, p), o2(c, a, p));
+    (x >= 0 && y >= 0 && z >= 0) || (x <= 0 && y <= 0 && z <= 0)
+}
+
+/// Does segment p-q meet triangle (a, b, c) (boundaries included)?
+pub fn segment_meets_triangle(p: P3, q: P3, a: P3, b: P3, c: P3) -> bool {
+    let (sp, sq) = (o3(a, b, c, p), o3(a, b, c, q));
+    if sp * sq > 0 {
+        return false;
+    }
+    if sp == 0 && sq == 0 {
+        let axis = drop_axis(a, b, c);
+        let [p2, q2, a2, b2, c2] = [p, q, a, b, c].map(|x| flat(x, axis));
+        return point_in_triangle_2d(p2, a2, b2, c2) || point_in_triangle_2d(q2, a2, b2, c2) || segments_meet_2d(p2, q2, a2, b2) || segments_meet_2d(p2, q2, b2, c2) || segments_meet_2d(p2, q2, c2, a2);
+    }
+    let (x, y, z) = (o3(p, q, a, b), o3(p, q, b, c), o3(p, q, c, a));
+    (x >= 0 && y >= 0 && z >= 0) || (x <= 0 && y <= 0 && z <= 0)
+}
+
+/// Do triangles s and t of `v` intersect other than along what they share?
+pub fn triangles_intersect(v: &[P3], s: [u32; 3], t: [u32; 3]) -> bool {
+    let shared: Vec<u32> = s.iter().copied().filter(|x| t.contains(x)).collect();
+    let p = |i: u32| v[i as usize];
+    match shared.len() {
+        0 => (0..3).any(|k| segment_meets_triangle(p(s[k]), p(s[(k + 1) % 3]), p(t[0]), p(t[1]), p(t[2])))
+            || (0..3).any(|k| segment_meets_triangle(p(t[k]), p(t[(k + 1) % 3]), p(s[0]), p(s[1]), p(s[2]))),
+        1 => {
+            let far = |x: [u32; 3]| {
+                let r: Vec<u32> = x.iter().copied().filter(|&i| i != shared[0]).collect();
+                (r[0], r[1])
+            };
+            let (a, b) = far(s);
+            let (c, d) = far(t);
+            segment_meets_triangle(p(a), p(b), p(t[0]), p(t[1]), p(t[2])) || segment_meets_triangle(p(c), p(d), p(s[0]), p(s[1]), p(s[2]))
+        }
+        2 => {
+            let (e0, e1) = (shared[0], shared[1]);
+            let a = s.into_iter().find(|x| *x != e0 && *x != e1).unwrap_or(e0);
+            let b = t.into_iter().find(|x| *x != e0 && *x != e1).unwrap_or(e0);
+            if o3(p(e0), p(e1), p(a), p(b)) != 0 {
+                return false;
+            }
+            let axis = drop_axis(p(e0), p(e1), p(a));
+            let [e0, e1, a, b] = [e0, e1, a, b].map(|i| flat(p(i), axis));
+            o2(e0, e1, a) == o2(e0, e1, b)
+        }
+        _ => true,
+    }
+}
+
+/// Pairs of intersecting triangles (indices into `f`, smaller first), sorted.
+pub fn self_intersections(v: &[P3], f: &[[u32; 3]]) -> Vec<(u32, u32)> {
+    if f.is_empty() {
+        return Vec::new();
+    }
+    let boxes: Vec<(P3, P3)> = f
+        .iter()
+        .map(|t| {
+            let p = t.map(|i| v[i as usize]);
+            ([0, 1, 2].map(|k| p[0][k].min(p[1][k]).min(p[2][k])), [0, 1, 2].map(|k| p[0][k].max(p[1][k]).max(p[2][k])))
+        })
+        .collect();
+    let cell = 2.0 * boxes.iter().map(|(lo, hi)| (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max)).sum::<f64>() / f.len() as f64;
+    let cell = if cell > 0.0 { cell } else { 1.0 };
+    let idx = |x: f64| (x / cell).floor() as i64;
+    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+    for (j, (lo, hi)) in boxes.iter().enumerate() {
+        for x in idx(lo[0])..=idx(hi[0]) {
+            for y in idx(lo[1])..=idx(hi[1]) {
+                for z in idx(lo[2])..=idx(hi[2]) {
+                    grid.entry([x, y, z]).or_default().push(j as u32);
+                }
+            }
+        }
+    }
+    let overlap = |a: &(P3, P3), b: &(P3, P3)| (0..3).all(|k| a.0[k] <= b.1[k] && b.0[k] <= a.1[k]);
+    let mut cells: Vec<(&[i64; 3], &Vec<u32>)> = grid.iter().collect();
+    cells.sort_unstable_by_key(|(k, _)| **k);
+    let mut hits: Vec<(u32, u32)> = cells
+        .par_iter()
+        .flat_map_iter(|(key, list)| {
+            let mut out = Vec::new();
+            for x in 0..list.len() {
+                for y in x + 1..list.len() {
+                    let (i, j) = (list[x].min(list[y]), list[x].max(list[y]));
+                    let (bi, bj) = (&boxes[i as usize], &boxes[j as usize]);
+                    if !overlap(bi, bj) {
+                        continue;
+                    }
+                    // Count a pair once: in the cell holding the low corner of the boxes' overlap.
+                    let corner = [0, 1, 2].map(|k| idx(bi.0[k].max(bj.0[k])));
+                    if corner != **key {
+                        continue;
+                    }
+                    if triangles_intersect(v, f[i as usize], f[j as usize]) {
+                        out.push((i, j));
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    hits.sort_unstable();
+    hits
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surface::icosphere::icosphere;
+
+    #[test]
+    fn a_sphere_is_clean_and_a_pushed_in_vertex_is_found() {
+        let s = icosphere(10.0, 3);
+        assert!(self_intersections(&s.v, &s.f).is_empty());
+        let mut v = s.v.clone();
+        // Push one vertex through to the far side.
+        v[0] = v[0].map(|x| -1.2 * x);
+        assert!(!self_intersections(&v, &s.f).is_empty());
+    }
+
+    #[test]
+    fn touching_and_folded_pairs() {
+        let v = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.2, 0.2, 0.0], [0.3, 0.3, -1.0], [0.3, 0.3, 1.0], [0.5, -1.0, 0.0]];
+        // Crossing through the interior.
+        assert!(triangles_intersect(&v, [0, 1, 2], [3, 4, 5]));
+        // Sharing edge 0-1, folded back onto the same side, coplanar: intersect.
+        assert!(triangles_intersect(&v, [0, 1, 2], [1, 0, 3]));
+        // Sharing edge 0-1, on the other side: fine.
+        assert!(!triangles_intersect(&v, [0, 1, 2], [1, 0, 6]));
+    }
+}

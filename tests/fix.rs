@@ -1,0 +1,156 @@
+//! Surface fixing: real scans and the phantom come out closed, manifold, outward, without
+//! self-intersections, with well-shaped triangles and on the scan; an analytic open sphere
+//! gives the spherical cap's volume; a scan it cannot fix is refused with a diagnosis.
+
+mod common;
+
+use common::data;
+use eitmesh::mesh::SurfaceMesh;
+use eitmesh::surface::fix::{fix, FixError, FixParams, FixReport, PlaneChoice};
+use eitmesh::surface::orient::signed_volume;
+use eitmesh::surface::self_intersection::self_intersections;
+use eitmesh::surface::topology::topology;
+
+/// The goals every fixed surface must meet, checked from the surface itself.
+fn assert_good(name: &str, s: &SurfaceMesh, r: &FixReport) {
+    let t = topology(s.v.len(), &s.f);
+    assert_eq!((t.boundary_edges, t.non_manifold_edges, t.components), (0, 0, 1), "{name}: {t:?}");
+    assert!(signed_volume(&s.v, &s.f) > 0.0, "{name}: faces inward");
+    assert!(self_intersections(&s.v, &s.f).is_empty(), "{name}: self-intersecting");
+    let a = eitmesh::surface::fix::angle_report(&s.v, &s.f);
+    assert!(a.share_at_least_30 >= 0.99, "{name}: only {:.3} of triangles have all angles ≥ 30°", a.share_at_least_30);
+    assert_eq!(a.under_15, 0, "{name}: {} triangles under 15° (min {:.1}°)", a.under_15, a.min_angle);
+    assert!(r.distance_to_scan_max <= r.distance_allowed, "{name}: {} from the scan", r.distance_to_scan_max);
+    assert!(r.distance_allowed <= 0.1 * r.h + 4.0 * r.scan_noise + 1e-12);
+}
+
+fn fixed(name: &str, params: &FixParams) -> (SurfaceMesh, FixReport) {
+    let scan = eitmesh::io::read_surface(&data(name), None).unwrap();
+    fix(&scan, params, None).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+#[test]
+fn real_scans_come_out_closed_and_well_shaped() {
+    for name in ["bun_zipper.ply", "owl_decimated.ply", "fran_cut.obj", "NNscalp.stl"] {
+        let (s, r) = fixed(name, &FixParams::default());
+        assert_good(name, &s, &r);
+        assert!(r.volume_change_percent.abs() < 2.0, "{name}: volume changed {:.2} %", r.volume_change_percent);
+    }
+}
+
+#[test]
+fn the_bunny_base_is_cut_at_its_largest_hole_and_the_owl_gets_a_base() {
+    let (_, r) = fixed("bun_zipper.ply", &FixParams::default());
+    assert_eq!(r.loops.len(), 5, "the bunny's five base holes");
+    assert_eq!(r.loops.iter().filter(|l| l.role == "base").count(), 1);
+    assert!(r.plane.is_some() && r.cap_triangles > 0);
+    let (_, owl) = fixed("owl_decimated.ply", &FixParams::default());
+    assert!(owl.plane.is_some() && owl.cap_triangles > 0);
+    assert_eq!(owl.clean.non_manifold_edges.len(), 1, "the owl's one non-manifold edge is reported");
+}
+
+#[test]
+fn the_phantom_is_cut_parallel_to_its_chest_and_keeps_its_colour() {
+    let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params::default()).unwrap();
+    let (s, r) = fix(&ph.scan, &FixParams::default(), None).unwrap();
+    assert_good("phantom", &s, &r);
+    let plane = r.plane.expect("an open scan gets a base plane");
+    let n = ph.truth.base_plane;
+    let cos = plane[0] * n[0] + plane[1] * n[1] + plane[2] * n[2];
+    assert!(cos > 0.99, "base plane normal {plane:?} vs truth {n:?}");
+    assert_eq!(r.holes.len(), ph.truth.holes.len(), "every hole found and filled");
+    // The markers' colours came along: vertices at a marker's centre are not skin-coloured.
+    let colour = s.colour.as_ref().expect("colour kept");
+    let skin = {
+        let c: Vec<_> = colour.iter().collect();
+        let m = c.len() / 2;
+        let mut l: Vec<u32> = c.iter().map(|x| x[0] as u32 + x[1] as u32 + x[2] as u32).collect();
+        l.select_nth_unstable(m);
+        l[m]
+    };
+    let mut differ = 0;
+    for e in &ph.truth.electrodes {
+        let (i, _) = s.v.iter().enumerate().map(|(i, p)| (i, (0..3).map(|k| (p[k] - e.centre[k]).powi(2)).sum::<f64>())).min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+        let c = colour[i];
+        differ += ((c[0] as i64 + c[1] as i64 + c[2] as i64) - skin as i64).abs().min(1000) as usize / 60;
+    }
+    assert!(differ > 0, "marker centres look like skin");
+}
+
+/// A sphere of radius 40 open below a wavy rim, with two small holes: the fixed surface
+/// holds the spherical cap above the plane it chose.
+#[test]
+fn an_open_sphere_gives_the_volume_of_its_cap() {
+    let ball = eitmesh::surface::icosphere::icosphere(40.0, 6);
+    let keep = |t: &[u32; 3]| {
+        let c = [0, 1, 2].map(|k| t.iter().map(|&i| ball.v[i as usize][k]).sum::<f64>() / 3.0);
+        let a = c[1].atan2(c[0]);
+        let rim = -10.0 + 3.0 * (5.0 * a).sin();
+        let hole = |x: [f64; 3]| (0..3).map(|k| (c[k] - x[k]).powi(2)).sum::<f64>() < 9.0;
+        c[2] > rim && !hole([0.0, 0.0, 40.0]) && !hole([28.28, 0.0, 28.28])
+    };
+    let f: Vec<[u32; 3]> = ball.f.iter().filter(|t| keep(t)).copied().collect();
+    let (s, r) = fix(&SurfaceMesh::new(ball.v.clone(), f), &FixParams { h: Some(2.5), ..FixParams::default() }, None).unwrap();
+    assert_good("open sphere", &s, &r);
+    let p = r.plane.unwrap();
+    assert!(p[2] > 0.999, "plane normal {p:?}");
+    let d = p[3] / p[2];
+    assert!(d > -7.0 && d < -5.5, "the plane sits just above the rim (highest -7, plus a triangle and a margin): {d}");
+    let hc = 40.0 - d;
+    let cap = std::f64::consts::PI * hc * hc * (3.0 * 40.0 - hc) / 3.0;
+    let v = signed_volume(&s.v, &s.f);
+    assert!((v - cap).abs() < 0.01 * cap, "volume {v:.0} vs cap {cap:.0}");
+    assert_eq!(r.holes.len(), 2);
+}
+
+#[test]
+fn the_angel_is_refused_with_the_hole_named_and_nothing_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fixed.vtp");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).arg("fix").arg(data("angel_decimated.ply")).arg("--out").arg(&out).output().unwrap();
+    assert!(!run.status.success());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("hole") && err.contains("centred at") && err.contains("--max-hole"), "{err}");
+    assert!(!out.exists());
+    let scan = eitmesh::io::read_surface(&data("angel_decimated.ply"), None).unwrap();
+    assert!(matches!(fix(&scan, &FixParams::default(), None), Err(FixError::HoleTooLarge { .. })));
+}
+
+#[test]
+fn the_cli_writes_a_surface_vtk_reads_and_the_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, json) = (dir.path().join("fixed.vtp"), dir.path().join("fix.json"));
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh"))
+        .arg("fix")
+        .arg(data("owl_decimated.ply"))
+        .args(["--h", "4", "--out"])
+        .arg(&out)
+        .arg("--report")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let ours = eitmesh::io::read_surface(&out, None).unwrap();
+    let vtk = eitmesh::bridge::vtk::read_file(&out).unwrap();
+    assert_eq!(vtk.points.len(), 3 * ours.v.len());
+    assert_eq!(vtk.cell_types.len(), ours.f.len());
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    for key in ["plane", "loops", "holes", "clean", "angles", "distance_to_scan_max", "volume_change_percent", "seconds"] {
+        assert!(r.get(key).is_some(), "fix.json lacks {key}");
+    }
+    assert_eq!(r["output"]["triangles"].as_u64().unwrap() as usize, ours.f.len());
+}
+
+#[test]
+fn a_given_plane_is_used_and_a_plane_missing_the_scan_is_an_error() {
+    let (_, r) = fixed("owl_decimated.ply", &FixParams::default());
+    let auto = r.plane.unwrap();
+    let lifted = [auto[0], auto[1], auto[2], auto[3] + 5.0];
+    let given = eitmesh::surface::base_plane::Plane::from_coefficients(lifted).unwrap();
+    let (_, r2) = fixed("owl_decimated.ply", &FixParams { plane: PlaneChoice::Given(given), ..FixParams::default() });
+    assert!((r2.plane.unwrap()[3] - lifted[3]).abs() < 1e-9);
+    assert!(r2.volume < r.volume);
+    let away = eitmesh::surface::base_plane::Plane::from_coefficients([auto[0], auto[1], auto[2], auto[3] + 1e4]).unwrap();
+    let scan = eitmesh::io::read_surface(&data("owl_decimated.ply"), None).unwrap();
+    assert!(fix(&scan, &FixParams { plane: PlaneChoice::Given(away), ..FixParams::default() }, None).is_err());
+}
