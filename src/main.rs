@@ -55,7 +55,7 @@ enum Command {
         #[arg(long)]
         closed: bool,
     },
-    /// Run the pipeline on the built-in phantom (the stages that exist so far).
+    /// The full pipeline (`run`) on the built-in synthetic phantom scan.
     Demo {
         #[arg(long, default_value = "demo")]
         out: PathBuf,
@@ -104,6 +104,36 @@ enum Command {
         /// Write what was done and measured as JSON.
         #[arg(long)]
         report: Option<PathBuf>,
+        /// Texture image for an OBJ or PLY scan that names none.
+        #[arg(long)]
+        texture: Option<PathBuf>,
+    },
+    /// The whole pipeline on a scan: markers → fixed surface → volume mesh and outputs.
+    Run {
+        scan: PathBuf,
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Marker (electrode) diameter in mm.
+        #[arg(long, default_value_t = 10.0)]
+        diameter: f64,
+        /// Fail unless at least this many electrodes are identified.
+        #[arg(long, conflicts_with = "expect_ids")]
+        expect: Option<usize>,
+        /// Fail unless these IDs are all identified, e.g. 1-32.
+        #[arg(long)]
+        expect_ids: Option<String>,
+        /// Edge length under the electrodes (mm); default a fifth of the diameter.
+        #[arg(long)]
+        h: Option<f64>,
+        /// Edge length away from the electrodes, as a multiple of h.
+        #[arg(long, default_value_t = 3.0)]
+        ratio: f64,
+        /// Base plane: auto, none, or nx,ny,nz,d.
+        #[arg(long, default_value = "auto")]
+        plane: String,
+        /// Largest hole, in mm across, filled without asking.
+        #[arg(long)]
+        max_hole: Option<f64>,
         /// Texture image for an OBJ or PLY scan that names none.
         #[arg(long)]
         texture: Option<PathBuf>,
@@ -187,7 +217,7 @@ enum BenchCommand {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let level = match cli.verbose {
-        0 if matches!(cli.command, Command::Demo { .. } | Command::Electrodes { .. } | Command::Mesh { .. } | Command::Fix { .. }) => "info",
+        0 if matches!(cli.command, Command::Demo { .. } | Command::Electrodes { .. } | Command::Mesh { .. } | Command::Fix { .. } | Command::Run { .. }) => "info",
         0 => "warn",
         1 => "info",
         _ => "debug",
@@ -199,6 +229,23 @@ fn main() -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+fn print_run(s: &pipeline::RunSummary) {
+    let m = &s.mesh;
+    println!(
+        "{} electrodes; {} nodes, {} tets: radius ratio mean {:.3}, min {:.3}; dihedral min {:.1}°; electrode area error max {:.2} %",
+        s.electrodes.electrodes.len(),
+        m.nodes,
+        m.tets,
+        m.quality.radius_ratio_mean,
+        m.quality.radius_ratio_min,
+        m.quality.dihedral_min,
+        m.electrodes.iter().map(|e| e.error_percent.abs()).fold(0.0, f64::max)
+    );
+    for f in &s.files {
+        println!("  {}", f.display());
     }
 }
 
@@ -239,13 +286,11 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
         Command::Demo { out, seed } => {
             let summary = pipeline::demo(&out, seed)?;
             println!(
-                "demo: phantom scan with {} markers ({} vertices, {} triangles, {} boundary loops: base + holes); {} electrodes identified",
-                summary.electrodes, summary.scan.vertices, summary.scan.triangles, summary.scan.boundary_loops, summary.identified
+                "demo: phantom scan with {} markers ({} vertices, {} triangles, {} boundary loops: base + holes)",
+                summary.electrodes, summary.scan.vertices, summary.scan.triangles, summary.scan.boundary_loops
             );
-            for f in summary.files {
-                println!("  {}", f.display());
-            }
-            println!("open scan.vtp in ParaView (colour: 'colour' as RGB, electrodes: 'electrode'); overlay.png shows what was identified");
+            print_run(&summary.run);
+            println!("open mesh.vtu and boundary.vtp in ParaView (cell data: radius_ratio, min_dihedral; electrode IDs on the boundary); overlay.png shows the markers identified");
             Ok(())
         }
         Command::Electrodes { scan, out, png, diameter, expect, expect_ids, from, texture } => {
@@ -260,6 +305,20 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             let job = pipeline::ElectrodeJob { scan, texture, out: out.clone(), png, diameter, expect, from };
             let set = pipeline::electrodes(&job)?;
             println!("{} electrodes identified ({}), {} rejected: {}", set.electrodes.len(), if set.complete { "complete" } else { "incomplete" }, set.rejected.len(), out.display());
+            Ok(())
+        }
+        Command::Run { scan, out, diameter, expect, expect_ids, h, ratio, plane, max_hole, texture } => {
+            let expect = match (expect, expect_ids) {
+                (Some(n), _) => Expect::Count(n),
+                (None, Some(ids)) => Expect::Ids(parse_ids(&ids)?),
+                (None, None) => Expect::Anything,
+            };
+            if !(1.0..=50.0).contains(&diameter) {
+                return Err(format!("--diameter {diameter} mm is out of range (1 to 50)").into());
+            }
+            let job = pipeline::RunJob { scan, texture, out, diameter, expect, h, ratio, plane: parse_plane(&plane)?, max_hole };
+            let s = pipeline::run(&job)?;
+            print_run(&s);
             Ok(())
         }
         Command::Fix { scan, out, h, plane, max_hole, report, texture } => {

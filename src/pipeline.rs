@@ -11,7 +11,7 @@ use crate::info::{info, Info};
 use crate::io::electrodes_json::write_electrodes;
 use crate::io::texture::ImageFormat;
 use crate::io::{read_surface, Field};
-use crate::phantom::{self, sample, Params};
+use crate::phantom::{self, Params};
 use crate::progress::Stage;
 
 #[derive(Debug, thiserror::Error)]
@@ -88,61 +88,31 @@ pub struct DemoSummary {
     pub files: Vec<PathBuf>,
     pub scan: Info,
     pub electrodes: usize,
-    pub identified: usize,
+    pub run: RunSummary,
 }
 
-/// The pipeline so far on the built-in phantom: writes the scan to `out`, reads it back as a
-/// user's scan would be read, finds and identifies the electrodes (electrodes.json and the
-/// overlay), and writes `scan.vtp` (colour per vertex, and the detected electrode ID under
-/// each marker) for ParaView.
+/// The full pipeline on the built-in phantom: writes the synthetic scan (and truth.json) to
+/// `out`, then runs `run` on it as on a user's scan: markers, fixed surface, volume mesh.
 pub fn demo(out: &Path, seed: u64) -> Result<DemoSummary, PipelineError> {
     let stage = Stage::start("phantom");
     let ph = phantom::generate(&Params { seed, ..Params::default() })?;
     let mut files = phantom::write(&ph, out, ImageFormat::Png, false)?;
     stage.finish(format!("{} triangles, {} markers, {} holes", ph.scan.f.len(), ph.truth.electrodes.len(), ph.truth.holes.len()));
-
-    let job = ElectrodeJob {
+    let scan_info = info(&ph.scan);
+    let job = RunJob {
         scan: out.join("scan.obj"),
         texture: None,
-        out: out.join("electrodes.json"),
-        png: Some(out.join("overlay.png")),
+        out: out.to_path_buf(),
         diameter: 10.0,
         expect: Expect::Count(ph.truth.electrodes.len()),
-        from: None,
+        h: None,
+        ratio: 3.0,
+        plane: crate::surface::fix::PlaneChoice::Auto,
+        max_hole: None,
     };
-    let set = electrodes(&job)?;
-    files.extend([job.out.clone(), out.join("overlay.png")]);
-
-    let stage = Stage::start("surface for ParaView");
-    let mut scan = read_surface(&job.scan, None)?;
-    let scan_info = info(&scan);
-    let img = &scan.texture.as_ref().expect("the phantom is textured").image;
-    let uv = scan.uv.as_ref().expect("the phantom has UVs");
-    let mut colour = vec![[0u8; 3]; scan.v.len()];
-    for (t, tri) in scan.f.iter().enumerate() {
-        for k in 0..3 {
-            colour[tri[k] as usize] = sample(img, uv[t][k]);
-        }
-    }
-    let electrode: Vec<i32> = scan
-        .v
-        .iter()
-        .map(|p| {
-            set.electrodes
-                .iter()
-                .find(|e| (0..3).map(|k| (p[k] - e.centre[k]).powi(2)).sum::<f64>() <= e.radius * e.radius)
-                .map_or(0, |e| e.id as i32)
-        })
-        .collect();
-    scan.colour = Some(colour);
-    let vtp = out.join("scan.vtp");
-    crate::io::vtp::write_vtp(&vtp, &scan, &[Field::i32("electrode", electrode)], &[])?;
-    files.push(vtp);
-    stage.finish(format!(
-        "scan.vtp: {} vertices, {} boundary loops, colour and electrode point data",
-        scan_info.vertices, scan_info.boundary_loops
-    ));
-    Ok(DemoSummary { files, scan: scan_info, electrodes: ph.truth.electrodes.len(), identified: set.electrodes.len() })
+    let run = run(&job)?;
+    files.extend(run.files.iter().cloned());
+    Ok(DemoSummary { files, scan: scan_info, electrodes: ph.truth.electrodes.len(), run })
 }
 
 /// Writes a checked volume mesh and its companions into `dir`: mesh.vtu, boundary.vtp,
@@ -208,7 +178,7 @@ pub fn mesh(job: &MeshJob) -> Result<(crate::volume::mesher::MeshReport, Vec<Pat
         Some(p) => crate::io::electrodes_json::read_electrodes(p)?,
         None => ElectrodeSet::new(Vec::new(), Vec::new(), "mm", &Expect::Anything),
     };
-    mesh_surface(&surface, &electrodes, job.h, job.ratio, &job.out)
+    mesh_surface(&surface, &electrodes, job.h, job.ratio, false, &job.out)
 }
 
 /// The volume stage on surfaces in memory, with a progress bar over the spring iterations.
@@ -217,10 +187,11 @@ pub fn mesh_surface(
     electrodes: &ElectrodeSet,
     h: Option<f64>,
     ratio: f64,
+    fixed_surface: bool,
     out: &Path,
 ) -> Result<(crate::volume::mesher::MeshReport, Vec<PathBuf>), PipelineError> {
     let h = h.unwrap_or_else(|| default_h(surface, electrodes));
-    let params = crate::volume::mesher::MeshParams::new(h, ratio);
+    let params = crate::volume::mesher::MeshParams { fixed_surface, ..crate::volume::mesher::MeshParams::new(h, ratio) };
     let bar = indicatif::ProgressBar::new(params.spring.max_iterations as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} iterations {elapsed}").expect("template"));
     bar.set_message("spring mesher");
@@ -233,6 +204,14 @@ pub fn mesh_surface(
         "{} nodes, {} tets, radius ratio mean {:.3} min {:.3}, dihedral min {:.1}°, {} iterations, slivers {} → {}",
         r.nodes, r.tets, r.quality.radius_ratio_mean, r.quality.radius_ratio_min, r.quality.dihedral_min, r.iterations, r.slivers.before, r.slivers.after
     ));
+    if r.quality.dihedral_min < params.min_dihedral {
+        let bad = vm.min_dihedral.iter().filter(|d| **d < params.min_dihedral).count();
+        log::warn!(
+            "the mesh is valid but keeps {bad} tets with a dihedral angle under {}° (smallest {:.1}°): see report.json and the min_dihedral cell data in mesh.vtu",
+            params.min_dihedral,
+            r.quality.dihedral_min
+        );
+    }
     let stage = Stage::start("write mesh");
     let files = write_mesh_outputs(out, &vm, electrodes)?;
     stage.finish(format!("{} files in {}", files.len(), out.display()));
@@ -275,4 +254,90 @@ pub fn fix(job: &FixJob) -> Result<(crate::mesh::SurfaceMesh, crate::surface::fi
         crate::io::atomic::write_atomic(path, |w| std::io::Write::write_all(w, json.as_bytes()))?;
     }
     Ok((fixed, report))
+}
+
+/// What `eitmesh run` is asked for.
+#[derive(Debug, Clone)]
+pub struct RunJob {
+    pub scan: PathBuf,
+    pub texture: Option<PathBuf>,
+    pub out: PathBuf,
+    /// Electrode (marker) diameter, mm.
+    pub diameter: f64,
+    pub expect: Expect,
+    /// Edge length under the electrodes; default a fifth of the diameter.
+    pub h: Option<f64>,
+    pub ratio: f64,
+    pub plane: crate::surface::fix::PlaneChoice,
+    pub max_hole: Option<f64>,
+}
+
+/// What `run` made.
+#[derive(Debug, Clone)]
+pub struct RunSummary {
+    pub fix: crate::surface::fix::FixReport,
+    pub electrodes: ElectrodeSet,
+    pub mesh: crate::volume::mesher::MeshReport,
+    pub files: Vec<PathBuf>,
+}
+
+/// The whole pipeline on a scan: electrodes found on the scan's colour, the surface fixed
+/// at the electrodes' h, the electrodes moved onto it (those the base plane cut away are
+/// rejected), the volume meshed; every output into `out`.
+pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
+    std::fs::create_dir_all(&job.out).map_err(|source| crate::io::IoError::Write { path: job.out.clone(), source })?;
+    let stage = Stage::start("read scan");
+    let scan = read_surface(&job.scan, job.texture.as_deref())?;
+    stage.finish(format!("{} vertices, {} triangles", scan.v.len(), scan.f.len()));
+
+    let stage = Stage::start("detect markers");
+    let det = detect(&scan, &Options { diameter: job.diameter, pixel: None })?;
+    stage.finish(format!("{} identified, {} rejected", det.electrodes.len(), det.rejected.len()));
+    crate::io::texture::write_image(&job.out.join("overlay.png"), &overlay(&det), ImageFormat::Png)?;
+
+    let h = job.h.unwrap_or(job.diameter / 5.0);
+    let stage = Stage::start("fix surface");
+    // The surface is remeshed to the volume's h(x): h under the electrodes, up to ratio·h.
+    let bbox = scan.bounding_box().ok_or_else(|| PipelineError::Incomplete { scan: job.scan.clone(), why: "the scan is empty".into() })?;
+    let sizing = crate::volume::sizing::Sizing::new(h, job.ratio, det.electrodes.iter().map(|e| (e.centre, e.radius)).collect()).tabulated(bbox);
+    let size = |x: [f64; 3]| sizing.at(x);
+    let params = crate::surface::fix::FixParams { h: Some(h), plane: job.plane, max_hole: job.max_hole, ..Default::default() };
+    let (fixed, fix_report) = crate::surface::fix::fix(&scan, &params, Some(&size)).map_err(|source| PipelineError::Fix { scan: job.scan.clone(), source })?;
+    stage.finish(format!(
+        "{} triangles, {} holes filled, cap of {} triangles, angles ≥ 30° {:.1} %",
+        fixed.f.len(),
+        fix_report.holes.len(),
+        fix_report.cap_triangles,
+        100.0 * fix_report.angles.share_at_least_30
+    ));
+
+    // Electrodes onto the fixed surface; a marker reaching below the base plane is cut.
+    let on_fixed = crate::surface::projector::Projector::new(&fixed.v, &fixed.f).ok_or_else(|| PipelineError::Incomplete { scan: job.scan.clone(), why: "the fixed surface is empty".into() })?;
+    let plane = fix_report.plane.and_then(crate::surface::base_plane::Plane::from_coefficients);
+    let (mut kept, mut rejected) = (Vec::new(), det.rejected.clone());
+    for mut e in det.electrodes {
+        if plane.is_some_and(|p| p.height(e.centre) < e.radius) {
+            rejected.push(crate::electrodes::set::Rejected { centre: e.centre, colours_read: e.code.clone(), reason: format!("electrode {} is cut by the base plane", e.id) });
+            continue;
+        }
+        e.centre = on_fixed.project(e.centre).point;
+        kept.push(e);
+    }
+    let set = ElectrodeSet::new(kept, rejected, "mm", &job.expect);
+    for r in &set.rejected {
+        log::warn!("marker at [{:.1}, {:.1}, {:.1}] rejected ({}): {}", r.centre[0], r.centre[1], r.centre[2], r.colours_read, r.reason);
+    }
+    if let Some(why) = set.shortfall(&job.expect) {
+        write_electrodes(&job.out.join("electrodes.json"), &set)?;
+        return Err(PipelineError::Incomplete { scan: job.scan.clone(), why });
+    }
+
+    let (mesh_report, mut files) = mesh_surface(&fixed, &set, Some(h), job.ratio, true, &job.out)?;
+    let fixed_path = job.out.join("fixed.vtp");
+    crate::io::vtp::write_vtp(&fixed_path, &fixed, &[], &[])?;
+    let fix_path = job.out.join("fix.json");
+    let json = serde_json::to_string_pretty(&fix_report).expect("report serialises");
+    crate::io::atomic::write_atomic(&fix_path, |w| std::io::Write::write_all(w, json.as_bytes()))?;
+    files.extend([fixed_path, fix_path, job.out.join("overlay.png")]);
+    Ok(RunSummary { fix: fix_report, electrodes: set, mesh: mesh_report, files })
 }

@@ -154,3 +154,32 @@ fn a_given_plane_is_used_and_a_plane_missing_the_scan_is_an_error() {
     let scan = eitmesh::io::read_surface(&data("owl_decimated.ply"), None).unwrap();
     assert!(fix(&scan, &FixParams { plane: PlaneChoice::Given(away), ..FixParams::default() }, None).is_err());
 }
+
+/// `eitmesh run` on the phantom: every output written and readable by VTK, every electrode
+/// identified, on the fixed surface near its true place and tagged on the boundary.
+#[test]
+fn run_takes_the_phantom_scan_to_a_tagged_volume_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params::default()).unwrap();
+    eitmesh::phantom::write(&ph, dir.path(), eitmesh::io::texture::ImageFormat::Png, false).unwrap();
+    let out = dir.path().join("out");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).arg("run").arg(dir.path().join("scan.obj")).arg("--out").arg(&out).args(["--expect", "32"]).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    for f in ["mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png", "fixed.vtp", "fix.json", "overlay.png"] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let vtk = eitmesh::bridge::vtk::read_file(&out.join("mesh.vtu")).unwrap();
+    assert!(vtk.cell_types.iter().all(|&c| c == 10), "tetrahedra only");
+    let boundary = eitmesh::bridge::vtk::read_file(&out.join("boundary.vtp")).unwrap();
+    let tags = boundary.arrays.iter().find(|a| a.name == "electrode").expect("electrode cell data");
+    let set = eitmesh::io::electrodes_json::read_electrodes(&out.join("electrodes.json")).unwrap();
+    assert_eq!(set.electrodes.len(), 32);
+    for e in &set.electrodes {
+        assert!(tags.values.iter().any(|&t| t as u32 == e.id), "electrode {} has no faces", e.id);
+        let truth = ph.truth.electrodes.iter().find(|t| t.id == e.id).expect("a true ID");
+        let d = (0..3).map(|k| (truth.centre[k] - e.centre[k]).powi(2)).sum::<f64>().sqrt();
+        assert!(d < 1.0, "electrode {} is {d:.2} mm from its true centre", e.id);
+    }
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert!(report["validation"].is_object());
+}

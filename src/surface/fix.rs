@@ -269,12 +269,10 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     let curvature = super::features::curvature_sizes(&v, &f, 1.5 * h, 0.05 * h);
     let by_curvature = |x: P3| {
         let t = f[on_surface.project(x).triangle];
-        t.iter().map(|&i| curvature[i as usize]).fold(h, f64::min).max(h / 4.0)
+        t.iter().map(|&i| curvature[i as usize]).fold(f64::INFINITY, f64::min).max(h / 4.0)
     };
-    let size: &(dyn Fn(P3) -> f64 + Sync) = match size {
-        Some(s) => s,
-        None => &by_curvature,
-    };
+    let combined = |x: P3| size.map_or(h, |s| s(x)).min(by_curvature(x));
+    let size: &(dyn Fn(P3) -> f64 + Sync) = &combined;
     let (rv, mut rf, _, remesh_report) = remesh(&v, &f, &rim, size, &reference, params.iterations);
     orient_outward(&rv, &mut rf);
     lap("remesh", &mut clock);

@@ -27,11 +27,15 @@ pub struct MeshParams {
     pub spring: SpringParams,
     /// No tet keeps a dihedral angle under this (degrees).
     pub min_dihedral: f64,
+    /// The surface's own vertices are the boundary nodes, fixed (for a surface already
+    /// remeshed to h(x), as `run` makes it); otherwise boundary nodes are seeded from them
+    /// and slide on the surface.
+    pub fixed_surface: bool,
 }
 
 impl MeshParams {
     pub fn new(h: f64, ratio: f64) -> MeshParams {
-        MeshParams { h, ratio, spring: SpringParams::default(), min_dihedral: 18.0 }
+        MeshParams { h, ratio, spring: SpringParams::default(), min_dihedral: 18.0, fixed_surface: false }
     }
 }
 
@@ -111,6 +115,107 @@ fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<P3> {
     out
 }
 
+/// Removes flat tets lying on the boundary between fixed surface nodes (index < `fixed`):
+/// a tet with two boundary faces is replaced in the boundary by its other two faces, which
+/// lie on the surface as well, when the edge they share is not already on the boundary.
+fn peel_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, fixed: usize, min_dihedral: f64) -> usize {
+    let mut total = 0;
+    for _ in 0..10 {
+        let mut uses: std::collections::HashMap<[u32; 3], u32> = std::collections::HashMap::new();
+        for tet in t.iter() {
+            for f in [[tet[1], tet[2], tet[3]], [tet[0], tet[2], tet[3]], [tet[0], tet[1], tet[3]], [tet[0], tet[1], tet[2]]] {
+                let mut k = f;
+                k.sort_unstable();
+                *uses.entry(k).or_insert(0) += 1;
+            }
+        }
+        let mut boundary_edges: std::collections::HashSet<[u32; 2]> = std::collections::HashSet::new();
+        for (f, n) in &uses {
+            if *n == 1 {
+                for (a, b) in [(0, 1), (1, 2), (0, 2)] {
+                    boundary_edges.insert([f[a].min(f[b]), f[a].max(f[b])]);
+                }
+            }
+        }
+        let mut gone = vec![false; t.len()];
+        let mut changed: std::collections::HashSet<[u32; 2]> = std::collections::HashSet::new();
+        for (j, tet) in t.iter().enumerate() {
+            if tet.iter().any(|&i| i as usize >= fixed) {
+                continue;
+            }
+            let [a, b, c, d] = tet.map(|i| p[i as usize]);
+            if super::quality::dihedral_angles(a, b, c, d).iter().copied().fold(180.0, f64::min) >= min_dihedral {
+                continue;
+            }
+            // Faces opposite vertex k; which are on the boundary.
+            let faces: Vec<usize> = (0..4).filter(|&k| {
+                let mut f: Vec<u32> = (0..4).filter(|&x| x != k).map(|x| tet[x]).collect();
+                f.sort_unstable();
+                uses.get(&[f[0], f[1], f[2]]) == Some(&1)
+            }).collect();
+            if faces.len() != 2 {
+                continue;
+            }
+            // The boundary faces are opposite vertices k1, k2: the new boundary edge is k1-k2.
+            let e = [tet[faces[0]].min(tet[faces[1]]), tet[faces[0]].max(tet[faces[1]])];
+            if boundary_edges.contains(&e) || changed.contains(&e) {
+                continue;
+            }
+            let other: Vec<u32> = (0..4).filter(|k| !faces.contains(k)).map(|k| tet[k]).collect();
+            let e_old = [other[0].min(other[1]), other[0].max(other[1])];
+            if changed.contains(&e_old) {
+                continue;
+            }
+            changed.insert(e);
+            changed.insert(e_old);
+            gone[j] = true;
+        }
+        let n = gone.iter().filter(|g| **g).count();
+        if n == 0 {
+            break;
+        }
+        total += n;
+        let mut k = 0;
+        t.retain(|_| {
+            k += 1;
+            !gone[k - 1]
+        });
+    }
+    total
+}
+
+/// Points bucketed on a grid, for "is x farther than r from all of them".
+struct PointGrid {
+    r: f64,
+    cells: std::collections::HashMap<[i64; 3], Vec<P3>>,
+}
+
+impl PointGrid {
+    fn new(points: &[P3], r: f64) -> PointGrid {
+        let mut cells: std::collections::HashMap<[i64; 3], Vec<P3>> = std::collections::HashMap::new();
+        for p in points {
+            cells.entry(p.map(|x| (x / r).floor() as i64)).or_default().push(*p);
+        }
+        PointGrid { r, cells }
+    }
+
+    fn clear(&self, x: P3) -> bool {
+        let c = x.map(|v| (v / self.r).floor() as i64);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    if let Some(list) = self.cells.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
+                        if list.iter().any(|q| (0..3).map(|k| (q[k] - x[k]).powi(2)).sum::<f64>() < self.r * self.r) {
+                            return false;
+                        }
+                    }
+                }
+            }
+        }
+        true
+    }
+}
+
 /// Meshes the inside of the closed `surface`, finer under `electrodes`.
 pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams, progress: &(dyn Fn(&str, usize) + Sync)) -> Result<VolumeMesh, MeshError> {
     if !(params.h > 0.0 && params.h.is_finite()) || params.ratio < 1.0 {
@@ -137,12 +242,12 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let curved = surface.v.iter().zip(&want).filter(|(_, w)| **w < params.ratio * params.h).map(|(x, w)| (*x, 0.0, *w));
     let sizing = Sizing::new(params.h, params.ratio, sources).with_sources(curved).tabulated(bbox);
     let mut fixed = contours(&level_set, electrodes, params.h);
-    let clear = |x: &P3| fixed.iter().all(|f| (0..3).map(|k| (f[k] - x[k]).powi(2)).sum::<f64>() > (0.5 * params.h).powi(2));
-    let along: Vec<P3> = along.into_iter().filter(clear).collect();
-    fixed.extend(along);
+    let grid = PointGrid::new(&fixed, 0.5 * params.h);
+    let (extra, seeds): (Vec<P3>, &[P3]) = if params.fixed_surface { (surface.v.clone(), &[]) } else { (along, &surface.v) };
+    fixed.extend(extra.into_iter().filter(|x| grid.clear(*x)));
     lap("level set", &mut clock);
 
-    let spring = spring_mesh(&level_set, bbox, &sizing, &fixed, &surface.v, &params.spring, &|i| progress("spring", i))?;
+    let spring = spring_mesh(&level_set, bbox, &sizing, &fixed, seeds, &params.spring, &|i| progress("spring", i))?;
     lap("spring", &mut clock);
 
     let mut p = spring.p.clone();
@@ -170,6 +275,13 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let snapped = super::manifold::snap_boundary(&level_set, &mut p, &t, spring.fixed, 0.02 * params.h);
     if snapped > 0 {
         log::info!("boundary: {snapped} nodes moved onto the surface");
+    }
+
+    if params.fixed_surface {
+        let peeled = peel_flat_boundary_tets(&p, &mut t, spring.fixed, params.min_dihedral);
+        if peeled > 0 {
+            log::info!("boundary: {peeled} flat tets between surface nodes peeled off");
+        }
     }
 
     // Keep the nodes the tets use, in order.
