@@ -232,6 +232,18 @@ fn main() -> ExitCode {
     }
 }
 
+/// What `--expect`/`--expect-ids` ask for, once `--diameter` is checked.
+fn expectation(expect: Option<usize>, expect_ids: Option<String>, diameter: f64) -> Result<Expect, String> {
+    if !(1.0..=50.0).contains(&diameter) {
+        return Err(format!("--diameter {diameter} mm is out of range (1 to 50)"));
+    }
+    Ok(match (expect, expect_ids) {
+        (Some(n), _) => Expect::Count(n),
+        (None, Some(ids)) => Expect::Ids(parse_ids(&ids)?),
+        (None, None) => Expect::Anything,
+    })
+}
+
 fn print_run(s: &pipeline::RunSummary) {
     let m = &s.mesh;
     println!(
@@ -294,28 +306,14 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             Ok(())
         }
         Command::Electrodes { scan, out, png, diameter, expect, expect_ids, from, texture } => {
-            let expect = match (expect, expect_ids) {
-                (Some(n), _) => Expect::Count(n),
-                (None, Some(ids)) => Expect::Ids(parse_ids(&ids)?),
-                (None, None) => Expect::Anything,
-            };
-            if !(1.0..=50.0).contains(&diameter) {
-                return Err(format!("--diameter {diameter} mm is out of range (1 to 50)").into());
-            }
+            let expect = expectation(expect, expect_ids, diameter)?;
             let job = pipeline::ElectrodeJob { scan, texture, out: out.clone(), png, diameter, expect, from };
             let set = pipeline::electrodes(&job)?;
             println!("{} electrodes identified ({}), {} rejected: {}", set.electrodes.len(), if set.complete { "complete" } else { "incomplete" }, set.rejected.len(), out.display());
             Ok(())
         }
         Command::Run { scan, out, diameter, expect, expect_ids, h, ratio, plane, max_hole, texture } => {
-            let expect = match (expect, expect_ids) {
-                (Some(n), _) => Expect::Count(n),
-                (None, Some(ids)) => Expect::Ids(parse_ids(&ids)?),
-                (None, None) => Expect::Anything,
-            };
-            if !(1.0..=50.0).contains(&diameter) {
-                return Err(format!("--diameter {diameter} mm is out of range (1 to 50)").into());
-            }
+            let expect = expectation(expect, expect_ids, diameter)?;
             let job = pipeline::RunJob { scan, texture, out, diameter, expect, h, ratio, plane: parse_plane(&plane)?, max_hole };
             let s = pipeline::run(&job)?;
             print_run(&s);

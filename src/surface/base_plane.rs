@@ -37,13 +37,13 @@ impl Plane {
     }
 }
 
-/// The least-squares plane of `rim` (the open edge), with its normal toward the bulk of
-/// `v`, moved along the normal until every rim point is below it by `margin`.
-pub fn base_plane(v: &[P3], rim: &[u32], margin: f64) -> Plane {
-    let n = rim.len().max(1) as f64;
-    let c = [0, 1, 2].map(|k| rim.iter().map(|&i| v[i as usize][k]).sum::<f64>() / n);
+/// Least-squares plane through the vertices `ids` of `v`: their centroid and the unit
+/// normal (direction of least spread; its sign is arbitrary).
+pub fn fit_plane(v: &[P3], ids: &[u32]) -> (P3, P3) {
+    let n = ids.len().max(1) as f64;
+    let c = [0, 1, 2].map(|k| ids.iter().map(|&i| v[i as usize][k]).sum::<f64>() / n);
     let mut m = Matrix3::<f64>::zeros();
-    for &i in rim {
+    for &i in ids {
         let d = [0, 1, 2].map(|k| v[i as usize][k] - c[k]);
         for a in 0..3 {
             for b in 0..3 {
@@ -53,7 +53,13 @@ pub fn base_plane(v: &[P3], rim: &[u32], margin: f64) -> Plane {
     }
     let eig = SymmetricEigen::new(m);
     let k = (0..3usize).min_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b])).unwrap_or(0);
-    let mut normal = [eig.eigenvectors[(0, k)], eig.eigenvectors[(1, k)], eig.eigenvectors[(2, k)]];
+    (c, [eig.eigenvectors[(0, k)], eig.eigenvectors[(1, k)], eig.eigenvectors[(2, k)]])
+}
+
+/// The least-squares plane of `rim` (the open edge), with its normal toward the bulk of
+/// `v`, moved along the normal until every rim point is below it by `margin`.
+pub fn base_plane(v: &[P3], rim: &[u32], margin: f64) -> Plane {
+    let (c, mut normal) = fit_plane(v, rim);
     let bulk: f64 = v.iter().map(|x| dot(normal, [x[0] - c[0], x[1] - c[1], x[2] - c[2]])).sum();
     if bulk < 0.0 {
         normal = normal.map(|x| -x);

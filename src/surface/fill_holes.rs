@@ -5,7 +5,6 @@
 
 use std::collections::HashSet;
 
-use nalgebra::{Matrix3, SymmetricEigen};
 use serde::Serialize;
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
@@ -87,19 +86,7 @@ fn sorted(mut t: [u32; 3]) -> [u32; 3] {
 /// The loop triangulated in its least-squares plane, if it projects to a simple polygon.
 /// Triangles run opposite to the loop (the loop runs as its neighbours' edges do).
 fn plane_patch(v: &[P3], l: &[u32]) -> Option<Vec<[u32; 3]>> {
-    let (c, _) = loop_extent(v, l);
-    let mut m = Matrix3::<f64>::zeros();
-    for &i in l {
-        let d = [0, 1, 2].map(|k| v[i as usize][k] - c[k]);
-        for a in 0..3 {
-            for b in 0..3 {
-                m[(a, b)] += d[a] * d[b];
-            }
-        }
-    }
-    let eig = SymmetricEigen::new(m);
-    let k = (0..3usize).min_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]))?;
-    let n = [eig.eigenvectors[(0, k)], eig.eigenvectors[(1, k)], eig.eigenvectors[(2, k)]];
+    let (c, n) = super::base_plane::fit_plane(v, l);
     let helper = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
     let u = normalise(cross(helper, n));
     let w = cross(n, u);
