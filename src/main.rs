@@ -152,6 +152,10 @@ enum Command {
         /// Edge length away from the electrodes, as a multiple of h.
         #[arg(long, default_value_t = 3.0)]
         ratio: f64,
+        /// Keep the surface's own vertices as the fixed boundary nodes (for a surface
+        /// already remeshed to the sizes wanted, as `fix` makes it).
+        #[arg(long)]
+        fixed_surface: bool,
     },
     /// Write a printable sheet of markers (SVG, true scale).
     Markers {
@@ -333,8 +337,8 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             );
             Ok(())
         }
-        Command::Mesh { surface, electrodes, out, h, ratio } => {
-            let (report, files) = pipeline::mesh(&pipeline::MeshJob { surface, electrodes, out, h, ratio })?;
+        Command::Mesh { surface, electrodes, out, h, ratio, fixed_surface } => {
+            let (report, files) = pipeline::mesh(&pipeline::MeshJob { surface, electrodes, out, h, ratio, fixed_surface })?;
             println!(
                 "{} nodes, {} tets: radius ratio mean {:.3}, min {:.3}; dihedral min {:.1}°",
                 report.nodes, report.tets, report.quality.radius_ratio_mean, report.quality.radius_ratio_min, report.quality.dihedral_min

@@ -155,6 +155,7 @@ pub struct MeshJob {
     pub out: PathBuf,
     pub h: Option<f64>,
     pub ratio: f64,
+    pub fixed_surface: bool,
 }
 
 /// Default h: a fifth of the electrode diameter (16 nodes round a contour), or a thirtieth
@@ -178,7 +179,7 @@ pub fn mesh(job: &MeshJob) -> Result<(crate::volume::mesher::MeshReport, Vec<Pat
         Some(p) => crate::io::electrodes_json::read_electrodes(p)?,
         None => ElectrodeSet::new(Vec::new(), Vec::new(), "mm", &Expect::Anything),
     };
-    mesh_surface(&surface, &electrodes, job.h, job.ratio, false, &job.out)
+    mesh_surface(&surface, &electrodes, job.h, job.ratio, job.fixed_surface, &job.out)
 }
 
 /// The volume stage on surfaces in memory, with a progress bar over the spring iterations.

@@ -27,11 +27,17 @@ pub struct CleanReport {
     pub unused_vertices: usize,
 }
 
-/// Cleans `scan`; the result has manifold edges and vertices and one piece.
+/// Cleans `scan`; the result has manifold edges and vertices and one piece. Vertices closer
+/// than 10⁻⁴ of the mean edge are merged.
 pub fn clean(scan: &SurfaceMesh) -> (SurfaceMesh, CleanReport) {
+    clean_within(scan, 1e-4 * mean_edge(&scan.v, &scan.f))
+}
+
+/// [`clean`] merging vertices closer than `tolerance`.
+pub fn clean_within(scan: &SurfaceMesh, tolerance: f64) -> (SurfaceMesh, CleanReport) {
     let mut report = CleanReport::default();
     let mean_edge = mean_edge(&scan.v, &scan.f);
-    let rep = merge_vertices(&scan.v, 1e-4 * mean_edge);
+    let rep = merge_vertices(&scan.v, tolerance);
     report.merged_vertices = rep.iter().enumerate().filter(|(i, r)| **r as usize != *i).count();
 
     // Triangles on merged vertices; degenerate and repeated ones go.

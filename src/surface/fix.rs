@@ -224,11 +224,21 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     let mut rim_loops = Vec::new();
     if let Some(p) = plane {
         let (cv, cf) = vtk::clip_plane(&v, &f, p.origin, p.normal)?;
-        let (piece, _) = clean(&SurfaceMesh::new(cv, cf));
+        // The clip leaves points a hair apart where it passes next to a vertex: merged.
+        let (piece, _) = super::clean::clean_within(&SurfaceMesh::new(cv, cf), 1e-3 * h);
+        // Triangles lying in the plane belong to the cap's side: they go, and the cap covers
+        // their place (else the cap would be stitched across them).
+        let tol = 2e-3 * h;
+        let flat = |t: &[u32; 3]| t.iter().all(|&i| p.height(piece.v[i as usize]).abs() <= tol);
+        let piece = if piece.f.iter().any(flat) {
+            let kept: Vec<[u32; 3]> = piece.f.iter().filter(|t| !flat(t)).copied().collect();
+            super::clean::clean_within(&SurfaceMesh::new(piece.v.clone(), kept), 1e-3 * h).0
+        } else {
+            piece
+        };
         if piece.f.is_empty() {
             return Err(FixError::NothingKept(p.coefficients()));
         }
-        let tol = 1e-6 * h;
         let (on, off): (Vec<Vec<u32>>, Vec<Vec<u32>>) = boundary_loops(&piece.v, &piece.f).into_iter().partition(|l| l.iter().all(|&i| p.height(piece.v[i as usize]).abs() <= tol));
         v = piece.v;
         f = piece.f;
@@ -273,7 +283,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     };
     let combined = |x: P3| size.map_or(h, |s| s(x)).min(by_curvature(x));
     let size: &(dyn Fn(P3) -> f64 + Sync) = &combined;
-    let (rv, mut rf, _, remesh_report) = remesh(&v, &f, &rim, size, &reference, params.iterations);
+    let (rv, mut rf, feat, remesh_report) = remesh(&v, &f, &rim, size, &reference, params.iterations);
     orient_outward(&rv, &mut rf);
     lap("remesh", &mut clock);
 
@@ -287,6 +297,12 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
         return Err(FixError::Check(format!("the surface faces inward (volume {volume:.1})")));
     }
     let crossings = self_intersections(&rv, &rf);
+    for &(a, b) in crossings.iter().take(3) {
+        for j in [a, b] {
+            let t = rf[j as usize];
+            log::debug!("crossing triangle {j}: {:?}", t.map(|i| (i, feat[i as usize], rv[i as usize])));
+        }
+    }
     if let Some(&(a, b)) = crossings.first() {
         let c = centroid(&rv, rf[a as usize]);
         return Err(FixError::Check(format!("{} pairs of triangles intersect, the first (triangles {a} and {b}) at ({:.2}, {:.2}, {:.2})", crossings.len(), c[0], c[1], c[2])));

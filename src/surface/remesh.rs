@@ -209,9 +209,11 @@ impl Work {
         let (fa, fb) = (self.feature_vertex[a as usize], self.feature_vertex[b as usize]);
         let along = self.feature_edge.contains(&key(a, b));
         // A corner (where three or more feature lines meet) never moves.
-        let (ca, cb) = (fa && self.feature_degree(a) > 2, fb && self.feature_degree(b) > 2);
+        // An edge far shorter than wanted (a sliver left by the clip) goes even at a corner.
+        let tiny = self.len(a, b) < 1e-3 * self.target(a, b);
+        let (ca, cb) = (fa && !tiny && self.feature_degree(a) > 2, fb && !tiny && self.feature_degree(b) > 2);
         let (keep, gone, at) = match (fa, fb) {
-            (true, true) if !along || (ca && cb) => return false,
+            (true, true) if (!along && !tiny) || (ca && cb) => return false,
             (true, true) if ca => (a, b, self.v[a as usize]),
             (true, true) if cb => (b, a, self.v[b as usize]),
             (true, false) => (a, b, self.v[a as usize]),

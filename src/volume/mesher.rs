@@ -235,7 +235,11 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let creases = crate::surface::features::sharp_edges(&surface.v, &surface.f, 60.0);
     let along = crate::surface::features::feature_points(&surface.v, &creases, &|_| params.h);
     let mut sources: Vec<(P3, f64)> = electrodes.iter().map(|e| (e.centre, e.radius)).collect();
-    sources.extend(along.iter().map(|&x| (x, 0.0)));
+    // A surface remeshed to h(x) already has its rim at the size the sizing gives it there;
+    // refining the volume round the rim alone would leave slivers against it.
+    if !params.fixed_surface {
+        sources.extend(along.iter().map(|&x| (x, 0.0)));
+    }
     // Curved places (the nipple, the rim) want edges short enough to follow the surface
     // within the 0.1 h that the checks allow (with a margin).
     let want = crate::surface::features::curvature_sizes(&surface.v, &surface.f, 1.5 * params.h, 0.05 * params.h);
@@ -247,7 +251,8 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     fixed.extend(extra.into_iter().filter(|x| grid.clear(*x)));
     lap("level set", &mut clock);
 
-    let spring = spring_mesh(&level_set, bbox, &sizing, &fixed, seeds, &params.spring, &|i| progress("spring", i))?;
+    let spring_params = SpringParams { boundary_fixed: params.fixed_surface, ..params.spring.clone() };
+    let spring = spring_mesh(&level_set, bbox, &sizing, &fixed, seeds, &spring_params, &|i| progress("spring", i))?;
     lap("spring", &mut clock);
 
     let mut p = spring.p.clone();

@@ -21,11 +21,14 @@ pub struct SpringParams {
     /// Stop when no interior node moves more than this share of h in an iteration.
     pub tolerance: f64,
     pub seed: u64,
+    /// The boundary nodes are all fixed (given): a node pushed out of the domain goes back
+    /// inside, half its h deep, instead of onto the surface.
+    pub boundary_fixed: bool,
 }
 
 impl Default for SpringParams {
     fn default() -> Self {
-        SpringParams { max_iterations: 200, tolerance: 1e-3, seed: 1 }
+        SpringParams { max_iterations: 200, tolerance: 1e-3, seed: 1, boundary_fixed: false }
     }
 }
 
@@ -112,13 +115,21 @@ pub fn spring_mesh(
         queries += need.len();
         let answers: Vec<(f64, P3)> = need.par_iter().map(|&i| level_set.query(p[i])).collect();
         for (&i, (d, q)) in need.iter().zip(answers) {
-            if d > 0.0 {
+            if d > 0.0 && params.boundary_fixed {
+                let depth = 0.5 * sizing.at(q);
+                let inward = crate::vec3::normalise(sub(q, p[i]));
+                p[i] = [0, 1, 2].map(|k| q[k] + depth * inward[k]);
+                dist[i] = -depth;
+            } else if d > 0.0 {
                 p[i] = q;
                 dist[i] = 0.0;
             } else {
                 dist[i] = d;
             }
             moved_since[i] = 0.0;
+        }
+        if it % 20 == 0 {
+            log::debug!("spring: iteration {it}, largest interior move {max_move:.4} h");
         }
         if max_move < params.tolerance {
             break;
