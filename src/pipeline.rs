@@ -333,12 +333,13 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
         return Err(PipelineError::Incomplete { scan: job.scan.clone(), why });
     }
 
-    let (mesh_report, mut files) = mesh_surface(&fixed, &set, Some(h), job.ratio, true, &job.out)?;
+    // The fixed surface is written first: if meshing fails, it is there to look at.
     let fixed_path = job.out.join("fixed.vtp");
     crate::io::vtp::write_vtp(&fixed_path, &fixed, &[], &[])?;
     let fix_path = job.out.join("fix.json");
     let json = serde_json::to_string_pretty(&fix_report).expect("report serialises");
     crate::io::atomic::write_atomic(&fix_path, |w| std::io::Write::write_all(w, json.as_bytes()))?;
+    let (mesh_report, mut files) = mesh_surface(&fixed, &set, Some(h), job.ratio, true, &job.out)?;
     files.extend([fixed_path, fix_path, job.out.join("overlay.png")]);
     Ok(RunSummary { fix: fix_report, electrodes: set, mesh: mesh_report, files })
 }

@@ -257,7 +257,8 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
 
     let mut p = spring.p.clone();
     let mut t = spring.t.clone();
-    let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, spring.fixed, &spring.on_surface, params.min_dihedral, 12, params.spring.seed, &|pp| {
+    let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed).collect();
+    let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &spring.on_surface, params.min_dihedral, 12, params.spring.seed, &|pp| {
         inside_tets(&level_set, pp, &vec![0.0; pp.len()], -KEEP_OUTSIDE * params.h).unwrap_or_default()
     });
     lap("slivers", &mut clock);

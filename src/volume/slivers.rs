@@ -25,7 +25,7 @@ fn min_dihedral(p: &[P3], t: [u32; 4]) -> f64 {
     dihedral_angles(a, b, c, d).iter().cloned().fold(f64::MAX, f64::min)
 }
 
-/// Removes slivers from the tets `t` of nodes `p` (the first `fixed` nodes never move;
+/// Removes slivers from the tets `t` of nodes `p` (`frozen[i]` nodes never move;
 /// `on_surface[i]` nodes stay on the surface). `retriangulate` rebuilds the tets from `p`.
 #[allow(clippy::too_many_arguments)]
 pub fn remove_slivers(
@@ -33,7 +33,7 @@ pub fn remove_slivers(
     sizing: &Sizing,
     p: &mut [P3],
     t: &mut Vec<[u32; 4]>,
-    fixed: usize,
+    frozen: &[bool],
     on_surface: &[bool],
     limit: f64,
     rounds: usize,
@@ -65,7 +65,7 @@ pub fn remove_slivers(
             let mut best: Option<(f64, usize, P3)> = None;
             for &v in &s {
                 let v = v as usize;
-                if v < fixed {
+                if frozen[v] {
                     continue;
                 }
                 let current = star_quality(p, t, &star[v], v, p[v]);
