@@ -183,3 +183,23 @@ fn run_takes_the_phantom_scan_to_a_tagged_volume_mesh() {
     let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     assert!(report["validation"].is_object());
 }
+
+/// A sphere cut flat and capped by `fix`, meshed with its surface nodes fixed (as `run`
+/// does): the flat cap's coplanar nodes must not leave flat tets, and the quality goals hold.
+#[test]
+fn a_capped_sphere_meshes_to_the_quality_goals_with_its_surface_fixed() {
+    let ball = eitmesh::surface::icosphere::icosphere(50.0, 5);
+    let f: Vec<[u32; 3]> = ball.f.iter().filter(|t| t.iter().map(|&i| ball.v[i as usize][2]).sum::<f64>() / 3.0 > -20.0).copied().collect();
+    let (surface, _) = fix(&SurfaceMesh::new(ball.v.clone(), f), &FixParams { h: Some(4.0), ..FixParams::default() }, None).unwrap();
+    let params = eitmesh::volume::mesher::MeshParams { fixed_surface: true, ..eitmesh::volume::mesher::MeshParams::new(4.0, 1.0) };
+    let vm = eitmesh::volume::mesher::mesh_volume(&surface, &[], &params, &|_, _| {}).unwrap();
+    let q = &vm.report.quality;
+    assert!(q.radius_ratio_mean >= 0.90, "radius ratio mean {:.3}", q.radius_ratio_mean);
+    assert!(q.dihedral_min >= 17.0, "min dihedral {:.1}°", q.dihedral_min);
+    let v: f64 = signed_volume(&surface.v, &surface.f);
+    let mesh_volume: f64 = vm.mesh.t.iter().map(|t| {
+        let [a, b, c, d] = t.map(|i| vm.mesh.p[i as usize]);
+        eitmesh::volume::quality::volume(a, b, c, d)
+    }).sum();
+    assert!((mesh_volume - v).abs() < 0.005 * v, "{mesh_volume} vs {v}");
+}

@@ -43,11 +43,7 @@ pub fn manifold_inside(level_set: &LevelSet, p: &[P3], keep_outside: f64, rounds
     let Ok(dt) = Delaunay::new(p) else { return (Vec::new(), 0) };
     let t: Vec<[u32; 4]> = dt.finite_tets().collect();
     use rayon::prelude::*;
-    let d: Vec<f64> = t
-        .par_iter()
-        .map(|tet| level_set.distance([0, 1, 2].map(|k| tet.iter().map(|&i| p[i as usize][k]).sum::<f64>() / 4.0)))
-        .collect();
-    let mut inside: Vec<bool> = d.iter().map(|&x| x < keep_outside).collect();
+    let (mut inside, d): (Vec<bool>, Vec<f64>) = t.par_iter().map(|tet| super::spring::keeps(level_set, p, *tet, keep_outside)).unzip();
     let mut around: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
     for (i, tet) in t.iter().enumerate() {
         for a in 0..4 {

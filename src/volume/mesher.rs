@@ -118,7 +118,7 @@ fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<P3> {
 /// Removes flat tets lying on the boundary between fixed surface nodes (index < `fixed`):
 /// a tet with two boundary faces is replaced in the boundary by its other two faces, which
 /// lie on the surface as well, when the edge they share is not already on the boundary.
-fn peel_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, fixed: usize, min_dihedral: f64) -> usize {
+fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, fixed: usize, min_dihedral: f64, stray: f64) -> usize {
     let mut total = 0;
     for _ in 0..10 {
         let mut uses: std::collections::HashMap<[u32; 3], u32> = std::collections::HashMap::new();
@@ -143,10 +143,6 @@ fn peel_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, fixed: usize, min_di
             if tet.iter().any(|&i| i as usize >= fixed) {
                 continue;
             }
-            let [a, b, c, d] = tet.map(|i| p[i as usize]);
-            if super::quality::dihedral_angles(a, b, c, d).iter().copied().fold(180.0, f64::min) >= min_dihedral {
-                continue;
-            }
             // Faces opposite vertex k; which are on the boundary.
             let faces: Vec<usize> = (0..4).filter(|&k| {
                 let mut f: Vec<u32> = (0..4).filter(|&x| x != k).map(|x| tet[x]).collect();
@@ -154,6 +150,18 @@ fn peel_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, fixed: usize, min_di
                 uses.get(&[f[0], f[1], f[2]]) == Some(&1)
             }).collect();
             if faces.len() != 2 {
+                continue;
+            }
+            let [a, b, c, d] = tet.map(|i| p[i as usize]);
+            let flat = super::quality::dihedral_angles(a, b, c, d).iter().copied().fold(180.0, f64::min) < min_dihedral;
+            // A boundary face that cuts a corner of the surface (the rim) strays from it.
+            let strays = faces.iter().any(|&k| {
+                let pts: Vec<P3> = (0..4).filter(|&x| x != k).map(|x| p[tet[x] as usize]).collect();
+                let centre = [0, 1, 2].map(|j| (pts[0][j] + pts[1][j] + pts[2][j]) / 3.0);
+                level_set.distance(centre).abs() > stray
+            });
+            let _ = strays;
+            if !flat {
                 continue;
             }
             // The boundary faces are opposite vertices k1, k2: the new boundary edge is k1-k2.
@@ -182,6 +190,23 @@ fn peel_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, fixed: usize, min_di
         });
     }
     total
+}
+
+/// Each surface vertex with the mean length of its edges, where that is under the
+/// largest size (the rest of the surface asks for nothing).
+fn surface_edge_sizes(surface: &SurfaceMesh) -> Vec<(P3, f64, f64)> {
+    let mut sum = vec![(0.0, 0usize); surface.v.len()];
+    for t in &surface.f {
+        for k in 0..3 {
+            let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
+            let l = crate::vec3::norm(crate::vec3::sub(surface.v[a], surface.v[b]));
+            for i in [a, b] {
+                sum[i].0 += l;
+                sum[i].1 += 1;
+            }
+        }
+    }
+    surface.v.iter().zip(sum).filter(|(_, (_, n))| *n > 0).map(|(x, (s, n))| (*x, 0.0, s / n as f64)).collect()
 }
 
 /// Points bucketed on a grid, for "is x farther than r from all of them".
@@ -244,7 +269,9 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // within the 0.1 h that the checks allow (with a margin).
     let want = crate::surface::features::curvature_sizes(&surface.v, &surface.f, 1.5 * params.h, 0.05 * params.h);
     let curved = surface.v.iter().zip(&want).filter(|(_, w)| **w < params.ratio * params.h).map(|(x, w)| (*x, 0.0, *w));
-    let sizing = Sizing::new(params.h, params.ratio, sources).with_sources(curved).tabulated(bbox);
+    // A fixed surface brings its own sizes: each vertex wants the mean length of its edges.
+    let own: Vec<(P3, f64, f64)> = if params.fixed_surface { surface_edge_sizes(surface) } else { Vec::new() };
+    let sizing = Sizing::new(params.h, params.ratio, sources).with_sources(curved).with_sources(own).tabulated(bbox);
     let mut fixed = contours(&level_set, electrodes, params.h);
     let grid = PointGrid::new(&fixed, 0.5 * params.h);
     let (extra, seeds): (Vec<P3>, &[P3]) = if params.fixed_surface { (surface.v.clone(), &[]) } else { (along, &surface.v) };
@@ -257,8 +284,25 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
 
     let mut p = spring.p.clone();
     let mut t = spring.t.clone();
+    let mut on_surface = spring.on_surface.clone();
+    if params.fixed_surface {
+        // Free nodes that came to rest against the fixed boundary (within a third of h of
+        // it: in the plane of a flat cap, no spring pushes them inward) make slivers with
+        // it; they go.
+        use rayon::prelude::*;
+        let keep: Vec<bool> = p.par_iter().enumerate().map(|(i, &x)| i < spring.fixed || level_set.distance(x) < -0.35 * sizing.at(x)).collect();
+        let dropped = keep.iter().filter(|k| !**k).count();
+        if dropped > 0 {
+            let mut k = keep.iter();
+            p.retain(|_| *k.next().unwrap_or(&true));
+            let mut k = keep.iter();
+            on_surface.retain(|_| *k.next().unwrap_or(&true));
+            t = inside_tets(&level_set, &p, &vec![0.0; p.len()], -KEEP_OUTSIDE * params.h)?;
+            log::info!("volume: {dropped} free nodes resting against the boundary removed");
+        }
+    }
     let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed).collect();
-    let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &spring.on_surface, params.min_dihedral, 12, params.spring.seed, &|pp| {
+    let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, 12, params.spring.seed, &|pp| {
         inside_tets(&level_set, pp, &vec![0.0; pp.len()], -KEEP_OUTSIDE * params.h).unwrap_or_default()
     });
     lap("slivers", &mut clock);
@@ -284,7 +328,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     }
 
     if params.fixed_surface {
-        let peeled = peel_flat_boundary_tets(&p, &mut t, spring.fixed, params.min_dihedral);
+        let peeled = peel_flat_boundary_tets(&level_set, &p, &mut t, spring.fixed, params.min_dihedral, 0.05 * params.h);
         if peeled > 0 {
             log::info!("boundary: {peeled} flat tets between surface nodes peeled off");
         }

@@ -30,43 +30,74 @@ impl Sizing {
         Sizing { h, ratio: ratio.max(1.0), gradient: 0.3, sources: sources.into_iter().map(|(c, r)| (c, r, h)).collect(), grid: None }
     }
 
-    /// Adds places that want size `size` (at least h/3: a tight curve such as the nipple's
+    /// Adds places that want size `size` (at least h/4: a tight curve such as the nipple's
     /// tip may need less than h to stay within 0.1 h of the surface) within `radius` of `centre`.
     pub fn with_sources(mut self, more: impl IntoIterator<Item = (P3, f64, f64)>) -> Sizing {
-        let floor = self.h / 3.0;
+        let floor = self.h / 4.0;
         self.sources.extend(more.into_iter().map(|(c, r, s)| (c, r, s.max(floor))));
         self
     }
 
-    /// Tabulates h over `bbox` at spacing h (exact lookups remain available via `direct`).
+    /// Tabulates h over `bbox` on a grid of spacing h/2 (exact lookups remain available via
+    /// `direct`): each source sets the cells it covers, then forward and backward chamfer
+    /// sweeps spread the limited growth, so the cost is the grid's size whatever the number
+    /// of sources (the fixed surface gives one per vertex).
     pub fn tabulated(mut self, bbox: (P3, P3)) -> Sizing {
-        if self.sources.is_empty() || self.ratio == 1.0 {
+        if self.sources.is_empty() || self.ratio == 1.0 && self.sources.iter().all(|s| s.2 >= self.h) {
             return self;
         }
-        // Sources closer together than a grid step add nothing but time.
-        let step0 = self.h;
-        let mut seen = std::collections::HashMap::new();
-        for (c, r, size) in std::mem::take(&mut self.sources) {
-            let key = c.map(|x| (x / step0).floor() as i64);
-            let e = seen.entry(key).or_insert((c, r, size));
-            if size < e.2 || r > e.1 {
-                *e = (c, r.max(e.1), size.min(e.2));
-            }
-        }
-        let mut sources: Vec<(P3, f64, f64)> = seen.into_values().collect();
-        sources.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
-        self.sources = sources;
-        let step = self.h;
+        let step = 0.5 * self.h;
         let lo = bbox.0.map(|x| x - 2.0 * step);
         let n: [usize; 3] = std::array::from_fn(|k| ((bbox.1[k] - bbox.0[k]) / step).ceil() as usize + 5);
-        use rayon::prelude::*;
-        let values: Vec<f64> = (0..n[0] * n[1] * n[2])
-            .into_par_iter()
-            .map(|i| {
-                let (x, y, z) = (i % n[0], (i / n[0]) % n[1], i / (n[0] * n[1]));
-                self.direct([lo[0] + x as f64 * step, lo[1] + y as f64 * step, lo[2] + z as f64 * step])
-            })
-            .collect();
+        let idx = |i: usize, j: usize, k: usize| (k * n[1] + j) * n[0] + i;
+        let mut values = vec![self.ratio * self.h; n[0] * n[1] * n[2]];
+        let at = |c: [usize; 3]| [0, 1, 2].map(|k| lo[k] + c[k] as f64 * step);
+        for &(c, r, size) in &self.sources {
+            let reach = ((r / step).ceil() as i64) + 1;
+            let g = [0, 1, 2].map(|k| ((c[k] - lo[k]) / step).round() as i64);
+            for dk in -reach..=reach {
+                for dj in -reach..=reach {
+                    for di in -reach..=reach {
+                        let q = [g[0] + di, g[1] + dj, g[2] + dk];
+                        if (0..3).any(|k| q[k] < 0 || q[k] >= n[k] as i64) {
+                            continue;
+                        }
+                        let q = q.map(|x| x as usize);
+                        let x = at(q);
+                        let d = ((x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2) + (x[2] - c[2]).powi(2)).sqrt();
+                        let v = size + self.gradient * (d - r).max(0.0);
+                        let cell = &mut values[idx(q[0], q[1], q[2])];
+                        *cell = cell.min(v);
+                    }
+                }
+            }
+        }
+        // Chamfer sweeps over the 13 neighbours before (and after) each cell.
+        let mut before = Vec::new();
+        for dk in -1i64..=1 {
+            for dj in -1i64..=1 {
+                for di in -1i64..=1 {
+                    if (dk, dj, di) < (0, 0, 0) {
+                        before.push(([di, dj, dk], self.gradient * step * ((di * di + dj * dj + dk * dk) as f64).sqrt()));
+                    }
+                }
+            }
+        }
+        for pass in 0..2 {
+            let order: Box<dyn Iterator<Item = usize>> = if pass == 0 { Box::new(0..values.len()) } else { Box::new((0..values.len()).rev()) };
+            let sign = if pass == 0 { 1 } else { -1 };
+            for c in order {
+                let (i, j, k) = ((c % n[0]) as i64, ((c / n[0]) % n[1]) as i64, (c / (n[0] * n[1])) as i64);
+                let mut v = values[c];
+                for &(d, cost) in &before {
+                    let q = [i + sign * d[0], j + sign * d[1], k + sign * d[2]];
+                    if (0..3).all(|m| q[m] >= 0 && q[m] < n[m] as i64) {
+                        v = v.min(values[idx(q[0] as usize, q[1] as usize, q[2] as usize)] + cost);
+                    }
+                }
+                values[c] = v;
+            }
+        }
         self.grid = Some(Grid { lo, step, n, values });
         self
     }

@@ -116,7 +116,7 @@ pub fn spring_mesh(
         let answers: Vec<(f64, P3)> = need.par_iter().map(|&i| level_set.query(p[i])).collect();
         for (&i, (d, q)) in need.iter().zip(answers) {
             if d > 0.0 && params.boundary_fixed {
-                let depth = 0.5 * sizing.at(q);
+                let depth = 0.8 * sizing.at(q);
                 let inward = crate::vec3::normalise(sub(q, p[i]));
                 p[i] = [0, 1, 2].map(|k| q[k] + depth * inward[k]);
                 dist[i] = -depth;
@@ -231,10 +231,21 @@ pub fn inside_tets(level_set: &LevelSet, p: &[P3], depth: &[f64], geps: f64) -> 
             if deep > longest + geps {
                 return true;
             }
-            let c = [0, 1, 2].map(|k| t.iter().map(|&i| p[i as usize][k]).sum::<f64>() / 4.0);
-            level_set.distance(c) < -geps
+            keeps(level_set, p, *t, -geps).0
         })
         .collect())
+}
+
+/// Whether tet `t` belongs to the domain: its centroid's signed distance is below `limit`,
+/// and it is not a flat tet lying in the surface (coplanar nodes of a flat cap on the hull
+/// belong to neither side). Also returns that distance.
+pub fn keeps(level_set: &LevelSet, p: &[P3], t: [u32; 4], limit: f64) -> (bool, f64) {
+    let [a, b, c, d] = t.map(|i| p[i as usize]);
+    let centre = [0, 1, 2].map(|k| (a[k] + b[k] + c[k] + d[k]) / 4.0);
+    let dist = level_set.distance(centre);
+    let longest = [(a, b), (a, c), (a, d), (b, c), (b, d), (c, d)].iter().map(|&(x, y)| sq(sub(x, y))).fold(0.0, f64::max).sqrt();
+    let flat = super::quality::volume(a, b, c, d).abs() < 1e-6 * longest.powi(3);
+    (dist < limit && !(flat && dist > -0.1 * longest), dist)
 }
 
 pub fn depth(dist: &[f64], moved_since: &[f64]) -> Vec<f64> {
