@@ -197,7 +197,20 @@ pub fn mesh_surface(
     bar.set_style(indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} iterations {elapsed}").expect("template"));
     bar.set_message("spring mesher");
     let stage = Stage::start("mesh volume");
-    let vm = crate::volume::mesher::mesh_volume(surface, &electrodes.electrodes, &params, &|_, i| bar.set_position(i as u64));
+    // A mesh that fails its checks is tried again from other random seeds (the same
+    // sequence each time, so the same input still gives the same mesh).
+    let mut attempt = 0;
+    let vm = loop {
+        let seeded = crate::volume::mesher::MeshParams { spring: crate::volume::spring::SpringParams { seed: params.spring.seed + attempt, ..params.spring.clone() }, ..params.clone() };
+        bar.set_position(0);
+        match crate::volume::mesher::mesh_volume(surface, &electrodes.electrodes, &seeded, &|_, i| bar.set_position(i as u64)) {
+            Err(crate::volume::mesher::MeshError::Invalid(e)) if attempt < 3 => {
+                log::warn!("mesh with seed {} failed its checks ({e}); trying seed {}", seeded.spring.seed, seeded.spring.seed + 1);
+                attempt += 1;
+            }
+            other => break other,
+        }
+    };
     bar.finish_and_clear();
     let vm = vm?;
     let r = &vm.report;

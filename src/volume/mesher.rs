@@ -115,10 +115,13 @@ fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<P3> {
     out
 }
 
-/// Removes flat tets lying on the boundary between fixed surface nodes (index < `fixed`):
-/// a tet with two boundary faces is replaced in the boundary by its other two faces, which
-/// lie on the surface as well, when the edge they share is not already on the boundary.
-fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, fixed: usize, min_dihedral: f64, stray: f64) -> usize {
+/// Removes flat tets lying on the boundary between fixed surface nodes (index < `fixed`).
+/// With two boundary faces, the tet's other two faces take their place when the edge they
+/// share is not on the boundary yet. With one boundary face over a surface node that the
+/// boundary skips (the tet lies in the surface), the node's three faces take its place.
+/// Either way only if the faces that come to the boundary lie within `tolerance` of the
+/// surface.
+fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, fixed: usize, min_dihedral: f64, tolerance: f64) -> usize {
     let mut total = 0;
     for _ in 0..10 {
         let mut uses: std::collections::HashMap<[u32; 3], u32> = std::collections::HashMap::new();
@@ -130,52 +133,64 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
             }
         }
         let mut boundary_edges: std::collections::HashSet<[u32; 2]> = std::collections::HashSet::new();
+        let mut boundary_nodes: std::collections::HashSet<u32> = std::collections::HashSet::new();
         for (f, n) in &uses {
             if *n == 1 {
                 for (a, b) in [(0, 1), (1, 2), (0, 2)] {
                     boundary_edges.insert([f[a].min(f[b]), f[a].max(f[b])]);
                 }
+                boundary_nodes.extend(f.iter().copied());
             }
         }
         let mut gone = vec![false; t.len()];
+        // Edges and nodes whose surroundings changed this round: one change at a time there.
         let mut changed: std::collections::HashSet<[u32; 2]> = std::collections::HashSet::new();
+        let mut touched: std::collections::HashSet<u32> = std::collections::HashSet::new();
         for (j, tet) in t.iter().enumerate() {
-            if tet.iter().any(|&i| i as usize >= fixed) {
+            if tet.iter().any(|&i| i as usize >= fixed) || tet.iter().any(|i| touched.contains(i)) {
                 continue;
             }
             // Faces opposite vertex k; which are on the boundary.
-            let faces: Vec<usize> = (0..4).filter(|&k| {
-                let mut f: Vec<u32> = (0..4).filter(|&x| x != k).map(|x| tet[x]).collect();
-                f.sort_unstable();
-                uses.get(&[f[0], f[1], f[2]]) == Some(&1)
-            }).collect();
-            if faces.len() != 2 {
-                continue;
-            }
+            let faces: Vec<usize> = (0..4)
+                .filter(|&k| {
+                    let mut f: Vec<u32> = (0..4).filter(|&x| x != k).map(|x| tet[x]).collect();
+                    f.sort_unstable();
+                    uses.get(&[f[0], f[1], f[2]]) == Some(&1)
+                })
+                .collect();
             let [a, b, c, d] = tet.map(|i| p[i as usize]);
-            let flat = super::quality::dihedral_angles(a, b, c, d).iter().copied().fold(180.0, f64::min) < min_dihedral;
-            // A boundary face that cuts a corner of the surface (the rim) strays from it.
-            let strays = faces.iter().any(|&k| {
-                let pts: Vec<P3> = (0..4).filter(|&x| x != k).map(|x| p[tet[x] as usize]).collect();
-                let centre = [0, 1, 2].map(|j| (pts[0][j] + pts[1][j] + pts[2][j]) / 3.0);
-                level_set.distance(centre).abs() > stray
+            if faces.is_empty() || faces.len() > 2 || super::quality::dihedral_angles(a, b, c, d).iter().copied().fold(180.0, f64::min) >= min_dihedral {
+                continue;
+            }
+            if faces.len() == 2 {
+                // The boundary faces are opposite vertices k1, k2: the new boundary edge is k1-k2.
+                let e = [tet[faces[0]].min(tet[faces[1]]), tet[faces[0]].max(tet[faces[1]])];
+                if boundary_edges.contains(&e) || changed.contains(&e) {
+                    continue;
+                }
+                let other: Vec<u32> = (0..4).filter(|k| !faces.contains(k)).map(|k| tet[k]).collect();
+                let e_old = [other[0].min(other[1]), other[0].max(other[1])];
+                if changed.contains(&e_old) {
+                    continue;
+                }
+                changed.insert(e);
+                changed.insert(e_old);
+            } else {
+                // The node opposite the boundary face must not be on the boundary already.
+                let node = tet[faces[0]];
+                if boundary_nodes.contains(&node) {
+                    continue;
+                }
+            }
+            // The faces that become boundary must lie on the surface.
+            let on_surface = (0..4).filter(|k| !faces.contains(k)).all(|k| {
+                let f: Vec<P3> = (0..4).filter(|&x| x != k).map(|x| p[tet[x] as usize]).collect();
+                level_set.distance([0, 1, 2].map(|m| (f[0][m] + f[1][m] + f[2][m]) / 3.0)).abs() <= tolerance
             });
-            let _ = strays;
-            if !flat {
+            if !on_surface {
                 continue;
             }
-            // The boundary faces are opposite vertices k1, k2: the new boundary edge is k1-k2.
-            let e = [tet[faces[0]].min(tet[faces[1]]), tet[faces[0]].max(tet[faces[1]])];
-            if boundary_edges.contains(&e) || changed.contains(&e) {
-                continue;
-            }
-            let other: Vec<u32> = (0..4).filter(|k| !faces.contains(k)).map(|k| tet[k]).collect();
-            let e_old = [other[0].min(other[1]), other[0].max(other[1])];
-            if changed.contains(&e_old) {
-                continue;
-            }
-            changed.insert(e);
-            changed.insert(e_old);
+            touched.extend(tet.iter().copied());
             gone[j] = true;
         }
         let n = gone.iter().filter(|g| **g).count();

@@ -245,7 +245,10 @@ pub fn keeps(level_set: &LevelSet, p: &[P3], t: [u32; 4], limit: f64) -> (bool, 
     let dist = level_set.distance(centre);
     let longest = [(a, b), (a, c), (a, d), (b, c), (b, d), (c, d)].iter().map(|&(x, y)| sq(sub(x, y))).fold(0.0, f64::max).sqrt();
     let flat = super::quality::volume(a, b, c, d).abs() < 1e-6 * longest.powi(3);
-    (dist < limit && !(flat && dist > -0.1 * longest), dist)
+    // Only a flat tet whose corners are all on the surface lies in it; a flat one inside
+    // stays (removing it would leave a cavity).
+    let in_surface = || flat && dist > -0.1 * longest && [a, b, c, d].iter().all(|&x| level_set.distance(x).abs() <= 1e-3 * longest);
+    (dist < limit && !in_surface(), dist)
 }
 
 pub fn depth(dist: &[f64], moved_since: &[f64]) -> Vec<f64> {
