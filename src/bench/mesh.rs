@@ -1,6 +1,7 @@
 //! `eitmesh bench mesh`: the same closed surface meshed by eitmesh and, with the
 //! `reference` feature, TetGen (-pq1.414a, -pYq1.414a) and CGAL Mesh_3 (perturb + exude) at
-//! matched sizes, one after another, measured by the same quality code.
+//! matched sizes (each peer's size parameter calibrated to our tet count), one after
+//! another, measured by the same quality code.
 
 use std::time::Instant;
 
@@ -56,15 +57,22 @@ pub fn run(surface: &SurfaceMesh, h: f64) -> Result<Vec<Row>, String> {
     #[cfg(feature = "reference")]
     {
         use crate::bridge::{cgal, tetgen};
-        // A regular tet of edge h has volume h³/(6√2).
-        let max_volume = Some(h.powi(3) / (6.0 * 2f64.sqrt()));
+        // Matched sizes: each peer runs once at a first guess, then again with its size
+        // scaled so that its tet count comes close to ours (only the second run is timed).
+        let target = vm.mesh.t.len() as f64;
+        let guess = h.powi(3) / (6.0 * 2f64.sqrt());
         for (name, keep) in [("tetgen -pq1.414a", false), ("tetgen -pYq1.414a", true)] {
+            let quality = |v: f64| tetgen::Quality { radius_edge: 1.414, max_volume: Some(v), keep_surface: keep };
+            let (_, first) = tetgen::mesh_surface(&surface.v, &surface.f, quality(guess)).map_err(|e| e.to_string())?;
+            let max_volume = guess * first.len() as f64 / target;
             let start = Instant::now();
-            let (p, t) = tetgen::mesh_surface(&surface.v, &surface.f, tetgen::Quality { radius_edge: 1.414, max_volume, keep_surface: keep }).map_err(|e| e.to_string())?;
+            let (p, t) = tetgen::mesh_surface(&surface.v, &surface.f, quality(max_volume)).map_err(|e| e.to_string())?;
             rows.push(row(name, start.elapsed().as_secs_f64(), &p, &t, &ls));
         }
+        let (_, first) = cgal::mesh3(&surface.v, &surface.f, cgal::Mesh3Criteria::for_size(h)).map_err(|e| e.to_string())?;
+        let size = h * (first.len() as f64 / target).cbrt();
         let start = Instant::now();
-        let (p, t) = cgal::mesh3(&surface.v, &surface.f, cgal::Mesh3Criteria::for_size(h)).map_err(|e| e.to_string())?;
+        let (p, t) = cgal::mesh3(&surface.v, &surface.f, cgal::Mesh3Criteria::for_size(size)).map_err(|e| e.to_string())?;
         // Mesh_3's cells are not all positively oriented in our convention: orient them.
         let t: Vec<[u32; 4]> = t
             .into_iter()
