@@ -26,6 +26,20 @@ enum ScanFormat {
     Ply,
 }
 
+/// What the markers are and how many must be found (`electrodes`, `run`).
+#[derive(clap::Args)]
+struct MarkerArgs {
+    /// Marker (electrode) diameter in mm.
+    #[arg(long, default_value_t = 10.0)]
+    diameter: f64,
+    /// Fail unless at least this many electrodes are identified.
+    #[arg(long, conflicts_with = "expect_ids")]
+    expect: Option<usize>,
+    /// Fail unless these IDs are all identified, e.g. 1-32.
+    #[arg(long)]
+    expect_ids: Option<String>,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Write a synthetic hand-held breast scan (scan.obj + mtl + texture, or scan.ply) and truth.json.
@@ -70,15 +84,8 @@ enum Command {
         /// Write the projected scan with the markers outlined and labelled.
         #[arg(long)]
         png: Option<PathBuf>,
-        /// Marker (electrode) diameter in mm.
-        #[arg(long, default_value_t = 10.0)]
-        diameter: f64,
-        /// Fail unless at least this many electrodes are identified.
-        #[arg(long, conflicts_with = "expect_ids")]
-        expect: Option<usize>,
-        /// Fail unless these IDs are all identified, e.g. 1-32.
-        #[arg(long)]
-        expect_ids: Option<String>,
+        #[command(flatten)]
+        markers: MarkerArgs,
         /// Electrode centres from a file (x,y,z[,id] per line) instead of detection.
         #[arg(long)]
         from: Option<PathBuf>,
@@ -113,15 +120,8 @@ enum Command {
         scan: PathBuf,
         #[arg(long, default_value = "out")]
         out: PathBuf,
-        /// Marker (electrode) diameter in mm.
-        #[arg(long, default_value_t = 10.0)]
-        diameter: f64,
-        /// Fail unless at least this many electrodes are identified.
-        #[arg(long, conflicts_with = "expect_ids")]
-        expect: Option<usize>,
-        /// Fail unless these IDs are all identified, e.g. 1-32.
-        #[arg(long)]
-        expect_ids: Option<String>,
+        #[command(flatten)]
+        markers: MarkerArgs,
         /// Edge length under the electrodes (mm); default a fifth of the diameter.
         #[arg(long)]
         h: Option<f64>,
@@ -309,14 +309,16 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             println!("open mesh.vtu and boundary.vtp in ParaView (cell data: radius_ratio, min_dihedral; electrode IDs on the boundary); overlay.png shows the markers identified");
             Ok(())
         }
-        Command::Electrodes { scan, out, png, diameter, expect, expect_ids, from, texture } => {
+        Command::Electrodes { scan, out, png, markers, from, texture } => {
+            let MarkerArgs { diameter, expect, expect_ids } = markers;
             let expect = expectation(expect, expect_ids, diameter)?;
             let job = pipeline::ElectrodeJob { scan, texture, out: out.clone(), png, diameter, expect, from };
             let set = pipeline::electrodes(&job)?;
             println!("{} electrodes identified ({}), {} rejected: {}", set.electrodes.len(), if set.complete { "complete" } else { "incomplete" }, set.rejected.len(), out.display());
             Ok(())
         }
-        Command::Run { scan, out, diameter, expect, expect_ids, h, ratio, plane, max_hole, texture } => {
+        Command::Run { scan, out, markers, h, ratio, plane, max_hole, texture } => {
+            let MarkerArgs { diameter, expect, expect_ids } = markers;
             let expect = expectation(expect, expect_ids, diameter)?;
             let job = pipeline::RunJob { scan, texture, out, diameter, expect, h, ratio, plane: parse_plane(&plane)?, max_hole };
             let s = pipeline::run(&job)?;

@@ -45,7 +45,7 @@ pub fn clean_within(scan: &SurfaceMesh, tolerance: f64) -> (SurfaceMesh, CleanRe
     let mut seen = HashMap::with_capacity(scan.f.len());
     for (i, t) in scan.f.iter().enumerate() {
         let t = t.map(|k| rep[k as usize]);
-        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || area(&scan.v, t) <= 1e-12 * mean_edge * mean_edge {
+        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || triangle_area(&scan.v, t) <= 1e-12 * mean_edge * mean_edge {
             report.degenerate_triangles += 1;
             continue;
         }
@@ -72,7 +72,7 @@ pub fn clean_within(scan: &SurfaceMesh, tolerance: f64) -> (SurfaceMesh, CleanRe
     for (&(a, b), users) in bad {
         report.non_manifold_edges.push(mid(scan.v[a as usize], scan.v[b as usize]));
         let mut by_area: Vec<usize> = users.clone();
-        by_area.sort_by(|x, y| area(&scan.v, faces[*y].0).total_cmp(&area(&scan.v, faces[*x].0)));
+        by_area.sort_by(|x, y| triangle_area(&scan.v, faces[*y].0).total_cmp(&triangle_area(&scan.v, faces[*x].0)));
         for &j in &by_area[2..] {
             if !drop[j] {
                 drop[j] = true;
@@ -98,10 +98,10 @@ pub fn clean_within(scan: &SurfaceMesh, tolerance: f64) -> (SurfaceMesh, CleanRe
     let mut piece_area: HashMap<u32, (f64, usize, P3)> = HashMap::new();
     for (t, &c) in f.iter().zip(&pieces) {
         let e = piece_area.entry(c).or_insert((0.0, 0, [0.0; 3]));
-        let a = area(&v, *t);
+        let a = triangle_area(&v, *t);
         e.0 += a;
         e.1 += 1;
-        let m = centroid(&v, *t);
+        let m = triangle_centroid(&v, *t);
         for k in 0..3 {
             e.2[k] += m[k];
         }
@@ -154,12 +154,14 @@ pub fn mean_edge(v: &[P3], f: &[[u32; 3]]) -> f64 {
     if m > 0.0 { m } else { 1.0 }
 }
 
-fn area(v: &[P3], t: [u32; 3]) -> f64 {
+/// Area of triangle `t` of `v`.
+pub fn triangle_area(v: &[P3], t: [u32; 3]) -> f64 {
     let [a, b, c] = t.map(|i| v[i as usize]);
     0.5 * norm(cross(sub(b, a), sub(c, a)))
 }
 
-fn centroid(v: &[P3], t: [u32; 3]) -> P3 {
+/// Centroid of triangle `t` of `v`.
+pub fn triangle_centroid(v: &[P3], t: [u32; 3]) -> P3 {
     let [a, b, c] = t.map(|i| v[i as usize]);
     [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0)
 }

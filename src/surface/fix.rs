@@ -9,7 +9,7 @@ use serde::Serialize;
 use super::base_plane::{base_plane, Plane};
 use super::boundary_loops::{boundary_loops, loop_extent, loop_length};
 use super::cap::{cap, CapError};
-use super::clean::{clean, CleanReport};
+use super::clean::{clean, triangle_area, triangle_centroid, CleanReport};
 use super::colour_transfer::transfer_colour;
 use super::fill_holes::{fill_holes, Hole};
 use super::orient::{orient_outward, signed_volume};
@@ -19,7 +19,7 @@ use super::self_intersection::self_intersections;
 use super::topology::topology;
 use crate::bridge::vtk::{self, VtkError};
 use crate::mesh::SurfaceMesh;
-use crate::vec3::{cross, norm, sub, P3};
+use crate::vec3::{norm, sub, P3};
 
 /// Where the base plane comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -145,7 +145,7 @@ pub fn fix(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) -> 
     if params.h.is_some() {
         return fix_once(scan, params, size);
     }
-    let area: f64 = scan.f.iter().map(|t| tri_area(&scan.v, *t)).sum();
+    let area: f64 = scan.f.iter().map(|t| triangle_area(&scan.v, *t)).sum();
     let mut h = (area / (0.433 * 10_000.0)).sqrt();
     let max_hole = params.max_hole.unwrap_or(6.0 * h);
     let mut tries = 0;
@@ -176,7 +176,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     if cleaned.f.is_empty() {
         return Err(FixError::Empty);
     }
-    let area: f64 = cleaned.f.iter().map(|t| tri_area(&cleaned.v, *t)).sum();
+    let area: f64 = cleaned.f.iter().map(|t| triangle_area(&cleaned.v, *t)).sum();
     let h = match params.h {
         Some(h) if h > 0.0 && h.is_finite() => h,
         Some(h) => return Err(FixError::Params(format!("--h {h} must be a positive length"))),
@@ -304,14 +304,14 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
         }
     }
     if let Some(&(a, b)) = crossings.first() {
-        let c = centroid(&rv, rf[a as usize]);
+        let c = triangle_centroid(&rv, rf[a as usize]);
         return Err(FixError::Check(format!("{} pairs of triangles intersect, the first (triangles {a} and {b}) at ({:.2}, {:.2}, {:.2})", crossings.len(), c[0], c[1], c[2])));
     }
     // Distance to the scan over the part kept: vertices and triangle centres of the fixed
     // surface whose closest point on the closed surface lies on the scan itself (not on
     // the cap or a patch).
     let on_scan = Projector::new(&cleaned.v, &cleaned.f).ok_or(FixError::Empty)?;
-    let probes: Vec<P3> = rv.iter().copied().chain(rf.iter().map(|t| centroid(&rv, *t))).collect();
+    let probes: Vec<P3> = rv.iter().copied().chain(rf.iter().map(|t| triangle_centroid(&rv, *t))).collect();
     use rayon::prelude::*;
     let d: Vec<(f64, P3)> = probes
         .par_iter()
@@ -404,12 +404,3 @@ pub fn g(x: f64) -> String {
     format!("{x:.digits$}")
 }
 
-fn tri_area(v: &[P3], t: [u32; 3]) -> f64 {
-    let [a, b, c] = t.map(|i| v[i as usize]);
-    0.5 * norm(cross(sub(b, a), sub(c, a)))
-}
-
-fn centroid(v: &[P3], t: [u32; 3]) -> P3 {
-    let [a, b, c] = t.map(|i| v[i as usize]);
-    [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0)
-}
