@@ -8,6 +8,7 @@ use serde::Serialize;
 
 use crate::mesh::SurfaceMesh;
 use crate::surface::orient::orient_consistently;
+use crate::surface::topology::UnionFind;
 use crate::vec3::{cross, norm, sub, P3};
 
 /// What cleaning did, with the places where it changed the surface.
@@ -94,7 +95,7 @@ pub fn clean_within(scan: &SurfaceMesh, tolerance: f64) -> (SurfaceMesh, CleanRe
     report.split_vertices = split_fans(&mut v, &mut origin, &mut f);
 
     // The largest piece by area.
-    let pieces = components(v.len(), &f);
+    let pieces = components(&f);
     let mut piece_area: HashMap<u32, (f64, usize, P3)> = HashMap::new();
     for (t, &c) in f.iter().zip(&pieces) {
         let e = piece_area.entry(c).or_insert((0.0, 0, [0.0; 3]));
@@ -263,35 +264,18 @@ fn split_fans(v: &mut Vec<P3>, origin: &mut Vec<u32>, f: &mut [[u32; 3]]) -> usi
     copies
 }
 
-/// Edge-connected piece of each triangle.
-pub fn components(n_vertices: usize, f: &[[u32; 3]]) -> Vec<u32> {
-    let mut edge_first: HashMap<(u32, u32), u32> = HashMap::with_capacity(f.len() * 2);
-    let mut parent: Vec<u32> = (0..f.len() as u32).collect();
-    fn find(p: &mut [u32], mut i: u32) -> u32 {
-        while p[i as usize] != i {
-            p[i as usize] = p[p[i as usize] as usize];
-            i = p[i as usize];
-        }
-        i
-    }
-    let _ = n_vertices;
+/// Edge-connected piece of each triangle (the smallest triangle index in the piece).
+pub fn components(f: &[[u32; 3]]) -> Vec<u32> {
+    let mut edge_first: HashMap<(u32, u32), usize> = HashMap::with_capacity(f.len() * 2);
+    let mut sets = UnionFind::new(f.len());
     for (j, t) in f.iter().enumerate() {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);
-            match edge_first.entry((a.min(b), a.max(b))) {
-                std::collections::hash_map::Entry::Occupied(e) => {
-                    let (ra, rb) = (find(&mut parent, *e.get()), find(&mut parent, j as u32));
-                    if ra != rb {
-                        parent[ra.max(rb) as usize] = ra.min(rb);
-                    }
-                }
-                std::collections::hash_map::Entry::Vacant(e) => {
-                    e.insert(j as u32);
-                }
-            }
+            let first = *edge_first.entry((a.min(b), a.max(b))).or_insert(j);
+            sets.union(first, j);
         }
     }
-    (0..f.len() as u32).map(|j| find(&mut parent, j)).collect()
+    (0..f.len()).map(|j| sets.find(j) as u32).collect()
 }
 
 #[cfg(test)]

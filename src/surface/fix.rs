@@ -369,30 +369,15 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
 /// cut edge, not its noise.
 fn creases(v: &[P3], f: &[[u32; 3]], min_length: f64) -> Vec<[u32; 2]> {
     let edges = super::features::sharp_edges(v, f, 60.0);
-    let mut parent: std::collections::HashMap<u32, u32> = std::collections::HashMap::new();
-    fn find(p: &mut std::collections::HashMap<u32, u32>, mut i: u32) -> u32 {
-        while let Some(&q) = p.get(&i) {
-            if q == i {
-                break;
-            }
-            i = q;
-        }
-        i
-    }
+    let mut lines = super::topology::UnionFind::new(v.len());
     for &(a, b) in &edges {
-        parent.entry(a).or_insert(a);
-        parent.entry(b).or_insert(b);
-        let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
-        if ra != rb {
-            parent.insert(ra.max(rb), ra.min(rb));
-        }
+        lines.union(a as usize, b as usize);
     }
-    let mut length: std::collections::HashMap<u32, f64> = std::collections::HashMap::new();
+    let mut length: std::collections::HashMap<usize, f64> = std::collections::HashMap::new();
     for &(a, b) in &edges {
-        let r = find(&mut parent, a);
-        *length.entry(r).or_insert(0.0) += norm(sub(v[a as usize], v[b as usize]));
+        *length.entry(lines.find(a as usize)).or_insert(0.0) += norm(sub(v[a as usize], v[b as usize]));
     }
-    edges.into_iter().filter(|&(a, _)| length[&find(&mut parent, a)] >= min_length).map(|(a, b)| [a, b]).collect()
+    edges.into_iter().filter(|&(a, _)| length[&lines.find(a as usize)] >= min_length).map(|(a, b)| [a, b]).collect()
 }
 
 /// A length with four significant digits, whatever the units (mm scans, metre scans).

@@ -57,22 +57,23 @@ pub fn topology(n_vertices: usize, f: &[[u32; 3]]) -> Topology {
     Topology { boundary_loops, boundary_edges, non_manifold_edges, components }
 }
 
-struct UnionFind {
+/// Disjoint sets over 0..n (path halving; the smaller index is each set's root).
+pub struct UnionFind {
     parent: Vec<usize>,
 }
 
 impl UnionFind {
-    fn new(n: usize) -> Self {
+    pub fn new(n: usize) -> Self {
         UnionFind { parent: (0..n).collect() }
     }
-    fn find(&mut self, mut i: usize) -> usize {
+    pub fn find(&mut self, mut i: usize) -> usize {
         while self.parent[i] != i {
             self.parent[i] = self.parent[self.parent[i]];
             i = self.parent[i];
         }
         i
     }
-    fn union(&mut self, a: usize, b: usize) {
+    pub fn union(&mut self, a: usize, b: usize) {
         let (ra, rb) = (self.find(a), self.find(b));
         if ra != rb {
             self.parent[ra.max(rb)] = ra.min(rb);
