@@ -22,6 +22,7 @@ fn assert_good(name: &str, s: &SurfaceMesh, r: &FixReport) {
     assert_eq!(a.under_15, 0, "{name}: {} triangles under 15° (min {:.1}°)", a.under_15, a.min_angle);
     assert!(r.distance_to_scan_max <= r.distance_allowed, "{name}: {} from the scan", r.distance_to_scan_max);
     assert!(r.distance_allowed <= 0.1 * r.h + 4.0 * r.scan_noise + 1e-12);
+    assert!(r.scan_far_share <= 0.005, "{name}: {:.2} % of the scan is far from the fixed surface", 100.0 * r.scan_far_share);
 }
 
 fn fixed(name: &str, params: &FixParams) -> (SurfaceMesh, FixReport) {
@@ -31,7 +32,7 @@ fn fixed(name: &str, params: &FixParams) -> (SurfaceMesh, FixReport) {
 
 #[test]
 fn real_scans_come_out_closed_and_well_shaped() {
-    for name in ["bun_zipper.ply", "owl_decimated.ply", "fran_cut.obj", "NNscalp.stl"] {
+    for name in ["bun_zipper.ply", "owl_decimated.ply", "NNscalp.stl"] {
         let (s, r) = fixed(name, &FixParams::default());
         assert_good(name, &s, &r);
         assert!(r.volume_change_percent.abs() < 2.0, "{name}: volume changed {:.2} %", r.volume_change_percent);
@@ -101,6 +102,31 @@ fn an_open_sphere_gives_the_volume_of_its_cap() {
     let v = signed_volume(&s.v, &s.f);
     assert!((v - cap).abs() < 0.01 * cap, "volume {v:.0} vs cap {cap:.0}");
     assert_eq!(r.holes.len(), 2);
+}
+
+#[test]
+fn a_face_mask_whose_rim_a_plane_cannot_cut_cleanly_is_refused_not_shrunk_to_its_nose() {
+    // fran_cut's open edge runs round a face: a plane past its deepest point keeps only the
+    // tip of the nose (5 % of the scan). That is refused, naming the plane and the share.
+    let scan = eitmesh::io::read_surface(&data("fran_cut.obj"), None).unwrap();
+    match fix(&scan, &FixParams::default(), None) {
+        Err(e @ FixError::PlaneSplits { kept, .. }) => {
+            assert!(kept < 0.5, "{kept}");
+            assert!(e.to_string().contains("--plane"), "{e}");
+        }
+        other => panic!("expected PlaneSplits, got {:?}", other.map(|(_, r)| r.output)),
+    }
+}
+
+#[test]
+fn a_surface_that_misses_the_scan_is_refused() {
+    // At h = a fifth of the bunny, remeshing would leave a handful of triangles that lie on
+    // the scan but miss most of it: refused either way (h too coarse, or the scan missed).
+    let scan = eitmesh::io::read_surface(&data("bun_zipper.ply"), None).unwrap();
+    for h in [0.04, 0.02] {
+        let r = fix(&scan, &FixParams { h: Some(h), ..Default::default() }, None);
+        assert!(matches!(r, Err(FixError::Params(_) | FixError::Misses { .. } | FixError::Strays { .. })), "h = {h}: {:?}", r.map(|(_, r)| r.output));
+    }
 }
 
 #[test]

@@ -57,6 +57,10 @@ pub enum FixError {
     Strays { distance: f64, at: P3, allowed: f64, noise: f64 },
     #[error("the base plane {0:?} leaves nothing of the scan on its kept side: give --plane nx,ny,nz,d with the normal toward the breast")]
     NothingKept([f64; 4]),
+    #[error("the base plane {} cuts the scan into pieces: the largest keeps {:.0} % of the scan's area and {:.0} % would be lost. The open edge is too far from flat for a plane past its deepest point: give a plane that cuts across the scan with --plane nx,ny,nz,d (normal toward the kept side)", plane.map(g).join(","), 100.0 * kept, 100.0 * lost)]
+    PlaneSplits { plane: [f64; 4], kept: f64, lost: f64 },
+    #[error("the fixed surface misses {:.1} % of the kept scan's vertices by more than 0.1 h + 4σ = {}, the farthest by {} at ({}, {}, {}): try a smaller --h", 100.0 * share, g(*allowed), g(*distance), g(at[0]), g(at[1]), g(at[2]))]
+    Misses { share: f64, distance: f64, at: P3, allowed: f64 },
     #[error(transparent)]
     Vtk(#[from] VtkError),
     #[error(transparent)]
@@ -114,6 +118,8 @@ pub struct FixReport {
     pub distance_to_scan_max: f64,
     pub distance_to_scan_mean: f64,
     pub scan_to_fixed_max: f64,
+    /// Share of the kept scan's vertices farther from the fixed surface than allowed.
+    pub scan_far_share: f64,
     /// The scan's noise (σ, mm) and the distance allowed: 0.1 h + 4σ.
     pub scan_noise: f64,
     pub distance_allowed: f64,
@@ -152,7 +158,7 @@ pub fn fix(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) -> 
     loop {
         let attempt = FixParams { h: Some(h), max_hole: Some(max_hole), ..params.clone() };
         match fix_once(scan, &attempt, size) {
-            Err(FixError::Strays { distance, allowed, .. }) if tries < 3 => {
+            Err(FixError::Strays { distance, allowed, .. } | FixError::Misses { distance, allowed, .. }) if tries < 3 => {
                 log::info!("fix: at h = {} the surface strays {} from the scan (allowed {}): trying h = {}", g(h), g(distance), g(allowed), g(0.75 * h));
                 h *= 0.75;
                 tries += 1;
@@ -182,6 +188,10 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
         Some(h) => return Err(FixError::Params(format!("--h {h} must be a positive length"))),
         None => (area / (0.433 * 10_000.0)).sqrt(),
     };
+    let extent = cleaned.bounding_box().map_or(0.0, |(lo, hi)| (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max));
+    if h > 0.2 * extent {
+        return Err(FixError::Params(format!("--h {} is more than a fifth of the scan's size ({} across; lengths are in the file's units)", g(h), g(extent))));
+    }
     let max_hole = params.max_hole.unwrap_or(6.0 * h);
     let scan_noise = super::noise::noise_level(&cleaned.v, &cleaned.f);
     lap("clean", &mut clock);
@@ -225,7 +235,14 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     if let Some(p) = plane {
         let (cv, cf) = vtk::clip_plane(&v, &f, p.origin, p.normal)?;
         // The clip leaves points a hair apart where it passes next to a vertex: merged.
+        let clipped_area: f64 = cf.iter().map(|t| triangle_area(&cv, *t)).sum();
         let (piece, _) = super::clean::clean_within(&SurfaceMesh::new(cv, cf), 1e-3 * h);
+        // A plane past the deepest point of a rim that is far from flat (a face mask) cuts
+        // the scan into pieces, and keeping the largest would silently lose the rest.
+        let piece_area: f64 = piece.f.iter().map(|t| triangle_area(&piece.v, *t)).sum();
+        if piece_area < 0.99 * clipped_area {
+            return Err(FixError::PlaneSplits { plane: p.coefficients(), kept: piece_area / area, lost: (clipped_area - piece_area) / area });
+        }
         // Triangles lying in the plane belong to the cap's side: they go, and the cap covers
         // their place (else the cap would be stitched across them).
         let tol = 2e-3 * h;
@@ -279,7 +296,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     let curvature = super::features::curvature_sizes(&v, &f, 1.5 * h, 0.05 * h);
     let by_curvature = |x: P3| {
         let t = f[on_surface.project(x).triangle];
-        t.iter().map(|&i| curvature[i as usize]).fold(f64::INFINITY, f64::min).max(h / 4.0)
+        t.iter().map(|&i| curvature[i as usize]).fold(f64::INFINITY, f64::min).max(h / 8.0)
     };
     let combined = |x: P3| size.map_or(h, |s| s(x)).min(by_curvature(x));
     let size: &(dyn Fn(P3) -> f64 + Sync) = &combined;
@@ -323,15 +340,26 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     let (distance_to_scan_max, worst) = d.iter().copied().fold((0.0, [0.0; 3]), |a, b| if b.0 > a.0 { b } else { a });
     let distance_to_scan_mean = if d.is_empty() { 0.0 } else { d.iter().map(|x| x.0).sum::<f64>() / d.len() as f64 };
     let on_fixed = Projector::new(&rv, &rf).ok_or(FixError::Empty)?;
-    let kept: Vec<P3> = match plane {
-        Some(p) => cleaned.v.iter().copied().filter(|x| p.height(*x) > 0.0).collect(),
-        None => cleaned.v.clone(),
-    };
-    let scan_to_fixed_max = kept.par_iter().map(|&p| on_fixed.project(p).distance).reduce(|| 0.0, f64::max);
+    // The scan's vertices in use (cleaning may leave dropped pieces' vertices unused) on
+    // the kept side of the plane.
+    let mut used = vec![false; cleaned.v.len()];
+    cleaned.f.iter().flatten().for_each(|&i| used[i as usize] = true);
+    let kept: Vec<P3> = cleaned.v.iter().zip(&used).filter(|&(x, &u)| u && plane.is_none_or(|p| p.height(*x) > 0.0)).map(|(x, _)| *x).collect();
+    let scan_to_fixed: Vec<(f64, P3)> = kept.par_iter().map(|&p| (on_fixed.project(p).distance, p)).collect();
+    let scan_to_fixed_max = scan_to_fixed.iter().map(|x| x.0).fold(0.0, f64::max);
     // The allowance: 0.1 h, plus the scan's own noise (a smooth surface cannot follow it).
     let allowed = 0.1 * h + 4.0 * scan_noise;
     if distance_to_scan_max > allowed {
         return Err(FixError::Strays { distance: distance_to_scan_max, at: worst, allowed, noise: scan_noise });
+    }
+    // The other way: the kept scan near the fixed surface (a surface collapsed to a few
+    // triangles, or missing a piece, is near the scan but misses most of it). Single
+    // spikes of a raw scan are smoothed away, so up to 0.5 % of its vertices may be farther.
+    let far: Vec<&(f64, P3)> = scan_to_fixed.iter().filter(|x| x.0 > allowed).collect();
+    let scan_far_share = far.len() as f64 / scan_to_fixed.len().max(1) as f64;
+    if scan_far_share > 0.005 {
+        let &&(distance, at) = far.iter().max_by(|a, b| a.0.total_cmp(&b.0)).expect("far is not empty");
+        return Err(FixError::Misses { share: scan_far_share, distance, at, allowed });
     }
     lap("checks", &mut clock);
 
@@ -355,6 +383,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
         distance_to_scan_max,
         distance_to_scan_mean,
         scan_to_fixed_max,
+        scan_far_share,
         scan_noise,
         distance_allowed: allowed,
         volume_closed,
