@@ -196,11 +196,28 @@ enum BenchCommand {
     },
     /// A closed surface meshed by eitmesh and (with `reference`) TetGen and CGAL Mesh_3.
     Mesh {
-        /// A closed surface file, or `ball` for a ball of radius 50 mm.
-        surface: PathBuf,
-        /// Target edge length.
+        /// A suite (`ball`: radius 50 mm; `phantom`: seed 1 fixed, with its 32 electrodes;
+        /// `scalp`: NNscalp.stl fixed; `bunny`: bun_zipper.ply fixed, in mm), or a closed
+        /// surface file.
+        surface: String,
+        /// Target node counts for a suite, comma-separated (h chosen to give about that many).
+        #[arg(long, value_delimiter = ',', default_value = "10000")]
+        nodes: Vec<usize>,
+        /// Edge length for a surface file (under its electrodes, if given).
         #[arg(long)]
-        h: f64,
+        h: Option<f64>,
+        /// Electrodes (electrodes.json) on a surface file: area error per mesher.
+        #[arg(long)]
+        electrodes: Option<PathBuf>,
+        /// Edge length away from the electrodes, as a multiple of h (surface file).
+        #[arg(long, default_value_t = 1.0)]
+        ratio: f64,
+        /// Keep the surface file's vertices as our boundary nodes (a surface remeshed to h).
+        #[arg(long)]
+        fixed_surface: bool,
+        /// Folder holding NNscalp.stl and bun_zipper.ply.
+        #[arg(long, default_value = "data")]
+        data: PathBuf,
         /// Also write the rows as JSON.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -368,12 +385,30 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             }
             Ok(())
         }
-        Command::Bench { what: BenchCommand::Mesh { surface, h, out } } => {
-            let s = if surface.as_os_str() == "ball" { eitmesh::surface::icosphere::icosphere(50.0, 5) } else { io::read_surface(&surface, None)? };
-            let rows = eitmesh::bench::mesh::run(&s, h)?;
-            print!("{}", eitmesh::bench::mesh::table(&rows));
+        Command::Bench { what: BenchCommand::Mesh { surface, nodes, h, electrodes, ratio, fixed_surface, data, out } } => {
+            use eitmesh::bench::mesh;
+            let cases: Vec<mesh::Case> = if mesh::SUITES.contains(&surface.as_str()) {
+                nodes.iter().map(|&n| mesh::suite(&surface, n, &data)).collect::<Result<_, _>>()?
+            } else {
+                let path = PathBuf::from(&surface);
+                let s = io::read_surface(&path, None)?;
+                let electrodes = match &electrodes {
+                    Some(p) => eitmesh::io::electrodes_json::read_electrodes(p)?.electrodes,
+                    None => Vec::new(),
+                };
+                let h = h.ok_or("give --h for a surface file")?;
+                vec![mesh::Case { name: format!("{surface}, h = {h}"), surface: s, electrodes, h, ratio, fixed_surface }]
+            };
+            let mut all = Vec::new();
+            for case in &cases {
+                log::info!("bench mesh: {}", case.name);
+                let rows = mesh::run(case)?;
+                println!("\n{} ({} surface triangles)\n", case.name, case.surface.f.len());
+                print!("{}", mesh::table(&rows));
+                all.push(serde_json::json!({ "case": case.name, "surface_triangles": case.surface.f.len(), "rows": rows }));
+            }
             if let Some(out) = out {
-                let json = serde_json::to_string_pretty(&rows)?;
+                let json = serde_json::to_string_pretty(&all)?;
                 io::atomic::write_atomic(&out, |w| std::io::Write::write_all(w, json.as_bytes()))?;
             }
             Ok(())

@@ -197,20 +197,7 @@ pub fn mesh_surface(
     bar.set_style(indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} iterations {elapsed}").expect("template"));
     bar.set_message("spring mesher");
     let stage = Stage::start("mesh volume");
-    // A mesh that fails its checks is tried again from other random seeds (the same
-    // sequence each time, so the same input still gives the same mesh).
-    let mut attempt = 0;
-    let vm = loop {
-        let seeded = crate::volume::mesher::MeshParams { spring: crate::volume::spring::SpringParams { seed: params.spring.seed + attempt, ..params.spring.clone() }, ..params.clone() };
-        bar.set_position(0);
-        match crate::volume::mesher::mesh_volume(surface, &electrodes.electrodes, &seeded, &|_, i| bar.set_position(i as u64)) {
-            Err(crate::volume::mesher::MeshError::Invalid(e)) if attempt < 3 => {
-                log::warn!("mesh with seed {} failed its checks ({e}); trying seed {}", seeded.spring.seed, seeded.spring.seed + 1);
-                attempt += 1;
-            }
-            other => break other,
-        }
-    };
+    let vm = crate::volume::mesher::mesh_volume_retrying(surface, &electrodes.electrodes, &params, 3, &|_, i| bar.set_position(i as u64));
     bar.finish_and_clear();
     let vm = vm?;
     let r = &vm.report;
@@ -311,32 +298,17 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
 
     let h = job.h.unwrap_or(job.diameter / 5.0);
     let stage = Stage::start("fix surface");
-    // The surface is remeshed to the volume's h(x): h under the electrodes, up to ratio·h.
-    let bbox = scan.bounding_box().ok_or_else(|| PipelineError::Incomplete { scan: job.scan.clone(), why: "the scan is empty".into() })?;
-    let sizing = crate::volume::sizing::Sizing::new(h, job.ratio, det.electrodes.iter().map(|e| (e.centre, e.radius)).collect()).tabulated(bbox);
-    let size = |x: [f64; 3]| sizing.at(x);
     let params = crate::surface::fix::FixParams { h: Some(h), plane: job.plane, max_hole: job.max_hole, ..Default::default() };
-    let (fixed, fix_report) = crate::surface::fix::fix(&scan, &params, Some(&size)).map_err(|source| PipelineError::Fix { scan: job.scan.clone(), source })?;
+    let fv = fix_for_volume(&scan, det.electrodes, h, job.ratio, &params).map_err(|source| PipelineError::Fix { scan: job.scan.clone(), source })?;
     stage.finish(format!(
         "{} triangles, {} holes filled, cap of {} triangles, angles ≥ 30° {:.1} %",
-        fixed.f.len(),
-        fix_report.holes.len(),
-        fix_report.cap_triangles,
-        100.0 * fix_report.angles.share_at_least_30
+        fv.surface.f.len(),
+        fv.report.holes.len(),
+        fv.report.cap_triangles,
+        100.0 * fv.report.angles.share_at_least_30
     ));
-
-    // Electrodes onto the fixed surface; a marker reaching below the base plane is cut.
-    let on_fixed = crate::surface::projector::Projector::new(&fixed.v, &fixed.f).ok_or_else(|| PipelineError::Incomplete { scan: job.scan.clone(), why: "the fixed surface is empty".into() })?;
-    let plane = fix_report.plane.and_then(crate::surface::base_plane::Plane::from_coefficients);
-    let (mut kept, mut rejected) = (Vec::new(), det.rejected.clone());
-    for mut e in det.electrodes {
-        if plane.is_some_and(|p| p.height(e.centre) < e.radius) {
-            rejected.push(crate::electrodes::set::Rejected { centre: e.centre, colours_read: e.code.clone(), reason: format!("electrode {} is cut by the base plane", e.id) });
-            continue;
-        }
-        e.centre = on_fixed.project(e.centre).point;
-        kept.push(e);
-    }
+    let (fixed, fix_report, kept) = (fv.surface, fv.report, fv.electrodes);
+    let rejected: Vec<_> = det.rejected.iter().cloned().chain(fv.cut).collect();
     let set = ElectrodeSet::new(kept, rejected, "mm", &job.expect);
     for r in &set.rejected {
         log::warn!("marker at [{:.1}, {:.1}, {:.1}] rejected ({}): {}", r.centre[0], r.centre[1], r.centre[2], r.colours_read, r.reason);
@@ -355,4 +327,44 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
     let (mesh_report, mut files) = mesh_surface(&fixed, &set, Some(h), job.ratio, true, &job.out)?;
     files.extend([fixed_path, fix_path, job.out.join("overlay.png")]);
     Ok(RunSummary { fix: fix_report, electrodes: set, mesh: mesh_report, files })
+}
+
+/// A scan fixed for the volume mesher, with its electrodes on the fixed surface.
+#[derive(Debug, Clone)]
+pub struct FixedForVolume {
+    pub surface: crate::mesh::SurfaceMesh,
+    pub report: crate::surface::fix::FixReport,
+    /// The electrodes moved onto the fixed surface.
+    pub electrodes: Vec<crate::electrodes::detect::Electrode>,
+    /// Those the base plane cuts (reaching below it).
+    pub cut: Vec<crate::electrodes::set::Rejected>,
+}
+
+/// Fixes `scan` with its surface remeshed to the volume's h(x) (h under the electrodes, up
+/// to ratio·h) and moves the electrodes onto it; a marker reaching below the base plane is
+/// cut away with the base and rejected.
+pub fn fix_for_volume(
+    scan: &crate::mesh::SurfaceMesh,
+    electrodes: Vec<crate::electrodes::detect::Electrode>,
+    h: f64,
+    ratio: f64,
+    params: &crate::surface::fix::FixParams,
+) -> Result<FixedForVolume, crate::surface::fix::FixError> {
+    use crate::surface::fix::FixError;
+    let bbox = scan.bounding_box().ok_or(FixError::Empty)?;
+    let sizing = crate::volume::sizing::Sizing::new(h, ratio, electrodes.iter().map(|e| (e.centre, e.radius)).collect()).tabulated(bbox);
+    let size = |x: [f64; 3]| sizing.at(x);
+    let (surface, report) = crate::surface::fix::fix(scan, params, Some(&size))?;
+    let on_fixed = crate::surface::projector::Projector::new(&surface.v, &surface.f).ok_or(FixError::Empty)?;
+    let plane = report.plane.and_then(crate::surface::base_plane::Plane::from_coefficients);
+    let (mut kept, mut cut) = (Vec::new(), Vec::new());
+    for mut e in electrodes {
+        if plane.is_some_and(|p| p.height(e.centre) < e.radius) {
+            cut.push(crate::electrodes::set::Rejected { centre: e.centre, colours_read: e.code.clone(), reason: format!("electrode {} is cut by the base plane", e.id) });
+            continue;
+        }
+        e.centre = on_fixed.project(e.centre).point;
+        kept.push(e);
+    }
+    Ok(FixedForVolume { surface, report, electrodes: kept, cut })
 }

@@ -1,14 +1,16 @@
 //! `eitmesh bench mesh`: the same closed surface meshed by eitmesh and, with the
 //! `reference` feature, TetGen (-pq1.414a, -pYq1.414a) and CGAL Mesh_3 (perturb + exude) at
 //! matched sizes (each peer's size parameter calibrated to our tet count), one after
-//! another, measured by the same quality code.
+//! another, measured by the same quality code. Suites: a ball, the phantom with its
+//! electrodes, NNscalp and the bunny fixed, each at a target node count.
 
 use std::time::Instant;
 
+use crate::electrodes::detect::Electrode;
 use crate::mesh::SurfaceMesh;
-use crate::volume::boundary::boundary_faces;
+use crate::volume::boundary::{area, boundary_faces, electrode_tags};
 use crate::volume::level_set::LevelSet;
-use crate::volume::mesher::{mesh_volume, MeshParams};
+use crate::volume::mesher::{mesh_volume_retrying, MeshParams};
 use crate::volume::quality::quality;
 
 #[derive(Debug, Clone, serde::Serialize)]
@@ -23,11 +25,136 @@ pub struct Row {
     pub dihedral_max: f64,
     pub under_10: usize,
     pub boundary_distance: f64,
+    /// Largest electrode area error (boundary faces whose centroid is within the radius,
+    /// against πr²), in %, where electrodes are given.
+    pub electrode_area_error: Option<f64>,
 }
 
-fn row(name: &str, seconds: f64, p: &[[f64; 3]], t: &[[u32; 4]], ls: &LevelSet) -> Row {
+/// One surface to mesh, with what every mesher is asked for.
+#[derive(Debug, Clone)]
+pub struct Case {
+    pub name: String,
+    pub surface: SurfaceMesh,
+    pub electrodes: Vec<Electrode>,
+    /// Edge length (under the electrodes) and the ratio away from them.
+    pub h: f64,
+    pub ratio: f64,
+    /// Our mesher keeps the surface's vertices (a surface remeshed to h(x)).
+    pub fixed_surface: bool,
+}
+
+/// The built-in suites.
+pub const SUITES: [&str; 4] = ["ball", "phantom", "scalp", "bunny"];
+
+/// Nodes a mesh of the inside of `ls` gets at size `size(x)` (about 0.63 h³ of volume per
+/// node for well-shaped tets, as measured on the ball), summed over a grid of 40³ cells.
+fn expected_nodes(ls: &LevelSet, bbox: ([f64; 3], [f64; 3]), size: &(dyn Fn([f64; 3]) -> f64 + Sync)) -> f64 {
+    use rayon::prelude::*;
+    let n = 40;
+    let step: [f64; 3] = std::array::from_fn(|k| (bbox.1[k] - bbox.0[k]) / n as f64);
+    let cell = step[0] * step[1] * step[2];
+    (0..n * n * n)
+        .into_par_iter()
+        .map(|i| {
+            let x = [i % n, i / n % n, i / (n * n)];
+            let p: [f64; 3] = std::array::from_fn(|k| bbox.0[k] + (x[k] as f64 + 0.5) * step[k]);
+            if ls.distance(p) < 0.0 { cell / (0.63 * size(p).powi(3)) } else { 0.0 }
+        })
+        .sum()
+}
+
+/// h that gives about `nodes` nodes with sizing `h ↦ size_h(x)`: two secant steps on h⁻³.
+fn h_for_nodes(ls: &LevelSet, bbox: ([f64; 3], [f64; 3]), nodes: usize, first: f64, size_h: &dyn Fn(f64) -> Box<dyn Fn([f64; 3]) -> f64 + Sync>) -> f64 {
+    let mut h = first;
+    for _ in 0..2 {
+        let n = expected_nodes(ls, bbox, size_h(h).as_ref());
+        log::debug!("bench: about {n:.0} nodes at h = {h:.3}");
+        h *= (n / nodes as f64).cbrt();
+    }
+    h
+}
+
+/// The phantom's truth electrodes as detected ones.
+fn truth_electrodes(truth: &crate::phantom::Truth) -> Vec<Electrode> {
+    truth.electrodes.iter().map(|e| Electrode { id: e.id, code: e.code.clone(), centre: e.centre, normal: e.normal, radius: e.radius, confidence: 1.0 }).collect()
+}
+
+/// Fixes `scan` at h (with sizing from `electrodes`), shortening h by 0.85 up to three
+/// times if the fixed surface strays from the scan.
+fn fixed(scan: &SurfaceMesh, electrodes: Vec<Electrode>, mut h: f64, ratio: f64) -> Result<(crate::pipeline::FixedForVolume, f64), String> {
+    use crate::surface::fix::{FixError, FixParams};
+    for tries in 0.. {
+        let params = FixParams { h: Some(h), ..Default::default() };
+        match crate::pipeline::fix_for_volume(scan, electrodes.clone(), h, ratio, &params) {
+            Err(e @ (FixError::Strays { .. } | FixError::Misses { .. })) if tries < 3 => {
+                log::info!("bench: at h = {h:.3} {e}; trying h = {:.3}", 0.85 * h);
+                h *= 0.85;
+            }
+            Err(e) => return Err(format!("fixing the surface at h = {h:.3}: {e}")),
+            Ok(f) => return Ok((f, h)),
+        }
+    }
+    unreachable!("the loop returns")
+}
+
+/// A suite's surface at about `nodes` nodes. `data` is the folder with NNscalp.stl and
+/// bun_zipper.ply.
+pub fn suite(name: &str, nodes: usize, data: &std::path::Path) -> Result<Case, String> {
+    let uniform = |h: f64| -> Box<dyn Fn([f64; 3]) -> f64 + Sync> { Box::new(move |_| h) };
+    match name {
+        "ball" => {
+            let coarse = crate::surface::icosphere::icosphere(50.0, 4);
+            let ls = LevelSet::new(&coarse.v, &coarse.f).map_err(|e| e.to_string())?;
+            let h = h_for_nodes(&ls, ([-50.0; 3], [50.0; 3]), nodes, 4.0, &uniform);
+            // Level 5 has edges of about 2.3 mm, level 6 about 1.2 mm: a level finer than h.
+            let surface = crate::surface::icosphere::icosphere(50.0, if h >= 2.5 { 5 } else { 6 });
+            Ok(Case { name: format!("ball r = 50 mm, h = {h:.2}"), surface, electrodes: Vec::new(), h, ratio: 1.0, fixed_surface: false })
+        }
+        "phantom" => {
+            let ph = crate::phantom::generate(&crate::phantom::Params::default()).map_err(|e| e.to_string())?;
+            let electrodes = truth_electrodes(&ph.truth);
+            let (closed, _) = crate::surface::fix::fix(&ph.scan, &Default::default(), None).map_err(|e| e.to_string())?;
+            let ls = LevelSet::new(&closed.v, &closed.f).map_err(|e| e.to_string())?;
+            let bbox = closed.bounding_box().ok_or("empty phantom")?;
+            let sources: Vec<([f64; 3], f64)> = electrodes.iter().map(|e| (e.centre, e.radius)).collect();
+            let sized = |h: f64| -> Box<dyn Fn([f64; 3]) -> f64 + Sync> {
+                let s = crate::volume::sizing::Sizing::new(h, 3.0, sources.clone()).tabulated(bbox);
+                Box::new(move |x| s.at(x))
+            };
+            let h = h_for_nodes(&ls, bbox, nodes, 2.0, &sized);
+            let (f, h) = fixed(&ph.scan, electrodes, h, 3.0)?;
+            Ok(Case { name: format!("phantom seed 1, {} electrodes, h = {h:.2} (ratio 3)", f.electrodes.len()), surface: f.surface, electrodes: f.electrodes, h, ratio: 3.0, fixed_surface: true })
+        }
+        "scalp" | "bunny" => {
+            let (file, scale) = if name == "scalp" { ("NNscalp.stl", 1.0) } else { ("bun_zipper.ply", 1000.0) };
+            let mut scan = crate::io::read_surface(&data.join(file), None).map_err(|e| e.to_string())?;
+            // The bunny is in metres: scaled to mm like the others.
+            scan.v.iter_mut().for_each(|p| *p = p.map(|x| x * scale));
+            let (closed, _) = crate::surface::fix::fix(&scan, &Default::default(), None).map_err(|e| e.to_string())?;
+            let ls = LevelSet::new(&closed.v, &closed.f).map_err(|e| e.to_string())?;
+            let bbox = closed.bounding_box().ok_or("empty surface")?;
+            let h = h_for_nodes(&ls, bbox, nodes, 3.0, &uniform);
+            let (f, h) = fixed(&scan, Vec::new(), h, 1.0)?;
+            Ok(Case { name: format!("{file} fixed, h = {h:.2}"), surface: f.surface, electrodes: Vec::new(), h, ratio: 1.0, fixed_surface: true })
+        }
+        other => Err(format!("no suite {other:?}: the suites are {}", SUITES.join(", "))),
+    }
+}
+
+fn row(name: &str, seconds: f64, p: &[[f64; 3]], t: &[[u32; 4]], ls: &LevelSet, electrodes: &[Electrode]) -> Row {
     let (_, _, q) = quality(p, t);
     let faces = boundary_faces(p, t);
+    let electrode_area_error = (!electrodes.is_empty()).then(|| {
+        let tags = electrode_tags(p, &faces, &electrodes.iter().map(|e| (e.id, e.centre, e.normal, e.radius)).collect::<Vec<_>>());
+        electrodes
+            .iter()
+            .map(|e| {
+                let a: f64 = faces.iter().zip(&tags).filter(|(_, &tag)| tag == e.id as i32).map(|(f, _)| area(p, *f)).sum();
+                let disc = std::f64::consts::PI * e.radius * e.radius;
+                (100.0 * (a - disc) / disc).abs()
+            })
+            .fold(0.0, f64::max)
+    });
     let boundary_distance = faces
         .iter()
         .map(|f| ls.distance([0, 1, 2].map(|k| f.iter().map(|&i| p[i as usize][k]).sum::<f64>() / 3.0)).abs())
@@ -44,33 +171,39 @@ fn row(name: &str, seconds: f64, p: &[[f64; 3]], t: &[[u32; 4]], ls: &LevelSet) 
         dihedral_max: q.dihedral_max,
         under_10: q.tets_with_dihedral_under_10,
         boundary_distance,
+        electrode_area_error,
     }
 }
 
-/// Meshes `surface` with each mesher at edge length `h`.
-pub fn run(surface: &SurfaceMesh, h: f64) -> Result<Vec<Row>, String> {
+/// Meshes the case's surface with each mesher.
+pub fn run(case: &Case) -> Result<Vec<Row>, String> {
+    let (surface, h, electrodes) = (&case.surface, case.h, &case.electrodes[..]);
     let ls = LevelSet::new(&surface.v, &surface.f).map_err(|e| e.to_string())?;
     let mut rows = Vec::new();
     let start = Instant::now();
-    let vm = mesh_volume(surface, &[], &MeshParams::new(h, 1.0), &|_, _| {}).map_err(|e| e.to_string())?;
-    rows.push(row("eitmesh", start.elapsed().as_secs_f64(), &vm.mesh.p, &vm.mesh.t, &ls));
+    let params = MeshParams { fixed_surface: case.fixed_surface, ..MeshParams::new(h, case.ratio) };
+    // As `run` does: a mesh that fails its checks is tried from the next seeds (timed too).
+    let vm = mesh_volume_retrying(surface, electrodes, &params, 3, &|_, _| {}).map_err(|e| format!("eitmesh: {e}"))?;
+    rows.push(row("eitmesh", start.elapsed().as_secs_f64(), &vm.mesh.p, &vm.mesh.t, &ls, electrodes));
     #[cfg(feature = "reference")]
     {
         use crate::bridge::{cgal, tetgen};
         // Matched sizes: each peer runs once at a first guess, then again with its size
         // scaled so that its tet count comes close to ours (only the second run is timed).
         let target = vm.mesh.t.len() as f64;
-        let guess = h.powi(3) / (6.0 * 2f64.sqrt());
+        // First guesses from our mean tet volume (a regular tet of edge a has a³/(6√2)).
+        let guess = crate::surface::orient::signed_volume(&surface.v, &surface.f) / target;
+        let edge = (guess * 6.0 * 2f64.sqrt()).cbrt();
         for (name, keep) in [("tetgen -pq1.414a", false), ("tetgen -pYq1.414a", true)] {
             let quality = |v: f64| tetgen::Quality { radius_edge: 1.414, max_volume: Some(v), keep_surface: keep };
             let (_, first) = tetgen::mesh_surface(&surface.v, &surface.f, quality(guess)).map_err(|e| e.to_string())?;
             let max_volume = guess * first.len() as f64 / target;
             let start = Instant::now();
             let (p, t) = tetgen::mesh_surface(&surface.v, &surface.f, quality(max_volume)).map_err(|e| e.to_string())?;
-            rows.push(row(name, start.elapsed().as_secs_f64(), &p, &t, &ls));
+            rows.push(row(name, start.elapsed().as_secs_f64(), &p, &t, &ls, electrodes));
         }
-        let (_, first) = cgal::mesh3(&surface.v, &surface.f, cgal::Mesh3Criteria::for_size(h)).map_err(|e| e.to_string())?;
-        let size = h * (first.len() as f64 / target).cbrt();
+        let (_, first) = cgal::mesh3(&surface.v, &surface.f, cgal::Mesh3Criteria::for_size(edge)).map_err(|e| e.to_string())?;
+        let size = edge * (first.len() as f64 / target).cbrt();
         let start = Instant::now();
         let (p, t) = cgal::mesh3(&surface.v, &surface.f, cgal::Mesh3Criteria::for_size(size)).map_err(|e| e.to_string())?;
         // Mesh_3's cells are not all positively oriented in our convention: orient them.
@@ -81,18 +214,29 @@ pub fn run(surface: &SurfaceMesh, h: f64) -> Result<Vec<Row>, String> {
                 if crate::volume::quality::volume(a, b, c, d) < 0.0 { [x[0], x[2], x[1], x[3]] } else { x }
             })
             .collect();
-        rows.push(row("cgal mesh_3", start.elapsed().as_secs_f64(), &p, &t, &ls));
+        rows.push(row("cgal mesh_3", start.elapsed().as_secs_f64(), &p, &t, &ls, electrodes));
     }
     Ok(rows)
 }
 
 /// The rows as a Markdown table, then eitmesh's ratios to each peer.
 pub fn table(rows: &[Row]) -> String {
-    let mut s = String::from("| mesher | s | nodes | tets | tets/s | RR mean | RR min | dihedral min | dihedral max | tets < 10° | boundary dist |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    let mut s = String::from("| mesher | s | nodes | tets | tets/s | RR mean | RR min | dihedral min | dihedral max | tets < 10° | boundary dist | electrode area err % |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for r in rows {
         s.push_str(&format!(
-            "| {} | {:.2} | {} | {} | {:.0} | {:.3} | {:.3} | {:.1} | {:.1} | {} | {:.3} |\n",
-            r.mesher, r.seconds, r.nodes, r.tets, r.tets as f64 / r.seconds, r.radius_ratio_mean, r.radius_ratio_min, r.dihedral_min, r.dihedral_max, r.under_10, r.boundary_distance
+            "| {} | {:.2} | {} | {} | {:.0} | {:.3} | {:.3} | {:.1} | {:.1} | {} | {:.3} | {} |\n",
+            r.mesher,
+            r.seconds,
+            r.nodes,
+            r.tets,
+            r.tets as f64 / r.seconds,
+            r.radius_ratio_mean,
+            r.radius_ratio_min,
+            r.dihedral_min,
+            r.dihedral_max,
+            r.under_10,
+            r.boundary_distance,
+            r.electrode_area_error.map_or("-".into(), |e| format!("{e:.1}"))
         ));
     }
     if let Some(ours) = rows.first() {

@@ -128,3 +128,53 @@ pub fn carve_bridges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, tole
     }
     gone.len()
 }
+
+/// Where the boundary of `t` still has an edge with other than two faces round it, the
+/// kept tet at that edge that owns a boundary face and lies shallowest goes; repeated up to
+/// `rounds` times. Returns how many went.
+pub fn trim_bad_edges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, rounds: usize) -> usize {
+    let mut gone_total = 0;
+    for _ in 0..rounds {
+        let all = vec![true; t.len()];
+        let bad: HashSet<(u32, u32)> = boundary_edge_counts(t, &all).into_iter().filter(|(_, n)| *n != 2).map(|(e, _)| e).collect();
+        if bad.is_empty() {
+            break;
+        }
+        let mut faces: HashMap<[u32; 3], u32> = HashMap::new();
+        for tet in t.iter() {
+            for f in sorted_faces(tet) {
+                *faces.entry(f).or_insert(0) += 1;
+            }
+        }
+        let centroid = |tet: &[u32; 4]| [0, 1, 2].map(|k| tet.iter().map(|&i| p[i as usize][k]).sum::<f64>() / 4.0);
+        let mut pick: HashMap<(u32, u32), (f64, usize)> = HashMap::new();
+        for (k, tet) in t.iter().enumerate() {
+            if !sorted_faces(tet).iter().any(|f| faces[f] == 1) {
+                continue;
+            }
+            for a in 0..4 {
+                for b in a + 1..4 {
+                    let e = (tet[a].min(tet[b]), tet[a].max(tet[b]));
+                    if bad.contains(&e) {
+                        let d = level_set.distance(centroid(tet));
+                        let entry = pick.entry(e).or_insert((f64::NEG_INFINITY, usize::MAX));
+                        if d > entry.0 {
+                            *entry = (d, k);
+                        }
+                    }
+                }
+            }
+        }
+        let mut gone: Vec<usize> = pick.into_values().map(|(_, k)| k).filter(|&k| k != usize::MAX).collect();
+        gone.sort_unstable();
+        gone.dedup();
+        if gone.is_empty() {
+            break;
+        }
+        for &k in gone.iter().rev() {
+            t.swap_remove(k);
+        }
+        gone_total += gone.len();
+    }
+    gone_total
+}

@@ -10,7 +10,7 @@ use super::level_set::{LevelSet, LevelSetError};
 use super::quality::{quality, QualityReport};
 use super::sizing::Sizing;
 use super::slivers::{remove_slivers, SliverReport};
-use super::spring::{inside_tets, spring_mesh, SpringError, SpringParams, KEEP_OUTSIDE};
+use super::spring::{inside_tets, spring_mesh, SpringError, SpringParams};
 use super::validate::{validate, Validation, ValidationError};
 use crate::electrodes::detect::Electrode;
 use crate::mesh::{bounding_box, SurfaceMesh, TetMesh};
@@ -256,6 +256,23 @@ impl PointGrid {
     }
 }
 
+/// `mesh_volume`, and a mesh that fails its checks tried again from the next random seeds,
+/// up to `retries` times (the same sequence each time, so the same input still gives the
+/// same mesh).
+pub fn mesh_volume_retrying(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams, retries: u64, progress: &(dyn Fn(&str, usize) + Sync)) -> Result<VolumeMesh, MeshError> {
+    let mut attempt = 0;
+    loop {
+        let seeded = MeshParams { spring: SpringParams { seed: params.spring.seed + attempt, ..params.spring.clone() }, ..params.clone() };
+        match mesh_volume(surface, electrodes, &seeded, progress) {
+            Err(MeshError::Invalid(e)) if attempt < retries => {
+                log::warn!("mesh with seed {} failed its checks ({e}); trying seed {}", seeded.spring.seed, seeded.spring.seed + 1);
+                attempt += 1;
+            }
+            other => return other,
+        }
+    }
+}
+
 /// Meshes the inside of the closed `surface`, finer under `electrodes`.
 pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams, progress: &(dyn Fn(&str, usize) + Sync)) -> Result<VolumeMesh, MeshError> {
     if !(params.h > 0.0 && params.h.is_finite()) || params.ratio < 1.0 {
@@ -293,7 +310,11 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     fixed.extend(extra.into_iter().filter(|x| grid.clear(*x)));
     lap("level set", &mut clock);
 
-    let spring_params = SpringParams { boundary_fixed: params.fixed_surface, ..params.spring.clone() };
+    // A fixed surface is the level set's own surface: a tet of its nodes whose centroid is
+    // outside (a flat one over a concave fold) is outside, with no noise to allow for. On
+    // the phantom this alone takes the tets under 18° from about 1,000 to about 300.
+    let keep_outside = if params.fixed_surface { 0.0 } else { params.spring.keep_outside };
+    let spring_params = SpringParams { boundary_fixed: params.fixed_surface, keep_outside, ..params.spring.clone() };
     let spring = spring_mesh(&level_set, bbox, &sizing, &fixed, seeds, &spring_params, &|i| progress("spring", i))?;
     lap("spring", &mut clock);
 
@@ -312,16 +333,16 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             p.retain(|_| *k.next().unwrap_or(&true));
             let mut k = keep.iter();
             on_surface.retain(|_| *k.next().unwrap_or(&true));
-            t = inside_tets(&level_set, &p, &vec![0.0; p.len()], -KEEP_OUTSIDE * params.h)?;
+            t = inside_tets(&level_set, &p, &vec![0.0; p.len()], -spring_params.keep_outside * params.h)?;
             log::info!("volume: {dropped} free nodes resting against the boundary removed");
         }
     }
     let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed).collect();
     let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, 12, params.spring.seed, &|pp| {
-        inside_tets(&level_set, pp, &vec![0.0; pp.len()], -KEEP_OUTSIDE * params.h).unwrap_or_default()
+        inside_tets(&level_set, pp, &vec![0.0; pp.len()], -spring_params.keep_outside * params.h).unwrap_or_default()
     });
     lap("slivers", &mut clock);
-    let (repaired, changed) = super::manifold::manifold_inside(&level_set, &p, KEEP_OUTSIDE * params.h, 20);
+    let (repaired, changed) = super::manifold::manifold_inside(&level_set, &p, spring_params.keep_outside * params.h, 20);
     if changed > 0 {
         log::info!("boundary repair: {changed} tets changed side");
         t = repaired;
@@ -333,7 +354,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             break;
         }
         let kept: std::collections::HashSet<[u32; 4]> = t.iter().map(|x| { let mut y = *x; y.sort_unstable(); y }).collect();
-        let (repaired, _) = super::manifold::manifold_inside(&level_set, &p, KEEP_OUTSIDE * params.h, 20);
+        let (repaired, _) = super::manifold::manifold_inside(&level_set, &p, spring_params.keep_outside * params.h, 20);
         // Keep the carving: a repaired tet comes back only if it was kept before.
         t = repaired.into_iter().filter(|x| { let mut y = *x; y.sort_unstable(); kept.contains(&y) }).collect();
     }
@@ -347,6 +368,32 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         if peeled > 0 {
             log::info!("boundary: {peeled} flat tets between surface nodes peeled off");
         }
+    }
+    if log::log_enabled!(log::Level::Debug) {
+        let faces: std::collections::HashSet<[u32; 3]> = boundary_faces(&p, &t).into_iter().map(|mut f| { f.sort_unstable(); f }).collect();
+        let mut hist = std::collections::BTreeMap::new();
+        let mut depths = std::collections::BTreeMap::new();
+        for tet in &t {
+            let [a, b, c, d] = tet.map(|i| p[i as usize]);
+            if super::quality::dihedral_angles(a, b, c, d).iter().copied().fold(180.0, f64::min) >= params.min_dihedral {
+                continue;
+            }
+            let nfix = tet.iter().filter(|&&i| (i as usize) < spring.fixed).count();
+            let nb = [[tet[1], tet[2], tet[3]], [tet[0], tet[2], tet[3]], [tet[0], tet[1], tet[3]], [tet[0], tet[1], tet[2]]].iter().filter(|f| { let mut k = **f; k.sort_unstable(); faces.contains(&k) }).count();
+            *hist.entry((nfix, nb)).or_insert(0) += 1;
+            if nfix == 4 {
+                let c = [0, 1, 2].map(|k| (a[k] + b[k] + c[k] + d[k]) / 4.0);
+                let depth = -level_set.distance(c) / sizing.at(c);
+                *depths.entry((nb, (depth * 20.0).floor() as i64)).or_insert(0) += 1;
+            }
+        }
+        log::debug!("slivers by (fixed nodes, boundary faces): {hist:?}");
+        log::debug!("all-surface slivers by (boundary faces, depth in h/20): {depths:?}");
+    }
+    // An edge still with other than two boundary faces round it: the shallowest tet there goes.
+    let trimmed = super::manifold::trim_bad_edges(&level_set, &p, &mut t, 10);
+    if trimmed > 0 {
+        log::info!("boundary: {trimmed} tets at non-manifold edges removed");
     }
 
     // Keep the nodes the tets use, in order.

@@ -24,11 +24,13 @@ pub struct SpringParams {
     /// The boundary nodes are all fixed (given): a node pushed out of the domain goes back
     /// inside, half its h deep, instead of onto the surface.
     pub boundary_fixed: bool,
+    /// Tets whose centroid is at most this share of h outside are kept.
+    pub keep_outside: f64,
 }
 
 impl Default for SpringParams {
     fn default() -> Self {
-        SpringParams { max_iterations: 200, tolerance: 1e-3, seed: 1, boundary_fixed: false }
+        SpringParams { max_iterations: 200, tolerance: 1e-3, seed: 1, boundary_fixed: false, keep_outside: KEEP_OUTSIDE }
     }
 }
 
@@ -58,7 +60,7 @@ pub enum SpringError {
 const DELTA_T: f64 = 0.1;
 const F_SCALE: f64 = 1.1;
 const RETRIANGULATE: f64 = 0.1;
-/// Tets whose centroid is at most this share of h outside are kept.
+/// Tets whose centroid is at most this share of h outside are kept (sliding boundary).
 pub const KEEP_OUTSIDE: f64 = 0.05;
 
 /// Meshes the inside of `level_set` to `sizing`, with `fixed` nodes that never move.
@@ -101,6 +103,7 @@ pub fn spring_mesh(
         }
         let force = forces(&p, &edges, sizing);
         let mut max_move = 0.0f64;
+        let mut moves: Vec<f64> = Vec::new();
         for i in nfix..p.len() {
             let step = force[i].map(|f| DELTA_T * f);
             p[i] = [p[i][0] + step[0], p[i][1] + step[1], p[i][2] + step[2]];
@@ -108,6 +111,7 @@ pub fn spring_mesh(
             moved_since[i] += len;
             if dist[i] < -geps {
                 max_move = max_move.max(len / sizing.at(p[i]));
+                moves.push(len / sizing.at(p[i]));
             }
         }
         // A node whose last |d| exceeds its movement since cannot have crossed the surface.
@@ -128,10 +132,15 @@ pub fn spring_mesh(
             }
             moved_since[i] = 0.0;
         }
-        if it % 20 == 0 {
-            log::debug!("spring: iteration {it}, largest interior move {max_move:.4} h");
+        // At rest when no interior node moves more than the tolerance. (Stopping when 99 %
+        // have stopped halves the phantom's time but costs 0.01-0.02 of mean radius ratio.)
+        let k = (moves.len() * 99 / 100).min(moves.len().saturating_sub(1));
+        let p99 = if moves.is_empty() { 0.0 } else { *moves.select_nth_unstable_by(k, f64::total_cmp).1 };
+        if it % 10 == 0 {
+            log::debug!("spring: iteration {it}, interior moves: largest {max_move:.4} h, 99 % under {p99:.4} h");
         }
         if max_move < params.tolerance {
+            log::debug!("spring: at rest after {} iterations (interior moves under {} h)", it + 1, params.tolerance);
             break;
         }
     }
@@ -139,7 +148,7 @@ pub fn spring_mesh(
     // outside: flat tets on a scan's noisy surface then close the boundary instead of leaving
     // cracks, and the boundary follows the surface without the dents a margin would leave
     // (the flat tets let in are slivers, which sliver removal deals with).
-    let t = inside_tets(level_set, &p, &depth(&dist, &moved_since), -KEEP_OUTSIDE * h_min)?;
+    let t = inside_tets(level_set, &p, &depth(&dist, &moved_since), -params.keep_outside * h_min)?;
     let on_surface = (0..p.len()).map(|i| i < nfix || dist[i] == 0.0).collect();
     Ok(SpringResult { p, t, fixed: nfix, iterations, retriangulations: retriangulations + 1, first, distance_queries: queries, on_surface })
 }

@@ -1,0 +1,50 @@
+//! `bench mesh`: the suites come out at about the node count asked for, every mesher meshes
+//! the same surface at a matched size, and the electrode area column is measured.
+
+mod common;
+
+use eitmesh::bench::mesh::{run, suite, table};
+
+#[test]
+fn the_ball_suite_meets_its_node_target_and_the_peers_are_matched_to_our_tet_count() {
+    let case = suite("ball", 4000, &common::data("")).unwrap();
+    let rows = run(&case).unwrap();
+    let ours = &rows[0];
+    assert_eq!(ours.mesher, "eitmesh");
+    assert!((ours.nodes as f64 / 4000.0 - 1.0).abs() < 0.3, "{} nodes for a target of 4000", ours.nodes);
+    // A ball of radius 50: the volume of each mesh against the analytic one is in the
+    // mesher tests; here every row must be a real mesh of it.
+    for r in &rows {
+        assert!(r.tets > 1000 && r.radius_ratio_mean > 0.5 && r.boundary_distance < 0.5 * case.h, "{r:?}");
+        assert!(r.electrode_area_error.is_none());
+    }
+    #[cfg(feature = "reference")]
+    {
+        assert_eq!(rows.len(), 4, "eitmesh, two TetGen rows, CGAL");
+        // TetGen -pY keeps the 20k-triangle sphere and cannot go as coarse: only -pq and CGAL
+        // are held to the matched count.
+        for r in rows.iter().filter(|r| r.mesher == "tetgen -pq1.414a" || r.mesher == "cgal mesh_3") {
+            let ratio = r.tets as f64 / ours.tets as f64;
+            assert!((0.5..2.0).contains(&ratio), "{}: {} tets against our {}", r.mesher, r.tets, ours.tets);
+        }
+    }
+    let t = table(&rows);
+    assert_eq!(t.lines().filter(|l| l.starts_with("| ")).count(), rows.len() + 1, "{t}");
+}
+
+#[test]
+fn the_phantom_suite_measures_electrode_areas_for_every_mesher() {
+    let case = suite("phantom", 4000, &common::data("")).unwrap();
+    assert!(case.electrodes.len() >= 30, "{} electrodes on the fixed phantom", case.electrodes.len());
+    let rows = run(&case).unwrap();
+    for r in &rows {
+        let e = r.electrode_area_error.unwrap_or_else(|| panic!("{}: no electrode area", r.mesher));
+        assert!(e.is_finite() && e < 100.0, "{}: electrode area error {e} %", r.mesher);
+    }
+}
+
+#[test]
+fn an_unknown_suite_is_an_error_naming_the_suites() {
+    let e = suite("teapot", 1000, &common::data("")).unwrap_err();
+    assert!(e.contains("ball") && e.contains("phantom") && e.contains("scalp") && e.contains("bunny"), "{e}");
+}
