@@ -7,11 +7,11 @@ use eitmesh::bench::mesh::{run, suite, table};
 
 #[test]
 fn the_ball_suite_meets_its_node_target_and_the_peers_are_matched_to_our_tet_count() {
-    let case = suite("ball", 4000, &common::data("")).unwrap();
+    let case = suite("ball", 10_000, &common::data("")).unwrap();
     let rows = run(&case).unwrap();
     let ours = &rows[0];
     assert_eq!(ours.mesher, "eitmesh");
-    assert!((ours.nodes as f64 / 4000.0 - 1.0).abs() < 0.3, "{} nodes for a target of 4000", ours.nodes);
+    assert!((ours.nodes as f64 / 10_000.0 - 1.0).abs() < 0.3, "{} nodes for a target of 10,000", ours.nodes);
     // A ball of radius 50: the volume of each mesh against the analytic one is in the
     // mesher tests; here every row must be a real mesh of it.
     for r in &rows {
