@@ -79,14 +79,14 @@ fn truth_electrodes(truth: &crate::phantom::Truth) -> Vec<Electrode> {
     truth.electrodes.iter().map(|e| Electrode { id: e.id, code: e.code.clone(), centre: e.centre, normal: e.normal, radius: e.radius, confidence: 1.0 }).collect()
 }
 
-/// Fixes `scan` at h (with sizing from `electrodes`), shortening h by 0.85 up to three
+/// Fixes `scan` at h (with sizing from `electrodes`), shortening h by 0.85 up to six
 /// times if the fixed surface strays from the scan.
 fn fixed(scan: &SurfaceMesh, electrodes: Vec<Electrode>, mut h: f64, ratio: f64) -> Result<(crate::pipeline::FixedForVolume, f64), String> {
     use crate::surface::fix::{FixError, FixParams};
     for tries in 0.. {
         let params = FixParams { h: Some(h), ..Default::default() };
         match crate::pipeline::fix_for_volume(scan, electrodes.clone(), h, ratio, &params) {
-            Err(e @ (FixError::Strays { .. } | FixError::Misses { .. })) if tries < 3 => {
+            Err(e @ (FixError::Strays { .. } | FixError::Misses { .. })) if tries < 6 => {
                 log::info!("bench: at h = {h:.3} {e}; trying h = {:.3}", 0.85 * h);
                 h *= 0.85;
             }
