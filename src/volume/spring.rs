@@ -133,10 +133,11 @@ pub fn spring_mesh(
             moved_since[i] = 0.0;
         }
         // At rest when no interior node moves more than the tolerance. (Stopping when 99 %
-        // have stopped halves the phantom's time but costs 0.01-0.02 of mean radius ratio.)
-        let k = (moves.len() * 99 / 100).min(moves.len().saturating_sub(1));
-        let p99 = if moves.is_empty() { 0.0 } else { *moves.select_nth_unstable_by(k, f64::total_cmp).1 };
-        if it % 10 == 0 {
+        // have stopped, logged here, halves the phantom's time but costs 0.01-0.02 of mean
+        // radius ratio.)
+        if it % 10 == 0 && !moves.is_empty() && log::log_enabled!(log::Level::Debug) {
+            let k = moves.len() * 99 / 100;
+            let p99 = *moves.select_nth_unstable_by(k, f64::total_cmp).1;
             log::debug!("spring: iteration {it}, interior moves: largest {max_move:.4} h, 99 % under {p99:.4} h");
         }
         if max_move < params.tolerance {
