@@ -70,6 +70,54 @@ pub fn base_plane(v: &[P3], rim: &[u32], margin: f64) -> Plane {
     Plane { origin: [0, 1, 2].map(|k| c[k] + lift * normal[k]), normal }
 }
 
+/// Where the surface meets the plane at a shallow angle (a scan's rim of flat chest skin),
+/// the kept part ends in a thin wedge between skin and cap, and no tet there can have all
+/// its dihedral angles large. This raises `plane` (in steps of `step`, at most `max_rise`)
+/// to the first height where, along the cut, the skin rises from the cap at `min_angle`
+/// degrees or more (for 95 % of the cut's length, weighted by triangle area: a scan is
+/// noisy). Returns the plane and how far it rose; the plane stays where it is if no height
+/// up to `max_rise` is steep enough.
+pub fn steep_plane(v: &[P3], f: &[[u32; 3]], plane: Plane, step: f64, max_rise: f64, min_angle: f64) -> (Plane, f64) {
+    use crate::vec3::{cross, norm, sub};
+    // The surface's own orientation may be either way: outward is the sign that makes the
+    // whole open surface face away from the kept side's base (a dome over its opening).
+    let normals: Vec<(P3, f64, [f64; 3])> = f
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| v[i as usize]);
+            let n = cross(sub(b, a), sub(c, a));
+            let area = 0.5 * norm(n);
+            let heights = [a, b, c].map(|x| plane.height(x));
+            (if area > 0.0 { n.map(|x| x / (2.0 * area)) } else { [0.0; 3] }, area, heights)
+        })
+        .collect();
+    let sign = if normals.iter().map(|(n, a, h)| a * dot(*n, plane.normal) * f64::from(h.iter().all(|&x| x > 0.0))).sum::<f64>() < 0.0 { -1.0 } else { 1.0 };
+    let limit = min_angle.to_radians().cos();
+    let mut rise = 0.0;
+    while rise <= max_rise {
+        // Triangles the plane at this height passes through: (cos of the skin's angle to
+        // the cap, area).
+        let mut cut: Vec<(f64, f64)> = normals
+            .iter()
+            .filter(|(_, _, h)| h.iter().any(|&x| x < rise) && h.iter().any(|&x| x >= rise))
+            .map(|(n, a, _)| (sign * dot(*n, plane.normal), *a))
+            .collect();
+        cut.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let total: f64 = cut.iter().map(|c| c.1).sum();
+        let mut acc = 0.0;
+        let p95 = cut.iter().find(|c| {
+            acc += c.1;
+            acc >= 0.95 * total
+        });
+        if p95.is_some_and(|c| c.0 <= limit) {
+            let origin = [0, 1, 2].map(|k| plane.origin[k] + rise * plane.normal[k]);
+            return (Plane { origin, normal: plane.normal }, rise);
+        }
+        rise += step;
+    }
+    (plane, 0.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

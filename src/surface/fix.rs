@@ -105,6 +105,8 @@ pub struct FixReport {
     pub clean: CleanReport,
     /// The plane used, as [nx, ny, nz, d] keeping n·x ≥ d.
     pub plane: Option<[f64; 4]>,
+    /// How far an automatic plane was raised past the rim to where the skin is steep.
+    pub plane_raised: f64,
     /// Boundary loops after cleaning: perimeter, centre, vertices.
     pub loops: Vec<LoopInfo>,
     pub cap_triangles: usize,
@@ -147,6 +149,9 @@ pub struct LoopInfo {
 /// uniform h when `size` is `None`), with the scan's colour carried to its vertices.
 /// Without a given h, the default is shortened (up to three times, by a quarter each)
 /// until the surface keeps within its allowance of the scan.
+/// The least angle (degrees) at which the kept skin should rise from an automatic base plane.
+pub const STEEP_ANGLE: f64 = 60.0;
+
 pub fn fix(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) -> f64 + Sync)>) -> Result<(SurfaceMesh, FixReport), FixError> {
     if params.h.is_some() {
         return fix_once(scan, params, size);
@@ -228,6 +233,18 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     let (mut v, mut f) = (cleaned.v.clone(), cleaned.f.clone());
     let mut holes = fill_holes(&mut v, &mut f, base)?;
     lap("holes", &mut clock);
+    // A plane of our own choosing rises to where the skin meets it steeply: a thin wedge of
+    // flat chest skin over the cap would leave flat tets in the volume mesh.
+    let (plane, plane_raised) = match plane {
+        Some(p) if auto_base => {
+            let (p, rise) = super::base_plane::steep_plane(&v, &f, p, 0.25 * h, 4.0 * h, STEEP_ANGLE);
+            if rise > 0.0 {
+                log::info!("fix: base plane raised {} to where the skin meets it at {STEEP_ANGLE}° or more", g(rise));
+            }
+            (Some(p), rise)
+        }
+        other => (other, 0.0),
+    };
 
     // Clip at the plane, keep the largest piece on its kept side, cap the cut.
     let mut cap_triangles = 0;
@@ -373,6 +390,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
         input,
         clean: clean_report,
         plane: plane.map(|p| p.coefficients()),
+        plane_raised,
         loops: loop_info,
         cap_triangles,
         holes,

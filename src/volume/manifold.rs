@@ -54,7 +54,9 @@ pub fn manifold_inside(level_set: &LevelSet, p: &[P3], keep_outside: f64, rounds
     }
     let mut toggled: HashSet<usize> = HashSet::new();
     for _ in 0..rounds {
-        let bad: Vec<(u32, u32)> = boundary_edge_counts(&t, &inside).into_iter().filter(|(_, n)| *n != 2).map(|(e, _)| e).collect();
+        let mut bad: Vec<(u32, u32)> = boundary_edge_counts(&t, &inside).into_iter().filter(|(_, n)| *n != 2).map(|(e, _)| e).collect();
+        // In a fixed order: which tet changes side depends on the edges handled before.
+        bad.sort_unstable();
         if bad.is_empty() {
             break;
         }

@@ -285,7 +285,18 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         seconds.push((name.to_string(), clock.elapsed().as_secs_f64()));
         *clock = Instant::now();
     };
-    let level_set = LevelSet::new(&surface.v, &surface.f)?;
+    let mut level_set = LevelSet::new(&surface.v, &surface.f)?;
+    // On a fixed surface the electrode contours are drawn with the surface's own vertices.
+    let snapped;
+    let surface = if params.fixed_surface && !electrodes.is_empty() {
+        let (s, on) = super::contour_snap::snap_contours(surface, &contours(&level_set, electrodes, params.h), 0.5 * params.h);
+        log::info!("volume: {} of {} electrode contour points drawn with surface vertices", on.iter().flatten().count(), on.len());
+        snapped = s;
+        level_set = LevelSet::new(&snapped.v, &snapped.f)?;
+        &snapped
+    } else {
+        surface
+    };
     let surface_volume = signed_volume(&surface.v, &surface.f).abs();
     let bbox = bounding_box(&surface.v).ok_or_else(|| MeshError::Params("empty surface".into()))?;
     // Sharp creases (the base's rim) are kept by nodes fixed along them, at the fine size.
@@ -304,7 +315,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // A fixed surface brings its own sizes: each vertex wants the mean length of its edges.
     let own: Vec<(P3, f64, f64)> = if params.fixed_surface { surface_edge_sizes(surface) } else { Vec::new() };
     let sizing = Sizing::new(params.h, params.ratio, sources).with_sources(curved).with_sources(own).tabulated(bbox);
-    let mut fixed = contours(&level_set, electrodes, params.h);
+    let mut fixed = if params.fixed_surface { Vec::new() } else { contours(&level_set, electrodes, params.h) };
     let grid = PointGrid::new(&fixed, 0.5 * params.h);
     let (extra, seeds): (Vec<P3>, &[P3]) = if params.fixed_surface { (surface.v.clone(), &[]) } else { (along, &surface.v) };
     fixed.extend(extra.into_iter().filter(|x| grid.clear(*x)));
@@ -370,9 +381,10 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         }
     }
     if log::log_enabled!(log::Level::Debug) {
+        // Where the slivers left are: how many of their nodes are fixed, how many faces on
+        // the boundary (on a fixed surface, nearly all are tets of four surface nodes).
         let faces: std::collections::HashSet<[u32; 3]> = boundary_faces(&p, &t).into_iter().map(|mut f| { f.sort_unstable(); f }).collect();
         let mut hist = std::collections::BTreeMap::new();
-        let mut depths = std::collections::BTreeMap::new();
         for tet in &t {
             let [a, b, c, d] = tet.map(|i| p[i as usize]);
             if super::quality::dihedral_angles(a, b, c, d).iter().copied().fold(180.0, f64::min) >= params.min_dihedral {
@@ -381,14 +393,8 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             let nfix = tet.iter().filter(|&&i| (i as usize) < spring.fixed).count();
             let nb = [[tet[1], tet[2], tet[3]], [tet[0], tet[2], tet[3]], [tet[0], tet[1], tet[3]], [tet[0], tet[1], tet[2]]].iter().filter(|f| { let mut k = **f; k.sort_unstable(); faces.contains(&k) }).count();
             *hist.entry((nfix, nb)).or_insert(0) += 1;
-            if nfix == 4 {
-                let c = [0, 1, 2].map(|k| (a[k] + b[k] + c[k] + d[k]) / 4.0);
-                let depth = -level_set.distance(c) / sizing.at(c);
-                *depths.entry((nb, (depth * 20.0).floor() as i64)).or_insert(0) += 1;
-            }
         }
         log::debug!("slivers by (fixed nodes, boundary faces): {hist:?}");
-        log::debug!("all-surface slivers by (boundary faces, depth in h/20): {depths:?}");
     }
     // An edge still with other than two boundary faces round it: the shallowest tet there goes.
     let trimmed = super::manifold::trim_bad_edges(&level_set, &p, &mut t, 10);

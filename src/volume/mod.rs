@@ -1,6 +1,8 @@
-//! Volume stage: the exact 3D Delaunay kernel (spring mesher, sizing and quality to come).
+//! Volume stage: the exact 3D Delaunay kernel, the spring mesher and what it needs (level
+//! set, sizing, electrode contours, sliver removal, boundary repair, checks, quality).
 
 pub mod boundary;
+pub mod contour_snap;
 pub mod delaunay;
 pub mod level_set;
 pub mod manifold;
