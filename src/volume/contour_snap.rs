@@ -1,13 +1,35 @@
-//! Electrode contours on a fixed surface: each contour point takes the nearest surface
-//! vertex within reach and moves it there (along the surface), so that the contour's nodes
-//! are vertices of the boundary itself instead of extra nodes wedged between the surface's
-//! own (which leave flat tets and dents). A vertex moves only if none of its triangles
-//! turns by more than 60°, and each vertex serves one contour point.
+//! Electrode contours drawn on a fixed surface with its own vertices and edges: each
+//! contour point takes the nearest surface vertex within reach and moves it there (along
+//! the surface), so that the contour's nodes are vertices of the boundary itself instead of
+//! extra nodes wedged between the surface's own (which leave flat tets and dents); where
+//! two consecutive contour vertices are not joined by an edge, the edge between them is
+//! flipped; the faces inside a closed contour are then the electrode's (flood fill from
+//! its centre). A vertex moves, and an edge flips, only if no triangle turns by more than
+//! 60°; each vertex serves one contour point.
 
 use std::collections::HashMap;
 
 use crate::mesh::SurfaceMesh;
 use crate::vec3::{cross, dot, norm, sub, P3};
+
+/// One electrode's outline: its ID, centre, radius and the contour points in order.
+#[derive(Debug, Clone)]
+pub struct Outline {
+    pub id: u32,
+    pub centre: P3,
+    pub radius: f64,
+    pub points: Vec<P3>,
+}
+
+/// The surface with the outlines drawn in, and which electrode each triangle lies under
+/// (0: skin). `exact[k]` says whether outline k was drawn edge for edge; the others are
+/// tagged by the centroid rule (within the radius of the centre).
+#[derive(Debug, Clone)]
+pub struct Drawn {
+    pub surface: SurfaceMesh,
+    pub face_electrode: Vec<u32>,
+    pub exact: Vec<bool>,
+}
 
 fn unit_normal(v: &[P3], t: [u32; 3]) -> P3 {
     let [a, b, c] = t.map(|i| v[i as usize]);
@@ -16,71 +38,330 @@ fn unit_normal(v: &[P3], t: [u32; 3]) -> P3 {
     if l > 0.0 { n.map(|x| x / l) } else { [0.0; 3] }
 }
 
-/// `surface` with vertices moved onto `points` (each within `reach` of its vertex), and
-/// for each point the vertex now on it, if any.
-pub fn snap_contours(surface: &SurfaceMesh, points: &[P3], reach: f64) -> (SurfaceMesh, Vec<Option<u32>>) {
-    let mut v = surface.v.clone();
+fn key(a: u32, b: u32) -> (u32, u32) {
+    (a.min(b), a.max(b))
+}
+
+struct Work {
+    v: Vec<P3>,
+    f: Vec<[u32; 3]>,
+    faces_of: Vec<Vec<u32>>,
+    edge_faces: HashMap<(u32, u32), Vec<u32>>,
+}
+
+impl Work {
+    fn new(surface: &SurfaceMesh) -> Work {
+        let mut faces_of: Vec<Vec<u32>> = vec![Vec::new(); surface.v.len()];
+        let mut edge_faces: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
+        for (k, t) in surface.f.iter().enumerate() {
+            for j in 0..3 {
+                faces_of[t[j] as usize].push(k as u32);
+                edge_faces.entry(key(t[j], t[(j + 1) % 3])).or_default().push(k as u32);
+            }
+        }
+        Work { v: surface.v.clone(), f: surface.f.clone(), faces_of, edge_faces }
+    }
+
+    /// Moves vertex i to p if none of its triangles turns by more than 60°.
+    fn try_move(&mut self, i: u32, p: P3) -> bool {
+        let before: Vec<P3> = self.faces_of[i as usize].iter().map(|&k| unit_normal(&self.v, self.f[k as usize])).collect();
+        let old = self.v[i as usize];
+        self.v[i as usize] = p;
+        let ok = self.faces_of[i as usize].iter().zip(&before).all(|(&k, n0)| dot(unit_normal(&self.v, self.f[k as usize]), *n0) >= 0.5);
+        if !ok {
+            self.v[i as usize] = old;
+        }
+        ok
+    }
+
+    fn add_face(&mut self, t: [u32; 3]) -> u32 {
+        let k = self.f.len() as u32;
+        self.f.push(t);
+        for j in 0..3 {
+            self.faces_of[t[j] as usize].push(k);
+            self.edge_faces.entry(key(t[j], t[(j + 1) % 3])).or_default().push(k);
+        }
+        k
+    }
+
+    fn set_face(&mut self, k: u32, t: [u32; 3]) {
+        let old = self.f[k as usize];
+        for j in 0..3 {
+            self.faces_of[old[j] as usize].retain(|&f| f != k);
+            let e = key(old[j], old[(j + 1) % 3]);
+            if let Some(fs) = self.edge_faces.get_mut(&e) {
+                fs.retain(|&f| f != k);
+                if fs.is_empty() {
+                    self.edge_faces.remove(&e);
+                }
+            }
+        }
+        self.f[k as usize] = t;
+        for j in 0..3 {
+            self.faces_of[t[j] as usize].push(k);
+            self.edge_faces.entry(key(t[j], t[(j + 1) % 3])).or_default().push(k);
+        }
+    }
+
+    /// Inserts p (on the surface) as a new vertex in one of the triangles `near`: a split
+    /// into three, or of the edge it lies next to (and of the triangle across) when it is
+    /// close to one. Returns the new vertex, or None if p lies in none of them.
+    fn insert(&mut self, p: P3, near: &[u32]) -> Option<u32> {
+        let mut best: Option<(f64, u32, [f64; 3])> = None;
+        for &k in near {
+            let [a, b, c] = self.f[k as usize].map(|i| self.v[i as usize]);
+            let n = cross(sub(b, a), sub(c, a));
+            let nn = dot(n, n);
+            if nn <= 0.0 {
+                continue;
+            }
+            let bary = [dot(cross(sub(c, b), sub(p, b)), n) / nn, dot(cross(sub(a, c), sub(p, c)), n) / nn, dot(cross(sub(b, a), sub(p, a)), n) / nn];
+            let worst = bary.iter().copied().fold(f64::INFINITY, f64::min);
+            if best.is_none_or(|(w, _, _)| worst > w) {
+                best = Some((worst, k, bary));
+            }
+        }
+        let (worst, k, bary) = best?;
+        if worst < -0.05 {
+            return None;
+        }
+        let t = self.f[k as usize];
+        // Onto the triangle's plane (the surface may have moved since p was taken on it).
+        let [a, b, c] = t.map(|i| self.v[i as usize]);
+        let n = cross(sub(b, a), sub(c, a));
+        let off = dot(n, sub(p, a)) / dot(n, n);
+        let p = [0, 1, 2].map(|m| p[m] - off * n[m]);
+        let i = self.v.len() as u32;
+        self.v.push(p);
+        self.faces_of.push(Vec::new());
+        let j = (0..3).min_by(|&x, &y| bary[x].total_cmp(&bary[y])).expect("three corners");
+        if bary[j] >= 0.15 {
+            self.set_face(k, [t[0], t[1], i]);
+            self.add_face([t[1], t[2], i]);
+            self.add_face([t[2], t[0], i]);
+            return Some(i);
+        }
+        // Near the edge opposite corner j: split it and the triangle across.
+        let (x, y) = (t[(j + 1) % 3], t[(j + 2) % 3]);
+        let other = self.edge_faces.get(&key(x, y)).and_then(|fs| fs.iter().copied().find(|&o| o != k));
+        self.set_face(k, [t[j], x, i]);
+        self.add_face([t[j], i, y]);
+        if let Some(o) = other {
+            let u = self.f[o as usize];
+            let m = u.iter().position(|&z| z != x && z != y).expect("a third corner");
+            let z = u[m];
+            // u runs y → x at its edge: (z, y, x) in order.
+            self.set_face(o, [z, y, i]);
+            self.add_face([z, i, x]);
+        }
+        Some(i)
+    }
+
+    /// Joins a and b by flipping the one edge between them, if there is one and the flip
+    /// keeps both triangles' normals within 60° and no locked edge is flipped.
+    fn join(&mut self, a: u32, b: u32, locked: &std::collections::HashSet<(u32, u32)>) -> bool {
+        if self.edge_faces.contains_key(&key(a, b)) {
+            return true;
+        }
+        for &k in &self.faces_of[a as usize].clone() {
+            let t = self.f[k as usize];
+            let j = t.iter().position(|&x| x == a).expect("a is a corner");
+            let (x, y) = (t[(j + 1) % 3], t[(j + 2) % 3]);
+            if locked.contains(&key(x, y)) {
+                continue;
+            }
+            let Some(other) = self.edge_faces.get(&key(x, y)).and_then(|fs| fs.iter().copied().find(|&o| o != k)) else { continue };
+            let u = self.f[other as usize];
+            if !u.contains(&b) {
+                continue;
+            }
+            // (a, x, y) and (y, x, b) become (a, x, b) and (a, b, y).
+            let (t1, t2) = ([a, x, b], [a, b, y]);
+            let (n1, n2) = (unit_normal(&self.v, t), unit_normal(&self.v, u));
+            let (m1, m2) = (unit_normal(&self.v, t1), unit_normal(&self.v, t2));
+            if [m1, m2].iter().any(|m| dot(*m, n1) < 0.5 || dot(*m, n2) < 0.5) {
+                return false;
+            }
+            self.f[k as usize] = t1;
+            self.f[other as usize] = t2;
+            self.edge_faces.remove(&key(x, y));
+            self.edge_faces.insert(key(a, b), vec![k, other]);
+            for (e, from, to) in [(key(x, b), other, k), (key(a, y), k, other)] {
+                if let Some(fs) = self.edge_faces.get_mut(&e) {
+                    fs.iter_mut().filter(|f| **f == from).for_each(|f| *f = to);
+                }
+            }
+            self.faces_of[x as usize].retain(|&f| f != other);
+            self.faces_of[y as usize].retain(|&f| f != k);
+            self.faces_of[a as usize].push(other);
+            self.faces_of[b as usize].push(k);
+            return true;
+        }
+        false
+    }
+}
+
+/// Draws `outlines` on `surface` (contour points within `reach` of a vertex).
+pub fn draw_contours(surface: &SurfaceMesh, outlines: &[Outline], reach: f64) -> Drawn {
+    let mut w = Work::new(surface);
     let cell = |x: &P3| x.map(|c| (c / reach).floor() as i64);
     let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
     for (i, x) in surface.v.iter().enumerate() {
         grid.entry(cell(x)).or_default().push(i as u32);
     }
-    let mut faces_of: Vec<Vec<u32>> = vec![Vec::new(); v.len()];
-    for (k, t) in surface.f.iter().enumerate() {
-        for &i in t {
-            faces_of[i as usize].push(k as u32);
-        }
-    }
-    let mut taken = vec![false; v.len()];
-    let mut on = Vec::with_capacity(points.len());
-    for p in points {
-        let c = cell(p);
-        let mut near: Vec<(f64, u32)> = Vec::new();
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    for &i in grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]).into_iter().flatten() {
-                        let d = norm(sub(surface.v[i as usize], *p));
-                        if d <= reach && !taken[i as usize] {
-                            near.push((d, i));
+    let mut taken = vec![false; surface.v.len()];
+    let mut locked = std::collections::HashSet::new();
+    let mut loops: Vec<Option<Vec<u32>>> = Vec::new();
+    for o in outlines {
+        let mut on = Vec::with_capacity(o.points.len());
+        for p in &o.points {
+            let c = cell(p);
+            let mut near: Vec<(f64, u32)> = Vec::new();
+            let mut around: Vec<u32> = Vec::new();
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        for &i in grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]).into_iter().flatten() {
+                            around.extend(&w.faces_of[i as usize]);
+                            let d = norm(sub(w.v[i as usize], *p));
+                            if d <= reach && !taken[i as usize] {
+                                near.push((d, i));
+                            }
                         }
                     }
                 }
             }
-        }
-        near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let chosen = near.into_iter().map(|(_, i)| i).find(|&i| {
-            let before: Vec<P3> = faces_of[i as usize].iter().map(|&k| unit_normal(&v, surface.f[k as usize])).collect();
-            let old = v[i as usize];
-            v[i as usize] = *p;
-            let ok = faces_of[i as usize].iter().zip(&before).all(|(&k, n0)| dot(unit_normal(&v, surface.f[k as usize]), *n0) >= 0.5);
-            if !ok {
-                v[i as usize] = old;
+            around.sort_unstable();
+            around.dedup();
+            near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let chosen = near.into_iter().map(|(_, i)| i).find(|&i| w.try_move(i, *p)).or_else(|| {
+                let i = w.insert(*p, &around)?;
+                taken.push(false);
+                Some(i)
+            });
+            if let Some(i) = chosen {
+                taken[i as usize] = true;
             }
-            ok
-        });
-        if let Some(i) = chosen {
-            taken[i as usize] = true;
+            on.push(chosen);
         }
-        on.push(chosen);
+        let snapped = on.iter().filter(|x| x.is_some()).count();
+        if snapped < on.len() {
+            log::debug!("electrode {}: {snapped} of {} contour points on vertices", o.id, on.len());
+        }
+        let ring: Option<Vec<u32>> = on.into_iter().collect();
+        // Consecutive contour vertices joined by an edge; where one flip cannot do it, the
+        // side's midpoint goes in as one more contour vertex.
+        let ring = ring.and_then(|r| {
+            let n = r.len();
+            let mut out = Vec::with_capacity(n + 4);
+            for k in 0..n {
+                let (a, b) = (r[k], r[(k + 1) % n]);
+                out.push(a);
+                if w.join(a, b, &locked) {
+                    continue;
+                }
+                let m = [0, 1, 2].map(|j| 0.5 * (w.v[a as usize][j] + w.v[b as usize][j]));
+                let around: Vec<u32> = w.faces_of[a as usize].iter().chain(&w.faces_of[b as usize]).copied().collect();
+                let mid = w.insert(m, &around)?;
+                taken.push(true);
+                if !(w.join(a, mid, &locked) && w.join(mid, b, &locked)) {
+                    log::debug!("electrode {}: side {k} of {n} cannot be drawn", o.id);
+                    return None;
+                }
+                out.push(mid);
+            }
+            Some(out)
+        });
+        if let Some(r) = &ring {
+            locked.extend((0..r.len()).map(|k| key(r[k], r[(k + 1) % r.len()])));
+        }
+        loops.push(ring);
+    }
+    // Faces inside each closed contour: flood fill from the face nearest the centre, not
+    // crossing the contour; a fill that runs past twice the disc's area has leaked.
+    let area = |t: [u32; 3]| 0.5 * norm(cross(sub(w.v[t[1] as usize], w.v[t[0] as usize]), sub(w.v[t[2] as usize], w.v[t[0] as usize])));
+    let centroid = |t: [u32; 3]| [0, 1, 2].map(|k| t.iter().map(|&i| w.v[i as usize][k]).sum::<f64>() / 3.0);
+    let mut face_electrode = vec![0u32; w.f.len()];
+    let mut exact = Vec::with_capacity(outlines.len());
+    for (o, ring) in outlines.iter().zip(&loops) {
+        let filled = ring.as_ref().and_then(|r| {
+            let walls: std::collections::HashSet<(u32, u32)> = (0..r.len()).map(|k| key(r[k], r[(k + 1) % r.len()])).collect();
+            let start = (0..w.f.len()).min_by(|&a, &b| norm(sub(centroid(w.f[a]), o.centre)).total_cmp(&norm(sub(centroid(w.f[b]), o.centre))))?;
+            let limit = 2.0 * std::f64::consts::PI * o.radius * o.radius;
+            let mut seen = vec![start];
+            let mut inside = std::collections::HashSet::from([start]);
+            let mut total = area(w.f[start]);
+            while let Some(k) = seen.pop() {
+                let t = w.f[k];
+                for j in 0..3 {
+                    let e = key(t[j], t[(j + 1) % 3]);
+                    if walls.contains(&e) {
+                        continue;
+                    }
+                    for &n in w.edge_faces.get(&e).into_iter().flatten() {
+                        if inside.insert(n as usize) {
+                            total += area(w.f[n as usize]);
+                            if total > limit {
+                                return None;
+                            }
+                            seen.push(n as usize);
+                        }
+                    }
+                }
+            }
+            Some(inside)
+        });
+        exact.push(filled.is_some());
+        match filled {
+            Some(inside) => inside.into_iter().for_each(|k| face_electrode[k] = o.id),
+            None => {
+                for (k, t) in w.f.iter().enumerate() {
+                    if face_electrode[k] == 0 && norm(sub(centroid(*t), o.centre)) <= o.radius {
+                        face_electrode[k] = o.id;
+                    }
+                }
+            }
+        }
     }
     let mut out = surface.clone();
-    out.v = v;
-    (out, on)
+    out.v = w.v;
+    out.f = w.f;
+    Drawn { surface: out, face_electrode, exact }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// A flat grid of unit squares, each cut into two triangles.
+    fn grid(n: usize) -> SurfaceMesh {
+        let v: Vec<P3> = (0..=n).flat_map(|j| (0..=n).map(move |i| [i as f64, j as f64, 0.0])).collect();
+        let id = |i: usize, j: usize| (j * (n + 1) + i) as u32;
+        let f = (0..n).flat_map(|j| (0..n).flat_map(move |i| [[id(i, j), id(i + 1, j), id(i + 1, j + 1)], [id(i, j), id(i + 1, j + 1), id(i, j + 1)]])).collect();
+        SurfaceMesh::new(v, f)
+    }
+
     #[test]
-    fn points_near_vertices_take_them_and_far_ones_are_left() {
-        let s = crate::surface::icosphere::icosphere(10.0, 3);
-        let target = [s.v[0][0] + 0.1, s.v[0][1], s.v[0][2]];
-        let far = [100.0, 0.0, 0.0];
-        let (out, on) = snap_contours(&s, &[target, far], 1.0);
-        assert_eq!(on, vec![Some(0), None]);
-        assert_eq!(out.v[0], target);
-        assert_eq!(out.v[1..], s.v[1..]);
+    fn a_drawn_circle_bounds_the_faces_it_tags() {
+        let s = grid(20);
+        let (c, r) = ([10.0, 10.0, 0.0], 4.0);
+        let n = 24;
+        let points: Vec<P3> = (0..n).map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            [c[0] + r * a.cos(), c[1] + r * a.sin(), 0.0]
+        }).collect();
+        let d = draw_contours(&s, &[Outline { id: 7, centre: c, radius: r, points: points.clone() }], 0.75);
+        assert_eq!(d.exact, vec![true]);
+        // The tagged faces are exactly the polygon: their area is the polygon's.
+        let polygon = 0.5 * n as f64 * r * r * (std::f64::consts::TAU / n as f64).sin();
+        let tagged: f64 = d.surface.f.iter().zip(&d.face_electrode).filter(|(_, &e)| e == 7).map(|(t, _)| {
+            let [a, b, cc] = t.map(|i| d.surface.v[i as usize]);
+            0.5 * norm(cross(sub(b, a), sub(cc, a)))
+        }).sum();
+        assert!((tagged - polygon).abs() < 1e-9 * polygon, "{tagged} vs {polygon}");
+        // Every contour point is a vertex.
+        for p in &points {
+            assert!(d.surface.v.iter().any(|v| norm(sub(*v, *p)) < 1e-12));
+        }
     }
 }

@@ -92,27 +92,29 @@ pub struct VolumeMesh {
     pub report: MeshReport,
 }
 
-/// Nodes round each electrode's outline: the circle of its radius in its tangent plane,
-/// moved onto the surface, at spacing about h.
-fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<P3> {
-    let mut out = Vec::new();
-    for e in electrodes {
-        let n = e.normal;
-        let helper = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
-        let t1 = {
-            let c = [n[1] * helper[2] - n[2] * helper[1], n[2] * helper[0] - n[0] * helper[2], n[0] * helper[1] - n[1] * helper[0]];
-            let l = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
-            c.map(|x| x / l)
-        };
-        let t2 = [n[1] * t1[2] - n[2] * t1[1], n[2] * t1[0] - n[0] * t1[2], n[0] * t1[1] - n[1] * t1[0]];
-        let count = ((std::f64::consts::TAU * e.radius / h).ceil() as usize).max(6);
-        for k in 0..count {
-            let a = std::f64::consts::TAU * k as f64 / count as f64;
-            let q = [0, 1, 2].map(|j| e.centre[j] + e.radius * (a.cos() * t1[j] + a.sin() * t2[j]));
-            out.push(level_set.query(q).1);
-        }
-    }
-    out
+/// Each electrode's outline: points on the circle in its tangent plane, moved onto the
+/// surface, at spacing about h. The circle's radius is stretched so that the polygon
+/// through the points has the disc's area (16 sides would otherwise lose 2.6 %).
+fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<super::contour_snap::Outline> {
+    electrodes
+        .iter()
+        .map(|e| {
+            let n = e.normal;
+            let helper = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+            let t1 = crate::vec3::normalise(crate::vec3::cross(n, helper));
+            let t2 = crate::vec3::cross(n, t1);
+            let count = ((std::f64::consts::TAU * e.radius / h).ceil() as usize).max(6);
+            let step = std::f64::consts::TAU / count as f64;
+            let r = e.radius * (step / step.sin()).sqrt();
+            let points = (0..count)
+                .map(|k| {
+                    let a = step * k as f64;
+                    level_set.query([0, 1, 2].map(|j| e.centre[j] + r * (a.cos() * t1[j] + a.sin() * t2[j]))).1
+                })
+                .collect();
+            super::contour_snap::Outline { id: e.id, centre: e.centre, radius: e.radius, points }
+        })
+        .collect()
 }
 
 /// Removes flat tets lying on the boundary between fixed surface nodes (index < `fixed`).
@@ -287,15 +289,17 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     };
     let mut level_set = LevelSet::new(&surface.v, &surface.f)?;
     // On a fixed surface the electrode contours are drawn with the surface's own vertices.
-    let snapped;
-    let surface = if params.fixed_surface && !electrodes.is_empty() {
-        let (s, on) = super::contour_snap::snap_contours(surface, &contours(&level_set, electrodes, params.h), 0.5 * params.h);
-        log::info!("volume: {} of {} electrode contour points drawn with surface vertices", on.iter().flatten().count(), on.len());
-        snapped = s;
-        level_set = LevelSet::new(&snapped.v, &snapped.f)?;
-        &snapped
-    } else {
-        surface
+    let drawn = (params.fixed_surface && !electrodes.is_empty()).then(|| {
+        let d = super::contour_snap::draw_contours(surface, &contours(&level_set, electrodes, params.h), 0.7 * params.h);
+        log::info!("volume: {} of {} electrode outlines drawn with the surface's vertices and edges (the others tagged by distance from the centre)", d.exact.iter().filter(|x| **x).count(), d.exact.len());
+        d
+    });
+    let surface = match &drawn {
+        Some(d) => {
+            level_set = LevelSet::new(&d.surface.v, &d.surface.f)?;
+            &d.surface
+        }
+        None => surface,
     };
     let surface_volume = signed_volume(&surface.v, &surface.f).abs();
     let bbox = bounding_box(&surface.v).ok_or_else(|| MeshError::Params("empty surface".into()))?;
@@ -315,7 +319,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // A fixed surface brings its own sizes: each vertex wants the mean length of its edges.
     let own: Vec<(P3, f64, f64)> = if params.fixed_surface { surface_edge_sizes(surface) } else { Vec::new() };
     let sizing = Sizing::new(params.h, params.ratio, sources).with_sources(curved).with_sources(own).tabulated(bbox);
-    let mut fixed = if params.fixed_surface { Vec::new() } else { contours(&level_set, electrodes, params.h) };
+    let mut fixed: Vec<P3> = if params.fixed_surface { Vec::new() } else { contours(&level_set, electrodes, params.h).into_iter().flat_map(|o| o.points).collect() };
     let grid = PointGrid::new(&fixed, 0.5 * params.h);
     let (extra, seeds): (Vec<P3>, &[P3]) = if params.fixed_surface { (surface.v.clone(), &[]) } else { (along, &surface.v) };
     fixed.extend(extra.into_iter().filter(|x| grid.clear(*x)));
@@ -416,7 +420,15 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let tets: Vec<[u32; 4]> = t.iter().map(|tet| tet.map(|i| index[i as usize])).collect();
     let faces = boundary_faces(&pts, &tets);
     let discs: Vec<(u32, P3, P3, f64)> = electrodes.iter().map(|e| (e.id, e.centre, e.normal, e.radius)).collect();
-    let face_tag = electrode_tags(&pts, &faces, &discs);
+    // On a drawn surface each boundary face takes the electrode of the surface triangle
+    // under its centroid (the same triangle, where the boundary is the surface's own).
+    let face_tag = match &drawn {
+        Some(d) => {
+            let on = crate::surface::projector::Projector::new(&d.surface.v, &d.surface.f).ok_or_else(|| MeshError::Params("empty surface".into()))?;
+            faces.iter().map(|f| d.face_electrode[on.project([0, 1, 2].map(|k| f.iter().map(|&i| pts[i as usize][k]).sum::<f64>() / 3.0)).triangle] as i32).collect()
+        }
+        None => electrode_tags(&pts, &faces, &discs),
+    };
     let mesh = TetMesh { tet_tag: vec![1; tets.len()], p: pts, t: tets, faces, face_tag };
     let (rr, dmin, q) = quality(&mesh.p, &mesh.t);
     let (first_rr, _, q0) = quality(&spring.first.0, &spring.first.1);

@@ -86,7 +86,8 @@ pub fn spring_mesh(
     let mut queries = p.len();
     let mut moved_since = vec![0.0f64; p.len()];
     let mut at_triangulation = p.clone();
-    let mut tets = inside_tets(level_set, &p, &depth(&dist, &moved_since), geps)?;
+    let mut sides = TetSides::default();
+    let mut tets = sides.inside_tets(level_set, &p, &depth(&dist, &moved_since), geps)?;
     let first = (p.clone(), tets.clone());
     let mut edges = edges_of(&tets);
     let mut retriangulations = 1;
@@ -95,8 +96,8 @@ pub fn spring_mesh(
         iterations = it + 1;
         progress(iterations);
         let moved_far = p.par_iter().zip(&at_triangulation).any(|(a, b)| sq(sub(*a, *b)) > (RETRIANGULATE * h_min).powi(2));
-        if it > 0 && moved_far {
-            tets = inside_tets(level_set, &p, &depth(&dist, &moved_since), geps)?;
+        if it > 0 && (moved_far || p.len() != at_triangulation.len()) {
+            tets = sides.inside_tets(level_set, &p, &depth(&dist, &moved_since), geps)?;
             edges = edges_of(&tets);
             at_triangulation = p.clone();
             retriangulations += 1;
@@ -118,12 +119,10 @@ pub fn spring_mesh(
         let need: Vec<usize> = (nfix..p.len()).filter(|&i| moved_since[i] >= -dist[i]).collect();
         queries += need.len();
         let answers: Vec<(f64, P3)> = need.par_iter().map(|&i| level_set.query(p[i])).collect();
+        let mut escaped = Vec::new();
         for (&i, (d, q)) in need.iter().zip(answers) {
             if d > 0.0 && params.boundary_fixed {
-                let depth = 0.8 * sizing.at(q);
-                let inward = crate::vec3::normalise(sub(q, p[i]));
-                p[i] = [0, 1, 2].map(|k| q[k] + depth * inward[k]);
-                dist[i] = -depth;
+                escaped.push(i);
             } else if d > 0.0 {
                 p[i] = q;
                 dist[i] = 0.0;
@@ -132,13 +131,25 @@ pub fn spring_mesh(
             }
             moved_since[i] = 0.0;
         }
+        // With every boundary node given, a free node pushed out of the domain is one too
+        // many where it was: it goes (putting it back inside only starts it rocking).
+        if !escaped.is_empty() {
+            let mut gone = vec![false; p.len()];
+            escaped.iter().for_each(|&i| gone[i] = true);
+            retain_unless(&mut p, &gone);
+            retain_unless(&mut dist, &gone);
+            retain_unless(&mut moved_since, &gone);
+            // Indices moved: the next triangulation starts afresh (the length differs).
+            sides = TetSides::default();
+        }
+        let escaped = escaped.len();
         // At rest when no interior node moves more than the tolerance. (Stopping when 99 %
         // have stopped, logged here, halves the phantom's time but costs 0.01-0.02 of mean
         // radius ratio.)
         if it % 10 == 0 && !moves.is_empty() && log::log_enabled!(log::Level::Debug) {
             let k = moves.len() * 99 / 100;
             let p99 = *moves.select_nth_unstable_by(k, f64::total_cmp).1;
-            log::debug!("spring: iteration {it}, interior moves: largest {max_move:.4} h, 99 % under {p99:.4} h");
+            log::debug!("spring: iteration {it}, interior moves: largest {max_move:.4} h, 99 % under {p99:.4} h; {escaped} escaped, {retriangulations} triangulations");
         }
         if max_move < params.tolerance {
             log::debug!("spring: at rest after {} iterations (interior moves under {} h)", it + 1, params.tolerance);
@@ -227,23 +238,62 @@ fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &
 /// lower bound of node i's distance inside the surface (0 if unknown): a tet whose longest
 /// edge is shorter than its vertices' depth lies inside without asking the level set.
 pub fn inside_tets(level_set: &LevelSet, p: &[P3], depth: &[f64], geps: f64) -> Result<Vec<[u32; 4]>, SpringError> {
-    let dt = Delaunay::new(p)?;
-    let all: Vec<[u32; 4]> = dt.finite_tets().collect();
-    Ok(all
-        .into_par_iter()
-        .filter(|t| {
-            let deep = t.iter().map(|&i| depth[i as usize]).fold(f64::MAX, f64::min);
-            let longest = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
-                .iter()
-                .map(|&(a, b)| sq(sub(p[t[a] as usize], p[t[b] as usize])))
-                .fold(0.0, f64::max)
-                .sqrt();
-            if deep > longest + geps {
-                return true;
+    TetSides::default().inside_tets(level_set, p, depth, geps)
+}
+
+/// Which side each tet of the last triangulation fell on, with its centroid and distance
+/// then: a tet that comes back, whose centroid has moved less than its distance from the
+/// cut, is on the same side without asking the level set again (most tets against a fixed
+/// surface, whose nodes never move).
+#[derive(Debug, Default)]
+pub struct TetSides {
+    last: std::collections::HashMap<[u32; 4], (P3, f64)>,
+}
+
+impl TetSides {
+    /// As the free function `inside_tets`, remembering each tet's side for the next call.
+    pub fn inside_tets(&mut self, level_set: &LevelSet, p: &[P3], depth: &[f64], geps: f64) -> Result<Vec<[u32; 4]>, SpringError> {
+        let dt = Delaunay::new(p)?;
+        let all: Vec<[u32; 4]> = dt.finite_tets().collect();
+        let limit = -geps;
+        let last = &self.last;
+        let judged: Vec<(bool, Option<(P3, f64)>)> = all
+            .par_iter()
+            .map(|t| {
+                let deep = t.iter().map(|&i| depth[i as usize]).fold(f64::MAX, f64::min);
+                let [a, b, c, d] = t.map(|i| p[i as usize]);
+                let longest = [(a, b), (a, c), (a, d), (b, c), (b, d), (c, d)].iter().map(|&(x, y)| sq(sub(x, y))).fold(0.0, f64::max).sqrt();
+                if deep > longest + geps {
+                    return (true, None);
+                }
+                let centre = [0, 1, 2].map(|k| (a[k] + b[k] + c[k] + d[k]) / 4.0);
+                let mut key = *t;
+                key.sort_unstable();
+                let flat = super::quality::volume(a, b, c, d).abs() < 1e-6 * longest.powi(3);
+                if let Some(&(then, dist)) = last.get(&key) {
+                    if !flat && sq(sub(centre, then)).sqrt() < (dist - limit).abs() {
+                        return (dist < limit, Some((then, dist)));
+                    }
+                }
+                let (keep, dist) = keeps(level_set, p, *t, limit);
+                (keep, Some((centre, dist)))
+            })
+            .collect();
+        let mut next = std::collections::HashMap::with_capacity(all.len());
+        let mut kept = Vec::with_capacity(all.len());
+        for (t, (keep, memo)) in all.into_iter().zip(judged) {
+            if let Some(m) = memo {
+                let mut key = t;
+                key.sort_unstable();
+                next.insert(key, m);
             }
-            keeps(level_set, p, *t, -geps).0
-        })
-        .collect())
+            if keep {
+                kept.push(t);
+            }
+        }
+        self.last = next;
+        Ok(kept)
+    }
 }
 
 /// Whether tet `t` belongs to the domain: its centroid's signed distance is below `limit`,
@@ -259,6 +309,15 @@ pub fn keeps(level_set: &LevelSet, p: &[P3], t: [u32; 4], limit: f64) -> (bool, 
     // stays (removing it would leave a cavity).
     let in_surface = || flat && dist > -0.1 * longest && [a, b, c, d].iter().all(|&x| level_set.distance(x).abs() <= 1e-3 * longest);
     (dist < limit && !in_surface(), dist)
+}
+
+/// Drops the entries marked `gone`, keeping the order.
+fn retain_unless<T>(v: &mut Vec<T>, gone: &[bool]) {
+    let mut k = 0;
+    v.retain(|_| {
+        k += 1;
+        !gone[k - 1]
+    });
 }
 
 pub fn depth(dist: &[f64], moved_since: &[f64]) -> Vec<f64> {
