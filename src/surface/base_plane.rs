@@ -138,4 +138,42 @@ mod tests {
         let q = Plane::from_coefficients([0.0, 0.0, 2.0, 4.0]).unwrap();
         assert!((q.height([1.0, 1.0, 3.0]) - 1.0).abs() < 1e-12);
     }
+
+    /// A hat: a brim rising gently from r = 20 (z = 0) to r = 10 (z = 1), a vertical wall
+    /// up to z = 10 and a flat top, as a surface of revolution.
+    fn hat() -> (Vec<P3>, Vec<[u32; 3]>) {
+        let mut profile: Vec<(f64, f64)> = (0..=10).map(|k| (20.0 - k as f64, 0.1 * k as f64)).collect();
+        profile.extend((1..=18).map(|k| (10.0, 1.0 + 0.5 * k as f64)));
+        profile.extend((1..10).map(|k| (10.0 - k as f64, 10.0)));
+        let n = 48;
+        let mut v: Vec<P3> = Vec::new();
+        for &(r, z) in &profile {
+            for j in 0..n {
+                let a = std::f64::consts::TAU * j as f64 / n as f64;
+                v.push([r * a.cos(), r * a.sin(), z]);
+            }
+        }
+        let mut f = Vec::new();
+        for i in 0..profile.len() - 1 {
+            for j in 0..n {
+                let (a, b, c, d) = (i * n + j, i * n + (j + 1) % n, (i + 1) * n + j, (i + 1) * n + (j + 1) % n);
+                f.push([a as u32, b as u32, d as u32]);
+                f.push([a as u32, d as u32, c as u32]);
+            }
+        }
+        (v, f)
+    }
+
+    #[test]
+    fn a_plane_through_a_gentle_brim_rises_to_the_steep_wall() {
+        let (v, f) = hat();
+        let plane = Plane { origin: [0.0, 0.0, 0.3], normal: [0.0, 0.0, 1.0] };
+        let (raised, rise) = steep_plane(&v, &f, plane, 0.1, 5.0, 60.0);
+        // The brim (6° steep) ends at z = 1, where the wall (90°) begins.
+        assert!(rise > 0.6 && rise <= 0.8 + 1e-9, "raised by {rise}");
+        assert!((raised.origin[2] - (0.3 + rise)).abs() < 1e-12);
+        // Already on the wall: no rise. Too far to reach the wall: left where it was.
+        assert_eq!(steep_plane(&v, &f, Plane { origin: [0.0, 0.0, 3.0], ..plane }, 0.1, 5.0, 60.0).1, 0.0);
+        assert_eq!(steep_plane(&v, &f, plane, 0.1, 0.3, 60.0).1, 0.0);
+    }
 }
