@@ -184,6 +184,17 @@ enum Command {
 
 #[derive(Subcommand)]
 enum BenchCommand {
+    /// Surface fixing of the phantom scan at several resolutions (0.3 mm: ~900k triangles).
+    Fix {
+        /// Triangle sizes of the phantom scan, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "1,0.6,0.3")]
+        resolution: Vec<f64>,
+        /// Edge length of the fixed surface.
+        #[arg(long, default_value_t = 2.0)]
+        h: f64,
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+    },
     /// Electrode detection on a 4k-textured phantom and a ~1M-vertex coloured one.
     Electrodes {
         #[arg(long, default_value_t = 4096)]
@@ -375,6 +386,11 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             let svg = eitmesh::electrodes::sheet::sheet_svg(&ids, diameter);
             io::atomic::write_atomic(&out, |w| std::io::Write::write_all(w, svg.as_bytes()))?;
             println!("{} markers of {diameter} mm: {} (print at 100 % scale)", ids.len(), out.display());
+            Ok(())
+        }
+        Command::Bench { what: BenchCommand::Fix { resolution, h, repeats } } => {
+            let rows = eitmesh::bench::fix::run(&resolution, h, repeats)?;
+            print!("{}", eitmesh::bench::fix::table(&rows));
             Ok(())
         }
         Command::Bench { what: BenchCommand::Electrodes { texture_size, resolution, repeats } } => {

@@ -2,5 +2,6 @@
 
 pub mod delaunay;
 pub mod electrodes;
+pub mod fix;
 pub mod mesh;
 pub mod points;
