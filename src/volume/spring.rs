@@ -111,8 +111,9 @@ pub fn spring_mesh(
             let len = sq(step).sqrt();
             moved_since[i] += len;
             if dist[i] < -geps {
-                max_move = max_move.max(len / sizing.at(p[i]));
-                moves.push(len / sizing.at(p[i]));
+                let share = len / sizing.at(p[i]);
+                max_move = max_move.max(share);
+                moves.push(share);
             }
         }
         // A node whose last |d| exceeds its movement since cannot have crossed the surface.
