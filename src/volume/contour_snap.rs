@@ -201,6 +201,43 @@ impl Work {
     }
 }
 
+/// The triangles round the vertices of `grid` (cell `reach`) near p.
+fn faces_near(w: &Work, grid: &HashMap<[i64; 3], Vec<u32>>, reach: f64, p: P3) -> Vec<u32> {
+    let c = p.map(|x| (x / reach).floor() as i64);
+    let mut around: Vec<u32> = Vec::new();
+    for dx in -1..=1 {
+        for dy in -1..=1 {
+            for dz in -1..=1 {
+                for &i in grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]).into_iter().flatten() {
+                    around.extend(&w.faces_of[i as usize]);
+                }
+            }
+        }
+    }
+    around.sort_unstable();
+    around.dedup();
+    around
+}
+
+/// Joins contour vertices a and b by an edge, through inserted midpoints (down to `depth`
+/// halvings) where a flip cannot; returns the vertices put in between, in order.
+fn draw_side(w: &mut Work, grid: &HashMap<[i64; 3], Vec<u32>>, reach: f64, a: u32, b: u32, locked: &std::collections::HashSet<(u32, u32)>, depth: u32) -> Option<Vec<u32>> {
+    if w.join(a, b, locked) {
+        return Some(Vec::new());
+    }
+    if depth == 0 {
+        return None;
+    }
+    let m = [0, 1, 2].map(|j| 0.5 * (w.v[a as usize][j] + w.v[b as usize][j]));
+    let mut around = faces_near(w, grid, reach, m);
+    around.extend(w.faces_of[a as usize].iter().chain(&w.faces_of[b as usize]));
+    let mid = w.insert(m, &around)?;
+    let mut out = draw_side(w, grid, reach, a, mid, locked, depth - 1)?;
+    out.push(mid);
+    out.extend(draw_side(w, grid, reach, mid, b, locked, depth - 1)?);
+    Some(out)
+}
+
 /// Draws `outlines` on `surface` (contour points within `reach` of a vertex).
 pub fn draw_contours(surface: &SurfaceMesh, outlines: &[Outline], reach: f64) -> Drawn {
     let mut w = Work::new(surface);
@@ -236,7 +273,8 @@ pub fn draw_contours(surface: &SurfaceMesh, outlines: &[Outline], reach: f64) ->
             near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             let chosen = near.into_iter().map(|(_, i)| i).find(|&i| w.try_move(i, *p)).or_else(|| {
                 let i = w.insert(*p, &around)?;
-                taken.push(false);
+                // (Midpoints of sides drawn before may have come in too.)
+                taken.resize(w.v.len(), true);
                 Some(i)
             });
             if let Some(i) = chosen {
@@ -250,28 +288,22 @@ pub fn draw_contours(surface: &SurfaceMesh, outlines: &[Outline], reach: f64) ->
         }
         let ring: Option<Vec<u32>> = on.into_iter().collect();
         // Consecutive contour vertices joined by an edge; where one flip cannot do it, the
-        // side's midpoint goes in as one more contour vertex.
+        // side's midpoint goes in as one more contour vertex (twice over at most).
         let ring = ring.and_then(|r| {
             let n = r.len();
             let mut out = Vec::with_capacity(n + 4);
             for k in 0..n {
-                let (a, b) = (r[k], r[(k + 1) % n]);
-                out.push(a);
-                if w.join(a, b, &locked) {
-                    continue;
-                }
-                let m = [0, 1, 2].map(|j| 0.5 * (w.v[a as usize][j] + w.v[b as usize][j]));
-                let around: Vec<u32> = w.faces_of[a as usize].iter().chain(&w.faces_of[b as usize]).copied().collect();
-                let mid = w.insert(m, &around)?;
-                taken.push(true);
-                if !(w.join(a, mid, &locked) && w.join(mid, b, &locked)) {
+                out.push(r[k]);
+                let Some(between) = draw_side(&mut w, &grid, reach, r[k], r[(k + 1) % n], &locked, 2) else {
                     log::debug!("electrode {}: side {k} of {n} cannot be drawn", o.id);
                     return None;
-                }
-                out.push(mid);
+                };
+                taken.resize(w.v.len(), true);
+                out.extend(between);
             }
             Some(out)
         });
+        taken.resize(w.v.len(), true);
         if let Some(r) = &ring {
             locked.extend((0..r.len()).map(|k| key(r[k], r[(k + 1) % r.len()])));
         }
@@ -302,6 +334,7 @@ pub fn draw_contours(surface: &SurfaceMesh, outlines: &[Outline], reach: f64) ->
                         if inside.insert(n as usize) {
                             total += area(w.f[n as usize]);
                             if total > limit {
+                                log::debug!("electrode {}: the fill from its centre leaks past its outline", o.id);
                                 return None;
                             }
                             seen.push(n as usize);

@@ -106,10 +106,23 @@ fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<super
             let count = ((std::f64::consts::TAU * e.radius / h).ceil() as usize).max(6);
             let step = std::f64::consts::TAU / count as f64;
             let r = e.radius * (step / step.sin()).sqrt();
+            // Each point on the surface at chord distance r from the centre: the point of the
+            // tangent circle moved onto the surface, its distance in the tangent plane
+            // corrected twice for the curvature.
             let points = (0..count)
                 .map(|k| {
                     let a = step * k as f64;
-                    level_set.query([0, 1, 2].map(|j| e.centre[j] + r * (a.cos() * t1[j] + a.sin() * t2[j]))).1
+                    let at = |rho: f64| level_set.query([0, 1, 2].map(|j| e.centre[j] + rho * (a.cos() * t1[j] + a.sin() * t2[j]))).1;
+                    let mut rho = r;
+                    let mut q = at(rho);
+                    for _ in 0..2 {
+                        let chord = crate::vec3::norm(crate::vec3::sub(q, e.centre));
+                        if chord > 0.0 {
+                            rho *= r / chord;
+                            q = at(rho);
+                        }
+                    }
+                    q
                 })
                 .collect();
             super::contour_snap::Outline { id: e.id, centre: e.centre, radius: e.radius, points }
