@@ -201,19 +201,23 @@ impl Work {
     }
 }
 
-/// The triangles round the vertices of `grid` (cell `reach`) near p.
-fn faces_near(w: &Work, grid: &HashMap<[i64; 3], Vec<u32>>, reach: f64, p: P3) -> Vec<u32> {
+/// The vertices of `grid` (cell `reach`) in the cells round p.
+fn vertices_near(grid: &HashMap<[i64; 3], Vec<u32>>, reach: f64, p: P3) -> Vec<u32> {
     let c = p.map(|x| (x / reach).floor() as i64);
-    let mut around: Vec<u32> = Vec::new();
+    let mut out = Vec::new();
     for dx in -1..=1 {
         for dy in -1..=1 {
             for dz in -1..=1 {
-                for &i in grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]).into_iter().flatten() {
-                    around.extend(&w.faces_of[i as usize]);
-                }
+                out.extend(grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]).into_iter().flatten());
             }
         }
     }
+    out
+}
+
+/// The triangles round the vertices of `grid` near p.
+fn faces_near(w: &Work, grid: &HashMap<[i64; 3], Vec<u32>>, reach: f64, p: P3) -> Vec<u32> {
+    let mut around: Vec<u32> = vertices_near(grid, reach, p).iter().flat_map(|&i| w.faces_of[i as usize].iter().copied()).collect();
     around.sort_unstable();
     around.dedup();
     around
@@ -252,24 +256,12 @@ pub fn draw_contours(surface: &SurfaceMesh, outlines: &[Outline], reach: f64) ->
     for o in outlines {
         let mut on = Vec::with_capacity(o.points.len());
         for p in &o.points {
-            let c = cell(p);
-            let mut near: Vec<(f64, u32)> = Vec::new();
-            let mut around: Vec<u32> = Vec::new();
-            for dx in -1..=1 {
-                for dy in -1..=1 {
-                    for dz in -1..=1 {
-                        for &i in grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]).into_iter().flatten() {
-                            around.extend(&w.faces_of[i as usize]);
-                            let d = norm(sub(w.v[i as usize], *p));
-                            if d <= reach && !taken[i as usize] {
-                                near.push((d, i));
-                            }
-                        }
-                    }
-                }
-            }
-            around.sort_unstable();
-            around.dedup();
+            let mut near: Vec<(f64, u32)> = vertices_near(&grid, reach, *p)
+                .into_iter()
+                .map(|i| (norm(sub(w.v[i as usize], *p)), i))
+                .filter(|&(d, i)| d <= reach && !taken[i as usize])
+                .collect();
+            let around = faces_near(&w, &grid, reach, *p);
             near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             let chosen = near.into_iter().map(|(_, i)| i).find(|&i| w.try_move(i, *p)).or_else(|| {
                 let i = w.insert(*p, &around)?;
