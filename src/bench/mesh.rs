@@ -8,9 +8,9 @@ use std::time::Instant;
 
 use crate::electrodes::detect::Electrode;
 use crate::mesh::SurfaceMesh;
-use crate::volume::boundary::{area, boundary_faces, electrode_tags};
+use crate::volume::boundary::{boundary_faces, electrode_tags};
 use crate::volume::level_set::LevelSet;
-use crate::volume::mesher::{mesh_volume_retrying, MeshParams};
+use crate::volume::mesher::{electrode_areas, mesh_volume_retrying, MeshParams};
 use crate::volume::quality::quality;
 
 #[derive(Debug, Clone, serde::Serialize)]
@@ -146,14 +146,7 @@ fn row(name: &str, seconds: f64, p: &[[f64; 3]], t: &[[u32; 4]], ls: &LevelSet, 
     let faces = boundary_faces(p, t);
     let electrode_area_error = (!electrodes.is_empty()).then(|| {
         let tags = electrode_tags(p, &faces, &electrodes.iter().map(|e| (e.id, e.centre, e.normal, e.radius)).collect::<Vec<_>>());
-        electrodes
-            .iter()
-            .map(|e| {
-                let a: f64 = faces.iter().zip(&tags).filter(|(_, &tag)| tag == e.id as i32).map(|(f, _)| area(p, *f)).sum();
-                let disc = std::f64::consts::PI * e.radius * e.radius;
-                (100.0 * (a - disc) / disc).abs()
-            })
-            .fold(0.0, f64::max)
+        electrode_areas(p, &faces, &tags, electrodes).iter().map(|a| a.error_percent.abs()).fold(0.0, f64::max)
     });
     let boundary_distance = faces
         .iter()

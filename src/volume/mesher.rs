@@ -48,6 +48,18 @@ pub struct ElectrodeArea {
     pub error_percent: f64,
 }
 
+/// Each electrode's area in the mesh: its tagged boundary faces against πr².
+pub fn electrode_areas(p: &[P3], faces: &[[u32; 3]], tags: &[i32], electrodes: &[Electrode]) -> Vec<ElectrodeArea> {
+    electrodes
+        .iter()
+        .map(|e| {
+            let (n, a) = faces.iter().zip(tags).filter(|(_, &tag)| tag == e.id as i32).fold((0, 0.0), |(n, a), (f, _)| (n + 1, a + area(p, *f)));
+            let disc = std::f64::consts::PI * e.radius * e.radius;
+            ElectrodeArea { id: e.id, faces: n, area: a, disc_area: disc, error_percent: 100.0 * (a - disc) / disc }
+        })
+        .collect()
+}
+
 /// What `report.json` says about a volume mesh.
 #[derive(Debug, Clone, Serialize)]
 pub struct MeshReport {
@@ -450,14 +462,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     lap("checks", &mut clock);
     valid?;
 
-    let electrodes_report = electrodes
-        .iter()
-        .map(|e| {
-            let (n, a) = mesh.faces.iter().zip(&mesh.face_tag).filter(|(_, &tag)| tag == e.id as i32).fold((0, 0.0), |(n, a), (f, _)| (n + 1, a + area(&mesh.p, *f)));
-            let disc = std::f64::consts::PI * e.radius * e.radius;
-            ElectrodeArea { id: e.id, faces: n, area: a, disc_area: disc, error_percent: 100.0 * (a - disc) / disc }
-        })
-        .collect();
+    let electrodes_report = electrode_areas(&mesh.p, &mesh.faces, &mesh.face_tag, electrodes);
     let (mut under, mut elsewhere) = ((0.0, 0usize), (0.0, 0usize));
     for (f, &tag) in mesh.faces.iter().zip(&mesh.face_tag) {
         for k in 0..3 {

@@ -104,6 +104,8 @@ pub fn spring_mesh(
         }
         let force = forces(&p, &edges, sizing);
         let mut max_move = 0.0f64;
+        // Interior moves, kept only for the debug log's percentile.
+        let log_moves = it % 10 == 0 && log::log_enabled!(log::Level::Debug);
         let mut moves: Vec<f64> = Vec::new();
         for i in nfix..p.len() {
             let step = force[i].map(|f| DELTA_T * f);
@@ -113,7 +115,9 @@ pub fn spring_mesh(
             if dist[i] < -geps {
                 let share = len / sizing.at(p[i]);
                 max_move = max_move.max(share);
-                moves.push(share);
+                if log_moves {
+                    moves.push(share);
+                }
             }
         }
         // A node whose last |d| exceeds its movement since cannot have crossed the surface.
