@@ -7,6 +7,7 @@ use serde::Serialize;
 
 use super::boundary::{area, boundary_faces, electrode_tags};
 use super::level_set::{LevelSet, LevelSetError};
+use super::odt::OdtReport;
 use super::quality::{quality, QualityReport};
 use super::sizing::Sizing;
 use super::slivers::{remove_slivers, SliverReport};
@@ -31,11 +32,13 @@ pub struct MeshParams {
     /// remeshed to h(x), as `run` makes it); otherwise boundary nodes are seeded from them
     /// and slide on the surface.
     pub fixed_surface: bool,
+    /// ODT smoothing iterations after the spring loop (0: none).
+    pub odt_iterations: usize,
 }
 
 impl MeshParams {
     pub fn new(h: f64, ratio: f64) -> MeshParams {
-        MeshParams { h, ratio, spring: SpringParams::default(), min_dihedral: 18.0, fixed_surface: false }
+        MeshParams { h, ratio, spring: SpringParams::default(), min_dihedral: 18.0, fixed_surface: false, odt_iterations: 10 }
     }
 }
 
@@ -68,6 +71,7 @@ pub struct MeshReport {
     pub boundary_faces: usize,
     pub first: QualityReport,
     pub quality: QualityReport,
+    pub odt: Option<OdtReport>,
     pub slivers: SliverReport,
     pub iterations: usize,
     pub retriangulations: usize,
@@ -377,6 +381,23 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             log::info!("volume: {dropped} free nodes resting against the boundary removed");
         }
     }
+    // ODT smoothing takes the spring's equilibrium on: on the phantom it raises the mean
+    // radius ratio from 0.836 to 0.861, most of it next to the boundary and where h grows.
+    let odt = if params.odt_iterations > 0 {
+        use rayon::prelude::*;
+        let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed || on_surface[i]).collect();
+        let mut sides = super::spring::TetSides::default();
+        let geps = -spring_params.keep_outside * params.h;
+        let mut retriangulate = |pp: &[P3]| {
+            let depth: Vec<f64> = pp.par_iter().map(|&x| (-level_set.distance(x)).max(0.0)).collect();
+            sides.inside_tets(&level_set, pp, &depth, geps)
+        };
+        let r = super::odt::odt_smooth(&level_set, &sizing, &mut p, &mut t, &frozen, params.odt_iterations, &mut retriangulate)?;
+        lap("odt", &mut clock);
+        Some(r)
+    } else {
+        None
+    };
     let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed).collect();
     let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, 12, params.spring.seed, &|pp| {
         inside_tets(&level_set, pp, &vec![0.0; pp.len()], -spring_params.keep_outside * params.h).unwrap_or_default()
@@ -424,6 +445,16 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             *hist.entry((nfix, nb)).or_insert(0) += 1;
         }
         log::debug!("slivers by (fixed nodes, boundary faces): {hist:?}");
+        let mut by_fixed = std::collections::BTreeMap::new();
+        for tet in &t {
+            let [a, b, c, d] = tet.map(|i| p[i as usize]);
+            let nfix = tet.iter().filter(|&&i| (i as usize) < spring.fixed).count();
+            let nb = [[tet[1], tet[2], tet[3]], [tet[0], tet[2], tet[3]], [tet[0], tet[1], tet[3]], [tet[0], tet[1], tet[2]]].iter().filter(|f| { let mut k = **f; k.sort_unstable(); faces.contains(&k) }).count();
+            let e = by_fixed.entry((nfix, nb)).or_insert((0usize, 0.0f64));
+            e.0 += 1;
+            e.1 += super::quality::radius_ratio(a, b, c, d);
+        }
+        log::debug!("radius ratio mean by (fixed nodes, boundary faces): {:?}", by_fixed.iter().map(|(k, (n, s))| (*k, *n, (s / *n as f64 * 1000.0).round() / 1000.0)).collect::<Vec<_>>());
     }
     // An edge still with other than two boundary faces round it: the shallowest tet there goes.
     let trimmed = super::manifold::trim_bad_edges(&level_set, &p, &mut t, 10);
@@ -483,6 +514,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         boundary_faces: mesh.faces.len(),
         first: q0,
         quality: q,
+        odt,
         slivers,
         iterations: spring.iterations,
         retriangulations: spring.retriangulations,

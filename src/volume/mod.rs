@@ -7,6 +7,7 @@ pub mod delaunay;
 pub mod level_set;
 pub mod manifold;
 pub mod mesher;
+pub mod odt;
 pub mod predicates;
 pub mod quality;
 pub mod sizing;

@@ -240,8 +240,9 @@ fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &
 }
 
 /// Delaunay tets of `p` whose centroid lies inside by more than `geps`. `depth[i]` is a
-/// lower bound of node i's distance inside the surface (0 if unknown): a tet whose longest
-/// edge is shorter than its vertices' depth lies inside without asking the level set.
+/// lower bound of node i's distance inside the surface (0 if unknown): a tet whose centroid
+/// is nearer a vertex than that vertex's depth (less geps) lies inside without asking the
+/// level set.
 pub fn inside_tets(level_set: &LevelSet, p: &[P3], depth: &[f64], geps: f64) -> Result<Vec<[u32; 4]>, SpringError> {
     TetSides::default().inside_tets(level_set, p, depth, geps)
 }
@@ -265,13 +266,14 @@ impl TetSides {
         let judged: Vec<(bool, Option<(P3, f64)>)> = all
             .par_iter()
             .map(|t| {
-                let deep = t.iter().map(|&i| depth[i as usize]).fold(f64::MAX, f64::min);
                 let [a, b, c, d] = t.map(|i| p[i as usize]);
-                let longest = [(a, b), (a, c), (a, d), (b, c), (b, d), (c, d)].iter().map(|&(x, y)| sq(sub(x, y))).fold(0.0, f64::max).sqrt();
-                if deep > longest + geps {
+                let centre = [0, 1, 2].map(|k| (a[k] + b[k] + c[k] + d[k]) / 4.0);
+                // The signed distance is 1-Lipschitz: d(centre) ≤ −depth(v) + |centre − v|.
+                let bound = t.iter().zip([a, b, c, d]).map(|(&i, x)| sq(sub(centre, x)).sqrt() - depth[i as usize]).fold(f64::MAX, f64::min);
+                if bound < limit {
                     return (true, None);
                 }
-                let centre = [0, 1, 2].map(|k| (a[k] + b[k] + c[k] + d[k]) / 4.0);
+                let longest = [(a, b), (a, c), (a, d), (b, c), (b, d), (c, d)].iter().map(|&(x, y)| sq(sub(x, y))).fold(0.0, f64::max).sqrt();
                 let mut key = *t;
                 key.sort_unstable();
                 let flat = super::quality::volume(a, b, c, d).abs() < 1e-6 * longest.powi(3);

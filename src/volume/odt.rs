@@ -1,0 +1,143 @@
+//! Optimal Delaunay triangulation smoothing (Chen and Holst 2004; Alliez et al. 2005): each
+//! interior node moves to the mean of the circumcentres of the tets round it, weighted by
+//! their volume and density (ρ = h⁻ᵏ, so the nodes keep the spacing h(x) asks for), then the
+//! nodes are triangulated again (Delaunay); repeated. This is the minimiser of the
+//! triangulation's interpolation error of |x|² for the node's star, and it takes the spring
+//! mesher's equilibrium on to better shaped tets, above all next to a fixed boundary.
+
+use rayon::prelude::*;
+
+use super::level_set::LevelSet;
+use super::sizing::Sizing;
+use crate::vec3::{cross, dot, sq, sub};
+
+type P3 = [f64; 3];
+
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct OdtReport {
+    pub iterations: usize,
+    /// Largest move of the last iteration, as a share of the local h.
+    pub last_move: f64,
+}
+
+/// Volume times circumcentre of tet (a, b, c, d), and its volume: |T|·c = |T|·a + n / 12
+/// with n = |u|²(v×w) + |v|²(w×u) + |w|²(u×v), no division, so a flat tet adds nearly
+/// nothing however far away its circumcentre.
+fn weighted_circumcentre(a: P3, b: P3, c: P3, d: P3) -> (P3, f64) {
+    let (u, v, w) = (sub(b, a), sub(c, a), sub(d, a));
+    let (vw, wu, uv) = (cross(v, w), cross(w, u), cross(u, v));
+    let vol = dot(u, vw) / 6.0;
+    let (su, sv, sw) = (sq(u), sq(v), sq(w));
+    let n: P3 = std::array::from_fn(|k| (su * vw[k] + sv * wu[k] + sw * uv[k]) / 12.0);
+    (std::array::from_fn(|k| vol * a[k] + n[k]), vol)
+}
+
+/// The density's power: ρ = h⁻³ (on the phantom, mean radius ratio 0.861 against 0.855 for
+/// h⁻⁵ and 0.810 for a uniform density, which crowds the nodes out of the fine places).
+const DENSITY_POWER: f64 = 3.0;
+/// No node is moved to within this share of h from the surface.
+const MARGIN: f64 = 0.3;
+
+/// Moves the free interior nodes of `(p, t)` (`frozen[i]` nodes and nodes on the boundary
+/// stay) `iterations` times. `retriangulate` gives the domain's tets of the moved nodes.
+pub fn odt_smooth<E>(
+    level_set: &LevelSet,
+    sizing: &Sizing,
+    p: &mut [P3],
+    t: &mut Vec<[u32; 4]>,
+    frozen: &[bool],
+    iterations: usize,
+    retriangulate: &mut dyn FnMut(&[P3]) -> Result<Vec<[u32; 4]>, E>,
+) -> Result<OdtReport, E> {
+    let mut last_move = 0.0;
+    let mut done = 0;
+    for _ in 0..iterations {
+        done += 1;
+        let boundary = boundary_nodes(p.len(), t);
+        let mut sum = vec![([0.0f64; 3], 0.0f64); p.len()];
+        let parts: Vec<(P3, f64)> = t
+            .par_iter()
+            .map(|tet| {
+                let [a, b, c, d] = tet.map(|i| p[i as usize]);
+                let (vc, vol) = weighted_circumcentre(a, b, c, d);
+                let g = [0, 1, 2].map(|k| 0.25 * (a[k] + b[k] + c[k] + d[k]));
+                let rho = sizing.at(g).powf(-DENSITY_POWER);
+                (vc.map(|x| rho * x), rho * vol)
+            })
+            .collect();
+        for (tet, (vc, w)) in t.iter().zip(&parts) {
+            for &i in tet {
+                let s = &mut sum[i as usize];
+                for k in 0..3 {
+                    s.0[k] += vc[k];
+                }
+                s.1 += w;
+            }
+        }
+        let moves: Vec<Option<(P3, f64)>> = (0..p.len())
+            .into_par_iter()
+            .map(|i| {
+                if frozen[i] || boundary[i] || sum[i].1 <= 0.0 {
+                    return None;
+                }
+                let target = sum[i].0.map(|x| x / sum[i].1);
+                let h = sizing.at(target);
+                if level_set.distance(target) > -MARGIN * h {
+                    return None;
+                }
+                Some((target, sq(sub(target, p[i])).sqrt() / h))
+            })
+            .collect();
+        last_move = 0.0;
+        for (i, m) in moves.into_iter().enumerate() {
+            if let Some((q, share)) = m {
+                p[i] = q;
+                last_move = f64::max(last_move, share);
+            }
+        }
+        *t = retriangulate(p)?;
+    }
+    Ok(OdtReport { iterations: done, last_move })
+}
+
+/// Whether each node is on a boundary face of `t`.
+fn boundary_nodes(n: usize, t: &[[u32; 4]]) -> Vec<bool> {
+    let mut faces: Vec<[u32; 3]> = t
+        .iter()
+        .flat_map(|x| {
+            [[x[1], x[2], x[3]], [x[0], x[2], x[3]], [x[0], x[1], x[3]], [x[0], x[1], x[2]]].map(|mut f| {
+                f.sort_unstable();
+                f
+            })
+        })
+        .collect();
+    faces.par_sort_unstable();
+    let mut on = vec![false; n];
+    let mut i = 0;
+    while i < faces.len() {
+        let mut j = i + 1;
+        while j < faces.len() && faces[j] == faces[i] {
+            j += 1;
+        }
+        if j - i == 1 {
+            faces[i].iter().for_each(|&k| on[k as usize] = true);
+        }
+        i = j;
+    }
+    on
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weighted_circumcentre_is_volume_times_the_equidistant_point() {
+        let (a, b, c, d) = ([0.3, -0.2, 0.1], [2.0, 0.1, 0.0], [0.4, 1.7, 0.2], [0.1, 0.3, 1.9]);
+        let (vc, vol) = weighted_circumcentre(a, b, c, d);
+        assert!((vol - super::super::quality::volume(a, b, c, d)).abs() < 1e-12);
+        let centre = vc.map(|x| x / vol);
+        let r: Vec<f64> = [a, b, c, d].iter().map(|&x| sq(sub(x, centre)).sqrt()).collect();
+        assert!(r.iter().all(|x| (x - r[0]).abs() < 1e-12), "{r:?}");
+    }
+}
