@@ -146,13 +146,13 @@ fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<super
         .collect()
 }
 
-/// Removes flat tets lying on the boundary between fixed surface nodes (index < `fixed`).
+/// Removes flat tets lying on the boundary between surface nodes (`surface_node`).
 /// With two boundary faces, the tet's other two faces take their place when the edge they
 /// share is not on the boundary yet. With one boundary face over a surface node that the
 /// boundary skips (the tet lies in the surface), the node's three faces take its place.
 /// Either way only if the faces that come to the boundary lie within `tolerance` of the
 /// surface.
-fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, fixed: usize, min_dihedral: f64, tolerance: f64) -> usize {
+fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, surface_node: &[bool], min_dihedral: f64, tolerance: f64) -> usize {
     let mut total = 0;
     for _ in 0..10 {
         let mut uses: std::collections::HashMap<[u32; 3], u32> = std::collections::HashMap::new();
@@ -178,7 +178,7 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
         let mut changed: std::collections::HashSet<[u32; 2]> = std::collections::HashSet::new();
         let mut touched: std::collections::HashSet<u32> = std::collections::HashSet::new();
         for (j, tet) in t.iter().enumerate() {
-            if tet.iter().any(|&i| i as usize >= fixed) || tet.iter().any(|i| touched.contains(i)) {
+            if tet.iter().any(|&i| !surface_node[i as usize]) || tet.iter().any(|i| touched.contains(i)) {
                 continue;
             }
             // Faces opposite vertex k; which are on the boundary.
@@ -424,11 +424,11 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         log::info!("boundary: {snapped} nodes moved onto the surface");
     }
 
-    if params.fixed_surface {
-        let peeled = peel_flat_boundary_tets(&level_set, &p, &mut t, spring.fixed, params.min_dihedral, 0.05 * params.h);
-        if peeled > 0 {
-            log::info!("boundary: {peeled} flat tets between surface nodes peeled off");
-        }
+    // Nodes the sliver removal added are inside.
+    on_surface.resize(p.len(), false);
+    let peeled = peel_flat_boundary_tets(&level_set, &p, &mut t, &on_surface, params.min_dihedral, 0.05 * params.h);
+    if peeled > 0 {
+        log::info!("boundary: {peeled} flat tets between surface nodes peeled off");
     }
     if log::log_enabled!(log::Level::Debug) {
         // Where the slivers left are: how many of their nodes are fixed, how many faces on

@@ -1,7 +1,9 @@
 //! Sliver removal by vertex perturbation: for each tet with a dihedral angle under the
 //! limit, try small random moves of its free vertices (along the surface for boundary
 //! vertices), judge each by the smallest dihedral over the tets round the vertex (none may
-//! turn over), keep the best, and retriangulate (Delaunay) after each round; repeat.
+//! turn over), keep the best, and retriangulate (Delaunay) after each round; repeat. A
+//! sliver with no free interior vertex (four surface nodes across a thin part) gets a new
+//! node at its circumcentre instead, which the Delaunay triangulation then splits it round.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -18,6 +20,7 @@ pub struct SliverReport {
     pub after: usize,
     pub rounds: usize,
     pub moves: usize,
+    pub inserted: usize,
 }
 
 fn min_dihedral(p: &[P3], t: [u32; 4]) -> f64 {
@@ -31,7 +34,7 @@ fn min_dihedral(p: &[P3], t: [u32; 4]) -> f64 {
 pub fn remove_slivers(
     level_set: &LevelSet,
     sizing: &Sizing,
-    p: &mut [P3],
+    p: &mut Vec<P3>,
     t: &mut Vec<[u32; 4]>,
     frozen: &[bool],
     on_surface: &[bool],
@@ -44,7 +47,9 @@ pub fn remove_slivers(
     let count = |p: &[P3], t: &[[u32; 4]]| t.iter().filter(|&&x| min_dihedral(p, x) < limit).count();
     let before = count(p, t);
     let mut moves = 0;
+    let mut inserted = 0;
     let mut done_rounds = 0;
+    let (mut frozen, mut on_surface) = (frozen.to_vec(), on_surface.to_vec());
     for _ in 0..rounds {
         let slivers: Vec<[u32; 4]> = t.iter().copied().filter(|&x| min_dihedral(p, x) < limit).collect();
         if slivers.is_empty() {
@@ -58,9 +63,14 @@ pub fn remove_slivers(
                 star[a as usize].push(i as u32);
             }
         }
+        let mut new_nodes = Vec::new();
         for s in slivers {
             if min_dihedral(p, s) >= limit {
                 continue; // mended by an earlier move
+            }
+            if s.iter().all(|&v| frozen[v as usize] || on_surface[v as usize]) {
+                new_nodes.extend(insertion_point(level_set, sizing, p, s));
+                continue;
             }
             let mut best: Option<(f64, usize, P3)> = None;
             for &v in &s {
@@ -94,10 +104,38 @@ pub fn remove_slivers(
                 }
             }
         }
+        inserted += new_nodes.len();
+        for x in new_nodes {
+            p.push(x);
+            frozen.push(false);
+            on_surface.push(false);
+        }
         let rebuilt = retriangulate(p);
         *t = rebuilt;
     }
-    SliverReport { before, after: count(p, t), rounds: done_rounds, moves }
+    SliverReport { before, after: count(p, t), rounds: done_rounds, moves, inserted }
+}
+
+/// Where a new node splits sliver `s`: its circumcentre, or failing that its centroid,
+/// if that lies inside by a fifth of h.
+fn insertion_point(level_set: &LevelSet, sizing: &Sizing, p: &[P3], s: [u32; 4]) -> Option<P3> {
+    let [a, b, c, d] = s.map(|i| p[i as usize]);
+    let h = sizing.at(a);
+    let inside = |x: &P3| level_set.distance(*x) < -0.2 * h;
+    circumcentre(a, b, c, d).filter(inside).or_else(|| Some([0, 1, 2].map(|k| 0.25 * (a[k] + b[k] + c[k] + d[k]))).filter(inside))
+}
+
+/// The point equidistant from a, b, c, d (none for a flat tet).
+fn circumcentre(a: P3, b: P3, c: P3, d: P3) -> Option<P3> {
+    use crate::vec3::{cross, dot, sq, sub};
+    let (u, v, w) = (sub(b, a), sub(c, a), sub(d, a));
+    let (vw, wu, uv) = (cross(v, w), cross(w, u), cross(u, v));
+    let det = 2.0 * dot(u, vw);
+    if det.abs() < 1e-12 * sq(u).max(sq(v)).max(sq(w)).powf(1.5) {
+        return None;
+    }
+    let (su, sv, sw) = (sq(u), sq(v), sq(w));
+    Some(std::array::from_fn(|k| a[k] + (su * vw[k] + sv * wu[k] + sw * uv[k]) / det))
 }
 
 /// Smallest dihedral of the tets `star` round node `v` with `v` moved to `q`; -1 if one
