@@ -399,8 +399,11 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         None
     };
     let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed).collect();
-    let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, 12, params.spring.seed, &|pp| {
-        inside_tets(&level_set, pp, &vec![0.0; pp.len()], -spring_params.keep_outside * params.h).unwrap_or_default()
+    let mut sides = super::spring::TetSides::default();
+    let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, 12, params.spring.seed, &mut |pp| {
+        use rayon::prelude::*;
+        let depth: Vec<f64> = pp.par_iter().map(|&x| (-level_set.distance(x)).max(0.0)).collect();
+        sides.inside_tets(&level_set, pp, &depth, -spring_params.keep_outside * params.h).unwrap_or_default()
     });
     lap("slivers", &mut clock);
     let (repaired, changed) = super::manifold::manifold_inside(&level_set, &p, spring_params.keep_outside * params.h, 20);

@@ -41,7 +41,7 @@ pub fn remove_slivers(
     limit: f64,
     rounds: usize,
     seed: u64,
-    retriangulate: &dyn Fn(&[P3]) -> Vec<[u32; 4]>,
+    retriangulate: &mut dyn FnMut(&[P3]) -> Vec<[u32; 4]>,
 ) -> SliverReport {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let count = |p: &[P3], t: &[[u32; 4]]| t.iter().filter(|&&x| min_dihedral(p, x) < limit).count();

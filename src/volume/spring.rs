@@ -59,6 +59,8 @@ pub enum SpringError {
 
 const DELTA_T: f64 = 0.1;
 const F_SCALE: f64 = 1.1;
+/// Retriangulate when a node has moved this share of its h (of the local h, not the
+/// smallest: on the phantom 68 triangulations instead of 87, the same quality).
 const RETRIANGULATE: f64 = 0.1;
 /// Tets whose centroid is at most this share of h outside are kept (sliding boundary).
 pub const KEEP_OUTSIDE: f64 = 0.05;
@@ -92,17 +94,23 @@ pub fn spring_mesh(
     let mut edges = edges_of(&tets);
     let mut retriangulations = 1;
     let mut iterations = 0;
+    // Seconds spent triangulating and in the forces, for the log.
+    let (mut triangulating, mut pushing) = (0.0, 0.0);
     for it in 0..params.max_iterations {
         iterations = it + 1;
         progress(iterations);
-        let moved_far = p.par_iter().zip(&at_triangulation).any(|(a, b)| sq(sub(*a, *b)) > (RETRIANGULATE * h_min).powi(2));
+        let moved_far = p.par_iter().zip(&at_triangulation).any(|(a, b)| sq(sub(*a, *b)) > (RETRIANGULATE * sizing.at(*b)).powi(2));
         if it > 0 && (moved_far || p.len() != at_triangulation.len()) {
+            let clock = std::time::Instant::now();
             tets = sides.inside_tets(level_set, &p, &depth(&dist, &moved_since), geps)?;
             edges = edges_of(&tets);
             at_triangulation = p.clone();
             retriangulations += 1;
+            triangulating += clock.elapsed().as_secs_f64();
         }
+        let clock = std::time::Instant::now();
         let force = forces(&p, &edges, sizing);
+        pushing += clock.elapsed().as_secs_f64();
         let mut max_move = 0.0f64;
         // Interior moves, kept only for the debug log's percentile.
         let log_moves = it % 10 == 0 && log::log_enabled!(log::Level::Debug);
@@ -161,6 +169,7 @@ pub fn spring_mesh(
             break;
         }
     }
+    log::debug!("spring: {triangulating:.2} s triangulating ({retriangulations} times), {pushing:.2} s in the forces");
     // The final cut keeps every tet whose centroid is inside or within a twentieth of h
     // outside: flat tets on a scan's noisy surface then close the boundary instead of leaving
     // cracks, and the boundary follows the surface without the dents a margin would leave
