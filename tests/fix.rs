@@ -78,6 +78,23 @@ fn the_phantom_is_cut_parallel_to_its_chest_and_keeps_its_colour() {
     assert!(differ > 0, "marker centres look like skin");
 }
 
+/// At the paper's resolution (h about 1 mm) the automatic plane first meets the phantom's
+/// skin where it folds, so the cut outline nearly touches itself: the plane rises past it
+/// and the surface comes out good (it used to fail its self-intersection check).
+#[test]
+fn the_phantom_fixes_at_1_mm_past_the_folds_of_its_cut() {
+    let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params::default()).unwrap();
+    let (s, r) = fix(&ph.scan, &FixParams { h: Some(0.97), ..FixParams::default() }, None).unwrap();
+    assert_good("phantom at h = 0.97", &s, &r);
+    // The rim, cut just above the cap, keeps a quarter of h clear of itself.
+    let [nx, ny, nz, d] = r.plane.expect("a base plane");
+    let n = [nx, ny, nz];
+    let outline = eitmesh::surface::pinch::plane_outline(&s.v, &s.f, n.map(|c| c * (d + 0.05)), n);
+    assert!(!outline.is_empty());
+    assert_eq!(eitmesh::surface::pinch::pinch(&outline, 0.25 * 0.97, 0.97), None);
+    assert!(r.plane_raised > 0.0, "the plane stayed where the outline pinches");
+}
+
 /// A sphere of radius 40 open below a wavy rim, with two small holes: the fixed surface
 /// holds the spherical cap above the plane it chose.
 #[test]

@@ -145,12 +145,13 @@ pub struct LoopInfo {
     pub role: String,
 }
 
+/// The least angle (degrees) at which the kept skin should rise from an automatic base plane.
+pub const STEEP_ANGLE: f64 = 60.0;
+
 /// A closed, manifold, outward surface made from `scan`, remeshed to `size` (or to the
 /// uniform h when `size` is `None`), with the scan's colour carried to its vertices.
 /// Without a given h, the default is shortened (up to three times, by a quarter each)
 /// until the surface keeps within its allowance of the scan.
-/// The least angle (degrees) at which the kept skin should rise from an automatic base plane.
-pub const STEEP_ANGLE: f64 = 60.0;
 
 pub fn fix(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) -> f64 + Sync)>) -> Result<(SurfaceMesh, FixReport), FixError> {
     if params.h.is_some() {
@@ -249,31 +250,21 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     // Clip at the plane, keep the largest piece on its kept side, cap the cut.
     let mut cap_triangles = 0;
     let mut rim_loops = Vec::new();
-    if let Some(p) = plane {
-        let (cv, cf) = vtk::clip_plane(&v, &f, p.origin, p.normal)?;
-        // The clip leaves points a hair apart where it passes next to a vertex: merged.
-        let clipped_area: f64 = cf.iter().map(|t| triangle_area(&cv, *t)).sum();
-        let (piece, _) = super::clean::clean_within(&SurfaceMesh::new(cv, cf), 1e-3 * h);
-        // A plane past the deepest point of a rim that is far from flat (a face mask) cuts
-        // the scan into pieces, and keeping the largest would silently lose the rest.
-        let piece_area: f64 = piece.f.iter().map(|t| triangle_area(&piece.v, *t)).sum();
-        if piece_area < 0.99 * clipped_area {
-            return Err(FixError::PlaneSplits { plane: p.coefficients(), kept: piece_area / area, lost: (clipped_area - piece_area) / area });
+    let (mut plane, mut plane_raised) = (plane, plane_raised);
+    if let Some(mut p) = plane {
+        // A plane that passes a fold of the skin at just its height leaves an outline
+        // that touches itself; ours then rises a fifth of h at a time (up to 2 h), judged
+        // on the plane's cut of the surface before clipping once.
+        let mut lift = 0.0;
+        while auto_base && lift < 2.0 * h {
+            let Some(at) = super::pinch::pinch(&super::pinch::plane_outline(&v, &f, p.origin, p.normal), 0.25 * h, h) else { break };
+            log::info!("fix: the cut outline nearly touches itself at ({:.1}, {:.1}, {:.1}): base plane raised {}", at[0], at[1], at[2], g(0.2 * h));
+            p.origin = [0, 1, 2].map(|k| p.origin[k] + 0.2 * h * p.normal[k]);
+            lift += 0.2 * h;
         }
-        // Triangles lying in the plane belong to the cap's side: they go, and the cap covers
-        // their place (else the cap would be stitched across them).
-        let tol = 2e-3 * h;
-        let flat = |t: &[u32; 3]| t.iter().all(|&i| p.height(piece.v[i as usize]).abs() <= tol);
-        let piece = if piece.f.iter().any(flat) {
-            let kept: Vec<[u32; 3]> = piece.f.iter().filter(|t| !flat(t)).copied().collect();
-            super::clean::clean_within(&SurfaceMesh::new(piece.v.clone(), kept), 1e-3 * h).0
-        } else {
-            piece
-        };
-        if piece.f.is_empty() {
-            return Err(FixError::NothingKept(p.coefficients()));
-        }
-        let (on, off): (Vec<Vec<u32>>, Vec<Vec<u32>>) = boundary_loops(&piece.v, &piece.f).into_iter().partition(|l| l.iter().all(|&i| p.height(piece.v[i as usize]).abs() <= tol));
+        let (piece, on, off) = clip_at(&v, &f, &p, h, area)?;
+        plane = Some(p);
+        plane_raised += lift;
         v = piece.v;
         f = piece.f;
         lap("clip", &mut clock);
@@ -410,6 +401,37 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
         seconds,
     };
     Ok((out, report))
+}
+
+/// Clips `(v, f)` at plane `p`, keeps the piece on its kept side without the triangles lying
+/// in the plane, and splits its open edges into loops on the plane and loops off it.
+#[allow(clippy::type_complexity)]
+fn clip_at(v: &[P3], f: &[[u32; 3]], p: &Plane, h: f64, area: f64) -> Result<(SurfaceMesh, Vec<Vec<u32>>, Vec<Vec<u32>>), FixError> {
+    let (cv, cf) = vtk::clip_plane(v, f, p.origin, p.normal)?;
+    // The clip leaves points a hair apart where it passes next to a vertex: merged.
+    let clipped_area: f64 = cf.iter().map(|t| triangle_area(&cv, *t)).sum();
+    let (piece, _) = super::clean::clean_within(&SurfaceMesh::new(cv, cf), 1e-3 * h);
+    // A plane past the deepest point of a rim that is far from flat (a face mask) cuts
+    // the scan into pieces, and keeping the largest would silently lose the rest.
+    let piece_area: f64 = piece.f.iter().map(|t| triangle_area(&piece.v, *t)).sum();
+    if piece_area < 0.99 * clipped_area {
+        return Err(FixError::PlaneSplits { plane: p.coefficients(), kept: piece_area / area, lost: (clipped_area - piece_area) / area });
+    }
+    // Triangles lying in the plane belong to the cap's side: they go, and the cap covers
+    // their place (else the cap would be stitched across them).
+    let tol = 2e-3 * h;
+    let flat = |t: &[u32; 3]| t.iter().all(|&i| p.height(piece.v[i as usize]).abs() <= tol);
+    let piece = if piece.f.iter().any(flat) {
+        let kept: Vec<[u32; 3]> = piece.f.iter().filter(|t| !flat(t)).copied().collect();
+        super::clean::clean_within(&SurfaceMesh::new(piece.v.clone(), kept), 1e-3 * h).0
+    } else {
+        piece
+    };
+    if piece.f.is_empty() {
+        return Err(FixError::NothingKept(p.coefficients()));
+    }
+    let (on, off): (Vec<Vec<u32>>, Vec<Vec<u32>>) = boundary_loops(&piece.v, &piece.f).into_iter().partition(|l| l.iter().all(|&i| p.height(piece.v[i as usize]).abs() <= tol));
+    Ok((piece, on, off))
 }
 
 /// Sharp creases (faces meeting at more than 60°) that run at least `min_length`: a scan's

@@ -12,6 +12,7 @@ pub mod fix;
 pub mod icosphere;
 pub mod noise;
 pub mod orient;
+pub mod pinch;
 pub mod projector;
 pub mod remesh;
 pub mod self_intersection;
