@@ -39,11 +39,13 @@ pub struct FixParams {
     /// Largest hole (across, mm) filled without asking; `None`: 6 h.
     pub max_hole: Option<f64>,
     pub iterations: usize,
+    /// How much higher than it would choose an automatic plane goes.
+    pub lift: f64,
 }
 
 impl Default for FixParams {
     fn default() -> Self {
-        FixParams { h: None, plane: PlaneChoice::Auto, max_hole: None, iterations: 6 }
+        FixParams { h: None, plane: PlaneChoice::Auto, max_hole: None, iterations: 6, lift: 0.0 }
     }
 }
 
@@ -61,6 +63,8 @@ pub enum FixError {
     PlaneSplits { plane: [f64; 4], kept: f64, lost: f64 },
     #[error("the fixed surface misses {:.1} % of the kept scan's vertices by more than 0.1 h + 4σ = {}, the farthest by {} at ({}, {}, {}): try a smaller --h", 100.0 * share, g(*allowed), g(*distance), g(at[0]), g(at[1]), g(at[2]))]
     Misses { share: f64, distance: f64, at: P3, allowed: f64 },
+    #[error("the fixed surface fails its check: {pairs} pairs of triangles intersect, the first at ({}, {}, {}){}", g(at[0]), g(at[1]), g(at[2]), if *at_rim { " next to the cap's rim, where the skin folds over the base plane: give a higher plane with --plane nx,ny,nz,d" } else { ": try a smaller --h" })]
+    Crossing { pairs: usize, at: P3, at_rim: bool },
     #[error(transparent)]
     Vtk(#[from] VtkError),
     #[error(transparent)]
@@ -155,7 +159,7 @@ pub const STEEP_ANGLE: f64 = 60.0;
 
 pub fn fix(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) -> f64 + Sync)>) -> Result<(SurfaceMesh, FixReport), FixError> {
     if params.h.is_some() {
-        return fix_once(scan, params, size);
+        return fix_lifting(scan, params, size);
     }
     let area: f64 = scan.f.iter().map(|t| triangle_area(&scan.v, *t)).sum();
     let mut h = (area / (0.433 * 10_000.0)).sqrt();
@@ -163,11 +167,28 @@ pub fn fix(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) -> 
     let mut tries = 0;
     loop {
         let attempt = FixParams { h: Some(h), max_hole: Some(max_hole), ..params.clone() };
-        match fix_once(scan, &attempt, size) {
+        match fix_lifting(scan, &attempt, size) {
             Err(FixError::Strays { distance, allowed, .. } | FixError::Misses { distance, allowed, .. }) if tries < 3 => {
                 log::info!("fix: at h = {} the surface strays {} from the scan (allowed {}): trying h = {}", g(h), g(distance), g(allowed), g(0.75 * h));
                 h *= 0.75;
                 tries += 1;
+            }
+            other => return other,
+        }
+    }
+}
+
+/// `fix_once`, and where the remeshed skin crosses itself next to the rim of an automatic
+/// plane (the skin folding over the plane), again with the plane half an h higher, up to
+/// three times.
+fn fix_lifting(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) -> f64 + Sync)>) -> Result<(SurfaceMesh, FixReport), FixError> {
+    let mut attempt = params.clone();
+    loop {
+        match fix_once(scan, &attempt, size) {
+            Err(FixError::Crossing { at, at_rim: true, .. }) if matches!(params.plane, PlaneChoice::Auto) && attempt.lift < params.lift + 1.4 * attempt.h.unwrap_or(0.0) => {
+                let h = attempt.h.unwrap_or(0.0);
+                log::info!("fix: the skin crosses itself next to the rim at ({:.1}, {:.1}, {:.1}): base plane raised {} more", at[0], at[1], at[2], g(0.5 * h));
+                attempt.lift += 0.5 * h;
             }
             other => return other,
         }
@@ -235,14 +256,15 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     let mut holes = fill_holes(&mut v, &mut f, base)?;
     lap("holes", &mut clock);
     // A plane of our own choosing rises to where the skin meets it steeply: a thin wedge of
-    // flat chest skin over the cap would leave flat tets in the volume mesh.
+    // flat chest skin over the cap would leave flat tets in the volume mesh. It rises by
+    // at most 4 h or 6 % of the scan (whichever is more: the wedge is the skin's, not h's).
     let (plane, plane_raised) = match plane {
         Some(p) if auto_base => {
-            let (p, rise) = super::base_plane::steep_plane(&v, &f, p, 0.25 * h, 4.0 * h, STEEP_ANGLE);
+            let (p, rise) = super::base_plane::steep_plane(&v, &f, p, 0.25 * h, (4.0 * h).max(0.06 * extent), STEEP_ANGLE);
             if rise > 0.0 {
                 log::info!("fix: base plane raised {} to where the skin meets it at {STEEP_ANGLE}° or more", g(rise));
             }
-            (Some(p), rise)
+            (Some(Plane { origin: [0, 1, 2].map(|k| p.origin[k] + params.lift * p.normal[k]), ..p }), rise + params.lift)
         }
         other => (other, 0.0),
     };
@@ -328,9 +350,9 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
             log::debug!("crossing triangle {j}: {:?}", t.map(|i| (i, feat[i as usize], rv[i as usize])));
         }
     }
-    if let Some(&(a, b)) = crossings.first() {
-        let c = triangle_centroid(&rv, rf[a as usize]);
-        return Err(FixError::Check(format!("{} pairs of triangles intersect, the first (triangles {a} and {b}) at ({:.2}, {:.2}, {:.2})", crossings.len(), c[0], c[1], c[2])));
+    if let Some(&(a, _)) = crossings.first() {
+        let at_rim = crossings.iter().any(|&(a, b)| [a, b].iter().any(|&j| rf[j as usize].iter().any(|&i| feat[i as usize])));
+        return Err(FixError::Crossing { pairs: crossings.len(), at: triangle_centroid(&rv, rf[a as usize]), at_rim });
     }
     // Distance to the scan over the part kept: vertices and triangle centres of the fixed
     // surface whose closest point on the closed surface lies on the scan itself (not on

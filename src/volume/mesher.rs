@@ -150,9 +150,9 @@ fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<super
 /// With two boundary faces, the tet's other two faces take their place when the edge they
 /// share is not on the boundary yet. With one boundary face over a surface node that the
 /// boundary skips (the tet lies in the surface), the node's three faces take its place.
-/// Either way only if the faces that come to the boundary lie within `tolerance` of the
+/// Either way only if the faces that come to the boundary lie within `tolerance(x)` of the
 /// surface.
-fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, surface_node: &[bool], min_dihedral: f64, tolerance: f64) -> usize {
+fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, surface_node: &[bool], min_dihedral: f64, tolerance: &dyn Fn(P3) -> f64) -> usize {
     let mut total = 0;
     for _ in 0..10 {
         let mut uses: std::collections::HashMap<[u32; 3], u32> = std::collections::HashMap::new();
@@ -216,7 +216,8 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
             // The faces that become boundary must lie on the surface.
             let on_surface = (0..4).filter(|k| !faces.contains(k)).all(|k| {
                 let f: Vec<P3> = (0..4).filter(|&x| x != k).map(|x| p[tet[x] as usize]).collect();
-                level_set.distance([0, 1, 2].map(|m| (f[0][m] + f[1][m] + f[2][m]) / 3.0)).abs() <= tolerance
+                let c = [0, 1, 2].map(|m| (f[0][m] + f[1][m] + f[2][m]) / 3.0);
+                level_set.distance(c).abs() <= tolerance(c)
             });
             if !on_surface {
                 continue;
@@ -429,7 +430,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
 
     // Nodes the sliver removal added are inside.
     on_surface.resize(p.len(), false);
-    let peeled = peel_flat_boundary_tets(&level_set, &p, &mut t, &on_surface, params.min_dihedral, 0.05 * params.h);
+    let peeled = peel_flat_boundary_tets(&level_set, &p, &mut t, &on_surface, params.min_dihedral, &|x| 0.05 * sizing.at(x));
     if peeled > 0 {
         log::info!("boundary: {peeled} flat tets between surface nodes peeled off");
     }
@@ -492,7 +493,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let (rr, dmin, q) = quality(&mesh.p, &mesh.t);
     let (first_rr, _, q0) = quality(&spring.first.0, &spring.first.1);
     let expected: Vec<u32> = electrodes.iter().map(|e| e.id).collect();
-    let (validation, valid) = validate(&mesh, &level_set, surface_volume, &expected, sizing.range().0);
+    let (validation, valid) = validate(&mesh, &level_set, surface_volume, &expected, &|x| sizing.at(x));
     lap("checks", &mut clock);
     valid?;
 

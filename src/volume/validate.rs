@@ -13,6 +13,8 @@ pub struct Validation {
     pub negative_tets: usize,
     pub boundary_edges_not_shared_twice: usize,
     pub boundary_distance_max: f64,
+    /// The largest distance over the local target length h(x) there.
+    pub boundary_distance_over_h: f64,
     pub volume: f64,
     pub surface_volume: f64,
     pub volume_error_percent: f64,
@@ -26,8 +28,9 @@ pub enum ValidationError {
 }
 
 /// Measures `mesh` against the level set of its surface; `expected` electrode IDs must each
-/// have boundary faces; `h` sets the boundary tolerance (0.1 h).
-pub fn validate(mesh: &TetMesh, level_set: &LevelSet, surface_volume: f64, expected: &[u32], h: f64) -> (Validation, Result<(), ValidationError>) {
+/// have boundary faces; the target length `h(x)` sets the boundary tolerance (0.1 h(x), so
+/// a coarse face far from the electrodes is held to its own size, not the finest).
+pub fn validate(mesh: &TetMesh, level_set: &LevelSet, surface_volume: f64, expected: &[u32], h: &(dyn Fn([f64; 3]) -> f64 + Sync)) -> (Validation, Result<(), ValidationError>) {
     let negative_tets = mesh.t.iter().filter(|t| {
         let [a, b, c, d] = t.map(|i| mesh.p[i as usize]);
         orient(a, b, c, d) <= 0
@@ -40,15 +43,20 @@ pub fn validate(mesh: &TetMesh, level_set: &LevelSet, surface_volume: f64, expec
         }
     }
     let bad_edges = edge_use.values().filter(|&&n| n != 2).count();
-    let (boundary_distance_max, worst_at, worst_face) = mesh
+    let measured: Vec<(f64, f64, [f64; 3], [u32; 3])> = mesh
         .faces
         .iter()
         .flat_map(|f| {
             let c = [0, 1, 2].map(|k| f.iter().map(|&i| mesh.p[i as usize][k]).sum::<f64>() / 3.0);
             [(c, *f), (mesh.p[f[0] as usize], *f)]
         })
-        .map(|(x, f)| (level_set.distance(x).abs(), x, f))
-        .fold((0.0, [0.0; 3], [0u32; 3]), |a, b| if b.0 > a.0 { b } else { a });
+        .map(|(x, f)| {
+            let d = level_set.distance(x).abs();
+            (d, d / h(x), x, f)
+        })
+        .collect();
+    let boundary_distance_max = measured.iter().map(|m| m.0).fold(0.0, f64::max);
+    let (boundary_distance_over_h, worst_distance, worst_at, worst_face) = measured.iter().fold((0.0, 0.0, [0.0; 3], [0u32; 3]), |a, b| if b.1 > a.0 { (b.1, b.0, b.2, b.3) } else { a });
     log::debug!(
         "farthest boundary face {:?}: vertex distances {:?}, corners {:?}",
         worst_face,
@@ -64,6 +72,7 @@ pub fn validate(mesh: &TetMesh, level_set: &LevelSet, surface_volume: f64, expec
         negative_tets,
         boundary_edges_not_shared_twice: bad_edges,
         boundary_distance_max,
+        boundary_distance_over_h,
         volume: vol,
         surface_volume,
         volume_error_percent: 100.0 * (vol - surface_volume) / surface_volume,
@@ -76,10 +85,10 @@ pub fn validate(mesh: &TetMesh, level_set: &LevelSet, surface_volume: f64, expec
     if bad_edges > 0 {
         why.push(format!("the boundary is not a closed manifold ({bad_edges} edges not shared by exactly two faces)"));
     }
-    if boundary_distance_max > 0.1 * h {
+    if boundary_distance_over_h > 0.1 {
         why.push(format!(
-            "the boundary lies up to {boundary_distance_max:.3} from the surface, at [{:.1}, {:.1}, {:.1}] (limit 0.1 h = {:.3})",
-            worst_at[0], worst_at[1], worst_at[2], 0.1 * h
+            "the boundary lies {worst_distance:.3} from the surface at [{:.1}, {:.1}, {:.1}] (limit 0.1 h = {:.3} there)",
+            worst_at[0], worst_at[1], worst_at[2], 0.1 * h(worst_at)
         ));
     }
     if v.volume_error_percent.abs() > 0.5 {
