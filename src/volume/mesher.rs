@@ -384,15 +384,15 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     }
     // ODT smoothing takes the spring's equilibrium on: on the phantom it raises the mean
     // radius ratio from 0.836 to 0.861, most of it next to the boundary and where h grows.
-    let odt = if params.odt_iterations > 0 {
+    // The domain's tets of moved nodes, for ODT and the sliver rounds: sides remembered.
+    let mut sides = super::spring::TetSides::default();
+    let mut retriangulate = |pp: &[P3]| {
         use rayon::prelude::*;
+        let depth: Vec<f64> = pp.par_iter().map(|&x| (-level_set.distance(x)).max(0.0)).collect();
+        sides.inside_tets(&level_set, pp, &depth, -spring_params.keep_outside * params.h)
+    };
+    let odt = if params.odt_iterations > 0 {
         let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed || on_surface[i]).collect();
-        let mut sides = super::spring::TetSides::default();
-        let geps = -spring_params.keep_outside * params.h;
-        let mut retriangulate = |pp: &[P3]| {
-            let depth: Vec<f64> = pp.par_iter().map(|&x| (-level_set.distance(x)).max(0.0)).collect();
-            sides.inside_tets(&level_set, pp, &depth, geps)
-        };
         let r = super::odt::odt_smooth(&level_set, &sizing, &mut p, &mut t, &frozen, params.odt_iterations, &mut retriangulate)?;
         lap("odt", &mut clock);
         Some(r)
@@ -400,12 +400,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         None
     };
     let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed).collect();
-    let mut sides = super::spring::TetSides::default();
-    let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, 12, params.spring.seed, &mut |pp| {
-        use rayon::prelude::*;
-        let depth: Vec<f64> = pp.par_iter().map(|&x| (-level_set.distance(x)).max(0.0)).collect();
-        sides.inside_tets(&level_set, pp, &depth, -spring_params.keep_outside * params.h).unwrap_or_default()
-    });
+    let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, 12, params.spring.seed, &mut |pp| retriangulate(pp).unwrap_or_default());
     lap("slivers", &mut clock);
     let (repaired, changed) = super::manifold::manifold_inside(&level_set, &p, spring_params.keep_outside * params.h, 20);
     if changed > 0 {

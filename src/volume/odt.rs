@@ -9,7 +9,8 @@ use rayon::prelude::*;
 
 use super::level_set::LevelSet;
 use super::sizing::Sizing;
-use crate::vec3::{cross, dot, sq, sub};
+use super::quality::{circumcentre_numerator, volume};
+use crate::vec3::{sq, sub};
 
 type P3 = [f64; 3];
 
@@ -20,16 +21,13 @@ pub struct OdtReport {
     pub last_move: f64,
 }
 
-/// Volume times circumcentre of tet (a, b, c, d), and its volume: |T|·c = |T|·a + n / 12
-/// with n = |u|²(v×w) + |v|²(w×u) + |w|²(u×v), no division, so a flat tet adds nearly
-/// nothing however far away its circumcentre.
+/// Volume times circumcentre of tet (a, b, c, d), and its volume: |T|·o = |T|·a + n / 12
+/// (n from `circumcentre_numerator`), so a flat tet adds nearly nothing however far away its
+/// circumcentre.
 fn weighted_circumcentre(a: P3, b: P3, c: P3, d: P3) -> (P3, f64) {
-    let (u, v, w) = (sub(b, a), sub(c, a), sub(d, a));
-    let (vw, wu, uv) = (cross(v, w), cross(w, u), cross(u, v));
-    let vol = dot(u, vw) / 6.0;
-    let (su, sv, sw) = (sq(u), sq(v), sq(w));
-    let n: P3 = std::array::from_fn(|k| (su * vw[k] + sv * wu[k] + sw * uv[k]) / 12.0);
-    (std::array::from_fn(|k| vol * a[k] + n[k]), vol)
+    let vol = volume(a, b, c, d);
+    let n = circumcentre_numerator(a, b, c, d);
+    (std::array::from_fn(|k| vol * a[k] + n[k] / 12.0), vol)
 }
 
 /// The density's power: ρ = h⁻³ (on the phantom, mean radius ratio 0.861 against 0.855 for
@@ -53,7 +51,7 @@ pub fn odt_smooth<E>(
     let mut done = 0;
     for _ in 0..iterations {
         done += 1;
-        let boundary = boundary_nodes(p.len(), t);
+        let boundary = boundary_nodes(p, t);
         let mut sum = vec![([0.0f64; 3], 0.0f64); p.len()];
         let parts: Vec<(P3, f64)> = t
             .par_iter()
@@ -101,28 +99,10 @@ pub fn odt_smooth<E>(
 }
 
 /// Whether each node is on a boundary face of `t`.
-fn boundary_nodes(n: usize, t: &[[u32; 4]]) -> Vec<bool> {
-    let mut faces: Vec<[u32; 3]> = t
-        .iter()
-        .flat_map(|x| {
-            [[x[1], x[2], x[3]], [x[0], x[2], x[3]], [x[0], x[1], x[3]], [x[0], x[1], x[2]]].map(|mut f| {
-                f.sort_unstable();
-                f
-            })
-        })
-        .collect();
-    faces.par_sort_unstable();
-    let mut on = vec![false; n];
-    let mut i = 0;
-    while i < faces.len() {
-        let mut j = i + 1;
-        while j < faces.len() && faces[j] == faces[i] {
-            j += 1;
-        }
-        if j - i == 1 {
-            faces[i].iter().for_each(|&k| on[k as usize] = true);
-        }
-        i = j;
+fn boundary_nodes(p: &[P3], t: &[[u32; 4]]) -> Vec<bool> {
+    let mut on = vec![false; p.len()];
+    for f in super::boundary::boundary_faces(p, t) {
+        f.iter().for_each(|&k| on[k as usize] = true);
     }
     on
 }
@@ -135,7 +115,7 @@ mod tests {
     fn weighted_circumcentre_is_volume_times_the_equidistant_point() {
         let (a, b, c, d) = ([0.3, -0.2, 0.1], [2.0, 0.1, 0.0], [0.4, 1.7, 0.2], [0.1, 0.3, 1.9]);
         let (vc, vol) = weighted_circumcentre(a, b, c, d);
-        assert!((vol - super::super::quality::volume(a, b, c, d)).abs() < 1e-12);
+        assert!((vol - volume(a, b, c, d)).abs() < 1e-12);
         let centre = vc.map(|x| x / vol);
         let r: Vec<f64> = [a, b, c, d].iter().map(|&x| sq(sub(x, centre)).sqrt()).collect();
         assert!(r.iter().all(|x| (x - r[0]).abs() < 1e-12), "{r:?}");

@@ -12,6 +12,15 @@ pub fn volume(a: P3, b: P3, c: P3, d: P3) -> f64 {
     dot(sub(b, a), cross(sub(c, a), sub(d, a))) / 6.0
 }
 
+/// 12·V·(o − a) for tet (a, b, c, d) of volume V and circumcentre o: |u|²(v×w) + |v|²(w×u) +
+/// |w|²(u×v) with u, v, w the edges from a. No division, so it is finite for a flat tet.
+pub fn circumcentre_numerator(a: P3, b: P3, c: P3, d: P3) -> P3 {
+    let (u, v, w) = (sub(b, a), sub(c, a), sub(d, a));
+    let (vw, wu, uv) = (cross(v, w), cross(w, u), cross(u, v));
+    let (su, sv, sw) = (dot(u, u), dot(v, v), dot(w, w));
+    [0, 1, 2].map(|k| su * vw[k] + sv * wu[k] + sw * uv[k])
+}
+
 /// 3·r_in/R_circ; 0 for a degenerate or inverted tet.
 pub fn radius_ratio(a: P3, b: P3, c: P3, d: P3) -> f64 {
     let v = volume(a, b, c, d);
@@ -21,10 +30,7 @@ pub fn radius_ratio(a: P3, b: P3, c: P3, d: P3) -> f64 {
     let area = |p: P3, q: P3, r: P3| 0.5 * norm(cross(sub(q, p), sub(r, p)));
     let s = area(b, c, d) + area(a, c, d) + area(a, b, d) + area(a, b, c);
     let r_in = 3.0 * v / s;
-    // Circumradius: |a|²(b×c) + |b|²(c×a) + |c|²(a×b) over 12 V, with a at the origin.
-    let (u, w, x) = (sub(b, a), sub(c, a), sub(d, a));
-    let num = [0, 1, 2].map(|k| dot(u, u) * cross(w, x)[k] + dot(w, w) * cross(x, u)[k] + dot(x, x) * cross(u, w)[k]);
-    let r_circ = norm(num) / (12.0 * v);
+    let r_circ = norm(circumcentre_numerator(a, b, c, d)) / (12.0 * v);
     (3.0 * r_in / r_circ).min(1.0)
 }
 

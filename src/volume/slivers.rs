@@ -127,15 +127,10 @@ fn insertion_point(level_set: &LevelSet, sizing: &Sizing, p: &[P3], s: [u32; 4])
 
 /// The point equidistant from a, b, c, d (none for a flat tet).
 fn circumcentre(a: P3, b: P3, c: P3, d: P3) -> Option<P3> {
-    use crate::vec3::{cross, dot, sq, sub};
-    let (u, v, w) = (sub(b, a), sub(c, a), sub(d, a));
-    let (vw, wu, uv) = (cross(v, w), cross(w, u), cross(u, v));
-    let det = 2.0 * dot(u, vw);
-    if det.abs() < 1e-12 * sq(u).max(sq(v)).max(sq(w)).powf(1.5) {
-        return None;
-    }
-    let (su, sv, sw) = (sq(u), sq(v), sq(w));
-    Some(std::array::from_fn(|k| a[k] + (su * vw[k] + sv * wu[k] + sw * uv[k]) / det))
+    let v = super::quality::volume(a, b, c, d);
+    let n = super::quality::circumcentre_numerator(a, b, c, d);
+    let longest = [b, c, d].iter().map(|x| crate::vec3::norm(crate::vec3::sub(*x, a))).fold(0.0, f64::max);
+    ((12.0 * v).abs() >= 1e-12 * longest.powi(3)).then(|| std::array::from_fn(|k| a[k] + n[k] / (12.0 * v)))
 }
 
 /// Smallest dihedral of the tets `star` round node `v` with `v` moved to `q`; -1 if one
