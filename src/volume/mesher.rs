@@ -109,38 +109,77 @@ pub struct VolumeMesh {
 }
 
 /// Each electrode's outline: points on the circle in its tangent plane, moved onto the
-/// surface, at spacing about h. The circle's radius is stretched so that the polygon
-/// through the points has the disc's area (16 sides would otherwise lose 2.6 %).
+/// surface, at spacing about h. Its size is set so that the surface inside the polygon
+/// has the disc's area, πr²: a 16-gon of radius r would lose 2.6 %, and on a curved skin
+/// the area within a chord distance differs from πr² by a percent or two.
 fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<super::contour_snap::Outline> {
+    use crate::vec3::{cross, norm, normalise, sub};
     electrodes
         .iter()
         .map(|e| {
             let n = e.normal;
             let helper = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
-            let t1 = crate::vec3::normalise(crate::vec3::cross(n, helper));
-            let t2 = crate::vec3::cross(n, t1);
+            let t1 = normalise(cross(n, helper));
+            let t2 = cross(n, t1);
             let count = ((std::f64::consts::TAU * e.radius / h).ceil() as usize).max(6);
             let step = std::f64::consts::TAU / count as f64;
-            let r = e.radius * (step / step.sin()).sqrt();
-            // Each point on the surface at chord distance r from the centre: the point of the
-            // tangent circle moved onto the surface, its distance in the tangent plane
+            let centre = level_set.query(e.centre).1;
+            // The points on the surface at chord distance r from the centre: each point of
+            // the tangent circle moved onto the surface, its distance in the tangent plane
             // corrected twice for the curvature.
-            let points = (0..count)
-                .map(|k| {
-                    let a = step * k as f64;
-                    let at = |rho: f64| level_set.query([0, 1, 2].map(|j| e.centre[j] + rho * (a.cos() * t1[j] + a.sin() * t2[j]))).1;
-                    let mut rho = r;
-                    let mut q = at(rho);
-                    for _ in 0..2 {
-                        let chord = crate::vec3::norm(crate::vec3::sub(q, e.centre));
-                        if chord > 0.0 {
-                            rho *= r / chord;
-                            q = at(rho);
+            let ring = |r: f64| -> Vec<P3> {
+                (0..count)
+                    .map(|k| {
+                        let a = step * k as f64;
+                        let at = |rho: f64| level_set.query([0, 1, 2].map(|j| e.centre[j] + rho * (a.cos() * t1[j] + a.sin() * t2[j]))).1;
+                        let mut rho = r;
+                        let mut q = at(rho);
+                        for _ in 0..2 {
+                            let chord = norm(sub(q, e.centre));
+                            if chord > 0.0 {
+                                rho *= r / chord;
+                                q = at(rho);
+                            }
+                        }
+                        q
+                    })
+                    .collect()
+            };
+            // The surface's area inside a ring: each fan triangle from the centre split
+            // into 36, their corners moved onto the surface.
+            let area_inside = |points: &[P3]| -> f64 {
+                const M: usize = 6;
+                let mut total = 0.0;
+                for k in 0..points.len() {
+                    let (b, c) = (points[k], points[(k + 1) % points.len()]);
+                    let at = |i: usize, j: usize| {
+                        let (u, v) = (i as f64 / M as f64, j as f64 / M as f64);
+                        level_set.query([0, 1, 2].map(|m| centre[m] + u * (b[m] - centre[m]) + v * (c[m] - centre[m]))).1
+                    };
+                    let grid: Vec<Vec<P3>> = (0..=M).map(|i| (0..=M - i).map(|j| at(i, j)).collect()).collect();
+                    let tri = |p: P3, q: P3, r: P3| 0.5 * norm(cross(sub(q, p), sub(r, p)));
+                    for i in 0..M {
+                        for j in 0..M - i {
+                            total += tri(grid[i][j], grid[i + 1][j], grid[i][j + 1]);
+                            if j + 1 < M - i {
+                                total += tri(grid[i + 1][j], grid[i + 1][j + 1], grid[i][j + 1]);
+                            }
                         }
                     }
-                    q
-                })
-                .collect();
+                }
+                total
+            };
+            let disc = std::f64::consts::PI * e.radius * e.radius;
+            let mut r = e.radius * (step / step.sin()).sqrt();
+            let mut points = ring(r);
+            for _ in 0..3 {
+                let a = area_inside(&points);
+                if a <= 0.0 {
+                    break;
+                }
+                r *= (disc / a).sqrt();
+                points = ring(r);
+            }
             super::contour_snap::Outline { id: e.id, centre: e.centre, radius: e.radius, points }
         })
         .collect()
@@ -322,6 +361,11 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let drawn = (params.fixed_surface && !electrodes.is_empty()).then(|| {
         let d = super::contour_snap::draw_contours(surface, &contours(&level_set, electrodes, params.h), 0.7 * params.h);
         log::info!("volume: {} of {} electrode outlines drawn with the surface's vertices and edges (the others tagged by distance from the centre)", d.exact.iter().filter(|x| **x).count(), d.exact.len());
+        if log::log_enabled!(log::Level::Debug) {
+            let tags: Vec<i32> = d.face_electrode.iter().map(|&x| x as i32).collect();
+            let areas = electrode_areas(&d.surface.v, &d.surface.f, &tags, electrodes);
+            log::debug!("electrode areas on the drawn surface, error %: {:?}", areas.iter().map(|a| (a.id, (a.error_percent * 100.0).round() / 100.0)).collect::<Vec<_>>());
+        }
         d
     });
     let surface = match &drawn {
@@ -476,7 +520,9 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let faces = boundary_faces(&pts, &tets);
     let discs: Vec<(u32, P3, P3, f64)> = electrodes.iter().map(|e| (e.id, e.centre, e.normal, e.radius)).collect();
     // On a drawn surface each boundary face takes the electrode of the surface triangle
-    // under its centroid (the same triangle, where the boundary is the surface's own).
+    // under its centroid (the same triangle, where the boundary is the surface's own; a
+    // vertex rule instead, tried, loses 1-5 % of the area where the triangulation did not
+    // keep the surface's triangles along the outline).
     let face_tag = match &drawn {
         Some(d) => {
             let on = crate::surface::projector::Projector::new(&d.surface.v, &d.surface.f).ok_or_else(|| MeshError::Params("empty surface".into()))?;
