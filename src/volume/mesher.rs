@@ -278,6 +278,79 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
     total
 }
 
+/// A flat tet on the boundary whose two boundary faces are the surface's own triangles
+/// (`own`) and whose two inner faces are not: where both inner faces carry tets with one
+/// apex q and their shared edge has only these three tets round it, a 3-2 flip puts q on
+/// the two own triangles instead, and the flat tet is gone. Returns the flips made.
+fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &std::collections::HashSet<[u32; 3]>, min_dihedral: f64) -> usize {
+    use std::collections::HashMap;
+    let sorted = |mut f: [u32; 3]| { f.sort_unstable(); f };
+    let faces_of = |x: &[u32; 4]| [[x[1], x[2], x[3]], [x[0], x[2], x[3]], [x[0], x[1], x[3]], [x[0], x[1], x[2]]].map(sorted);
+    let mut by_face: HashMap<[u32; 3], Vec<usize>> = HashMap::new();
+    for (j, x) in t.iter().enumerate() {
+        for f in faces_of(x) {
+            by_face.entry(f).or_default().push(j);
+        }
+    }
+    let mut by_edge: HashMap<[u32; 2], usize> = HashMap::new();
+    for x in t.iter() {
+        for (a, b) in [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
+            *by_edge.entry([x[a].min(x[b]), x[a].max(x[b])]).or_insert(0) += 1;
+        }
+    }
+    let min_angle = |x: [u32; 4]| { let [a, b, c, d] = x.map(|i| p[i as usize]); super::quality::dihedral_angles(a, b, c, d).iter().copied().fold(180.0, f64::min) };
+    let mut gone = vec![false; t.len()];
+    let mut added = Vec::new();
+    for j in 0..t.len() {
+        let x = t[j];
+        if gone[j] || min_angle(x) >= min_dihedral {
+            continue;
+        }
+        let faces = faces_of(&x);
+        let outer: Vec<usize> = (0..4).filter(|&k| by_face[&faces[k]].len() == 1).collect();
+        if outer.len() != 2 || !outer.iter().all(|&k| own.contains(&faces[k])) {
+            continue;
+        }
+        let inner: Vec<usize> = (0..4).filter(|k| !outer.contains(k)).collect();
+        if inner.iter().any(|&k| own.contains(&faces[k])) {
+            continue;
+        }
+        // The inner faces are opposite vertices inner[0], inner[1]; they share the edge of
+        // the other two (the outer faces' vertices opposite are x[outer]).
+        let nb: Vec<usize> = inner.iter().filter_map(|&k| by_face[&faces[k]].iter().copied().find(|&o| o != j)).collect();
+        if nb.len() != 2 || nb.iter().any(|&o| gone[o]) {
+            continue;
+        }
+        let apex = |o: usize, f: [u32; 3]| t[o].into_iter().find(|v| !f.contains(v));
+        let (Some(q1), Some(q2)) = (apex(nb[0], faces[inner[0]]), apex(nb[1], faces[inner[1]])) else { continue };
+        let shared = [x[outer[0]].min(x[outer[1]]), x[outer[0]].max(x[outer[1]])];
+        if q1 != q2 || by_edge.get(&shared) != Some(&3) {
+            continue;
+        }
+        let orient = |mut y: [u32; 4]| {
+            let [a, b, c, d] = y.map(|i| p[i as usize]);
+            if super::quality::volume(a, b, c, d) < 0.0 {
+                y.swap(0, 1);
+            }
+            y
+        };
+        let made: Vec<[u32; 4]> = outer.iter().map(|&k| { let f = faces[k]; orient([f[0], f[1], f[2], q1]) }).collect();
+        let positive = made.iter().all(|y| { let [a, b, c, d] = y.map(|i| p[i as usize]); super::quality::volume(a, b, c, d) > 0.0 });
+        let worst_before = nb.iter().map(|&o| min_angle(t[o])).fold(min_angle(x), f64::min);
+        if !positive || made.iter().map(|y| min_angle(*y)).fold(180.0, f64::min) <= worst_before {
+            continue;
+        }
+        gone[j] = true;
+        nb.iter().for_each(|&o| gone[o] = true);
+        added.extend(made);
+    }
+    let n = added.len() / 2;
+    let mut k = 0;
+    t.retain(|_| { k += 1; !gone[k - 1] });
+    t.extend(added);
+    n
+}
+
 /// Each surface vertex with the mean length of its edges, where that is under the
 /// largest size (the rest of the surface asks for nothing).
 fn surface_edge_sizes(surface: &SurfaceMesh) -> Vec<(P3, f64, f64)> {
@@ -469,6 +542,17 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
 
     // Nodes the sliver removal added are inside.
     on_surface.resize(p.len(), false);
+    // A fixed surface's own triangles (its vertices are the first nodes, in order). Flat
+    // tets lying on them are flipped away first; peeling the rest would trade the surface's
+    // triangles for the other diagonal's (on the phantom, half the faces that were not the
+    // surface's near the electrodes, and most of their area error).
+    let own_triangles: Option<std::collections::HashSet<[u32; 3]>> = params.fixed_surface.then(|| surface.f.iter().map(|f| { let mut s = *f; s.sort_unstable(); s }).collect());
+    if let Some(own) = &own_triangles {
+        let flipped = flip_flat_boundary_tets(&p, &mut t, own, params.min_dihedral);
+        if flipped > 0 {
+            log::info!("boundary: {flipped} flat tets on the surface's own triangles flipped away (3-2)");
+        }
+    }
     let peeled = peel_flat_boundary_tets(&level_set, &p, &mut t, &on_surface, params.min_dihedral, &|x| 0.05 * sizing.at(x));
     if peeled > 0 {
         log::info!("boundary: {peeled} flat tets between surface nodes peeled off");
