@@ -8,7 +8,7 @@ use serde::Serialize;
 use super::boundary::{area, boundary_faces, electrode_tags};
 use super::level_set::{LevelSet, LevelSetError};
 use super::odt::OdtReport;
-use super::quality::{quality, QualityReport};
+use super::quality::{min_dihedral as min_dihedral_of, quality, QualityReport};
 use super::sizing::Sizing;
 use super::slivers::{remove_slivers, SliverReport};
 use super::spring::{inside_tets, spring_mesh, SpringError, SpringParams};
@@ -228,8 +228,7 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
                     uses.get(&[f[0], f[1], f[2]]) == Some(&1)
                 })
                 .collect();
-            let [a, b, c, d] = tet.map(|i| p[i as usize]);
-            if faces.is_empty() || faces.len() > 2 || super::quality::dihedral_angles(a, b, c, d).iter().copied().fold(180.0, f64::min) >= min_dihedral {
+            if faces.is_empty() || faces.len() > 2 || min_dihedral_of(p, *tet) >= min_dihedral {
                 continue;
             }
             if faces.len() == 2 {
@@ -298,7 +297,7 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &std::collectio
             *by_edge.entry([x[a].min(x[b]), x[a].max(x[b])]).or_insert(0) += 1;
         }
     }
-    let min_angle = |x: [u32; 4]| { let [a, b, c, d] = x.map(|i| p[i as usize]); super::quality::dihedral_angles(a, b, c, d).iter().copied().fold(180.0, f64::min) };
+    let min_angle = |x: [u32; 4]| min_dihedral_of(p, x);
     let mut gone = vec![false; t.len()];
     let mut added = Vec::new();
     for j in 0..t.len() {
@@ -499,8 +498,6 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             log::info!("volume: {dropped} free nodes resting against the boundary removed");
         }
     }
-    // ODT smoothing takes the spring's equilibrium on: on the phantom it raises the mean
-    // radius ratio from 0.836 to 0.861, most of it next to the boundary and where h grows.
     // The domain's tets of moved nodes, for ODT and the sliver rounds: sides remembered.
     let mut sides = super::spring::TetSides::default();
     let mut retriangulate = |pp: &[P3]| {
@@ -508,6 +505,8 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         let depth: Vec<f64> = pp.par_iter().map(|&x| (-level_set.distance(x)).max(0.0)).collect();
         sides.inside_tets(&level_set, pp, &depth, -spring_params.keep_outside * params.h)
     };
+    // ODT smoothing takes the spring's equilibrium on: on the phantom it raises the mean
+    // radius ratio from 0.836 to 0.861, most of it in the interior and where h grows.
     let odt = if params.odt_iterations > 0 {
         let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed || on_surface[i]).collect();
         let r = super::odt::odt_smooth(&level_set, &sizing, &mut p, &mut t, &frozen, params.odt_iterations, &mut retriangulate)?;
@@ -561,18 +560,8 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         // Where the slivers left are: how many of their nodes are fixed, how many faces on
         // the boundary (on a fixed surface, nearly all are tets of four surface nodes).
         let faces: std::collections::HashSet<[u32; 3]> = boundary_faces(&p, &t).into_iter().map(|mut f| { f.sort_unstable(); f }).collect();
-        let mut hist = std::collections::BTreeMap::new();
-        for tet in &t {
-            let [a, b, c, d] = tet.map(|i| p[i as usize]);
-            if super::quality::dihedral_angles(a, b, c, d).iter().copied().fold(180.0, f64::min) >= params.min_dihedral {
-                continue;
-            }
-            let nfix = tet.iter().filter(|&&i| (i as usize) < spring.fixed).count();
-            let nb = [[tet[1], tet[2], tet[3]], [tet[0], tet[2], tet[3]], [tet[0], tet[1], tet[3]], [tet[0], tet[1], tet[2]]].iter().filter(|f| { let mut k = **f; k.sort_unstable(); faces.contains(&k) }).count();
-            *hist.entry((nfix, nb)).or_insert(0) += 1;
-        }
-        log::debug!("slivers by (fixed nodes, boundary faces): {hist:?}");
-        let mut by_fixed = std::collections::BTreeMap::new();
+        // And the mean radius ratio by the same classes, over all tets.
+        let (mut hist, mut by_fixed) = (std::collections::BTreeMap::new(), std::collections::BTreeMap::new());
         for tet in &t {
             let [a, b, c, d] = tet.map(|i| p[i as usize]);
             let nfix = tet.iter().filter(|&&i| (i as usize) < spring.fixed).count();
@@ -580,7 +569,11 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             let e = by_fixed.entry((nfix, nb)).or_insert((0usize, 0.0f64));
             e.0 += 1;
             e.1 += super::quality::radius_ratio(a, b, c, d);
+            if min_dihedral_of(&p, *tet) < params.min_dihedral {
+                *hist.entry((nfix, nb)).or_insert(0) += 1;
+            }
         }
+        log::debug!("slivers by (fixed nodes, boundary faces): {hist:?}");
         log::debug!("radius ratio mean by (fixed nodes, boundary faces): {:?}", by_fixed.iter().map(|(k, (n, s))| (*k, *n, (s / *n as f64 * 1000.0).round() / 1000.0)).collect::<Vec<_>>());
     }
     // An edge still with other than two boundary faces round it: the shallowest tet there goes.

@@ -34,6 +34,12 @@ pub fn radius_ratio(a: P3, b: P3, c: P3, d: P3) -> f64 {
     (3.0 * r_in / r_circ).min(1.0)
 }
 
+/// The smallest dihedral angle (degrees) of tet `t` of nodes `p`.
+pub fn min_dihedral(p: &[P3], t: [u32; 4]) -> f64 {
+    let [a, b, c, d] = t.map(|i| p[i as usize]);
+    dihedral_angles(a, b, c, d).iter().cloned().fold(f64::MAX, f64::min)
+}
+
 /// The six dihedral angles (degrees) of tet `(a, b, c, d)`, at edges ab, ac, ad, bc, bd, cd.
 pub fn dihedral_angles(a: P3, b: P3, c: P3, d: P3) -> [f64; 6] {
     let p = [a, b, c, d];

@@ -9,7 +9,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::level_set::LevelSet;
-use super::quality::dihedral_angles;
+use super::quality::{dihedral_angles, min_dihedral};
 use super::sizing::Sizing;
 
 type P3 = [f64; 3];
@@ -21,11 +21,6 @@ pub struct SliverReport {
     pub rounds: usize,
     pub moves: usize,
     pub inserted: usize,
-}
-
-fn min_dihedral(p: &[P3], t: [u32; 4]) -> f64 {
-    let [a, b, c, d] = t.map(|i| p[i as usize]);
-    dihedral_angles(a, b, c, d).iter().cloned().fold(f64::MAX, f64::min)
 }
 
 /// Removes slivers from the tets `t` of nodes `p` (`frozen[i]` nodes never move;
