@@ -6,6 +6,7 @@
 pub mod bench;
 pub mod bridge;
 pub mod electrodes;
+pub mod hash;
 pub mod info;
 pub mod io;
 pub mod mesh;

@@ -152,7 +152,7 @@ fn row(name: &str, seconds: f64, p: &[[f64; 3]], t: &[[u32; 4]], ls: &LevelSet, 
         .iter()
         .map(|f| ls.distance([0, 1, 2].map(|k| f.iter().map(|&i| p[i as usize][k]).sum::<f64>() / 3.0)).abs())
         .fold(0.0, f64::max);
-    let used: std::collections::HashSet<u32> = t.iter().flatten().copied().collect();
+    let used: crate::hash::HashSet<u32> = t.iter().flatten().copied().collect();
     Row {
         mesher: name.into(),
         seconds,

@@ -81,7 +81,7 @@ pub fn breast_frame(mesh: &SurfaceMesh) -> Option<Frame> {
 /// Vertices of the boundary component with the most edges (the scan's open base).
 fn largest_boundary_loop(mesh: &SurfaceMesh) -> Vec<u32> {
     let uses = edge_use(&mesh.f);
-    let mut adj: std::collections::HashMap<u32, Vec<u32>> = std::collections::HashMap::new();
+    let mut adj: crate::hash::HashMap<u32, Vec<u32>> = crate::hash::HashMap::default();
     for (&(a, b), &n) in &uses {
         if n == 1 {
             adj.entry(a).or_default().push(b);
@@ -90,7 +90,7 @@ fn largest_boundary_loop(mesh: &SurfaceMesh) -> Vec<u32> {
     }
     let mut keys: Vec<u32> = adj.keys().copied().collect();
     keys.sort_unstable();
-    let mut seen = std::collections::HashSet::new();
+    let mut seen = crate::hash::HashSet::default();
     let mut best: Vec<u32> = Vec::new();
     for start in keys {
         if !seen.insert(start) {

@@ -119,7 +119,7 @@ pub fn unmixed_area(
         }
     }
     let mut near: Vec<usize> = Vec::with_capacity(region.len() * 2);
-    let mut seen = std::collections::HashSet::with_capacity(region.len() * 2);
+    let mut seen = crate::hash::set_with_capacity(region.len() * 2);
     let r = reach as i64;
     for &i in region {
         let (x, y) = ((i % img.width) as i64, (i / img.width) as i64);

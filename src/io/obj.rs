@@ -218,7 +218,7 @@ pub fn write_obj(path: &Path, mesh: &SurfaceMesh, texture_name: Option<&str>) ->
 }
 
 fn dedup_uv(uv: &[[[f64; 2]; 3]]) -> (Vec<[f64; 2]>, Vec<[u32; 3]>) {
-    let mut index = std::collections::HashMap::new();
+    let mut index = crate::hash::HashMap::default();
     let mut table = Vec::new();
     let ids = uv
         .iter()

@@ -2,7 +2,7 @@
 //! per-vertex UVs (`u v`, `s t`, `texture_u texture_v`), per-corner UVs (`texcoord` lists
 //! and Artec's `multi_texture_vertex` / `multi_texture_face`), `comment TextureFile`.
 
-use std::collections::HashMap;
+use crate::hash::HashMap;
 use std::io::Write;
 use std::path::Path;
 
@@ -227,7 +227,7 @@ type Columns = HashMap<String, HashMap<String, Column>>;
 fn read_body(path: &Path, bytes: &[u8], header: &Header) -> Result<Columns, IoError> {
     let header_lines = bytes[..header.data_start].iter().filter(|&&b| b == b'\n').count();
     let mut body = Body { path, bytes, pos: header.data_start, format: header.format, line: header_lines + 1 };
-    let mut all = Columns::new();
+    let mut all = Columns::default();
     for el in &header.elements {
         let mut cols: Vec<Column> = el
             .properties

@@ -2,7 +2,7 @@
 //! that header), so the size decides: binary if it is exactly 84 + 50·n bytes.
 //! Identical vertex positions are merged.
 
-use std::collections::HashMap;
+use crate::hash::HashMap;
 use std::path::Path;
 
 use super::error::{At, IoError};
@@ -105,7 +105,7 @@ fn read_ascii(path: &Path, bytes: &[u8]) -> Result<Vec<[[f64; 3]; 3]>, IoError> 
 }
 
 fn merge(soup: &[[[f64; 3]; 3]]) -> SurfaceMesh {
-    let mut index: HashMap<[u64; 3], u32> = HashMap::with_capacity(soup.len());
+    let mut index: HashMap<[u64; 3], u32> = crate::hash::map_with_capacity(soup.len());
     let mut v = Vec::new();
     let mut f = Vec::with_capacity(soup.len());
     for tri in soup {

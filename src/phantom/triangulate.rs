@@ -79,7 +79,7 @@ fn distance_to_polygon(poly: &[[f64; 2]], p: [f64; 2]) -> f64 {
 /// Keeps the triangles of the largest edge-connected component and drops unreferenced
 /// vertices; returns the old index of each kept vertex and the renumbered triangles.
 pub fn largest_component(n_vertices: usize, f: &[[u32; 3]]) -> (Vec<u32>, Vec<[u32; 3]>) {
-    let mut edge_tris: std::collections::HashMap<(u32, u32), Vec<usize>> = std::collections::HashMap::new();
+    let mut edge_tris: crate::hash::HashMap<(u32, u32), Vec<usize>> = crate::hash::HashMap::default();
     for (ti, t) in f.iter().enumerate() {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);

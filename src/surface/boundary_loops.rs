@@ -1,25 +1,28 @@
 //! The boundary of a manifold triangle surface as ordered loops of vertices, each running
 //! the way its triangles' edges run.
 
-use std::collections::HashMap;
+use crate::hash::HashMap;
 
 use crate::vec3::{norm, sub, P3};
 
 /// Ordered boundary loops of `f`; at a vertex where two loops touch, each leaves by its own
 /// edge. Longest loop (by length) first.
 pub fn boundary_loops(v: &[P3], f: &[[u32; 3]]) -> Vec<Vec<u32>> {
-    let mut directed: HashMap<(u32, u32), u32> = HashMap::with_capacity(f.len() * 3);
-    for t in f {
-        for k in 0..3 {
-            *directed.entry((t[k], t[(k + 1) % 3])).or_insert(0) += 1;
-        }
-    }
-    let mut next: HashMap<u32, Vec<u32>> = HashMap::new();
+    // A directed edge is open when no triangle runs it the other way.
+    let mut next: HashMap<u32, Vec<u32>> = HashMap::default();
     let mut starts: Vec<(u32, u32)> = Vec::new();
-    for (&(a, b), _) in directed.iter() {
-        if !directed.contains_key(&(b, a)) {
-            next.entry(a).or_default().push(b);
-            starts.push((a, b));
+    for run in super::topology::sorted_sides(f).chunk_by(|x, y| x.0 == y.0) {
+        let directed = |&(_, s): &(u64, u32)| {
+            let t = f[(s / 3) as usize];
+            let k = (s % 3) as usize;
+            (t[k], t[(k + 1) % 3])
+        };
+        let (forward, backward) = run.iter().map(directed).partition::<Vec<_>, _>(|(a, b)| a < b);
+        for (one, other) in [(&forward, &backward), (&backward, &forward)] {
+            if let (Some(&(a, b)), true) = (one.first(), other.is_empty()) {
+                next.entry(a).or_default().push(b);
+                starts.push((a, b));
+            }
         }
     }
     starts.sort_unstable();

@@ -116,12 +116,12 @@ fn inside(segments: &[[[f64; 2]; 2]], p: [f64; 2]) -> bool {
 struct SegmentGrid<'a> {
     segments: &'a [[[f64; 2]; 2]],
     cell: f64,
-    buckets: std::collections::HashMap<[i64; 2], Vec<usize>>,
+    buckets: crate::hash::HashMap<[i64; 2], Vec<usize>>,
 }
 
 impl<'a> SegmentGrid<'a> {
     fn new(segments: &'a [[[f64; 2]; 2]], cell: f64) -> Self {
-        let mut buckets: std::collections::HashMap<[i64; 2], Vec<usize>> = std::collections::HashMap::new();
+        let mut buckets: crate::hash::HashMap<[i64; 2], Vec<usize>> = crate::hash::HashMap::default();
         for (s, [a, b]) in segments.iter().enumerate() {
             let lo = [a[0].min(b[0]), a[1].min(b[1])].map(|x| (x / cell).floor() as i64);
             let hi = [a[0].max(b[0]), a[1].max(b[1])].map(|x| (x / cell).floor() as i64);

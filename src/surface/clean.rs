@@ -2,7 +2,7 @@
 //! cut non-manifold edges and split non-manifold vertices, orient consistently, keep the
 //! largest piece. Colour (per-vertex, or per-corner UVs) follows the triangles it belongs to.
 
-use std::collections::HashMap;
+use crate::hash::HashMap;
 
 use serde::Serialize;
 
@@ -43,7 +43,7 @@ pub fn clean_within(scan: &SurfaceMesh, tolerance: f64) -> (SurfaceMesh, CleanRe
 
     // Triangles on merged vertices; degenerate and repeated ones go.
     let mut faces: Vec<([u32; 3], usize)> = Vec::with_capacity(scan.f.len());
-    let mut seen = HashMap::with_capacity(scan.f.len());
+    let mut seen = crate::hash::map_with_capacity(scan.f.len());
     for (i, t) in scan.f.iter().enumerate() {
         let t = t.map(|k| rep[k as usize]);
         if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || triangle_area(&scan.v, t) <= 1e-12 * mean_edge * mean_edge {
@@ -60,19 +60,12 @@ pub fn clean_within(scan: &SurfaceMesh, tolerance: f64) -> (SurfaceMesh, CleanRe
     }
 
     // Non-manifold edges: the two largest triangles stay.
-    let mut edge_faces: HashMap<(u32, u32), Vec<usize>> = HashMap::with_capacity(faces.len() * 2);
-    for (j, (t, _)) in faces.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            edge_faces.entry((a.min(b), a.max(b))).or_default().push(j);
-        }
-    }
+    let tris: Vec<[u32; 3]> = faces.iter().map(|x| x.0).collect();
     let mut drop = vec![false; faces.len()];
-    let mut bad: Vec<_> = edge_faces.iter().filter(|(_, u)| u.len() > 2).collect();
-    bad.sort_by_key(|(e, _)| **e);
-    for (&(a, b), users) in bad {
-        report.non_manifold_edges.push(mid(scan.v[a as usize], scan.v[b as usize]));
-        let mut by_area: Vec<usize> = users.clone();
+    for run in super::topology::sorted_sides(&tris).chunk_by(|x, y| x.0 == y.0).filter(|run| run.len() > 2) {
+        let (a, b) = ((run[0].0 >> 32) as usize, (run[0].0 & 0xffff_ffff) as usize);
+        report.non_manifold_edges.push(mid(scan.v[a], scan.v[b]));
+        let mut by_area: Vec<usize> = run.iter().map(|x| (x.1 / 3) as usize).collect();
         by_area.sort_by(|x, y| triangle_area(&scan.v, faces[*y].0).total_cmp(&triangle_area(&scan.v, faces[*x].0)));
         for &j in &by_area[2..] {
             if !drop[j] {
@@ -96,7 +89,7 @@ pub fn clean_within(scan: &SurfaceMesh, tolerance: f64) -> (SurfaceMesh, CleanRe
 
     // The largest piece by area.
     let pieces = components(&f);
-    let mut piece_area: HashMap<u32, (f64, usize, P3)> = HashMap::new();
+    let mut piece_area: HashMap<u32, (f64, usize, P3)> = HashMap::default();
     for (t, &c) in f.iter().zip(&pieces) {
         let e = piece_area.entry(c).or_insert((0.0, 0, [0.0; 3]));
         let a = triangle_area(&v, *t);
@@ -175,7 +168,7 @@ fn mid(a: P3, b: P3) -> P3 {
 /// cell `tol`, searched in the 27 cells round each point.
 pub fn merge_vertices(v: &[P3], tol: f64) -> Vec<u32> {
     let cell = |p: &P3| p.map(|x| (x / tol).floor() as i64);
-    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::with_capacity(v.len());
+    let mut grid: HashMap<[i64; 3], Vec<u32>> = crate::hash::map_with_capacity(v.len());
     let mut rep = Vec::with_capacity(v.len());
     for (i, p) in v.iter().enumerate() {
         let c = cell(p);
@@ -266,13 +259,10 @@ fn split_fans(v: &mut Vec<P3>, origin: &mut Vec<u32>, f: &mut [[u32; 3]]) -> usi
 
 /// Edge-connected piece of each triangle (the smallest triangle index in the piece).
 pub fn components(f: &[[u32; 3]]) -> Vec<u32> {
-    let mut edge_first: HashMap<(u32, u32), usize> = HashMap::with_capacity(f.len() * 2);
     let mut sets = UnionFind::new(f.len());
-    for (j, t) in f.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            let first = *edge_first.entry((a.min(b), a.max(b))).or_insert(j);
-            sets.union(first, j);
+    for run in super::topology::sorted_sides(f).chunk_by(|x, y| x.0 == y.0) {
+        for x in &run[1..] {
+            sets.union((run[0].1 / 3) as usize, (x.1 / 3) as usize);
         }
     }
     (0..f.len()).map(|j| sets.find(j) as u32).collect()

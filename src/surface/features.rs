@@ -1,7 +1,7 @@
 //! Sharp feature lines of a surface (such as the rim where a cap meets the skin): edges
 //! whose two faces meet at more than a given angle, and points along them at a spacing.
 
-use std::collections::HashMap;
+use crate::hash::HashMap;
 
 type P3 = [f64; 3];
 
@@ -16,7 +16,7 @@ fn normal(v: &[P3], t: [u32; 3]) -> P3 {
 
 /// Edges `(a, b)` where the faces' normals differ by more than `angle` degrees.
 pub fn sharp_edges(v: &[P3], f: &[[u32; 3]], angle: f64) -> Vec<(u32, u32)> {
-    let mut faces: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    let mut faces: HashMap<(u32, u32), Vec<usize>> = HashMap::default();
     for (i, t) in f.iter().enumerate() {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);
@@ -42,7 +42,7 @@ pub fn sharp_edges(v: &[P3], f: &[[u32; 3]], angle: f64) -> Vec<(u32, u32)> {
 /// or lies a spacing from the last point kept, walking each feature polyline. Polylines
 /// shorter than three spacings are scan noise, not features, and give no points.
 pub fn feature_points(v: &[P3], edges: &[(u32, u32)], spacing: &dyn Fn(P3) -> f64) -> Vec<P3> {
-    let mut adj: HashMap<u32, Vec<u32>> = HashMap::new();
+    let mut adj: HashMap<u32, Vec<u32>> = HashMap::default();
     for &(a, b) in edges {
         adj.entry(a).or_default().push(b);
         adj.entry(b).or_default().push(a);
@@ -50,7 +50,7 @@ pub fn feature_points(v: &[P3], edges: &[(u32, u32)], spacing: &dyn Fn(P3) -> f6
     let mut starts: Vec<u32> = adj.keys().copied().collect();
     // Corners and ends first, so that every polyline starts at one if it has one.
     starts.sort_unstable_by_key(|k| (adj[k].len() == 2, *k));
-    let mut used: std::collections::HashSet<(u32, u32)> = std::collections::HashSet::new();
+    let mut used: crate::hash::HashSet<(u32, u32)> = crate::hash::HashSet::default();
     let mut out = Vec::new();
     let dist = |a: P3, b: P3| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
     for s in starts {
@@ -124,7 +124,7 @@ pub fn curvature_sizes(v: &[P3], f: &[[u32; 3]], scale: f64, tolerance: f64) -> 
             let c = v[i];
             let d2 = |p: P3| (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
             let mut near = vec![i as u32];
-            let mut seen = std::collections::HashSet::from([i as u32]);
+            let mut seen = crate::hash::HashSet::from_iter([i as u32]);
             let mut k = 0;
             while k < near.len() && near.len() < 400 {
                 for &n in &adj[near[k] as usize] {

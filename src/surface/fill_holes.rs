@@ -3,7 +3,7 @@
 //! its best-fit plane by spade, or fanned from its centre when that projection folds.
 //! The remesher then refines the patches to the target density.
 
-use std::collections::HashSet;
+use crate::hash::HashSet;
 
 use serde::Serialize;
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
@@ -28,7 +28,7 @@ pub struct Hole {
 pub fn fill_holes(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, keep_open: &[u32]) -> Result<Vec<Hole>, vtk::VtkError> {
     let skip: HashSet<u32> = keep_open.iter().copied().collect();
     let holes_of = |v: &[P3], f: &[[u32; 3]]| -> Vec<Vec<u32>> { boundary_loops(v, f).into_iter().filter(|l| !l.iter().any(|i| skip.contains(i))).collect() };
-    let loops = holes_of(v, f);
+    let (base_loops, loops): (Vec<Vec<u32>>, Vec<Vec<u32>>) = boundary_loops(v, f).into_iter().partition(|l| l.iter().any(|i| skip.contains(i)));
     if loops.is_empty() {
         return Ok(Vec::new());
     }
@@ -37,12 +37,16 @@ pub fn fill_holes(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, keep_open: &[u32]) -> 
         .map(|l| Hole { centre: loop_extent(v, l).0, perimeter: loop_length(v, l), vertices: l.len(), filled_by: String::new() })
         .collect();
     let largest = loops.iter().map(|l| loop_extent(v, l).1).fold(0.0, f64::max);
-    let base = boundary_loops(v, f).into_iter().filter(|l| l.iter().any(|i| skip.contains(i))).map(|l| loop_extent(v, &l).1).fold(f64::MAX, f64::min);
-    let before: HashSet<[u32; 3]> = f.iter().map(|t| sorted(*t)).collect();
+    let base = base_loops.iter().map(|l| loop_extent(v, l).1).fold(f64::MAX, f64::min);
+    // VTK sees only the triangles round the holes. The outer edge of that ring is a loop
+    // too, which it may fill: a patch counts only if all its corners are on a hole.
+    let on_hole: HashSet<u32> = loops.iter().flatten().copied().collect();
+    let ring: Vec<[u32; 3]> = f.iter().filter(|t| t.iter().any(|i| on_hole.contains(i))).copied().collect();
+    let before: HashSet<[u32; 3]> = ring.iter().map(|t| sorted(*t)).collect();
     // VTK's filter takes a size, not a list: it is used only when that size spares the base.
-    let (vv, ff) = if 1.01 * largest < base { vtk::fill_holes(v, f, 1.01 * largest)? } else { (Vec::new(), Vec::new()) };
+    let (vv, ff) = if 1.01 * largest < base { vtk::fill_holes(v, &ring, 1.01 * largest)? } else { (Vec::new(), Vec::new()) };
     if vv.len() == v.len() {
-        let mut added: Vec<[u32; 3]> = ff.into_iter().filter(|t| !before.contains(&sorted(*t))).collect();
+        let mut added: Vec<[u32; 3]> = ff.into_iter().filter(|t| !before.contains(&sorted(*t)) && t.iter().all(|i| on_hole.contains(i))).collect();
         f.append(&mut added);
         // VTK does not orient its patches; an edge counts as closed only when used both ways.
         orient_consistently(f);

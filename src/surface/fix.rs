@@ -464,7 +464,7 @@ fn creases(v: &[P3], f: &[[u32; 3]], min_length: f64) -> Vec<[u32; 2]> {
     for &(a, b) in &edges {
         lines.union(a as usize, b as usize);
     }
-    let mut length: std::collections::HashMap<usize, f64> = std::collections::HashMap::new();
+    let mut length: crate::hash::HashMap<usize, f64> = crate::hash::HashMap::default();
     for &(a, b) in &edges {
         *length.entry(lines.find(a as usize)).or_insert(0.0) += norm(sub(v[a as usize], v[b as usize]));
     }

@@ -16,7 +16,7 @@ pub fn icosphere(r: f64, levels: u32) -> SurfaceMesh {
         [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
     ];
     for _ in 0..levels {
-        let mut mid = std::collections::HashMap::new();
+        let mut mid = crate::hash::HashMap::default();
         let mut next = Vec::with_capacity(f.len() * 4);
         for tri in &f {
             let m: Vec<u32> = (0..3)

@@ -1,17 +1,16 @@
 //! Consistent, outward triangle orientation (VTK's hole filler, for one, does not orient
 //! its patches).
 
-use std::collections::HashMap;
-
 /// Flips triangles so that every manifold edge is used once in each direction, spreading
 /// from the first triangle of each edge-connected piece. Returns the number flipped.
 /// Edges shared by more than two triangles are not crossed.
 pub fn orient_consistently(f: &mut [[u32; 3]]) -> usize {
-    let mut edge_tris: HashMap<(u32, u32), Vec<u32>> = HashMap::with_capacity(f.len() * 2);
-    for (t, tri) in f.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (tri[k], tri[(k + 1) % 3]);
-            edge_tris.entry((a.min(b), a.max(b))).or_default().push(t as u32);
+    // The triangle across each side, where exactly two triangles share the edge.
+    let mut across = vec![[u32::MAX; 3]; f.len()];
+    for run in super::topology::sorted_sides(f).chunk_by(|x, y| x.0 == y.0) {
+        if let [(_, s0), (_, s1)] = run {
+            across[(s0 / 3) as usize][(s0 % 3) as usize] = s1 / 3;
+            across[(s1 / 3) as usize][(s1 % 3) as usize] = s0 / 3;
         }
     }
     let mut done = vec![false; f.len()];
@@ -25,20 +24,19 @@ pub fn orient_consistently(f: &mut [[u32; 3]]) -> usize {
         while let Some(t) = stack.pop() {
             let tri = f[t];
             for k in 0..3 {
-                let (a, b) = (tri[k], tri[(k + 1) % 3]);
-                let users = &edge_tris[&(a.min(b), a.max(b))];
-                if users.len() != 2 {
+                let n = across[t][k];
+                if n == u32::MAX || done[n as usize] {
                     continue;
                 }
-                let n = (if users[0] as usize == t { users[1] } else { users[0] }) as usize;
-                if done[n] {
-                    continue;
-                }
+                let n = n as usize;
                 // A consistent neighbour runs the shared edge b -> a.
+                let (a, b) = (tri[k], tri[(k + 1) % 3]);
                 let nb = f[n];
                 let same_direction = (0..3).any(|j| nb[j] == a && nb[(j + 1) % 3] == b);
                 if same_direction {
+                    // (0, 2, 1): sides 0 and 2 trade places, side 1 stays.
                     f[n] = [nb[0], nb[2], nb[1]];
+                    across[n].swap(0, 2);
                     flipped += 1;
                 }
                 done[n] = true;

@@ -8,13 +8,13 @@ type P3 = [f64; 3];
 /// point per edge whose ends lie on opposite sides, chained into outlines (closed where the
 /// surface is, open where it has a boundary).
 pub fn plane_outline(v: &[P3], f: &[[u32; 3]], origin: P3, normal: P3) -> Vec<Vec<P3>> {
-    use std::collections::HashMap;
+    use crate::hash::HashMap;
     let height: Vec<f64> = v.iter().map(|x| crate::vec3::dot(normal, crate::vec3::sub(*x, origin))).collect();
     // A vertex exactly in the plane counts as above it, so every crossing is one edge.
     let above = |i: u32| height[i as usize] >= 0.0;
     let key = |a: u32, b: u32| (a.min(b), a.max(b));
     // Each crossed edge with the (at most two) others it is joined to through a triangle.
-    let mut links: HashMap<(u32, u32), Vec<(u32, u32)>> = HashMap::new();
+    let mut links: HashMap<(u32, u32), Vec<(u32, u32)>> = HashMap::default();
     for t in f {
         let crossed: Vec<(u32, u32)> = (0..3).map(|k| (t[k], t[(k + 1) % 3])).filter(|&(a, b)| above(a) != above(b)).map(|(a, b)| key(a, b)).collect();
         if let [a, b] = crossed[..] {
@@ -32,7 +32,7 @@ pub fn plane_outline(v: &[P3], f: &[[u32; 3]], origin: P3, normal: P3) -> Vec<Ve
     edges.sort_unstable();
     // Open chains start at an end (an edge with one link); then the closed ones.
     edges.sort_by_key(|e| links[e].len() != 1);
-    let mut seen: std::collections::HashSet<(u32, u32)> = std::collections::HashSet::new();
+    let mut seen: crate::hash::HashSet<(u32, u32)> = crate::hash::HashSet::default();
     let mut out = Vec::new();
     for start in edges {
         if !seen.insert(start) {
@@ -67,7 +67,7 @@ pub fn pinch(loops: &[Vec<P3>], gap: f64, along: f64) -> Option<P3> {
         at[start..].iter_mut().for_each(|e| e.2 = s);
     }
     let cell = |x: &P3| x.map(|c| (c / gap).floor() as i64);
-    let mut grid: std::collections::HashMap<[i64; 3], Vec<usize>> = std::collections::HashMap::new();
+    let mut grid: crate::hash::HashMap<[i64; 3], Vec<usize>> = crate::hash::HashMap::default();
     for (i, e) in at.iter().enumerate() {
         grid.entry(cell(&e.3)).or_default().push(i);
     }

@@ -6,7 +6,7 @@
 //! lines; corners, where three lines meet, stay put.
 //! A last pass of angle-improving flips and needle collapses lifts the worst triangles.
 
-use std::collections::HashSet;
+use crate::hash::HashSet;
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -100,7 +100,7 @@ impl Work {
             }
         }
         let mut feature_vertex = vec![false; v.len()];
-        let mut feature_edge = HashSet::new();
+        let mut feature_edge = HashSet::default();
         for &[a, b] in features {
             feature_vertex[a as usize] = true;
             feature_vertex[b as usize] = true;

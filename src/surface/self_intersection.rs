@@ -3,7 +3,7 @@
 //! sharing an edge intersect only if they fold onto each other; sharing a vertex, only if
 //! one's far edge meets the other.
 
-use std::collections::HashMap;
+use crate::hash::HashMap;
 
 use rayon::prelude::*;
 use robust::{orient3d, Coord3D};
@@ -114,7 +114,7 @@ pub fn self_intersections(v: &[P3], f: &[[u32; 3]]) -> Vec<(u32, u32)> {
     let cell = 2.0 * boxes.iter().map(|(lo, hi)| (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max)).sum::<f64>() / f.len() as f64;
     let cell = if cell > 0.0 { cell } else { 1.0 };
     let idx = |x: f64| (x / cell).floor() as i64;
-    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::default();
     for (j, (lo, hi)) in boxes.iter().enumerate() {
         for x in idx(lo[0])..=idx(hi[0]) {
             for y in idx(lo[1])..=idx(hi[1]) {

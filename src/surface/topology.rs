@@ -1,6 +1,6 @@
 //! Edge-based topology of a triangle surface: boundary loops, non-manifold edges, components.
 
-use std::collections::HashMap;
+use crate::hash::HashMap;
 
 /// What the edges of a triangle surface say about it.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -14,9 +14,28 @@ pub struct Topology {
     pub components: usize,
 }
 
+/// Every triangle side as (undirected edge key, slot), sorted: the key is
+/// `min << 32 | max` of its two vertices, the slot `3 t + k` for side k (from corner k to
+/// corner k + 1) of triangle t. The triangles sharing an edge are one run of equal keys,
+/// in triangle order.
+pub fn sorted_sides(f: &[[u32; 3]]) -> Vec<(u64, u32)> {
+    use rayon::prelude::*;
+    let mut sides: Vec<(u64, u32)> = f
+        .iter()
+        .enumerate()
+        .flat_map(|(t, tri)| (0..3).map(move |k| (edge_key(tri[k], tri[(k + 1) % 3]), (3 * t + k) as u32)))
+        .collect();
+    sides.par_sort_unstable();
+    sides
+}
+
+pub fn edge_key(a: u32, b: u32) -> u64 {
+    ((a.min(b) as u64) << 32) | a.max(b) as u64
+}
+
 /// Each undirected edge and the number of triangles using it.
 pub fn edge_use(f: &[[u32; 3]]) -> HashMap<(u32, u32), u32> {
-    let mut uses = HashMap::with_capacity(f.len() * 3 / 2 + 1);
+    let mut uses = crate::hash::map_with_capacity(f.len() * 3 / 2 + 1);
     for t in f {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);

@@ -1,7 +1,7 @@
 //! The boundary of a tet mesh: faces used by one tet, oriented outward, and the electrode
 //! each lies under.
 
-use std::collections::HashMap;
+use crate::hash::HashMap;
 
 use super::quality::volume;
 
@@ -9,7 +9,7 @@ type P3 = [f64; 3];
 
 /// Faces used by exactly one tet, wound so that their normal points out of that tet.
 pub fn boundary_faces(p: &[P3], t: &[[u32; 4]]) -> Vec<[u32; 3]> {
-    let mut count: HashMap<[u32; 3], (u32, [u32; 3])> = HashMap::with_capacity(t.len() * 2);
+    let mut count: HashMap<[u32; 3], (u32, [u32; 3])> = crate::hash::map_with_capacity(t.len() * 2);
     for tet in t {
         // Faces opposite each vertex, wound outward for a positive tet ((b-a)×(c-a) of face
         // (a, b, c) points away from the fourth vertex).

@@ -7,7 +7,7 @@
 //! its centre). A vertex moves, and an edge flips, only if no triangle turns by more than
 //! 60°; each vertex serves one contour point.
 
-use std::collections::HashMap;
+use crate::hash::HashMap;
 
 use crate::mesh::SurfaceMesh;
 use crate::vec3::{cross, dot, norm, sub, P3};
@@ -52,7 +52,7 @@ struct Work {
 impl Work {
     fn new(surface: &SurfaceMesh) -> Work {
         let mut faces_of: Vec<Vec<u32>> = vec![Vec::new(); surface.v.len()];
-        let mut edge_faces: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
+        let mut edge_faces: HashMap<(u32, u32), Vec<u32>> = HashMap::default();
         for (k, t) in surface.f.iter().enumerate() {
             for j in 0..3 {
                 faces_of[t[j] as usize].push(k as u32);
@@ -159,7 +159,7 @@ impl Work {
 
     /// Joins a and b by flipping the one edge between them, if there is one and the flip
     /// keeps both triangles' normals within 60° and no locked edge is flipped.
-    fn join(&mut self, a: u32, b: u32, locked: &std::collections::HashSet<(u32, u32)>) -> bool {
+    fn join(&mut self, a: u32, b: u32, locked: &crate::hash::HashSet<(u32, u32)>) -> bool {
         if self.edge_faces.contains_key(&key(a, b)) {
             return true;
         }
@@ -225,7 +225,7 @@ fn faces_near(w: &Work, grid: &HashMap<[i64; 3], Vec<u32>>, reach: f64, p: P3) -
 
 /// Joins contour vertices a and b by an edge, through inserted midpoints (down to `depth`
 /// halvings) where a flip cannot; returns the vertices put in between, in order.
-fn draw_side(w: &mut Work, grid: &HashMap<[i64; 3], Vec<u32>>, reach: f64, a: u32, b: u32, locked: &std::collections::HashSet<(u32, u32)>, depth: u32) -> Option<Vec<u32>> {
+fn draw_side(w: &mut Work, grid: &HashMap<[i64; 3], Vec<u32>>, reach: f64, a: u32, b: u32, locked: &crate::hash::HashSet<(u32, u32)>, depth: u32) -> Option<Vec<u32>> {
     if w.join(a, b, locked) {
         return Some(Vec::new());
     }
@@ -246,12 +246,12 @@ fn draw_side(w: &mut Work, grid: &HashMap<[i64; 3], Vec<u32>>, reach: f64, a: u3
 pub fn draw_contours(surface: &SurfaceMesh, outlines: &[Outline], reach: f64) -> Drawn {
     let mut w = Work::new(surface);
     let cell = |x: &P3| x.map(|c| (c / reach).floor() as i64);
-    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::default();
     for (i, x) in surface.v.iter().enumerate() {
         grid.entry(cell(x)).or_default().push(i as u32);
     }
     let mut taken = vec![false; surface.v.len()];
-    let mut locked = std::collections::HashSet::new();
+    let mut locked = crate::hash::HashSet::default();
     let mut loops: Vec<Option<Vec<u32>>> = Vec::new();
     for o in outlines {
         let mut on = Vec::with_capacity(o.points.len());
@@ -309,11 +309,11 @@ pub fn draw_contours(surface: &SurfaceMesh, outlines: &[Outline], reach: f64) ->
     let mut exact = Vec::with_capacity(outlines.len());
     for (o, ring) in outlines.iter().zip(&loops) {
         let filled = ring.as_ref().and_then(|r| {
-            let walls: std::collections::HashSet<(u32, u32)> = (0..r.len()).map(|k| key(r[k], r[(k + 1) % r.len()])).collect();
+            let walls: crate::hash::HashSet<(u32, u32)> = (0..r.len()).map(|k| key(r[k], r[(k + 1) % r.len()])).collect();
             let start = (0..w.f.len()).min_by(|&a, &b| norm(sub(centroid(w.f[a]), o.centre)).total_cmp(&norm(sub(centroid(w.f[b]), o.centre))))?;
             let limit = 2.0 * std::f64::consts::PI * o.radius * o.radius;
             let mut seen = vec![start];
-            let mut inside = std::collections::HashSet::from([start]);
+            let mut inside = crate::hash::HashSet::from_iter([start]);
             let mut total = area(w.f[start]);
             while let Some(k) = seen.pop() {
                 let t = w.f[k];

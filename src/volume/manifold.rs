@@ -2,7 +2,7 @@
 //! an edge with other than two boundary faces round it, the tet round that edge whose
 //! centroid is nearest the surface (the least certain call) changes side; repeated.
 
-use std::collections::{HashMap, HashSet};
+use crate::hash::{HashMap, HashSet};
 
 use super::delaunay::Delaunay;
 use super::level_set::LevelSet;
@@ -19,13 +19,13 @@ fn sorted_faces(tet: &[u32; 4]) -> [[u32; 3]; 4] {
 }
 
 fn boundary_edge_counts(t: &[[u32; 4]], inside: &[bool]) -> HashMap<(u32, u32), u32> {
-    let mut faces: HashMap<[u32; 3], u32> = HashMap::new();
+    let mut faces: HashMap<[u32; 3], u32> = HashMap::default();
     for (tet, _) in t.iter().zip(inside).filter(|(_, &k)| k) {
         for f in sorted_faces(tet) {
             *faces.entry(f).or_insert(0) += 1;
         }
     }
-    let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut edges: HashMap<(u32, u32), u32> = HashMap::default();
     for (f, n) in faces {
         if n == 1 {
             for (a, b) in [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])] {
@@ -44,7 +44,7 @@ pub fn manifold_inside(level_set: &LevelSet, p: &[P3], keep_outside: f64, rounds
     let t: Vec<[u32; 4]> = dt.finite_tets().collect();
     use rayon::prelude::*;
     let (mut inside, d): (Vec<bool>, Vec<f64>) = t.par_iter().map(|tet| super::spring::keeps(level_set, p, *tet, keep_outside)).unzip();
-    let mut around: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    let mut around: HashMap<(u32, u32), Vec<usize>> = HashMap::default();
     for (i, tet) in t.iter().enumerate() {
         for a in 0..4 {
             for b in a + 1..4 {
@@ -52,7 +52,7 @@ pub fn manifold_inside(level_set: &LevelSet, p: &[P3], keep_outside: f64, rounds
             }
         }
     }
-    let mut toggled: HashSet<usize> = HashSet::new();
+    let mut toggled: HashSet<usize> = HashSet::default();
     for _ in 0..rounds {
         let mut bad: Vec<(u32, u32)> = boundary_edge_counts(&t, &inside).into_iter().filter(|(_, n)| *n != 2).map(|(e, _)| e).collect();
         // In a fixed order: which tet changes side depends on the edges handled before.
@@ -79,7 +79,7 @@ pub fn snap_boundary(level_set: &LevelSet, p: &mut [P3], t: &[[u32; 4]], fixed: 
     let mut on: Vec<u32> = faces.iter().flatten().copied().filter(|&i| i as usize >= fixed).collect();
     on.sort_unstable();
     on.dedup();
-    let mut star: HashMap<u32, Vec<usize>> = HashMap::new();
+    let mut star: HashMap<u32, Vec<usize>> = HashMap::default();
     for (k, tet) in t.iter().enumerate() {
         for &v in tet {
             star.entry(v).or_default().push(k);
@@ -107,8 +107,8 @@ pub fn snap_boundary(level_set: &LevelSet, p: &mut [P3], t: &[[u32; 4]], fixed: 
 /// more than `tolerance` from the surface while their own centroid is no deeper than that.
 /// Returns how many went.
 pub fn carve_bridges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, tolerance: f64) -> usize {
-    let mut owner: HashMap<[u32; 3], usize> = HashMap::new();
-    let mut count: HashMap<[u32; 3], u32> = HashMap::new();
+    let mut owner: HashMap<[u32; 3], usize> = HashMap::default();
+    let mut count: HashMap<[u32; 3], u32> = HashMap::default();
     for (k, tet) in t.iter().enumerate() {
         for f in sorted_faces(tet) {
             *count.entry(f).or_insert(0) += 1;
@@ -142,14 +142,14 @@ pub fn trim_bad_edges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, rou
         if bad.is_empty() {
             break;
         }
-        let mut faces: HashMap<[u32; 3], u32> = HashMap::new();
+        let mut faces: HashMap<[u32; 3], u32> = HashMap::default();
         for tet in t.iter() {
             for f in sorted_faces(tet) {
                 *faces.entry(f).or_insert(0) += 1;
             }
         }
         let centroid = |tet: &[u32; 4]| [0, 1, 2].map(|k| tet.iter().map(|&i| p[i as usize][k]).sum::<f64>() / 4.0);
-        let mut pick: HashMap<(u32, u32), (f64, usize)> = HashMap::new();
+        let mut pick: HashMap<(u32, u32), (f64, usize)> = HashMap::default();
         for (k, tet) in t.iter().enumerate() {
             if !sorted_faces(tet).iter().any(|f| faces[f] == 1) {
                 continue;

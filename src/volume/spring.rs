@@ -213,7 +213,7 @@ fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &
         .collect();
     // Greedy thinning on a hash grid of cell h_min: a point is taken if no taken point lies
     // within `share`·h of it.
-    let mut grid: std::collections::HashMap<[i64; 3], Vec<P3>> = std::collections::HashMap::new();
+    let mut grid: crate::hash::HashMap<[i64; 3], Vec<P3>> = crate::hash::HashMap::default();
     let cell = |x: &P3| x.map(|c| (c / h_min).floor() as i64);
     let mut p: Vec<P3> = Vec::new();
     let mut take = |x: P3, share: f64, force: bool, p: &mut Vec<P3>| {
@@ -262,7 +262,7 @@ pub fn inside_tets(level_set: &LevelSet, p: &[P3], depth: &[f64], geps: f64) -> 
 /// surface, whose nodes never move).
 #[derive(Debug, Default)]
 pub struct TetSides {
-    last: std::collections::HashMap<[u32; 4], (P3, f64)>,
+    last: crate::hash::HashMap<[u32; 4], (P3, f64)>,
 }
 
 impl TetSides {
@@ -295,7 +295,7 @@ impl TetSides {
                 (keep, Some((centre, dist)))
             })
             .collect();
-        let mut next = std::collections::HashMap::with_capacity(all.len());
+        let mut next = crate::hash::map_with_capacity(all.len());
         let mut kept = Vec::with_capacity(all.len());
         for (t, (keep, memo)) in all.into_iter().zip(judged) {
             if let Some(m) = memo {

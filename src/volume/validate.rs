@@ -1,7 +1,7 @@
 //! Checks a tet mesh before anything is written: positive tets (exact), a closed manifold
 //! boundary on the surface, every electrode present, the surface's volume.
 
-use std::collections::HashMap;
+use crate::hash::HashMap;
 
 use super::level_set::LevelSet;
 use super::predicates::orient;
@@ -35,7 +35,7 @@ pub fn validate(mesh: &TetMesh, level_set: &LevelSet, surface_volume: f64, expec
         let [a, b, c, d] = t.map(|i| mesh.p[i as usize]);
         orient(a, b, c, d) <= 0
     }).count();
-    let mut edge_use: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut edge_use: HashMap<(u32, u32), u32> = HashMap::default();
     for f in &mesh.faces {
         for k in 0..3 {
             let (a, b) = (f[k], f[(k + 1) % 3]);
