@@ -105,7 +105,9 @@ pub fn feature_points(v: &[P3], edges: &[(u32, u32)], spacing: &dyn Fn(P3) -> f6
 /// The edge length each vertex's neighbourhood asks for: a chord of length L on curvature κ
 /// strays L²κ/8 from the surface, so L = √(8·tolerance/κ), with κ ≈ 2δ/s² from the largest
 /// distance δ of the vertices within `scale` from their least-squares plane (measured at
-/// that scale, so scan noise of less than the tolerance does not count).
+/// that scale, so scan noise of less than the tolerance does not count). It is measured at
+/// one vertex per cell of a grid of a third of `scale` (the first in the cell), which
+/// every vertex in the cell shares: a fine scan has many vertices per cell.
 pub fn curvature_sizes(v: &[P3], f: &[[u32; 3]], scale: f64, tolerance: f64) -> Vec<f64> {
     use rayon::prelude::*;
     let mut adj: Vec<Vec<u32>> = vec![Vec::new(); v.len()];
@@ -115,9 +117,14 @@ pub fn curvature_sizes(v: &[P3], f: &[[u32; 3]], scale: f64, tolerance: f64) -> 
             adj[t[(k + 1) % 3] as usize].push(t[k]);
         }
     }
-    (0..v.len())
-        .into_par_iter()
-        .map(|i| {
+    let cell = |p: P3| p.map(|x| (x * 3.0 / scale).floor() as i64);
+    let mut first: crate::hash::HashMap<[i64; 3], u32> = crate::hash::map_with_capacity(v.len() / 4);
+    let rep: Vec<u32> = (0..v.len()).map(|i| if adj[i].is_empty() { i as u32 } else { *first.entry(cell(v[i])).or_insert(i as u32) }).collect();
+    let reps: Vec<u32> = (0..v.len() as u32).filter(|&i| rep[i as usize] == i).collect();
+    let at_reps: Vec<f64> = reps
+        .par_iter()
+        .map(|&i| {
+            let i = i as usize;
             if adj[i].is_empty() {
                 return f64::INFINITY;
             }
@@ -156,5 +163,10 @@ pub fn curvature_sizes(v: &[P3], f: &[[u32; 3]], scale: f64, tolerance: f64) -> 
             let kappa = 2.0 * delta / (scale * scale);
             (8.0 * tolerance / kappa).sqrt()
         })
-        .collect()
+        .collect();
+    let mut value = vec![f64::INFINITY; v.len()];
+    for (&i, &x) in reps.iter().zip(&at_reps) {
+        value[i as usize] = x;
+    }
+    rep.iter().map(|&r| value[r as usize]).collect()
 }

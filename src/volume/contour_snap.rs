@@ -3,9 +3,11 @@
 //! the surface), so that the contour's nodes are vertices of the boundary itself instead of
 //! extra nodes wedged between the surface's own (which leave flat tets and dents); where
 //! two consecutive contour vertices are not joined by an edge, the edge between them is
-//! flipped; the faces inside a closed contour are then the electrode's (flood fill from
-//! its centre). A vertex moves, and an edge flips, only if no triangle turns by more than
-//! 60°; each vertex serves one contour point.
+//! flipped, or the sides the line between them crosses are split where it crosses them
+//! (the new vertices lie on the surface's own triangles); the faces inside a closed
+//! contour are then the electrode's (flood fill from its centre). A vertex moves, and an
+//! edge flips, only if no triangle turns by more than 60°; each vertex serves one contour
+//! point.
 
 use crate::hash::HashMap;
 
@@ -142,6 +144,14 @@ impl Work {
             return Some(i);
         }
         // Near the edge opposite corner j: split it and the triangle across.
+        self.split_edge(k, j, i);
+        Some(i)
+    }
+
+    /// Splits the side of triangle k opposite its corner j, and the triangle across, at the
+    /// new vertex i (on that side).
+    fn split_edge(&mut self, k: u32, j: usize, i: u32) {
+        let t = self.f[k as usize];
         let (x, y) = (t[(j + 1) % 3], t[(j + 2) % 3]);
         let other = self.edge_faces.get(&key(x, y)).and_then(|fs| fs.iter().copied().find(|&o| o != k));
         self.set_face(k, [t[j], x, i]);
@@ -154,7 +164,73 @@ impl Work {
             self.set_face(o, [z, y, i]);
             self.add_face([z, i, x]);
         }
-        Some(i)
+    }
+
+    /// Draws a → b as a path of surface edges by walking the straight line across the
+    /// triangles: each side it crosses is split where it crosses (the new vertex lies on the
+    /// surface's own triangles, so nothing moves), or passed through at a free vertex when
+    /// the crossing is within a fifth of the side from it. Returns the vertices between.
+    fn walk(&mut self, a: u32, b: u32, locked: &crate::hash::HashSet<(u32, u32)>, taken: &[bool]) -> Option<Vec<u32>> {
+        let mut path = Vec::new();
+        let mut cur = a;
+        for _ in 0..32 {
+            if self.edge_faces.contains_key(&key(cur, b)) {
+                return Some(path);
+            }
+            let (p, q) = (self.v[cur as usize], self.v[b as usize]);
+            // The triangle round cur whose corner holds the direction to b (in its plane;
+            // on a curved surface the direction may graze a side: the best one is taken).
+            let mut step: Option<(f64, (u32, usize, u32, u32, f64))> = None;
+            for &k in &self.faces_of[cur as usize] {
+                let t = self.f[k as usize];
+                let j = t.iter().position(|&x| x == cur).expect("cur is a corner");
+                let (x, y) = (t[(j + 1) % 3], t[(j + 2) % 3]);
+                let n = unit_normal(&self.v, t);
+                let d = sub(q, p);
+                let d = sub(d, n.map(|c| c * dot(d, n)));
+                let (ex, ey) = (sub(self.v[x as usize], p), sub(self.v[y as usize], p));
+                let inside = (dot(cross(ex, d), n) / (norm(ex) * norm(d))).min(dot(cross(d, ey), n) / (norm(d) * norm(ey)));
+                // Where p + s d meets x + u (y - x), in the triangle's plane.
+                let e = sub(self.v[y as usize], self.v[x as usize]);
+                let den = dot(cross(d, e), n);
+                if !(inside > -0.1) || den.abs() < 1e-300 || step.is_some_and(|(best, _)| best >= inside) {
+                    continue;
+                }
+                let u = (dot(cross(ex, d), n) / den).clamp(0.0, 1.0);
+                step = Some((inside, (k, j, x, y, u)));
+            }
+            let step = step.map(|s| s.1);
+            let Some((k, j, x, y, u)) = step else {
+                log::debug!("walk {a}->{b}: no triangle at {cur} faces b ({} triangles round it)", self.faces_of[cur as usize].len());
+                return None;
+            };
+            if locked.contains(&key(x, y)) {
+                log::debug!("walk {a}->{b}: crosses a drawn outline");
+                return None;
+            }
+            // A vertex passed through must be free (not another outline's) and nearer b.
+            let gap = norm(sub(q, p));
+            let free = |i: u32| ((i as usize) >= taken.len() || !taken[i as usize]) && i != a && !path.contains(&i) && norm(sub(q, self.v[i as usize])) < gap;
+            let next = if u < 0.2 && free(x) {
+                x
+            } else if u > 0.8 && free(y) {
+                y
+            } else if (0.2..=0.8).contains(&u) {
+                let at = [0, 1, 2].map(|m| self.v[x as usize][m] + u * (self.v[y as usize][m] - self.v[x as usize][m]));
+                let i = self.v.len() as u32;
+                self.v.push(at);
+                self.faces_of.push(Vec::new());
+                self.split_edge(k, j, i);
+                i
+            } else {
+                log::debug!("walk {a}->{b}: passes next to a vertex it may not use");
+                return None;
+            };
+            path.push(next);
+            cur = next;
+        }
+        log::debug!("walk {a}->{b}: no end after {} steps", path.len());
+        None
     }
 
     /// Joins a and b by flipping the one edge between them, if there is one and the flip
@@ -223,23 +299,13 @@ fn faces_near(w: &Work, grid: &HashMap<[i64; 3], Vec<u32>>, reach: f64, p: P3) -
     around
 }
 
-/// Joins contour vertices a and b by an edge, through inserted midpoints (down to `depth`
-/// halvings) where a flip cannot; returns the vertices put in between, in order.
-fn draw_side(w: &mut Work, grid: &HashMap<[i64; 3], Vec<u32>>, reach: f64, a: u32, b: u32, locked: &crate::hash::HashSet<(u32, u32)>, depth: u32) -> Option<Vec<u32>> {
+/// Joins contour vertices a and b by an edge: one flip, or a walk along the line between
+/// them; returns the vertices put in between, in order.
+fn draw_side(w: &mut Work, a: u32, b: u32, locked: &crate::hash::HashSet<(u32, u32)>, taken: &[bool]) -> Option<Vec<u32>> {
     if w.join(a, b, locked) {
         return Some(Vec::new());
     }
-    if depth == 0 {
-        return None;
-    }
-    let m = [0, 1, 2].map(|j| 0.5 * (w.v[a as usize][j] + w.v[b as usize][j]));
-    let mut around = faces_near(w, grid, reach, m);
-    around.extend(w.faces_of[a as usize].iter().chain(&w.faces_of[b as usize]));
-    let mid = w.insert(m, &around)?;
-    let mut out = draw_side(w, grid, reach, a, mid, locked, depth - 1)?;
-    out.push(mid);
-    out.extend(draw_side(w, grid, reach, mid, b, locked, depth - 1)?);
-    Some(out)
+    w.walk(a, b, locked, taken)
 }
 
 /// Draws `outlines` on `surface` (contour points within `reach` of a vertex).
@@ -280,17 +346,18 @@ pub fn draw_contours(surface: &SurfaceMesh, outlines: &[Outline], reach: f64) ->
         }
         let ring: Option<Vec<u32>> = on.into_iter().collect();
         // Consecutive contour vertices joined by an edge; where one flip cannot do it, the
-        // side's midpoint goes in as one more contour vertex (twice over at most).
+        // sides the line between them crosses are split where it crosses them.
         let ring = ring.and_then(|r| {
             let n = r.len();
             let mut out = Vec::with_capacity(n + 4);
             for k in 0..n {
                 out.push(r[k]);
-                let Some(between) = draw_side(&mut w, &grid, reach, r[k], r[(k + 1) % n], &locked, 2) else {
+                let Some(between) = draw_side(&mut w, r[k], r[(k + 1) % n], &locked, &taken) else {
                     log::debug!("electrode {}: side {k} of {n} cannot be drawn", o.id);
                     return None;
                 };
                 taken.resize(w.v.len(), true);
+                between.iter().for_each(|&i| taken[i as usize] = true);
                 out.extend(between);
             }
             Some(out)

@@ -194,7 +194,7 @@ fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<super
 fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, surface_node: &[bool], min_dihedral: f64, tolerance: &dyn Fn(P3) -> f64) -> usize {
     let mut total = 0;
     for _ in 0..10 {
-        let mut uses: std::collections::HashMap<[u32; 3], u32> = std::collections::HashMap::new();
+        let mut uses: crate::hash::HashMap<[u32; 3], u32> = crate::hash::HashMap::default();
         for tet in t.iter() {
             for f in [[tet[1], tet[2], tet[3]], [tet[0], tet[2], tet[3]], [tet[0], tet[1], tet[3]], [tet[0], tet[1], tet[2]]] {
                 let mut k = f;
@@ -202,8 +202,8 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
                 *uses.entry(k).or_insert(0) += 1;
             }
         }
-        let mut boundary_edges: std::collections::HashSet<[u32; 2]> = std::collections::HashSet::new();
-        let mut boundary_nodes: std::collections::HashSet<u32> = std::collections::HashSet::new();
+        let mut boundary_edges: crate::hash::HashSet<[u32; 2]> = crate::hash::HashSet::default();
+        let mut boundary_nodes: crate::hash::HashSet<u32> = crate::hash::HashSet::default();
         for (f, n) in &uses {
             if *n == 1 {
                 for (a, b) in [(0, 1), (1, 2), (0, 2)] {
@@ -214,8 +214,8 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
         }
         let mut gone = vec![false; t.len()];
         // Edges and nodes whose surroundings changed this round: one change at a time there.
-        let mut changed: std::collections::HashSet<[u32; 2]> = std::collections::HashSet::new();
-        let mut touched: std::collections::HashSet<u32> = std::collections::HashSet::new();
+        let mut changed: crate::hash::HashSet<[u32; 2]> = crate::hash::HashSet::default();
+        let mut touched: crate::hash::HashSet<u32> = crate::hash::HashSet::default();
         for (j, tet) in t.iter().enumerate() {
             if tet.iter().any(|&i| !surface_node[i as usize]) || tet.iter().any(|i| touched.contains(i)) {
                 continue;
@@ -281,17 +281,17 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
 /// (`own`) and whose two inner faces are not: where both inner faces carry tets with one
 /// apex q and their shared edge has only these three tets round it, a 3-2 flip puts q on
 /// the two own triangles instead, and the flat tet is gone. Returns the flips made.
-fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &std::collections::HashSet<[u32; 3]>, min_dihedral: f64) -> usize {
-    use std::collections::HashMap;
+fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::HashSet<[u32; 3]>, min_dihedral: f64) -> usize {
+    use crate::hash::HashMap;
     let sorted = |mut f: [u32; 3]| { f.sort_unstable(); f };
     let faces_of = |x: &[u32; 4]| [[x[1], x[2], x[3]], [x[0], x[2], x[3]], [x[0], x[1], x[3]], [x[0], x[1], x[2]]].map(sorted);
-    let mut by_face: HashMap<[u32; 3], Vec<usize>> = HashMap::new();
+    let mut by_face: HashMap<[u32; 3], Vec<usize>> = HashMap::default();
     for (j, x) in t.iter().enumerate() {
         for f in faces_of(x) {
             by_face.entry(f).or_default().push(j);
         }
     }
-    let mut by_edge: HashMap<[u32; 2], usize> = HashMap::new();
+    let mut by_edge: HashMap<[u32; 2], usize> = HashMap::default();
     for x in t.iter() {
         for (a, b) in [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
             *by_edge.entry([x[a].min(x[b]), x[a].max(x[b])]).or_insert(0) += 1;
@@ -370,12 +370,12 @@ fn surface_edge_sizes(surface: &SurfaceMesh) -> Vec<(P3, f64, f64)> {
 /// Points bucketed on a grid, for "is x farther than r from all of them".
 struct PointGrid {
     r: f64,
-    cells: std::collections::HashMap<[i64; 3], Vec<P3>>,
+    cells: crate::hash::HashMap<[i64; 3], Vec<P3>>,
 }
 
 impl PointGrid {
     fn new(points: &[P3], r: f64) -> PointGrid {
-        let mut cells: std::collections::HashMap<[i64; 3], Vec<P3>> = std::collections::HashMap::new();
+        let mut cells: crate::hash::HashMap<[i64; 3], Vec<P3>> = crate::hash::HashMap::default();
         for p in points {
             cells.entry(p.map(|x| (x / r).floor() as i64)).or_default().push(*p);
         }
@@ -529,7 +529,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         if super::manifold::carve_bridges(&level_set, &p, &mut t, 0.08 * params.h) == 0 {
             break;
         }
-        let kept: std::collections::HashSet<[u32; 4]> = t.iter().map(|x| { let mut y = *x; y.sort_unstable(); y }).collect();
+        let kept: crate::hash::HashSet<[u32; 4]> = t.iter().map(|x| { let mut y = *x; y.sort_unstable(); y }).collect();
         let (repaired, _) = super::manifold::manifold_inside(&level_set, &p, spring_params.keep_outside * params.h, 20);
         // Keep the carving: a repaired tet comes back only if it was kept before.
         t = repaired.into_iter().filter(|x| { let mut y = *x; y.sort_unstable(); kept.contains(&y) }).collect();
@@ -545,7 +545,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // tets lying on them are flipped away first; peeling the rest would trade the surface's
     // triangles for the other diagonal's (on the phantom, half the faces that were not the
     // surface's near the electrodes, and most of their area error).
-    let own_triangles: Option<std::collections::HashSet<[u32; 3]>> = params.fixed_surface.then(|| surface.f.iter().map(|f| { let mut s = *f; s.sort_unstable(); s }).collect());
+    let own_triangles: Option<crate::hash::HashSet<[u32; 3]>> = params.fixed_surface.then(|| surface.f.iter().map(|f| { let mut s = *f; s.sort_unstable(); s }).collect());
     if let Some(own) = &own_triangles {
         let flipped = flip_flat_boundary_tets(&p, &mut t, own, params.min_dihedral);
         if flipped > 0 {
@@ -559,7 +559,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     if log::log_enabled!(log::Level::Debug) {
         // Where the slivers left are: how many of their nodes are fixed, how many faces on
         // the boundary (on a fixed surface, nearly all are tets of four surface nodes).
-        let faces: std::collections::HashSet<[u32; 3]> = boundary_faces(&p, &t).into_iter().map(|mut f| { f.sort_unstable(); f }).collect();
+        let faces: crate::hash::HashSet<[u32; 3]> = boundary_faces(&p, &t).into_iter().map(|mut f| { f.sort_unstable(); f }).collect();
         // And the mean radius ratio by the same classes, over all tets.
         let (mut hist, mut by_fixed) = (std::collections::BTreeMap::new(), std::collections::BTreeMap::new());
         for tet in &t {
@@ -607,6 +607,36 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         }
         None => electrode_tags(&pts, &faces, &discs),
     };
+    if let (Some(d), true) = (&drawn, log::log_enabled!(log::Level::Debug)) {
+        // Outline edges (between faces of different tags on the drawn surface) that are not
+        // edges of the mesh's boundary, per electrode.
+        let mut side: crate::hash::HashMap<(u32, u32), Vec<u32>> = crate::hash::HashMap::default();
+        for (f, &e) in d.surface.f.iter().zip(&d.face_electrode) {
+            for k in 0..3 {
+                let (a, b) = (f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3]));
+                side.entry((a, b)).or_default().push(e);
+            }
+        }
+        let mut have: crate::hash::HashSet<(u32, u32)> = crate::hash::HashSet::default();
+        for f in &faces {
+            for k in 0..3 {
+                have.insert((f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3])));
+            }
+        }
+        let mut missing: std::collections::BTreeMap<u32, (usize, usize)> = std::collections::BTreeMap::new();
+        for (&(a, b), tags) in &side {
+            if tags.len() == 2 && tags[0] != tags[1] {
+                let e = tags[0].max(tags[1]);
+                let m = missing.entry(e).or_insert((0, 0));
+                m.1 += 1;
+                let (ia, ib) = (index[a as usize], index[b as usize]);
+                if !have.contains(&(ia.min(ib), ia.max(ib))) {
+                    m.0 += 1;
+                }
+            }
+        }
+        log::debug!("outline edges missing from the boundary (electrode: missing of all): {:?}", missing.iter().filter(|(_, m)| m.0 > 0).collect::<Vec<_>>());
+    }
     let mesh = TetMesh { tet_tag: vec![1; tets.len()], p: pts, t: tets, faces, face_tag };
     let (rr, dmin, q) = quality(&mesh.p, &mesh.t);
     let (first_rr, _, q0) = quality(&spring.first.0, &spring.first.1);
