@@ -581,6 +581,14 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     if trimmed > 0 {
         log::info!("boundary: {trimmed} tets at non-manifold edges removed");
     }
+    // Where the boundary holds the other diagonal of two of the surface's triangles (an
+    // electrode outline along their edge would be lost), a 2-2 flip brings them back.
+    if params.fixed_surface {
+        let flipped = super::boundary_flip::restore_own_triangles(&p, &mut t, &surface.f, params.min_dihedral, 4);
+        if flipped > 0 {
+            log::info!("boundary: {flipped} pairs of the surface's own triangles restored (2-2 flips)");
+        }
+    }
 
     // Keep the nodes the tets use, in order.
     let mut index = vec![u32::MAX; p.len()];

@@ -2,6 +2,7 @@
 //! set, sizing, electrode contours, sliver removal, boundary repair, checks, quality).
 
 pub mod boundary;
+pub mod boundary_flip;
 pub mod contour_snap;
 pub mod delaunay;
 pub mod level_set;
