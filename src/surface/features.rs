@@ -123,19 +123,21 @@ pub fn curvature_sizes(v: &[P3], f: &[[u32; 3]], scale: f64, tolerance: f64) -> 
     let reps: Vec<u32> = (0..v.len() as u32).filter(|&i| rep[i as usize] == i).collect();
     let at_reps: Vec<f64> = reps
         .par_iter()
-        .map(|&i| {
+        .map_init(|| vec![u32::MAX; v.len()], |mark, &i| {
             let i = i as usize;
             if adj[i].is_empty() {
                 return f64::INFINITY;
             }
             let c = v[i];
             let d2 = |p: P3| (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
+            // (mark[n] == i: n is in this neighbourhood already.)
             let mut near = vec![i as u32];
-            let mut seen = crate::hash::HashSet::from_iter([i as u32]);
+            mark[i] = i as u32;
             let mut k = 0;
             while k < near.len() && near.len() < 400 {
                 for &n in &adj[near[k] as usize] {
-                    if d2(v[n as usize]) <= scale * scale && seen.insert(n) {
+                    if mark[n as usize] != i as u32 && d2(v[n as usize]) <= scale * scale {
+                        mark[n as usize] = i as u32;
                         near.push(n);
                     }
                 }

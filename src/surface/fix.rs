@@ -284,6 +284,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
             p.origin = [0, 1, 2].map(|k| p.origin[k] + 0.2 * h * p.normal[k]);
             lift += 0.2 * h;
         }
+        log::debug!("fix: pinch test done ({:.2} s)", clock.elapsed().as_secs_f64());
         let (piece, on, off) = clip_at(&v, &f, &p, h, area)?;
         plane = Some(p);
         plane_raised += lift;
@@ -318,7 +319,9 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     }
     rim.sort_unstable();
     rim.dedup();
+    let clock2 = Instant::now();
     let on_surface = Projector::new(&v, &f).ok_or(FixError::Empty)?;
+    log::debug!("fix: closest-point index of {} triangles ({:.2} s)", f.len(), clock2.elapsed().as_secs_f64());
     let on_rim = LineProjector::new(&v, &rim);
     let reference = Reference { surface: &on_surface, rim: &on_rim };
     // Curved places (the nipple) get shorter edges, so that chords stay within 0.05 h of
@@ -328,6 +331,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
         let t = f[on_surface.project(x).triangle];
         t.iter().map(|&i| curvature[i as usize]).fold(f64::INFINITY, f64::min).max(h / 8.0)
     };
+    log::debug!("fix: curvature sizes ({:.2} s)", clock2.elapsed().as_secs_f64());
     let combined = |x: P3| size.map_or(h, |s| s(x)).min(by_curvature(x));
     let size: &(dyn Fn(P3) -> f64 + Sync) = &combined;
     let (rv, mut rf, feat, remesh_report) = remesh(&v, &f, &rim, size, &reference, params.iterations);
@@ -429,7 +433,9 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
 /// in the plane, and splits its open edges into loops on the plane and loops off it.
 #[allow(clippy::type_complexity)]
 fn clip_at(v: &[P3], f: &[[u32; 3]], p: &Plane, h: f64, area: f64) -> Result<(SurfaceMesh, Vec<Vec<u32>>, Vec<Vec<u32>>), FixError> {
+    let clock = std::time::Instant::now();
     let (cv, cf) = vtk::clip_plane(v, f, p.origin, p.normal)?;
+    log::debug!("fix: VTK's clip ({:.2} s)", clock.elapsed().as_secs_f64());
     // The clip leaves points a hair apart where it passes next to a vertex: merged.
     let clipped_area: f64 = cf.iter().map(|t| triangle_area(&cv, *t)).sum();
     let (piece, _) = super::clean::clean_within(&SurfaceMesh::new(cv, cf), 1e-3 * h);

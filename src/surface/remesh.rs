@@ -43,10 +43,16 @@ pub fn remesh(
     let mut report = RemeshReport::default();
     for _ in 0..iterations {
         report.iterations += 1;
+        let clock = std::time::Instant::now();
         report.splits += m.split_long(size);
+        let split = clock.elapsed().as_secs_f64();
         report.collapses += m.collapse_short();
+        let collapse = clock.elapsed().as_secs_f64();
         report.flips += m.flip_valence();
+        let flip = clock.elapsed().as_secs_f64();
         m.relax(reference, size);
+        let live = m.face_alive.iter().filter(|a| **a).count();
+        log::debug!("remesh iteration {}: {live} triangles; split {split:.2} s, collapse {:.2} s, flip {:.2} s, relax {:.2} s", report.iterations, collapse - split, flip - collapse, clock.elapsed().as_secs_f64() - flip);
     }
     report.flips += m.flip_angles();
     report.collapses += m.collapse_needles();
@@ -294,10 +300,11 @@ impl Work {
     }
 
     fn collapse_short(&mut self) -> usize {
-        let mut edges = self.edges();
-        edges.sort_by(|x, y| self.len(x.0, x.1).total_cmp(&self.len(y.0, y.1)));
+        // Shortest first (ties in vertex order).
+        let mut edges: Vec<(f64, u32, u32)> = self.edges().into_iter().map(|(a, b)| (self.len(a, b), a, b)).collect();
+        edges.par_sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
         let mut n = 0;
-        for (a, b) in edges {
+        for (_, a, b) in edges {
             if !self.vertex_alive[a as usize] || !self.vertex_alive[b as usize] {
                 continue;
             }

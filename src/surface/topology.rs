@@ -19,13 +19,30 @@ pub struct Topology {
 /// corner k + 1) of triangle t. The triangles sharing an edge are one run of equal keys,
 /// in triangle order.
 pub fn sorted_sides(f: &[[u32; 3]]) -> Vec<(u64, u32)> {
-    use rayon::prelude::*;
-    let mut sides: Vec<(u64, u32)> = f
-        .iter()
-        .enumerate()
-        .flat_map(|(t, tri)| (0..3).map(move |k| (edge_key(tri[k], tri[(k + 1) % 3]), (3 * t + k) as u32)))
-        .collect();
-    sides.par_sort_unstable();
+    // A counting sort by the smaller vertex, then each vertex's few sides by key and slot.
+    let n = f.iter().flatten().map(|&i| i as usize + 1).max().unwrap_or(0);
+    let mut start = vec![0u32; n + 1];
+    for t in f {
+        for k in 0..3 {
+            start[t[k].min(t[(k + 1) % 3]) as usize + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut sides = vec![(0u64, 0u32); 3 * f.len()];
+    let mut fill = start.clone();
+    for (t, tri) in f.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            let at = &mut fill[a.min(b) as usize];
+            sides[*at as usize] = (edge_key(a, b), (3 * t + k) as u32);
+            *at += 1;
+        }
+    }
+    for i in 0..n {
+        sides[start[i] as usize..start[i + 1] as usize].sort_unstable();
+    }
     sides
 }
 
