@@ -1,12 +1,15 @@
-//! Boundary 2-2 flips that bring the surface's own triangles back. Where the mesh's boundary
+//! Boundary flips that bring the surface's own triangles back. Where the mesh's boundary
 //! holds the other diagonal of two surface triangles (a, b, c) and (a, b, d), that is faces
 //! (a, c, d) and (b, c, d), and the two tets on them share their apex x (so edge c-d has
-//! only these two tets round it), they become (a, b, c, x) and (a, b, d, x): the boundary
-//! is the surface's own again, and an electrode outline along a-b is an edge of the mesh.
+//! only these two tets round it), they become (a, b, c, x) and (a, b, d, x) (2-2); where a
+//! third tet lies between them round c-d, the three become four without edge c-d (3-4).
+//! The boundary is the surface's own again, and an electrode outline along a-b is an edge
+//! of the mesh.
 
 use crate::hash::{HashMap, HashSet};
 
-use super::quality::{min_dihedral, volume};
+use super::manifold::sorted_faces;
+use super::quality::{min_dihedral, positively, volume};
 
 type P3 = [f64; 3];
 
@@ -19,10 +22,11 @@ fn edge(a: u32, b: u32) -> [u32; 2] {
     [a.min(b), a.max(b)]
 }
 
-/// Flips as above, in rounds until none applies (at most `rounds`). A flip is made only
-/// if both new tets are positive and their smallest dihedral angle is at least
-/// `min_dihedral_floor` or no worse than the two tets' before. Returns the flips made.
-pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3]], min_dihedral_floor: f64, rounds: usize) -> usize {
+/// Flips as above, in rounds until none applies (at most `rounds`). A flip restoring the
+/// surface edge a-b is made only if all the new tets are positive and their smallest
+/// dihedral angle is at least `floor([a, b])` (a < b) or no worse than the old tets'.
+/// Returns the flips made.
+pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3]], floor: &dyn Fn([u32; 2]) -> f64, rounds: usize) -> usize {
     // The surface's edges with their two opposite corners.
     let mut across: HashMap<[u32; 2], Vec<u32>> = HashMap::default();
     for f in surface {
@@ -37,8 +41,8 @@ pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3
         let mut by_face: HashMap<[u32; 3], Vec<usize>> = HashMap::default();
         let mut edges: HashSet<[u32; 2]> = HashSet::default();
         for (j, x) in t.iter().enumerate() {
-            for f in [[x[1], x[2], x[3]], [x[0], x[2], x[3]], [x[0], x[1], x[3]], [x[0], x[1], x[2]]] {
-                by_face.entry(sorted3(f)).or_default().push(j);
+            for f in sorted_faces(x) {
+                by_face.entry(f).or_default().push(j);
             }
             for (a, b) in [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
                 edges.insert(edge(x[a], x[b]));
@@ -47,6 +51,7 @@ pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3
         let boundary_tet = |f: [u32; 3]| by_face.get(&sorted3(f)).filter(|u| u.len() == 1).map(|u| u[0]);
         let mut gone = vec![false; t.len()];
         let mut added: Vec<[u32; 4]> = Vec::new();
+        let mut flips = 0;
         for &([a, b], [c, d]) in &pairs {
             if edges.contains(&[a, b]) {
                 continue;
@@ -57,34 +62,40 @@ pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3
             }
             let apex = |j: usize, f: [u32; 3]| t[j].into_iter().find(|v| !f.contains(v));
             let (Some(x1), Some(x2)) = (apex(t1, [a, c, d]), apex(t2, [b, c, d])) else { continue };
-            if x1 != x2 {
-                continue;
-            }
-            let orient = |mut y: [u32; 4]| {
-                let [q0, q1, q2, q3] = y.map(|i| p[i as usize]);
-                if volume(q0, q1, q2, q3) < 0.0 {
-                    y.swap(0, 1);
-                }
-                y
-            };
-            let made = [orient([a, b, c, x1]), orient([a, b, d, x1])];
-            let positive = made.iter().all(|y| {
+            let positive = |y: &[u32; 4]| {
                 let [q0, q1, q2, q3] = y.map(|i| p[i as usize]);
                 volume(q0, q1, q2, q3) > 0.0
-            });
-            let before = min_dihedral(p, t[t1]).min(min_dihedral(p, t[t2]));
-            let after = made.iter().map(|y| min_dihedral(p, *y)).fold(180.0, f64::min);
-            if !positive || (after < min_dihedral_floor && after < before) {
+            };
+            let worst = |tets: &[[u32; 4]]| tets.iter().map(|y| min_dihedral(p, *y)).fold(180.0, f64::min);
+            let (old, made): (Vec<usize>, Vec<[u32; 4]>) = if x1 == x2 {
+                (vec![t1, t2], vec![positively(p, [a, b, c, x1]), positively(p, [a, b, d, x1])])
+            } else {
+                // Three tets round c-d: t1, m on (c, d, x1, x2), t2. Without c-d the place
+                // is two pyramids over the quad a-x1-x2-b, apexes c and d, each cut by the
+                // same diagonal of the quad (the better of the two).
+                let Some(&m) = by_face.get(&sorted3([c, d, x1])).and_then(|u| u.iter().find(|&&o| o != t1)) else { continue };
+                if gone[m] || !t[m].contains(&x2) || !by_face.get(&sorted3([c, d, x2])).is_some_and(|u| u.contains(&m) && u.contains(&t2)) {
+                    continue;
+                }
+                let cut = |[u, v]: [u32; 2], [w, z]: [u32; 2]| [c, d].into_iter().flat_map(|apex| [positively(p, [apex, u, v, w]), positively(p, [apex, u, w, z])]).collect::<Vec<_>>();
+                // Diagonal a-x2: triangles (a, x1, x2), (a, x2, b); diagonal x1-b: (a, x1, b), (x1, x2, b).
+                let choices = [(edge(a, x2), cut([a, x1], [x2, b])), (edge(x1, b), cut([x1, x2], [b, a]))];
+                let Some((_, made)) = choices.into_iter().filter(|(diagonal, made)| !edges.contains(diagonal) && made.iter().all(positive)).max_by(|x, y| worst(&x.1).total_cmp(&worst(&y.1))) else { continue };
+                (vec![t1, m, t2], made)
+            };
+            let before = old.iter().map(|&j| min_dihedral(p, t[j])).fold(180.0, f64::min);
+            let after = worst(&made);
+            if !made.iter().all(positive) || (after < floor([a, b]) && after < before) {
                 continue;
             }
-            gone[t1] = true;
-            gone[t2] = true;
+            old.iter().for_each(|&j| gone[j] = true);
+            flips += 1;
             added.extend(made);
         }
         if added.is_empty() {
             break;
         }
-        total += added.len() / 2;
+        total += flips;
         let mut k = 0;
         t.retain(|_| {
             k += 1;
@@ -104,16 +115,9 @@ mod tests {
         // A square a b c d... in z = 0 as surface triangles (0, 1, 2) and (0, 3, 1) with
         // diagonal 0-1; the mesh has the other diagonal 2-3 under apex 4.
         let p = [[0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.5, 0.5, -0.7]];
-        let orient = |mut y: [u32; 4]| {
-            let [a, b, c, d] = y.map(|i| p[i as usize]);
-            if volume(a, b, c, d) < 0.0 {
-                y.swap(0, 1);
-            }
-            y
-        };
-        let mut t = vec![orient([0, 2, 3, 4]), orient([1, 2, 3, 4])];
+        let mut t = vec![positively(&p, [0, 2, 3, 4]), positively(&p, [1, 2, 3, 4])];
         let surface = [[0, 1, 2], [0, 3, 1]];
-        assert_eq!(restore_own_triangles(&p, &mut t, &surface, 0.0, 3), 1);
+        assert_eq!(restore_own_triangles(&p, &mut t, &surface, &|_| 0.0, 3), 1);
         let mut got: Vec<[u32; 4]> = t.iter().map(|x| { let mut y = *x; y.sort_unstable(); y }).collect();
         got.sort_unstable();
         assert_eq!(got, vec![[0, 1, 2, 4], [0, 1, 3, 4]]);
@@ -124,5 +128,28 @@ mod tests {
         // The same total volume: the flip stays inside the square pyramid.
         let total: f64 = t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); volume(a, b, c, d) }).sum();
         assert!((total - 0.7 / 3.0).abs() < 1e-12, "{total}");
+    }
+
+    #[test]
+    fn three_tets_round_the_wrong_diagonal_become_four_on_the_surface_triangles() {
+        // The same square; below it apexes 4 (on 0's side) and 5 (on 1's side), and the
+        // tets (0, 2, 3, 4), (2, 3, 4, 5), (1, 2, 3, 5) round the wrong diagonal 2-3.
+        let p = [[0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.3, 0.3, -0.6], [0.7, 0.7, -0.6]];
+        let mut t = vec![positively(&p, [0, 2, 3, 4]), positively(&p, [2, 3, 4, 5]), positively(&p, [1, 2, 3, 5])];
+        let vol = |t: &[[u32; 4]]| t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); volume(a, b, c, d) }).sum::<f64>();
+        let before = vol(&t);
+        assert_eq!(restore_own_triangles(&p, &mut t, &[[0, 1, 2], [0, 3, 1]], &|_| 0.0, 3), 1);
+        assert_eq!(t.len(), 4);
+        assert!((vol(&t) - before).abs() < 1e-12 * before);
+        for x in &t {
+            let [a, b, c, d] = x.map(|i| p[i as usize]);
+            assert!(volume(a, b, c, d) > 0.0);
+            assert!(!(x.contains(&2) && x.contains(&3)), "edge 2-3 is still there: {x:?}");
+        }
+        // The top faces are the surface's triangles now.
+        let faces = super::super::boundary::boundary_faces(&p, &t);
+        let top: Vec<[u32; 3]> = faces.iter().map(|f| sorted3(*f)).filter(|f| f.iter().all(|&i| i < 4)).collect();
+        assert_eq!(top.len(), 2);
+        assert!(top.contains(&[0, 1, 2]) && top.contains(&[0, 1, 3]), "{top:?}");
     }
 }

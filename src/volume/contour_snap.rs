@@ -199,8 +199,7 @@ impl Work {
                 let u = (dot(cross(ex, d), n) / den).clamp(0.0, 1.0);
                 step = Some((inside, (k, j, x, y, u)));
             }
-            let step = step.map(|s| s.1);
-            let Some((k, j, x, y, u)) = step else {
+            let Some((_, (k, j, x, y, u))) = step else {
                 log::debug!("walk {a}->{b}: no triangle at {cur} faces b ({} triangles round it)", self.faces_of[cur as usize].len());
                 return None;
             };

@@ -10,7 +10,7 @@ use super::level_set::LevelSet;
 type P3 = [f64; 3];
 
 /// The four faces of a tet, each with its vertices sorted (a key shared by both sides).
-fn sorted_faces(tet: &[u32; 4]) -> [[u32; 3]; 4] {
+pub fn sorted_faces(tet: &[u32; 4]) -> [[u32; 3]; 4] {
     let mut f = [[tet[1], tet[2], tet[3]], [tet[0], tet[2], tet[3]], [tet[0], tet[1], tet[3]], [tet[0], tet[1], tet[2]]];
     for x in f.iter_mut() {
         x.sort_unstable();

@@ -283,8 +283,7 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
 /// the two own triangles instead, and the flat tet is gone. Returns the flips made.
 fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::HashSet<[u32; 3]>, min_dihedral: f64) -> usize {
     use crate::hash::HashMap;
-    let sorted = |mut f: [u32; 3]| { f.sort_unstable(); f };
-    let faces_of = |x: &[u32; 4]| [[x[1], x[2], x[3]], [x[0], x[2], x[3]], [x[0], x[1], x[3]], [x[0], x[1], x[2]]].map(sorted);
+    let faces_of = super::manifold::sorted_faces;
     let mut by_face: HashMap<[u32; 3], Vec<usize>> = HashMap::default();
     for (j, x) in t.iter().enumerate() {
         for f in faces_of(x) {
@@ -326,14 +325,7 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
         if q1 != q2 || by_edge.get(&shared) != Some(&3) {
             continue;
         }
-        let orient = |mut y: [u32; 4]| {
-            let [a, b, c, d] = y.map(|i| p[i as usize]);
-            if super::quality::volume(a, b, c, d) < 0.0 {
-                y.swap(0, 1);
-            }
-            y
-        };
-        let made: Vec<[u32; 4]> = outer.iter().map(|&k| { let f = faces[k]; orient([f[0], f[1], f[2], q1]) }).collect();
+        let made: Vec<[u32; 4]> = outer.iter().map(|&k| { let f = faces[k]; super::quality::positively(p, [f[0], f[1], f[2], q1]) }).collect();
         let positive = made.iter().all(|y| { let [a, b, c, d] = y.map(|i| p[i as usize]); super::quality::volume(a, b, c, d) > 0.0 });
         let worst_before = nb.iter().map(|&o| min_angle(t[o])).fold(min_angle(x), f64::min);
         if !positive || made.iter().map(|y| min_angle(*y)).fold(180.0, f64::min) <= worst_before {
@@ -348,6 +340,22 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
     t.retain(|_| { k += 1; !gone[k - 1] });
     t.extend(added);
     n
+}
+
+/// The least dihedral angle a boundary flip may leave to bring back an electrode's outline
+/// edge (other flips keep to `MeshParams::min_dihedral`).
+const OUTLINE_MIN_DIHEDRAL: f64 = 10.0;
+
+/// The edges of `f` between triangles of different electrodes (`face_electrode`, 0 for
+/// skin), each (smaller vertex first) with the electrode it bounds.
+fn outline_edges(f: &[[u32; 3]], face_electrode: &[u32]) -> crate::hash::HashMap<[u32; 2], u32> {
+    let mut side: crate::hash::HashMap<[u32; 2], Vec<u32>> = crate::hash::HashMap::default();
+    for (t, &e) in f.iter().zip(face_electrode) {
+        for k in 0..3 {
+            side.entry([t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3])]).or_default().push(e);
+        }
+    }
+    side.into_iter().filter(|(_, tags)| tags.len() == 2 && tags[0] != tags[1]).map(|(edge, tags)| (edge, tags[0].max(tags[1]))).collect()
 }
 
 /// Each surface vertex with the mean length of its edges, where that is under the
@@ -581,12 +589,15 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     if trimmed > 0 {
         log::info!("boundary: {trimmed} tets at non-manifold edges removed");
     }
-    // Where the boundary holds the other diagonal of two of the surface's triangles (an
-    // electrode outline along their edge would be lost), a 2-2 flip brings them back.
+    // Where the boundary holds the other diagonal of two of the surface's triangles, a flip
+    // brings them back. An electrode's outline edge is worth a tet down to 10°: without it
+    // a triangle's area (about 0.5 % of an electrode's) crosses the outline.
     if params.fixed_surface {
-        let flipped = super::boundary_flip::restore_own_triangles(&p, &mut t, &surface.f, params.min_dihedral, 4);
+        let outline = drawn.as_ref().map(|d| outline_edges(&d.surface.f, &d.face_electrode)).unwrap_or_default();
+        let floor = |e: [u32; 2]| if outline.contains_key(&e) { OUTLINE_MIN_DIHEDRAL } else { params.min_dihedral };
+        let flipped = super::boundary_flip::restore_own_triangles(&p, &mut t, &surface.f, &floor, 4);
         if flipped > 0 {
-            log::info!("boundary: {flipped} pairs of the surface's own triangles restored (2-2 flips)");
+            log::info!("boundary: {flipped} pairs of the surface's own triangles restored (2-2 and 3-4 flips)");
         }
     }
 
@@ -616,15 +627,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         None => electrode_tags(&pts, &faces, &discs),
     };
     if let (Some(d), true) = (&drawn, log::log_enabled!(log::Level::Debug)) {
-        // Outline edges (between faces of different tags on the drawn surface) that are not
-        // edges of the mesh's boundary, per electrode.
-        let mut side: crate::hash::HashMap<(u32, u32), Vec<u32>> = crate::hash::HashMap::default();
-        for (f, &e) in d.surface.f.iter().zip(&d.face_electrode) {
-            for k in 0..3 {
-                let (a, b) = (f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3]));
-                side.entry((a, b)).or_default().push(e);
-            }
-        }
+        // Outline edges that are not edges of the mesh's boundary, per electrode.
         let mut have: crate::hash::HashSet<(u32, u32)> = crate::hash::HashSet::default();
         for f in &faces {
             for k in 0..3 {
@@ -632,15 +635,12 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             }
         }
         let mut missing: std::collections::BTreeMap<u32, (usize, usize)> = std::collections::BTreeMap::new();
-        for (&(a, b), tags) in &side {
-            if tags.len() == 2 && tags[0] != tags[1] {
-                let e = tags[0].max(tags[1]);
-                let m = missing.entry(e).or_insert((0, 0));
-                m.1 += 1;
-                let (ia, ib) = (index[a as usize], index[b as usize]);
-                if !have.contains(&(ia.min(ib), ia.max(ib))) {
-                    m.0 += 1;
-                }
+        for (&[a, b], &e) in &outline_edges(&d.surface.f, &d.face_electrode) {
+            let m = missing.entry(e).or_insert((0, 0));
+            m.1 += 1;
+            let (ia, ib) = (index[a as usize], index[b as usize]);
+            if !have.contains(&(ia.min(ib), ia.max(ib))) {
+                m.0 += 1;
             }
         }
         log::debug!("outline edges missing from the boundary (electrode: missing of all): {:?}", missing.iter().filter(|(_, m)| m.0 > 0).collect::<Vec<_>>());

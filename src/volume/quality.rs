@@ -12,6 +12,15 @@ pub fn volume(a: P3, b: P3, c: P3, d: P3) -> f64 {
     dot(sub(b, a), cross(sub(c, a), sub(d, a))) / 6.0
 }
 
+/// Tet `t` of nodes `p` with its first two corners swapped if its volume is negative.
+pub fn positively(p: &[P3], mut t: [u32; 4]) -> [u32; 4] {
+    let [a, b, c, d] = t.map(|i| p[i as usize]);
+    if volume(a, b, c, d) < 0.0 {
+        t.swap(0, 1);
+    }
+    t
+}
+
 /// 12·V·(o − a) for tet (a, b, c, d) of volume V and circumcentre o: |u|²(v×w) + |v|²(w×u) +
 /// |w|²(u×v) with u, v, w the edges from a. No division, so it is finite for a flat tet.
 pub fn circumcentre_numerator(a: P3, b: P3, c: P3, d: P3) -> P3 {
