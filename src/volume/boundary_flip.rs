@@ -9,7 +9,7 @@
 use crate::hash::{HashMap, HashSet};
 
 use super::manifold::sorted_faces;
-use super::quality::{min_dihedral, positively, volume};
+use super::quality::{fills_the_same, min_dihedral, positively, volume};
 
 type P3 = [f64; 3];
 
@@ -23,7 +23,7 @@ fn edge(a: u32, b: u32) -> [u32; 2] {
 }
 
 /// Flips as above, in rounds until none applies (at most `rounds`). A flip restoring the
-/// surface edge a-b is made only if all the new tets are positive and their smallest
+/// surface edge a-b is made only if the new tets fill the old ones' place and their smallest
 /// dihedral angle is at least `floor([a, b])` (a < b) or no worse than the old tets'.
 /// Returns the flips made.
 pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3]], floor: &dyn Fn([u32; 2]) -> f64, rounds: usize) -> usize {
@@ -62,9 +62,10 @@ pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3
             }
             let apex = |j: usize, f: [u32; 3]| t[j].into_iter().find(|v| !f.contains(v));
             let (Some(x1), Some(x2)) = (apex(t1, [a, c, d]), apex(t2, [b, c, d])) else { continue };
-            let positive = |y: &[u32; 4]| {
-                let [q0, q1, q2, q3] = y.map(|i| p[i as usize]);
-                volume(q0, q1, q2, q3) > 0.0
+            // The boundary moves across the flat tet of the four surface nodes.
+            let flat = {
+                let [q0, q1, q2, q3] = [a, b, c, d].map(|i| p[i as usize]);
+                volume(q0, q1, q2, q3)
             };
             let worst = |tets: &[[u32; 4]]| tets.iter().map(|y| min_dihedral(p, *y)).fold(180.0, f64::min);
             let (old, made): (Vec<usize>, Vec<[u32; 4]>) = if x1 == x2 {
@@ -80,12 +81,14 @@ pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3
                 let cut = |[u, v]: [u32; 2], [w, z]: [u32; 2]| [c, d].into_iter().flat_map(|apex| [positively(p, [apex, u, v, w]), positively(p, [apex, u, w, z])]).collect::<Vec<_>>();
                 // Diagonal a-x2: triangles (a, x1, x2), (a, x2, b); diagonal x1-b: (a, x1, b), (x1, x2, b).
                 let choices = [(edge(a, x2), cut([a, x1], [x2, b])), (edge(x1, b), cut([x1, x2], [b, a]))];
-                let Some((_, made)) = choices.into_iter().filter(|(diagonal, made)| !edges.contains(diagonal) && made.iter().all(positive)).max_by(|x, y| worst(&x.1).total_cmp(&worst(&y.1))) else { continue };
+                let old = [t[t1], t[m], t[t2]];
+                let Some((_, made)) = choices.into_iter().filter(|(diagonal, made)| !edges.contains(diagonal) && fills_the_same(p, &old, made, flat)).max_by(|x, y| worst(&x.1).total_cmp(&worst(&y.1))) else { continue };
                 (vec![t1, m, t2], made)
             };
             let before = old.iter().map(|&j| min_dihedral(p, t[j])).fold(180.0, f64::min);
             let after = worst(&made);
-            if !made.iter().all(positive) || (after < floor([a, b]) && after < before) {
+            let old_tets: Vec<[u32; 4]> = old.iter().map(|&j| t[j]).collect();
+            if !fills_the_same(p, &old_tets, &made, flat) || (after < floor([a, b]) && after < before) {
                 continue;
             }
             old.iter().for_each(|&j| gone[j] = true);

@@ -326,7 +326,8 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
             continue;
         }
         let made: Vec<[u32; 4]> = outer.iter().map(|&k| { let f = faces[k]; super::quality::positively(p, [f[0], f[1], f[2], q1]) }).collect();
-        let positive = made.iter().all(|y| { let [a, b, c, d] = y.map(|i| p[i as usize]); super::quality::volume(a, b, c, d) > 0.0 });
+        let flat = { let [a, b, c, d] = x.map(|i| p[i as usize]); super::quality::volume(a, b, c, d) };
+        let positive = super::quality::fills_the_same(p, &[x, t[nb[0]], t[nb[1]]], &made, flat);
         let worst_before = nb.iter().map(|&o| min_angle(t[o])).fold(min_angle(x), f64::min);
         if !positive || made.iter().map(|y| min_angle(*y)).fold(180.0, f64::min) <= worst_before {
             continue;
@@ -600,6 +601,8 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             log::info!("boundary: {flipped} pairs of the surface's own triangles restored (2-2 and 3-4 flips)");
         }
     }
+    let flips = super::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
+    log::info!("volume: {} 2-3 and {} 3-2 flips raised the worst tet where they acted", flips.two_three, flips.three_two);
 
     // Keep the nodes the tets use, in order.
     let mut index = vec![u32::MAX; p.len()];

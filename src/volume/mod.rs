@@ -11,6 +11,7 @@ pub mod mesher;
 pub mod odt;
 pub mod predicates;
 pub mod quality;
+pub mod quality_flips;
 pub mod sizing;
 pub mod slivers;
 pub mod spatial_sort;

@@ -21,6 +21,21 @@ pub fn positively(p: &[P3], mut t: [u32; 4]) -> [u32; 4] {
     t
 }
 
+/// Whether the tets `new` fill the place of the positive tets `old`, give or take `slack`
+/// (a boundary flip moves the boundary across a flat tet of that volume): each is
+/// non-degenerate and their volumes, taken unsigned, add up to no more than the old ones'
+/// and the slack (a new tet turned over against its neighbours adds its volume twice).
+/// `new` may be in either orientation.
+pub fn fills_the_same(p: &[P3], old: &[[u32; 4]], new: &[[u32; 4]], slack: f64) -> bool {
+    let vol = |x: &[u32; 4]| {
+        let [a, b, c, d] = x.map(|i| p[i as usize]);
+        volume(a, b, c, d)
+    };
+    let before: f64 = old.iter().map(vol).sum();
+    let after: Vec<f64> = new.iter().map(|x| vol(x).abs()).collect();
+    after.iter().all(|&v| v > 0.0) && after.iter().sum::<f64>() <= before * (1.0 + 1e-9) + slack.abs()
+}
+
 /// 12·V·(o − a) for tet (a, b, c, d) of volume V and circumcentre o: |u|²(v×w) + |v|²(w×u) +
 /// |w|²(u×v) with u, v, w the edges from a. No division, so it is finite for a flat tet.
 pub fn circumcentre_numerator(a: P3, b: P3, c: P3, d: P3) -> P3 {

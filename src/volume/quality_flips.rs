@@ -1,0 +1,169 @@
+//! Interior flips that raise the worst tet where they act (Joe 1995; Klingner and Shewchuk
+//! 2007): 2-3, two tets on an interior face become three round the edge joining their
+//! apexes; 3-2, three tets round an interior edge become two on the face of their other
+//! vertices. A flip is made when its new tets fill the old ones' place and their smallest
+//! radius ratio beats the old ones' by `gain`. The boundary is never touched: the outer faces of
+//! the tets flipped are the same before and after.
+
+use crate::hash::HashMap;
+
+use super::manifold::sorted_faces;
+use super::quality::{fills_the_same, positively, radius_ratio};
+
+type P3 = [f64; 3];
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct FlipReport {
+    pub two_three: usize,
+    pub three_two: usize,
+}
+
+/// Flips as above in rounds, each over every face and edge of the tets as they are,
+/// non-overlapping, until a round makes none (at most `rounds`).
+pub fn improve_by_flips(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usize) -> FlipReport {
+    let rr = |x: &[u32; 4]| {
+        let [a, b, c, d] = x.map(|i| p[i as usize]);
+        radius_ratio(a, b, c, d)
+    };
+    let worst = |xs: &[[u32; 4]]| xs.iter().map(rr).fold(f64::INFINITY, f64::min);
+    let mut report = FlipReport::default();
+    for _ in 0..rounds {
+        let mut by_face: HashMap<[u32; 3], Vec<usize>> = HashMap::default();
+        let mut by_edge: HashMap<[u32; 2], Vec<usize>> = HashMap::default();
+        for (j, x) in t.iter().enumerate() {
+            for f in sorted_faces(x) {
+                by_face.entry(f).or_default().push(j);
+            }
+            for (a, b) in [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
+                by_edge.entry([x[a].min(x[b]), x[a].max(x[b])]).or_default().push(j);
+            }
+        }
+        let mut gone = vec![false; t.len()];
+        let mut added: Vec<[u32; 4]> = Vec::new();
+        let before = (report.two_three, report.three_two);
+        // 3-2 first: an edge with three tets round it, its ring closed.
+        let mut edges: Vec<(&[u32; 2], &Vec<usize>)> = by_edge.iter().filter(|(_, u)| u.len() == 3).collect();
+        edges.sort_unstable();
+        for (&[a, b], users) in edges {
+            if users.iter().any(|&j| gone[j]) {
+                continue;
+            }
+            let ring: Vec<u32> = {
+                let mut r: Vec<u32> = users.iter().flat_map(|&j| t[j]).filter(|&v| v != a && v != b).collect();
+                r.sort_unstable();
+                r
+            };
+            // Closed: three ring vertices, each in two of the tets (an open ring is the boundary's).
+            if ring.len() != 6 || ring[0] != ring[1] || ring[2] != ring[3] || ring[4] != ring[5] || ring[1] == ring[2] || ring[3] == ring[4] {
+                continue;
+            }
+            let (c, d, e) = (ring[0], ring[2], ring[4]);
+            let made = [positively(p, [c, d, e, a]), positively(p, [c, d, e, b])];
+            let old: Vec<[u32; 4]> = users.iter().map(|&j| t[j]).collect();
+            if fills_the_same(p, &old, &made, 0.0) && worst(&made) > worst(&old) + gain {
+                users.iter().for_each(|&j| gone[j] = true);
+                added.extend(made);
+                report.three_two += 1;
+            }
+        }
+        // 2-3: an interior face whose two tets are both still there.
+        let mut faces: Vec<(&[u32; 3], &Vec<usize>)> = by_face.iter().filter(|(_, u)| u.len() == 2).collect();
+        faces.sort_unstable();
+        for (&[a, b, c], users) in faces {
+            let (j1, j2) = (users[0], users[1]);
+            if gone[j1] || gone[j2] {
+                continue;
+            }
+            let apex = |j: usize| t[j].into_iter().find(|v| ![a, b, c].contains(v));
+            let (Some(d), Some(e)) = (apex(j1), apex(j2)) else { continue };
+            if by_edge.contains_key(&[d.min(e), d.max(e)]) {
+                continue;
+            }
+            let made = [positively(p, [a, b, d, e]), positively(p, [b, c, d, e]), positively(p, [c, a, d, e])];
+            if fills_the_same(p, &[t[j1], t[j2]], &made, 0.0) && worst(&made) > worst(&[t[j1], t[j2]]) + gain {
+                gone[j1] = true;
+                gone[j2] = true;
+                added.extend(made);
+                report.two_three += 1;
+            }
+        }
+        if (report.two_three, report.three_two) == before {
+            break;
+        }
+        let mut k = 0;
+        t.retain(|_| {
+            k += 1;
+            !gone[k - 1]
+        });
+        t.extend(added);
+    }
+    report
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::volume::quality::volume;
+
+    fn total_volume(p: &[P3], t: &[[u32; 4]]) -> f64 {
+        t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); volume(a, b, c, d) }).sum()
+    }
+
+    fn worst(p: &[P3], t: &[[u32; 4]]) -> f64 {
+        t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); radius_ratio(a, b, c, d) }).fold(1.0, f64::min)
+    }
+
+    /// A unit equilateral triangle (0, 1, 2) with apexes 3 and 4 at ±z over its centre.
+    fn bipyramid(z: f64) -> [P3; 5] {
+        [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 0.866, 0.0], [0.5, 0.289, z], [0.5, 0.289, -z]]
+    }
+
+    #[test]
+    fn a_flat_pair_becomes_three_better_tets_and_back_is_refused() {
+        // Flat: the two tets on the triangle are slivers (radius ratio 0.09), the three
+        // round the short axis 3-4 are better (0.36).
+        let p = bipyramid(0.1);
+        let mut t = vec![positively(&p, [0, 1, 2, 3]), positively(&p, [0, 1, 2, 4])];
+        let (v0, w0) = (total_volume(&p, &t), worst(&p, &t));
+        let r = improve_by_flips(&p, &mut t, 0.0, 4);
+        assert_eq!((r.two_three, r.three_two, t.len()), (1, 0, 3));
+        assert!(worst(&p, &t) > w0 + 0.2, "{w0} -> {}", worst(&p, &t));
+        assert!((total_volume(&p, &t) - v0).abs() < 1e-12);
+        // The 3-2 back would lower the worst again: nothing more.
+        assert_eq!(improve_by_flips(&p, &mut t, 0.0, 4), FlipReport::default());
+    }
+
+    #[test]
+    fn three_needles_round_a_long_axis_become_two() {
+        // Tall: the three round the axis 3-4 are needles (0.11), the two on the triangle
+        // are good (0.83).
+        let p = bipyramid(1.5);
+        let mut t = vec![positively(&p, [0, 1, 3, 4]), positively(&p, [1, 2, 3, 4]), positively(&p, [2, 0, 3, 4])];
+        let (v0, w0) = (total_volume(&p, &t), worst(&p, &t));
+        let r = improve_by_flips(&p, &mut t, 0.0, 4);
+        assert_eq!((r.two_three, r.three_two, t.len()), (0, 1, 2));
+        assert!(worst(&p, &t) > w0 + 0.5);
+        assert!((total_volume(&p, &t) - v0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_flip_that_would_turn_a_tet_over_is_refused() {
+        // The two apexes sit beside the flat triangle, not over it: the line between them
+        // misses the triangle, so the three tets round it would overlap.
+        let mut p = bipyramid(0.1);
+        p[3] = [1.6, 0.9, 0.1];
+        p[4] = [1.6, 0.9, -0.1];
+        let mut t = vec![positively(&p, [0, 1, 2, 3]), positively(&p, [0, 1, 2, 4])];
+        assert!(!fills_the_same(&p, &t.clone(), &[positively(&p, [0, 1, 3, 4]), positively(&p, [1, 2, 3, 4]), positively(&p, [2, 0, 3, 4])], 0.0));
+        assert_eq!(improve_by_flips(&p, &mut t, 0.0, 4), FlipReport::default());
+    }
+
+    #[test]
+    fn a_face_on_the_boundary_is_not_flipped() {
+        // One tet alone: its faces are all boundary faces, nothing to flip.
+        let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.01]];
+        let mut t = vec![positively(&p, [0, 1, 2, 3])];
+        assert_eq!(improve_by_flips(&p, &mut t, 0.0, 4), FlipReport::default());
+        assert_eq!(t.len(), 1);
+    }
+}
