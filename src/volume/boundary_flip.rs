@@ -69,7 +69,11 @@ pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3
             };
             let worst = |tets: &[[u32; 4]]| tets.iter().map(|y| min_dihedral(p, *y)).fold(180.0, f64::min);
             let (old, made): (Vec<usize>, Vec<[u32; 4]>) = if x1 == x2 {
-                (vec![t1, t2], vec![positively(p, [a, b, c, x1]), positively(p, [a, b, d, x1])])
+                let made = vec![positively(p, [a, b, c, x1]), positively(p, [a, b, d, x1])];
+                if !fills_the_same(p, &[t[t1], t[t2]], &made, flat) {
+                    continue;
+                }
+                (vec![t1, t2], made)
             } else {
                 // Three tets round c-d: t1, m on (c, d, x1, x2), t2. Without c-d the place
                 // is two pyramids over the quad a-x1-x2-b, apexes c and d, each cut by the
@@ -87,8 +91,7 @@ pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3
             };
             let before = old.iter().map(|&j| min_dihedral(p, t[j])).fold(180.0, f64::min);
             let after = worst(&made);
-            let old_tets: Vec<[u32; 4]> = old.iter().map(|&j| t[j]).collect();
-            if !fills_the_same(p, &old_tets, &made, flat) || (after < floor([a, b]) && after < before) {
+            if after < floor([a, b]) && after < before {
                 continue;
             }
             old.iter().for_each(|&j| gone[j] = true);

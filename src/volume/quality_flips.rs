@@ -2,8 +2,8 @@
 //! 2007): 2-3, two tets on an interior face become three round the edge joining their
 //! apexes; 3-2, three tets round an interior edge become two on the face of their other
 //! vertices. A flip is made when its new tets fill the old ones' place and their smallest
-//! radius ratio beats the old ones' by `gain`. The boundary is never touched: the outer faces of
-//! the tets flipped are the same before and after.
+//! radius ratio beats the old ones' by `gain`. The boundary is never touched: the outer
+//! faces of the tets flipped are the same before and after.
 
 use crate::hash::HashMap;
 
