@@ -102,11 +102,7 @@ pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3
             break;
         }
         total += flips;
-        let mut k = 0;
-        t.retain(|_| {
-            k += 1;
-            !gone[k - 1]
-        });
+        super::spring::retain_unless(t, &gone);
         t.extend(added);
     }
     total

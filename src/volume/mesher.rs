@@ -268,11 +268,7 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
             break;
         }
         total += n;
-        let mut k = 0;
-        t.retain(|_| {
-            k += 1;
-            !gone[k - 1]
-        });
+        super::spring::retain_unless(t, &gone);
     }
     total
 }
@@ -337,8 +333,7 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
         added.extend(made);
     }
     let n = added.len() / 2;
-    let mut k = 0;
-    t.retain(|_| { k += 1; !gone[k - 1] });
+    super::spring::retain_unless(t, &gone);
     t.extend(added);
     n
 }

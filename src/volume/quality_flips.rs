@@ -90,11 +90,7 @@ pub fn improve_by_flips(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usiz
         if (report.two_three, report.three_two) == before {
             break;
         }
-        let mut k = 0;
-        t.retain(|_| {
-            k += 1;
-            !gone[k - 1]
-        });
+        super::spring::retain_unless(t, &gone);
         t.extend(added);
     }
     report

@@ -328,7 +328,7 @@ pub fn keeps(level_set: &LevelSet, p: &[P3], t: [u32; 4], limit: f64) -> (bool, 
 }
 
 /// Drops the entries marked `gone`, keeping the order.
-fn retain_unless<T>(v: &mut Vec<T>, gone: &[bool]) {
+pub fn retain_unless<T>(v: &mut Vec<T>, gone: &[bool]) {
     let mut k = 0;
     v.retain(|_| {
         k += 1;
