@@ -16,4 +16,5 @@ pub mod sizing;
 pub mod slivers;
 pub mod spatial_sort;
 pub mod spring;
+pub mod star_smoothing;
 pub mod validate;

@@ -1,0 +1,245 @@
+//! Optimisation-based smoothing (Freitag and Ollivier-Gooch 1997; Klingner and Shewchuk
+//! 2007): each free interior node climbs the gradient of its star's summed radius ratio.
+//! A move is kept only if every tet round the node stays positive (exact orientation), no
+//! tet round it falls under a floor angle and the star's least angle does not fall below the
+//! lesser of what it was and the floor: the mean rises without new slivers or worse ones. Nodes that share no edge move together
+//! (one colour at a time, in parallel); the tets stay the same, so the boundary does too.
+
+use rayon::prelude::*;
+
+use super::predicates::orient;
+use super::quality::{dihedral_angles, radius_ratio};
+
+type P3 = [f64; 3];
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct SmoothingReport {
+    pub passes: usize,
+    pub moves: usize,
+    /// Mean radius ratio before and after.
+    pub mean_before: f64,
+    pub mean_after: f64,
+}
+
+/// The tets round each node, as one list with offsets.
+struct Stars {
+    start: Vec<usize>,
+    tets: Vec<u32>,
+}
+
+impl Stars {
+    fn new(n: usize, t: &[[u32; 4]]) -> Stars {
+        let mut start = vec![0usize; n + 1];
+        for x in t {
+            x.iter().for_each(|&v| start[v as usize + 1] += 1);
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut tets = vec![0u32; start[n]];
+        for (j, x) in t.iter().enumerate() {
+            for &v in x {
+                tets[fill[v as usize]] = j as u32;
+                fill[v as usize] += 1;
+            }
+        }
+        Stars { start, tets }
+    }
+
+    fn of(&self, v: usize) -> &[u32] {
+        &self.tets[self.start[v]..self.start[v + 1]]
+    }
+}
+
+/// Tet `x` of nodes `p` with node `v` at `q`.
+fn corners(p: &[P3], x: [u32; 4], v: usize, q: P3) -> [P3; 4] {
+    x.map(|k| if k as usize == v { q } else { p[k as usize] })
+}
+
+/// The star's summed radius ratio with node `v` at `q`.
+fn star_sum(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3) -> f64 {
+    star.iter().map(|&j| { let [a, b, c, d] = corners(p, t[j as usize], v, q); radius_ratio(a, b, c, d) }).sum()
+}
+
+/// The star's smallest dihedral angle with node `v` at `q` and how many of its tets have
+/// one under `floor`, or none if a tet is not positive (exactly).
+fn star_angles(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3, floor: f64) -> Option<(f64, usize)> {
+    let (mut worst, mut under) = (180.0f64, 0);
+    for &j in star {
+        let [a, b, c, d] = corners(p, t[j as usize], v, q);
+        if orient(a, b, c, d) <= 0 {
+            return None;
+        }
+        let m = dihedral_angles(a, b, c, d).into_iter().fold(180.0, f64::min);
+        worst = worst.min(m);
+        under += usize::from(m < floor);
+    }
+    Some((worst, under))
+}
+
+/// A better place for node `v`: up the finite-difference gradient of its star's sum, the
+/// longest of steps 0.2·len, 0.1·len, ... that raises the sum, keeps every tet positive,
+/// adds no tet under `floor` and lowers the star's least angle only while it stays above
+/// `floor` (`len` is the star's mean edge from v).
+fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64) -> Option<P3> {
+    let x = p[v];
+    let len = {
+        let (mut s, mut n) = (0.0, 0);
+        for &j in star {
+            for &k in &t[j as usize] {
+                if k as usize != v {
+                    s += crate::vec3::norm(crate::vec3::sub(p[k as usize], x));
+                    n += 1;
+                }
+            }
+        }
+        s / n.max(1) as f64
+    };
+    if len <= 0.0 {
+        return None;
+    }
+    let now = star_sum(p, t, star, v, x);
+    let delta = 1e-4 * len;
+    let g: P3 = std::array::from_fn(|k| {
+        let (mut up, mut down) = (x, x);
+        up[k] += delta;
+        down[k] -= delta;
+        (star_sum(p, t, star, v, up) - star_sum(p, t, star, v, down)) / (2.0 * delta)
+    });
+    let gn = crate::vec3::norm(g);
+    if gn * len < 1e-6 * star.len() as f64 {
+        return None;
+    }
+    let (worst, under) = star_angles(p, t, star, v, x, floor)?;
+    let limit = worst.min(floor);
+    let mut step = 0.2 * len;
+    for _ in 0..6 {
+        let q: P3 = std::array::from_fn(|k| x[k] + step * g[k] / gn);
+        if star_sum(p, t, star, v, q) > now + 1e-9 && star_angles(p, t, star, v, q, floor).is_some_and(|(m, n)| m >= limit && n <= under) {
+            return Some(q);
+        }
+        step *= 0.5;
+    }
+    None
+}
+
+/// Nodes coloured so that no two of a colour share an edge (greedy, in node order).
+fn colours(n: usize, t: &[[u32; 4]], movable: &[bool]) -> Vec<Vec<usize>> {
+    let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for x in t {
+        for a in 0..4 {
+            for b in 0..4 {
+                if a != b && movable[x[a] as usize] {
+                    neighbours[x[a] as usize].push(x[b]);
+                }
+            }
+        }
+    }
+    let mut colour = vec![usize::MAX; n];
+    let mut classes: Vec<Vec<usize>> = Vec::new();
+    let mut taken = Vec::new();
+    for v in (0..n).filter(|&v| movable[v]) {
+        taken.clear();
+        taken.extend(neighbours[v].iter().map(|&w| colour[w as usize]).filter(|&c| c != usize::MAX));
+        let c = (0..).find(|c| !taken.contains(c)).unwrap_or(0);
+        colour[v] = c;
+        if c == classes.len() {
+            classes.push(Vec::new());
+        }
+        classes[c].push(v);
+    }
+    classes
+}
+
+/// Smooths the nodes `movable[i]` of `(p, t)` as above, for at most `passes` passes: fewer once a pass raises
+/// the mean radius ratio by less than `gain`.
+pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], movable: &[bool], floor: f64, passes: usize, gain: f64) -> SmoothingReport {
+    let mean = |p: &[P3]| t.par_iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); radius_ratio(a, b, c, d) }).sum::<f64>() / t.len().max(1) as f64;
+    let mut report = SmoothingReport { mean_before: mean(p), ..Default::default() };
+    report.mean_after = report.mean_before;
+    let stars = Stars::new(p.len(), t);
+    let classes = colours(p.len(), t, movable);
+    for _ in 0..passes {
+        report.passes += 1;
+        for class in &classes {
+            let places: Vec<(usize, P3)> = class.par_iter().filter_map(|&v| better_place(p, t, stars.of(v), v, floor).map(|q| (v, q))).collect();
+            report.moves += places.len();
+            for (v, q) in places {
+                p[v] = q;
+            }
+        }
+        let now = mean(p);
+        let raised = now - report.mean_after;
+        report.mean_after = now;
+        if raised < gain {
+            break;
+        }
+    }
+    report
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::volume::quality::min_dihedral;
+
+    /// The Delaunay tets of a jittered 6×6×6 grid, and which nodes are inside (not on the
+    /// hull's faces).
+    fn jittered_grid(amount: f64) -> (Vec<P3>, Vec<[u32; 4]>, Vec<bool>) {
+        let mut state = 12345u64;
+        let mut rand = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut p = Vec::new();
+        let mut inner = Vec::new();
+        for i in 0..6 {
+            for j in 0..6 {
+                for k in 0..6 {
+                    let edge = [i, j, k].iter().any(|&c| c == 0 || c == 5);
+                    let jitter = if edge { [0.0; 3] } else { [rand(), rand(), rand()].map(|x| amount * x) };
+                    p.push([i as f64 + jitter[0], j as f64 + jitter[1], k as f64 + jitter[2]]);
+                    inner.push(!edge);
+                }
+            }
+        }
+        let d = crate::volume::delaunay::Delaunay::new(&p).expect("delaunay");
+        let t: Vec<[u32; 4]> = d.finite_tets().map(|x| crate::volume::quality::positively(&p, x)).collect();
+        (p, t, inner)
+    }
+
+    #[test]
+    fn smoothing_raises_the_mean_keeps_every_tet_positive_and_makes_no_new_or_worse_sliver() {
+        let (mut p, t, inner) = jittered_grid(0.6);
+        let angles = |p: &[P3]| -> Vec<f64> { t.iter().map(|&x| min_dihedral(p, x)).collect() };
+        let before = angles(&p);
+        let report = smooth_stars(&mut p, &t, &inner, 18.0, 8, 1e-5);
+        let after = angles(&p);
+        assert!(report.moves > 0 && report.mean_after > report.mean_before + 0.02, "{report:?}");
+        for &x in &t {
+            let [a, b, c, d] = x.map(|i| p[i as usize]);
+            assert!(orient(a, b, c, d) > 0, "tet {x:?} turned over");
+        }
+        let under = |a: &[f64]| a.iter().filter(|&&m| m < 18.0).count();
+        let least = |a: &[f64]| a.iter().cloned().fold(180.0, f64::min);
+        assert!(under(&before) > 0, "the test wants slivers to start with");
+        assert!(under(&after) <= under(&before), "{} → {} tets under 18°", under(&before), under(&after));
+        assert!(least(&after) >= least(&before), "{} → {}", least(&before), least(&after));
+    }
+
+    #[test]
+    fn nodes_not_movable_stay_where_they_are() {
+        let (mut p, t, _) = jittered_grid(0.6);
+        let original = p.clone();
+        let none = vec![false; p.len()];
+        let report = smooth_stars(&mut p, &t, &none, 18.0, 8, 1e-5);
+        assert_eq!(report.moves, 0);
+        assert_eq!(p, original);
+        // Half movable: the others keep their places.
+        let half: Vec<bool> = (0..p.len()).map(|i| i % 2 == 0).collect();
+        smooth_stars(&mut p, &t, &half, 18.0, 8, 1e-5);
+        assert!((0..p.len()).filter(|i| i % 2 == 1).all(|i| p[i] == original[i]));
+        assert!((0..p.len()).any(|i| p[i] != original[i]));
+    }
+}
