@@ -562,6 +562,60 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     if peeled > 0 {
         log::info!("boundary: {peeled} flat tets between surface nodes peeled off");
     }
+    // An edge still with other than two boundary faces round it: the shallowest tet there goes.
+    let trimmed = super::manifold::trim_bad_edges(&level_set, &p, &mut t, 10);
+    if trimmed > 0 {
+        log::info!("boundary: {trimmed} tets at non-manifold edges removed");
+    }
+    // Where the boundary holds the other diagonal of two of the surface's triangles, a flip
+    // brings them back. An electrode's outline edge is worth a tet down to 10°: without it
+    // a triangle's area (about 0.5 % of an electrode's) crosses the outline.
+    if params.fixed_surface {
+        let outline = drawn.as_ref().map(|d| outline_edges(&d.surface.f, &d.face_electrode)).unwrap_or_default();
+        let floor = |e: [u32; 2]| if outline.contains_key(&e) { OUTLINE_MIN_DIHEDRAL } else { params.min_dihedral };
+        let flipped = super::boundary_flip::restore_own_triangles(&p, &mut t, &surface.f, &floor, 4);
+        if flipped > 0 {
+            log::info!("boundary: {flipped} pairs of the surface's own triangles restored (2-2 and 3-4 flips)");
+        }
+    }
+    let flips = super::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
+    log::info!("volume: {} 2-3 and {} 3-2 flips raised the worst tet where they acted", flips.two_three, flips.three_two);
+    lap("boundary and flips", &mut clock);
+    // The tets are final; the nodes move once more, each to raise its star's radius ratios
+    // (on the phantom, mean 0.869 to 0.881 for the interior nodes, 0.888 with the surface's
+    // sliding on it), and the flips are looked for again.
+    use super::star_smoothing::Mobility;
+    // Nodes on the surface slide on it too, but for those that keep a line: the electrode
+    // outlines and the creases (and every fixed node of a surface not fixed).
+    let mut keep_line = vec![false; p.len()];
+    if params.fixed_surface {
+        let outline = drawn.as_ref().map(|d| outline_edges(&d.surface.f, &d.face_electrode)).unwrap_or_default();
+        for (&[a, b], _) in &outline {
+            keep_line[a as usize] = true;
+            keep_line[b as usize] = true;
+        }
+        for &(a, b) in &creases {
+            keep_line[a as usize] = true;
+            keep_line[b as usize] = true;
+        }
+    }
+    let mut mobility: Vec<Mobility> = (0..p.len()).map(|i| if i < spring.fixed && (keep_line[i] || !params.fixed_surface) { Mobility::Fixed } else { Mobility::Inside }).collect();
+    for f in boundary_faces(&p, &t) {
+        for &k in &f {
+            let k = k as usize;
+            if mobility[k] == Mobility::Inside {
+                mobility[k] = if (k < spring.fixed && params.fixed_surface) || on_surface[k] { Mobility::OnSurface } else { Mobility::Fixed };
+            }
+        }
+    }
+    let project = |q: P3| level_set.query(q).1;
+    let smoothing = super::star_smoothing::smooth_stars(&mut p, &t, &mobility, &project, params.min_dihedral, 8, 2e-4);
+    let more = super::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
+    log::info!(
+        "volume: {} smoothing passes moved nodes {} times, mean radius ratio {:.4} → {:.4}; then {} 2-3 and {} 3-2 flips",
+        smoothing.passes, smoothing.moves, smoothing.mean_before, smoothing.mean_after, more.two_three, more.three_two
+    );
+    lap("smoothing", &mut clock);
     if log::log_enabled!(log::Level::Debug) {
         // Where the slivers left are: how many of their nodes are fixed, how many faces on
         // the boundary (on a fixed surface, nearly all are tets of four surface nodes).
@@ -582,38 +636,6 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         log::debug!("slivers by (fixed nodes, boundary faces): {hist:?}");
         log::debug!("radius ratio mean by (fixed nodes, boundary faces): {:?}", by_fixed.iter().map(|(k, (n, s))| (*k, *n, (s / *n as f64 * 1000.0).round() / 1000.0)).collect::<Vec<_>>());
     }
-    // An edge still with other than two boundary faces round it: the shallowest tet there goes.
-    let trimmed = super::manifold::trim_bad_edges(&level_set, &p, &mut t, 10);
-    if trimmed > 0 {
-        log::info!("boundary: {trimmed} tets at non-manifold edges removed");
-    }
-    // Where the boundary holds the other diagonal of two of the surface's triangles, a flip
-    // brings them back. An electrode's outline edge is worth a tet down to 10°: without it
-    // a triangle's area (about 0.5 % of an electrode's) crosses the outline.
-    if params.fixed_surface {
-        let outline = drawn.as_ref().map(|d| outline_edges(&d.surface.f, &d.face_electrode)).unwrap_or_default();
-        let floor = |e: [u32; 2]| if outline.contains_key(&e) { OUTLINE_MIN_DIHEDRAL } else { params.min_dihedral };
-        let flipped = super::boundary_flip::restore_own_triangles(&p, &mut t, &surface.f, &floor, 4);
-        if flipped > 0 {
-            log::info!("boundary: {flipped} pairs of the surface's own triangles restored (2-2 and 3-4 flips)");
-        }
-    }
-    let flips = super::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
-    log::info!("volume: {} 2-3 and {} 3-2 flips raised the worst tet where they acted", flips.two_three, flips.three_two);
-    lap("boundary and flips", &mut clock);
-    // The tets are final; the interior nodes move once more, each to raise its star's
-    // radius ratios (on the phantom, mean 0.869 to 0.881), and the flips are looked for again.
-    let mut movable: Vec<bool> = (0..p.len()).map(|i| i >= spring.fixed).collect();
-    for f in boundary_faces(&p, &t) {
-        f.iter().for_each(|&k| movable[k as usize] = false);
-    }
-    let smoothing = super::star_smoothing::smooth_stars(&mut p, &t, &movable, params.min_dihedral, 8, 2e-4);
-    let more = super::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
-    log::info!(
-        "volume: {} smoothing passes moved nodes {} times, mean radius ratio {:.4} → {:.4}; then {} 2-3 and {} 3-2 flips",
-        smoothing.passes, smoothing.moves, smoothing.mean_before, smoothing.mean_after, more.two_three, more.three_two
-    );
-    lap("smoothing", &mut clock);
 
     // Keep the nodes the tets use, in order.
     let mut index = vec![u32::MAX; p.len()];

@@ -1,5 +1,6 @@
 //! Optimisation-based smoothing (Freitag and Ollivier-Gooch 1997; Klingner and Shewchuk
-//! 2007): each free interior node climbs the gradient of its star's summed radius ratio.
+//! 2007): each free node climbs the gradient of its star's summed radius ratio; a node on
+//! the surface climbs it in its tangent plane and is put back on the surface.
 //! A move is kept only if every tet round the node stays positive (exact orientation), no
 //! tet round it falls under a floor angle and the star's least angle does not fall below the
 //! lesser of what it was and the floor: the mean rises without new slivers or worse ones. Nodes that share no edge move together
@@ -19,6 +20,15 @@ pub struct SmoothingReport {
     /// Mean radius ratio before and after.
     pub mean_before: f64,
     pub mean_after: f64,
+}
+
+/// How a node may move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mobility {
+    Fixed,
+    Inside,
+    /// On the surface, and back onto it after each move.
+    OnSurface,
 }
 
 /// The tets round each node, as one list with offsets.
@@ -78,11 +88,25 @@ fn star_angles(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3, floor: f
     Some((worst, under))
 }
 
+/// The outward normal at node `v` of the boundary faces round it (area-weighted).
+fn normal(p: &[P3], faces: &[[u32; 3]]) -> Option<P3> {
+    let mut n = [0.0; 3];
+    for f in faces {
+        let [a, b, c] = f.map(|i| p[i as usize]);
+        let m = crate::vec3::cross(crate::vec3::sub(b, a), crate::vec3::sub(c, a));
+        (0..3).for_each(|k| n[k] += m[k]);
+    }
+    let l = crate::vec3::norm(n);
+    (l > 0.0).then(|| n.map(|x| x / l))
+}
+
 /// A better place for node `v`: up the finite-difference gradient of its star's sum, the
 /// longest of steps 0.2·len, 0.1·len, ... that raises the sum, keeps every tet positive,
 /// adds no tet under `floor` and lowers the star's least angle only while it stays above
 /// `floor` (`len` is the star's mean edge from v).
-fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64) -> Option<P3> {
+/// On the surface (`faces`: the boundary faces round v), the gradient is taken in the
+/// faces' tangent plane and each trial point is put back by `project`.
+fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, faces: Option<&[[u32; 3]]>, project: &(dyn Fn(P3) -> P3 + Sync)) -> Option<P3> {
     let x = p[v];
     let len = {
         let (mut s, mut n) = (0.0, 0);
@@ -101,12 +125,17 @@ fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64) ->
     }
     let now = star_sum(p, t, star, v, x);
     let delta = 1e-4 * len;
-    let g: P3 = std::array::from_fn(|k| {
+    let mut g: P3 = std::array::from_fn(|k| {
         let (mut up, mut down) = (x, x);
         up[k] += delta;
         down[k] -= delta;
         (star_sum(p, t, star, v, up) - star_sum(p, t, star, v, down)) / (2.0 * delta)
     });
+    if let Some(faces) = faces {
+        let n = normal(p, faces)?;
+        let along = crate::vec3::dot(g, n);
+        g = std::array::from_fn(|k| g[k] - along * n[k]);
+    }
     let gn = crate::vec3::norm(g);
     if gn * len < 1e-6 * star.len() as f64 {
         return None;
@@ -115,7 +144,10 @@ fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64) ->
     let limit = worst.min(floor);
     let mut step = 0.2 * len;
     for _ in 0..6 {
-        let q: P3 = std::array::from_fn(|k| x[k] + step * g[k] / gn);
+        let mut q: P3 = std::array::from_fn(|k| x[k] + step * g[k] / gn);
+        if faces.is_some() {
+            q = project(q);
+        }
         if star_sum(p, t, star, v, q) > now + 1e-9 && star_angles(p, t, star, v, q, floor).is_some_and(|(m, n)| m >= limit && n <= under) {
             return Some(q);
         }
@@ -152,18 +184,37 @@ fn colours(n: usize, t: &[[u32; 4]], movable: &[bool]) -> Vec<Vec<usize>> {
     classes
 }
 
-/// Smooths the nodes `movable[i]` of `(p, t)` as above, for at most `passes` passes: fewer once a pass raises
-/// the mean radius ratio by less than `gain`.
-pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], movable: &[bool], floor: f64, passes: usize, gain: f64) -> SmoothingReport {
+/// Smooths the nodes of `(p, t)` that `mobility` lets move, as above, for at most
+/// `passes` passes: fewer once a pass raises the mean radius ratio by less than `gain`.
+/// `project` puts a point back on the surface.
+pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], project: &(dyn Fn(P3) -> P3 + Sync), floor: f64, passes: usize, gain: f64) -> SmoothingReport {
     let mean = |p: &[P3]| t.par_iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); radius_ratio(a, b, c, d) }).sum::<f64>() / t.len().max(1) as f64;
     let mut report = SmoothingReport { mean_before: mean(p), ..Default::default() };
     report.mean_after = report.mean_before;
     let stars = Stars::new(p.len(), t);
-    let classes = colours(p.len(), t, movable);
+    // The boundary faces round each node on the surface, for its normal.
+    let mut faces: Vec<Vec<[u32; 3]>> = vec![Vec::new(); p.len()];
+    if mobility.contains(&Mobility::OnSurface) {
+        for f in super::boundary::boundary_faces(p, t) {
+            for &k in &f {
+                if mobility[k as usize] == Mobility::OnSurface {
+                    faces[k as usize].push(f);
+                }
+            }
+        }
+    }
+    let movable: Vec<bool> = mobility.iter().map(|&m| m != Mobility::Fixed).collect();
+    let classes = colours(p.len(), t, &movable);
     for _ in 0..passes {
         report.passes += 1;
         for class in &classes {
-            let places: Vec<(usize, P3)> = class.par_iter().filter_map(|&v| better_place(p, t, stars.of(v), v, floor).map(|q| (v, q))).collect();
+            let places: Vec<(usize, P3)> = class
+                .par_iter()
+                .filter_map(|&v| {
+                    let on = (mobility[v] == Mobility::OnSurface).then(|| faces[v].as_slice());
+                    better_place(p, t, stars.of(v), v, floor, on, project).map(|q| (v, q))
+                })
+                .collect();
             report.moves += places.len();
             for (v, q) in places {
                 p[v] = q;
@@ -214,7 +265,8 @@ mod tests {
         let (mut p, t, inner) = jittered_grid(0.6);
         let angles = |p: &[P3]| -> Vec<f64> { t.iter().map(|&x| min_dihedral(p, x)).collect() };
         let before = angles(&p);
-        let report = smooth_stars(&mut p, &t, &inner, 18.0, 8, 1e-5);
+        let mobility: Vec<Mobility> = inner.iter().map(|&i| if i { Mobility::Inside } else { Mobility::Fixed }).collect();
+        let report = smooth_stars(&mut p, &t, &mobility, &|q| q, 18.0, 8, 1e-5);
         let after = angles(&p);
         assert!(report.moves > 0 && report.mean_after > report.mean_before + 0.02, "{report:?}");
         for &x in &t {
@@ -232,14 +284,40 @@ mod tests {
     fn nodes_not_movable_stay_where_they_are() {
         let (mut p, t, _) = jittered_grid(0.6);
         let original = p.clone();
-        let none = vec![false; p.len()];
-        let report = smooth_stars(&mut p, &t, &none, 18.0, 8, 1e-5);
+        let none = vec![Mobility::Fixed; p.len()];
+        let report = smooth_stars(&mut p, &t, &none, &|q| q, 18.0, 8, 1e-5);
         assert_eq!(report.moves, 0);
         assert_eq!(p, original);
         // Half movable: the others keep their places.
-        let half: Vec<bool> = (0..p.len()).map(|i| i % 2 == 0).collect();
-        smooth_stars(&mut p, &t, &half, 18.0, 8, 1e-5);
+        let half: Vec<Mobility> = (0..p.len()).map(|i| if i % 2 == 0 { Mobility::Inside } else { Mobility::Fixed }).collect();
+        smooth_stars(&mut p, &t, &half, &|q| q, 18.0, 8, 1e-5);
         assert!((0..p.len()).filter(|i| i % 2 == 1).all(|i| p[i] == original[i]));
         assert!((0..p.len()).any(|i| p[i] != original[i]));
+    }
+
+    #[test]
+    fn surface_nodes_slide_on_the_surface_and_come_to_better_places() {
+        // The bottom face's inner nodes are on the surface z = 0, jittered in it.
+        let (mut p, t, inner) = jittered_grid(0.6);
+        let mut state = 99u64;
+        let mut rand = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let bottom: Vec<bool> = p.iter().map(|x| x[2] == 0.0 && (1.0..=4.0).contains(&x[0]) && (1.0..=4.0).contains(&x[1])).collect();
+        for (x, &b) in p.iter_mut().zip(&bottom) {
+            if b {
+                x[0] += 0.5 * rand();
+                x[1] += 0.5 * rand();
+            }
+        }
+        let t: Vec<[u32; 4]> = crate::volume::delaunay::Delaunay::new(&p).expect("delaunay").finite_tets().map(|x| crate::volume::quality::positively(&p, x)).collect();
+        let mobility: Vec<Mobility> = (0..p.len()).map(|i| if inner[i] { Mobility::Inside } else if bottom[i] { Mobility::OnSurface } else { Mobility::Fixed }).collect();
+        let start = p.clone();
+        let report = smooth_stars(&mut p, &t, &mobility, &|q| [q[0], q[1], 0.0], 18.0, 8, 1e-5);
+        assert!(report.mean_after > report.mean_before, "{report:?}");
+        assert!((0..p.len()).filter(|&i| bottom[i]).all(|i| p[i][2] == 0.0), "a surface node left the surface");
+        assert!((0..p.len()).filter(|&i| bottom[i]).any(|i| p[i] != start[i]), "no surface node moved");
+        assert!(t.iter().all(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); orient(a, b, c, d) > 0 }));
     }
 }
