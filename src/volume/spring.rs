@@ -62,6 +62,9 @@ const F_SCALE: f64 = 1.1;
 /// Retriangulate when a node has moved this share of its h (of the local h, not the
 /// smallest: on the phantom 68 triangulations instead of 87, the same quality).
 const RETRIANGULATE: f64 = 0.1;
+/// Iterations an escaped node waits for a triangulation due anyway before one is made to
+/// drop it (dropping each at once made most of the phantom's 65 triangulations).
+const ESCAPED_WAIT: usize = 10;
 /// Tets whose centroid is at most this share of h outside are kept (sliding boundary).
 pub const KEEP_OUTSIDE: f64 = 0.05;
 
@@ -94,13 +97,21 @@ pub fn spring_mesh(
     let mut edges = edges_of(&tets);
     let mut retriangulations = 1;
     let mut iterations = 0;
+    // Nodes pushed out of the domain (with every boundary node given), held still until
+    // the next triangulation drops them, and the iteration of the first of them.
+    let mut escaped = vec![false; p.len()];
+    let mut escaped_since: Option<usize> = None;
     // Seconds spent triangulating and in the forces, for the log.
     let (mut triangulating, mut pushing) = (0.0, 0.0);
     for it in 0..params.max_iterations {
         iterations = it + 1;
         progress(iterations);
         let moved_far = p.par_iter().zip(&at_triangulation).any(|(a, b)| sq(sub(*a, *b)) > (RETRIANGULATE * sizing.at(*b)).powi(2));
-        if it > 0 && (moved_far || p.len() != at_triangulation.len()) {
+        let drop_due = escaped_since.is_some_and(|since| it >= since + ESCAPED_WAIT);
+        if it > 0 && (moved_far || drop_due) {
+            if escaped_since.take().is_some() {
+                drop_nodes(&mut p, &mut dist, &mut moved_since, &mut escaped, &mut sides);
+            }
             let clock = std::time::Instant::now();
             tets = sides.inside_tets(level_set, &p, &depth(&dist, &moved_since), geps)?;
             edges = edges_of(&tets);
@@ -116,6 +127,9 @@ pub fn spring_mesh(
         let log_moves = it % 10 == 0 && log::log_enabled!(log::Level::Debug);
         let mut moves: Vec<f64> = Vec::new();
         for i in nfix..p.len() {
+            if escaped[i] {
+                continue;
+            }
             let step = force[i].map(|f| DELTA_T * f);
             p[i] = [p[i][0] + step[0], p[i][1] + step[1], p[i][2] + step[2]];
             let len = sq(step).sqrt();
@@ -129,13 +143,18 @@ pub fn spring_mesh(
             }
         }
         // A node whose last |d| exceeds its movement since cannot have crossed the surface.
-        let need: Vec<usize> = (nfix..p.len()).filter(|&i| moved_since[i] >= -dist[i]).collect();
+        let need: Vec<usize> = (nfix..p.len()).filter(|&i| !escaped[i] && moved_since[i] >= -dist[i]).collect();
         queries += need.len();
         let answers: Vec<(f64, P3)> = need.par_iter().map(|&i| level_set.query(p[i])).collect();
-        let mut escaped = Vec::new();
+        let mut newly_escaped = 0;
         for (&i, (d, q)) in need.iter().zip(answers) {
             if d > 0.0 && params.boundary_fixed {
-                escaped.push(i);
+                // One node too many where it was: it goes (putting it back inside only
+                // starts it rocking).
+                escaped[i] = true;
+                dist[i] = d;
+                newly_escaped += 1;
+                escaped_since.get_or_insert(it);
             } else if d > 0.0 {
                 p[i] = q;
                 dist[i] = 0.0;
@@ -144,30 +163,21 @@ pub fn spring_mesh(
             }
             moved_since[i] = 0.0;
         }
-        // With every boundary node given, a free node pushed out of the domain is one too
-        // many where it was: it goes (putting it back inside only starts it rocking).
-        if !escaped.is_empty() {
-            let mut gone = vec![false; p.len()];
-            escaped.iter().for_each(|&i| gone[i] = true);
-            retain_unless(&mut p, &gone);
-            retain_unless(&mut dist, &gone);
-            retain_unless(&mut moved_since, &gone);
-            // Indices moved: the next triangulation starts afresh (the length differs).
-            sides = TetSides::default();
-        }
-        let escaped = escaped.len();
         // At rest when no interior node moves more than the tolerance. (Stopping when 99 %
         // have stopped, logged here, halves the phantom's time but costs 0.01-0.02 of mean
         // radius ratio.)
         if it % 10 == 0 && !moves.is_empty() && log::log_enabled!(log::Level::Debug) {
             let k = moves.len() * 99 / 100;
             let p99 = *moves.select_nth_unstable_by(k, f64::total_cmp).1;
-            log::debug!("spring: iteration {it}, interior moves: largest {max_move:.4} h, 99 % under {p99:.4} h; {escaped} escaped, {retriangulations} triangulations");
+            log::debug!("spring: iteration {it}, interior moves: largest {max_move:.4} h, 99 % under {p99:.4} h; {newly_escaped} escaped, {retriangulations} triangulations");
         }
         if max_move < params.tolerance {
             log::debug!("spring: at rest after {} iterations (interior moves under {} h)", it + 1, params.tolerance);
             break;
         }
+    }
+    if escaped_since.is_some() {
+        drop_nodes(&mut p, &mut dist, &mut moved_since, &mut escaped, &mut sides);
     }
     log::debug!("spring: {triangulating:.2} s triangulating ({retriangulations} times), {pushing:.2} s in the forces");
     // The final cut keeps every tet whose centroid is inside or within a twentieth of h
@@ -266,6 +276,21 @@ pub struct TetSides {
 }
 
 impl TetSides {
+    /// Forgets the tets of the nodes marked `gone` and renumbers the others as the nodes
+    /// will be once those are dropped (the order kept, so each key stays sorted).
+    pub fn renumber(&mut self, gone: &[bool]) {
+        let mut index = vec![u32::MAX; gone.len()];
+        let mut next = 0;
+        for (i, &g) in gone.iter().enumerate() {
+            if !g {
+                index[i] = next;
+                next += 1;
+            }
+        }
+        let last = std::mem::take(&mut self.last);
+        self.last = last.into_iter().filter_map(|(k, v)| (!k.iter().any(|&i| gone[i as usize])).then(|| (k.map(|i| index[i as usize]), v))).collect();
+    }
+
     /// As the free function `inside_tets`, remembering each tet's side for the next call.
     pub fn inside_tets(&mut self, level_set: &LevelSet, p: &[P3], depth: &[f64], geps: f64) -> Result<Vec<[u32; 4]>, SpringError> {
         let dt = Delaunay::new(p)?;
@@ -325,6 +350,16 @@ pub fn keeps(level_set: &LevelSet, p: &[P3], t: [u32; 4], limit: f64) -> (bool, 
     // stays (removing it would leave a cavity).
     let in_surface = || flat && dist > -0.1 * longest && [a, b, c, d].iter().all(|&x| level_set.distance(x).abs() <= 1e-3 * longest);
     (dist < limit && !in_surface(), dist)
+}
+
+/// Drops the nodes marked `escaped` (and their distances and moves), renumbering the
+/// remembered sides.
+fn drop_nodes(p: &mut Vec<P3>, dist: &mut Vec<f64>, moved_since: &mut Vec<f64>, escaped: &mut Vec<bool>, sides: &mut TetSides) {
+    sides.renumber(escaped);
+    retain_unless(p, escaped);
+    retain_unless(dist, escaped);
+    retain_unless(moved_since, escaped);
+    *escaped = vec![false; p.len()];
 }
 
 /// Drops the entries marked `gone`, keeping the order.
@@ -392,4 +427,22 @@ fn forces(p: &[P3], edges: &[[u32; 2]], sizing: &Sizing) -> Vec<P3> {
         }
     }
     f
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn renumbering_forgets_the_dropped_nodes_tets_and_shifts_the_others() {
+        let mut sides = TetSides::default();
+        sides.last.insert([0, 1, 2, 3], ([1.0; 3], -0.5));
+        sides.last.insert([1, 3, 4, 5], ([2.0; 3], -0.25));
+        sides.last.insert([2, 4, 5, 6], ([3.0; 3], 0.5));
+        // Node 2 goes: the tets with it are forgotten, nodes 3-6 become 2-5.
+        sides.renumber(&[false, false, true, false, false, false, false]);
+        let mut kept: Vec<_> = sides.last.into_iter().collect();
+        kept.sort_by(|a, b| a.0.cmp(&b.0));
+        assert_eq!(kept, vec![([1, 2, 3, 4], ([2.0; 3], -0.25))]);
+    }
 }
