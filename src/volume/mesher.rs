@@ -340,6 +340,9 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
     n
 }
 
+/// Rounds of sliver perturbation, each followed by a triangulation.
+const SLIVER_ROUNDS: usize = 4;
+
 /// The least dihedral angle a boundary flip may leave to bring back an electrode's outline
 /// edge (other flips keep to `MeshParams::min_dihedral`).
 const OUTLINE_MIN_DIHEDRAL: f64 = 10.0;
@@ -506,9 +509,21 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     }
     // The domain's tets of moved nodes, for ODT and the sliver rounds: sides remembered.
     let mut sides = super::spring::TetSides::default();
+    // Each node's depth where it was last asked: a node that has not moved keeps it, and one
+    // still deeper than 2 h(x) by the 1-Lipschitz bound needs no exact value.
+    let mut asked: Vec<(P3, f64)> = Vec::new();
     let mut retriangulate = |pp: &[P3]| {
         use rayon::prelude::*;
-        let depth: Vec<f64> = pp.par_iter().map(|&x| (-level_set.distance(x)).max(0.0)).collect();
+        let depth: Vec<f64> = pp
+            .par_iter()
+            .enumerate()
+            .map(|(i, &x)| match asked.get(i) {
+                Some(&(then, d)) if then == x => d,
+                Some(&(then, d)) if d - crate::vec3::norm(crate::vec3::sub(x, then)) > 2.0 * sizing.at(x) => d - crate::vec3::norm(crate::vec3::sub(x, then)),
+                _ => (-level_set.distance(x)).max(0.0),
+            })
+            .collect();
+        asked = pp.iter().copied().zip(depth.iter().copied()).collect();
         sides.inside_tets(&level_set, pp, &depth, -spring_params.keep_outside * params.h)
     };
     // ODT smoothing takes the spring's equilibrium on: on the phantom it raises the mean
@@ -522,7 +537,9 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         None
     };
     let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed).collect();
-    let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, 12, params.spring.seed, &mut |pp| retriangulate(pp).unwrap_or_default());
+    // Four rounds: on the phantom, twelve (before the star smoothing took the mesh on) end
+    // in the same quality and the same tets under 18°, 0.6-1.5 s later.
+    let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, SLIVER_ROUNDS, params.spring.seed, &mut |pp| retriangulate(pp).unwrap_or_default());
     lap("slivers", &mut clock);
     let (repaired, changed) = super::manifold::manifold_inside(&level_set, &p, spring_params.keep_outside * params.h, 20);
     if changed > 0 {

@@ -61,7 +61,23 @@ pub fn radius_ratio(a: P3, b: P3, c: P3, d: P3) -> f64 {
 /// The smallest dihedral angle (degrees) of tet `t` of nodes `p`.
 pub fn min_dihedral(p: &[P3], t: [u32; 4]) -> f64 {
     let [a, b, c, d] = t.map(|i| p[i as usize]);
-    dihedral_angles(a, b, c, d).iter().cloned().fold(f64::MAX, f64::min)
+    least_dihedral(a, b, c, d)
+}
+
+/// The smallest of the six dihedral angles (degrees) of tet `(a, b, c, d)`, with one arc
+/// cosine instead of six: the angle at an edge is 180° less the angle between the outward
+/// normals of its two faces, so the least is at the pair whose normals' cosine is least.
+pub fn least_dihedral(a: P3, b: P3, c: P3, d: P3) -> f64 {
+    let p = [a, b, c, d];
+    let n: [P3; 4] = std::array::from_fn(|i| {
+        let f: Vec<usize> = (0..4).filter(|&j| j != i).collect();
+        let nn = cross(sub(p[f[1]], p[f[0]]), sub(p[f[2]], p[f[0]]));
+        let s = if dot(nn, sub(p[i], p[f[0]])) > 0.0 { -1.0 } else { 1.0 };
+        let l = norm(nn).max(1e-300);
+        nn.map(|x| s * x / l)
+    });
+    let least = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].iter().map(|&(i, j)| dot(n[i], n[j])).fold(f64::INFINITY, f64::min);
+    180.0 - least.clamp(-1.0, 1.0).acos().to_degrees()
 }
 
 /// The six dihedral angles (degrees) of tet `(a, b, c, d)`, at edges ab, ac, ad, bc, bd, cd.
@@ -136,6 +152,20 @@ pub fn quality(p: &[P3], t: &[[u32; 4]]) -> (Vec<f64>, Vec<f64>, QualityReport) 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_least_dihedral_is_the_least_of_the_six() {
+        let mut state = 3u64;
+        let mut rand = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..1000 {
+            let [a, b, c, d]: [P3; 4] = std::array::from_fn(|_| [rand(), rand(), rand()]);
+            let six = dihedral_angles(a, b, c, d).into_iter().fold(f64::MAX, f64::min);
+            assert!((least_dihedral(a, b, c, d) - six).abs() < 1e-9, "{six}");
+        }
+    }
 
     #[test]
     fn regular_tet_is_one_and_70_degrees() {

@@ -9,7 +9,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::level_set::LevelSet;
-use super::quality::{dihedral_angles, min_dihedral};
+use super::quality::{least_dihedral, min_dihedral};
 use super::sizing::Sizing;
 
 type P3 = [f64; 3];
@@ -137,7 +137,7 @@ fn star_quality(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3) -> f64 
         if super::quality::volume(pts[0], pts[1], pts[2], pts[3]) <= 0.0 {
             return -1.0;
         }
-        worst = worst.min(dihedral_angles(pts[0], pts[1], pts[2], pts[3]).iter().cloned().fold(f64::MAX, f64::min));
+        worst = worst.min(least_dihedral(pts[0], pts[1], pts[2], pts[3]));
     }
     worst
 }

@@ -375,13 +375,41 @@ pub fn depth(dist: &[f64], moved_since: &[f64]) -> Vec<f64> {
     dist.iter().zip(moved_since).map(|(d, m)| (-d - m).max(0.0)).collect()
 }
 
+/// The tets' edges, sorted and each once: bucketed by their smaller node (a counting
+/// sort), each bucket sorted on its own (a global sort of the 6 per tet was most of this).
 fn edges_of(t: &[[u32; 4]]) -> Vec<[u32; 2]> {
-    let mut e: Vec<[u32; 2]> = t
-        .iter()
-        .flat_map(|t| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| [t[a].min(t[b]), t[a].max(t[b])]))
-        .collect();
-    e.par_sort_unstable();
-    e.dedup();
+    const PAIRS: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+    let n = t.iter().flat_map(|x| x.iter()).max().map_or(0, |&m| m as usize + 1);
+    let mut start = vec![0usize; n + 1];
+    for x in t {
+        for (a, b) in PAIRS {
+            start[x[a].min(x[b]) as usize + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut other = vec![0u32; start[n]];
+    for x in t {
+        for (a, b) in PAIRS {
+            let (lo, hi) = (x[a].min(x[b]), x[a].max(x[b]));
+            other[fill[lo as usize]] = hi;
+            fill[lo as usize] += 1;
+        }
+    }
+    let mut e = Vec::with_capacity(start[n] / 4);
+    for a in 0..n {
+        let bucket = &mut other[start[a]..start[a + 1]];
+        bucket.sort_unstable();
+        let mut last = None;
+        for &b in bucket.iter() {
+            if last != Some(b) {
+                e.push([a as u32, b]);
+                last = Some(b);
+            }
+        }
+    }
     e
 }
 
@@ -432,6 +460,16 @@ fn forces(p: &[P3], edges: &[[u32; 2]], sizing: &Sizing) -> Vec<P3> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn edges_are_each_once_and_sorted_as_a_plain_sort_gives_them() {
+        let t = [[0u32, 1, 2, 3], [1, 2, 3, 4], [3, 2, 5, 1], [7, 0, 3, 2]];
+        let mut plain: Vec<[u32; 2]> = t.iter().flat_map(|x| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| [x[a].min(x[b]), x[a].max(x[b])])).collect();
+        plain.sort_unstable();
+        plain.dedup();
+        assert_eq!(edges_of(&t), plain);
+        assert!(edges_of(&[]).is_empty());
+    }
 
     #[test]
     fn renumbering_forgets_the_dropped_nodes_tets_and_shifts_the_others() {

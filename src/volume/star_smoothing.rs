@@ -9,7 +9,7 @@
 use rayon::prelude::*;
 
 use super::predicates::orient;
-use super::quality::{dihedral_angles, radius_ratio};
+use super::quality::{least_dihedral, radius_ratio};
 
 type P3 = [f64; 3];
 
@@ -81,7 +81,7 @@ fn star_angles(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3, floor: f
         if orient(a, b, c, d) <= 0 {
             return None;
         }
-        let m = dihedral_angles(a, b, c, d).into_iter().fold(180.0, f64::min);
+        let m = least_dihedral(a, b, c, d);
         worst = worst.min(m);
         under += usize::from(m < floor);
     }
@@ -100,7 +100,7 @@ fn normal(p: &[P3], faces: &[[u32; 3]]) -> Option<P3> {
     (l > 0.0).then(|| n.map(|x| x / l))
 }
 
-/// A better place for node `v`: up the finite-difference gradient of its star's sum, the
+/// A better place for node `v`: up the (forward) finite-difference gradient of its star's sum, the
 /// longest of steps 0.2·len, 0.1·len, ... that raises the sum, keeps every tet positive,
 /// adds no tet under `floor` and lowers the star's least angle only while it stays above
 /// `floor` (`len` is the star's mean edge from v).
@@ -125,11 +125,12 @@ fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, fa
     }
     let now = star_sum(p, t, star, v, x);
     let delta = 1e-4 * len;
+    // Forward differences: half the star sums of central ones, and the step is only a
+    // direction to search along.
     let mut g: P3 = std::array::from_fn(|k| {
-        let (mut up, mut down) = (x, x);
+        let mut up = x;
         up[k] += delta;
-        down[k] -= delta;
-        (star_sum(p, t, star, v, up) - star_sum(p, t, star, v, down)) / (2.0 * delta)
+        (star_sum(p, t, star, v, up) - now) / delta
     });
     if let Some(faces) = faces {
         let n = normal(p, faces)?;
