@@ -625,8 +625,10 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             }
         }
     }
-    let project = |q: P3| level_set.query(q).1;
-    let smoothing = super::star_smoothing::smooth_stars(&mut p, &t, &mobility, &project, params.min_dihedral, 8, 2e-4);
+    // A surface node's faces keep within 0.05 h(x) of the surface (the checks allow 0.1):
+    // sliding over a rounded ridge would cut it off.
+    let rule = super::star_smoothing::SurfaceRule { project: &|q: P3| level_set.query(q).1, stray: &|x: P3| level_set.distance(x).abs() / sizing.at(x), limit: 0.05 };
+    let smoothing = super::star_smoothing::smooth_stars(&mut p, &t, &mobility, &rule, params.min_dihedral, 8, 2e-4);
     let more = super::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
     log::info!(
         "volume: {} smoothing passes moved nodes {} times, mean radius ratio {:.4} → {:.4}; then {} 2-3 and {} 3-2 flips",

@@ -31,6 +31,15 @@ pub enum Mobility {
     OnSurface,
 }
 
+/// How nodes on the surface move: `project` puts a point back on it, and a move is kept
+/// only if the centroid of each boundary face round the node stays within `limit` of it by
+/// `stray` (a distance over the local h), or no farther than it was.
+pub struct SurfaceRule<'a> {
+    pub project: &'a (dyn Fn(P3) -> P3 + Sync),
+    pub stray: &'a (dyn Fn(P3) -> f64 + Sync),
+    pub limit: f64,
+}
+
 /// The tets round each node, as one list with offsets.
 struct Stars {
     start: Vec<usize>,
@@ -105,8 +114,8 @@ fn normal(p: &[P3], faces: &[[u32; 3]]) -> Option<P3> {
 /// adds no tet under `floor` and lowers the star's least angle only while it stays above
 /// `floor` (`len` is the star's mean edge from v).
 /// On the surface (`faces`: the boundary faces round v), the gradient is taken in the
-/// faces' tangent plane and each trial point is put back by `project`.
-fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, faces: Option<&[[u32; 3]]>, project: &(dyn Fn(P3) -> P3 + Sync)) -> Option<P3> {
+/// faces' tangent plane and each trial point is put back and checked by `rule`.
+fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, faces: Option<&[[u32; 3]]>, rule: &SurfaceRule) -> Option<P3> {
     let x = p[v];
     let len = {
         let (mut s, mut n) = (0.0, 0);
@@ -147,14 +156,24 @@ fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, fa
     for _ in 0..6 {
         let mut q: P3 = std::array::from_fn(|k| x[k] + step * g[k] / gn);
         if faces.is_some() {
-            q = project(q);
+            q = (rule.project)(q);
         }
-        if star_sum(p, t, star, v, q) > now + 1e-9 && star_angles(p, t, star, v, q, floor).is_some_and(|(m, n)| m >= limit && n <= under) {
+        if star_sum(p, t, star, v, q) > now + 1e-9 && star_angles(p, t, star, v, q, floor).is_some_and(|(m, n)| m >= limit && n <= under) && faces.is_none_or(|f| stays_near(p, f, v, q, rule)) {
             return Some(q);
         }
         step *= 0.5;
     }
     None
+}
+
+/// Whether the boundary faces `faces` round node `v`, with v at `q`, keep within the rule's
+/// limit of the surface (or no farther than with v where it is).
+fn stays_near(p: &[P3], faces: &[[u32; 3]], v: usize, q: P3, rule: &SurfaceRule) -> bool {
+    let centroid = |f: &[u32; 3], at: P3| -> P3 { let c = f.map(|i| if i as usize == v { at } else { p[i as usize] }); [0, 1, 2].map(|k| (c[0][k] + c[1][k] + c[2][k]) / 3.0) };
+    faces.iter().all(|f| {
+        let now = (rule.stray)(centroid(f, q));
+        now <= rule.limit || now <= (rule.stray)(centroid(f, p[v]))
+    })
 }
 
 /// Nodes coloured so that no two of a colour share an edge (greedy, in node order).
@@ -187,8 +206,8 @@ fn colours(n: usize, t: &[[u32; 4]], movable: &[bool]) -> Vec<Vec<usize>> {
 
 /// Smooths the nodes of `(p, t)` that `mobility` lets move, as above, for at most
 /// `passes` passes: fewer once a pass raises the mean radius ratio by less than `gain`.
-/// `project` puts a point back on the surface.
-pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], project: &(dyn Fn(P3) -> P3 + Sync), floor: f64, passes: usize, gain: f64) -> SmoothingReport {
+/// `rule` says how nodes on the surface move.
+pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &SurfaceRule, floor: f64, passes: usize, gain: f64) -> SmoothingReport {
     let mean = |p: &[P3]| t.par_iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); radius_ratio(a, b, c, d) }).sum::<f64>() / t.len().max(1) as f64;
     let mut report = SmoothingReport { mean_before: mean(p), ..Default::default() };
     report.mean_after = report.mean_before;
@@ -213,7 +232,7 @@ pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], project
                 .par_iter()
                 .filter_map(|&v| {
                     let on = (mobility[v] == Mobility::OnSurface).then(|| faces[v].as_slice());
-                    better_place(p, t, stars.of(v), v, floor, on, project).map(|q| (v, q))
+                    better_place(p, t, stars.of(v), v, floor, on, rule).map(|q| (v, q))
                 })
                 .collect();
             report.moves += places.len();
@@ -235,6 +254,8 @@ pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], project
 mod tests {
     use super::*;
     use crate::volume::quality::min_dihedral;
+
+    const ANYWHERE: SurfaceRule = SurfaceRule { project: &|q| q, stray: &|_| 0.0, limit: 0.0 };
 
     /// The Delaunay tets of a jittered 6×6×6 grid, and which nodes are inside (not on the
     /// hull's faces).
@@ -267,7 +288,7 @@ mod tests {
         let angles = |p: &[P3]| -> Vec<f64> { t.iter().map(|&x| min_dihedral(p, x)).collect() };
         let before = angles(&p);
         let mobility: Vec<Mobility> = inner.iter().map(|&i| if i { Mobility::Inside } else { Mobility::Fixed }).collect();
-        let report = smooth_stars(&mut p, &t, &mobility, &|q| q, 18.0, 8, 1e-5);
+        let report = smooth_stars(&mut p, &t, &mobility, &ANYWHERE, 18.0, 8, 1e-5);
         let after = angles(&p);
         assert!(report.moves > 0 && report.mean_after > report.mean_before + 0.02, "{report:?}");
         for &x in &t {
@@ -286,12 +307,12 @@ mod tests {
         let (mut p, t, _) = jittered_grid(0.6);
         let original = p.clone();
         let none = vec![Mobility::Fixed; p.len()];
-        let report = smooth_stars(&mut p, &t, &none, &|q| q, 18.0, 8, 1e-5);
+        let report = smooth_stars(&mut p, &t, &none, &ANYWHERE, 18.0, 8, 1e-5);
         assert_eq!(report.moves, 0);
         assert_eq!(p, original);
         // Half movable: the others keep their places.
         let half: Vec<Mobility> = (0..p.len()).map(|i| if i % 2 == 0 { Mobility::Inside } else { Mobility::Fixed }).collect();
-        smooth_stars(&mut p, &t, &half, &|q| q, 18.0, 8, 1e-5);
+        smooth_stars(&mut p, &t, &half, &ANYWHERE, 18.0, 8, 1e-5);
         assert!((0..p.len()).filter(|i| i % 2 == 1).all(|i| p[i] == original[i]));
         assert!((0..p.len()).any(|i| p[i] != original[i]));
     }
@@ -315,10 +336,30 @@ mod tests {
         let t: Vec<[u32; 4]> = crate::volume::delaunay::Delaunay::new(&p).expect("delaunay").finite_tets().map(|x| crate::volume::quality::positively(&p, x)).collect();
         let mobility: Vec<Mobility> = (0..p.len()).map(|i| if inner[i] { Mobility::Inside } else if bottom[i] { Mobility::OnSurface } else { Mobility::Fixed }).collect();
         let start = p.clone();
-        let report = smooth_stars(&mut p, &t, &mobility, &|q| [q[0], q[1], 0.0], 18.0, 8, 1e-5);
+        let report = smooth_stars(&mut p, &t, &mobility, &SurfaceRule { project: &|q| [q[0], q[1], 0.0], stray: &|x| x[2].abs(), limit: 0.0 }, 18.0, 8, 1e-5);
         assert!(report.mean_after > report.mean_before, "{report:?}");
         assert!((0..p.len()).filter(|&i| bottom[i]).all(|i| p[i][2] == 0.0), "a surface node left the surface");
         assert!((0..p.len()).filter(|&i| bottom[i]).any(|i| p[i] != start[i]), "no surface node moved");
         assert!(t.iter().all(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); orient(a, b, c, d) > 0 }));
+    }
+
+    #[test]
+    fn no_surface_face_strays_farther_unless_within_the_limit() {
+        // The same sliding, with "distance from the surface" x itself (limit 0): no move may
+        // take the centroid of a face on the moved node farther in x.
+        let (mut p, _, inner) = jittered_grid(0.6);
+        let bottom: Vec<bool> = p.iter().map(|x| x[2] == 0.0 && (1.0..=4.0).contains(&x[0]) && (1.0..=4.0).contains(&x[1])).collect();
+        let t: Vec<[u32; 4]> = crate::volume::delaunay::Delaunay::new(&p).expect("delaunay").finite_tets().map(|x| crate::volume::quality::positively(&p, x)).collect();
+        let mobility: Vec<Mobility> = (0..p.len()).map(|i| if inner[i] { Mobility::Inside } else if bottom[i] { Mobility::OnSurface } else { Mobility::Fixed }).collect();
+        let faces: Vec<[u32; 3]> = crate::volume::boundary::boundary_faces(&p, &t).into_iter().filter(|f| f.iter().any(|&i| bottom[i as usize])).collect();
+        let centre_x = |p: &[P3], f: &[u32; 3]| f.iter().map(|&i| p[i as usize][0]).sum::<f64>() / 3.0;
+        let before: Vec<f64> = faces.iter().map(|f| centre_x(&p, f)).collect();
+        let rule = SurfaceRule { project: &|q| [q[0], q[1], 0.0], stray: &|x| x[0], limit: 0.0 };
+        let start = p.clone();
+        smooth_stars(&mut p, &t, &mobility, &rule, 18.0, 8, 1e-5);
+        assert!((0..p.len()).filter(|&i| bottom[i]).any(|i| p[i] != start[i]), "no surface node moved");
+        for (f, &x) in faces.iter().zip(&before) {
+            assert!(centre_x(&p, f) <= x + 1e-12, "face {f:?} went from x = {x} to {}", centre_x(&p, f));
+        }
     }
 }
