@@ -320,7 +320,7 @@ mod tests {
     #[test]
     fn surface_nodes_slide_on_the_surface_and_come_to_better_places() {
         // The bottom face's inner nodes are on the surface z = 0, jittered in it.
-        let (mut p, t, inner) = jittered_grid(0.6);
+        let (mut p, _, inner) = jittered_grid(0.6);
         let mut state = 99u64;
         let mut rand = || {
             state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
