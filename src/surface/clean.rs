@@ -41,9 +41,9 @@ pub fn clean_within(scan: &SurfaceMesh, tolerance: f64) -> (SurfaceMesh, CleanRe
     let rep = merge_vertices(&scan.v, tolerance);
     report.merged_vertices = rep.iter().enumerate().filter(|(i, r)| **r as usize != *i).count();
 
-    // Triangles on merged vertices; degenerate and repeated ones go.
-    let mut faces: Vec<([u32; 3], usize)> = Vec::with_capacity(scan.f.len());
-    let mut seen = crate::hash::map_with_capacity(scan.f.len());
+    // Triangles on merged vertices; degenerate and repeated ones go (of a repeated one,
+    // the first stays: sorted on the corners, then the index).
+    let mut keys: Vec<([u32; 3], usize)> = Vec::with_capacity(scan.f.len());
     for (i, t) in scan.f.iter().enumerate() {
         let t = t.map(|k| rep[k as usize]);
         if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || triangle_area(&scan.v, t) <= 1e-12 * mean_edge * mean_edge {
@@ -52,12 +52,18 @@ pub fn clean_within(scan: &SurfaceMesh, tolerance: f64) -> (SurfaceMesh, CleanRe
         }
         let mut key = t;
         key.sort_unstable();
-        if seen.insert(key, i).is_some() {
-            report.duplicate_triangles += 1;
-            continue;
-        }
-        faces.push((t, i));
+        keys.push((key, i));
     }
+    {
+        use rayon::prelude::*;
+        keys.par_sort_unstable();
+    }
+    let mut first = vec![false; scan.f.len()];
+    for run in keys.chunk_by(|a, b| a.0 == b.0) {
+        first[run[0].1] = true;
+        report.duplicate_triangles += run.len() - 1;
+    }
+    let faces: Vec<([u32; 3], usize)> = (0..scan.f.len()).filter(|&i| first[i]).map(|i| (scan.f[i].map(|k| rep[k as usize]), i)).collect();
 
     // Non-manifold edges: the two largest triangles stay.
     let tris: Vec<[u32; 3]> = faces.iter().map(|x| x.0).collect();
@@ -164,25 +170,30 @@ fn mid(a: P3, b: P3) -> P3 {
     [0, 1, 2].map(|k| 0.5 * (a[k] + b[k]))
 }
 
-/// For each vertex, the first vertex within `tol` of it (itself if none): a hash grid of
-/// cell `tol`, searched in the 27 cells round each point.
+/// For each vertex, the first earlier vertex within `tol` of it that kept its own place
+/// (itself if none): a hash grid of cell 2·tol, each cell's vertices a linked list, and
+/// only the 2×2×2 cells nearest the point searched (a point within tol lies in them).
 pub fn merge_vertices(v: &[P3], tol: f64) -> Vec<u32> {
-    let cell = |p: &P3| p.map(|x| (x / tol).floor() as i64);
-    let mut grid: HashMap<[i64; 3], Vec<u32>> = crate::hash::map_with_capacity(v.len());
+    let size = 2.0 * tol;
+    let mut head: HashMap<[i64; 3], u32> = crate::hash::map_with_capacity(v.len());
+    let mut next = vec![u32::MAX; v.len()];
     let mut rep = Vec::with_capacity(v.len());
     for (i, p) in v.iter().enumerate() {
-        let c = cell(p);
+        let f = p.map(|x| x / size);
+        let c = f.map(|x| x.floor() as i64);
+        // Per axis the cell itself and the neighbour on the nearer side.
+        let side: [i64; 3] = std::array::from_fn(|k| if f[k] - c[k] as f64 >= 0.5 { 1 } else { -1 });
         let mut found = None;
-        'search: for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    if let Some(list) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
-                        for &j in list {
-                            if norm(sub(v[j as usize], *p)) <= tol {
-                                found = Some(j);
-                                break 'search;
-                            }
+        'search: for dx in [0, side[0]] {
+            for dy in [0, side[1]] {
+                for dz in [0, side[2]] {
+                    let mut j = head.get(&[c[0] + dx, c[1] + dy, c[2] + dz]).copied().unwrap_or(u32::MAX);
+                    while j != u32::MAX {
+                        if norm(sub(v[j as usize], *p)) <= tol {
+                            found = Some(j);
+                            break 'search;
                         }
+                        j = next[j as usize];
                     }
                 }
             }
@@ -190,7 +201,8 @@ pub fn merge_vertices(v: &[P3], tol: f64) -> Vec<u32> {
         match found {
             Some(j) => rep.push(j),
             None => {
-                grid.entry(c).or_default().push(i as u32);
+                let old = head.insert(c, i as u32);
+                next[i] = old.unwrap_or(u32::MAX);
                 rep.push(i as u32);
             }
         }
@@ -272,6 +284,36 @@ pub fn components(f: &[[u32; 3]]) -> Vec<u32> {
 mod tests {
     use super::*;
     use crate::surface::topology::topology;
+
+    #[test]
+    fn merged_vertices_are_within_the_tolerance_and_the_kept_ones_apart() {
+        let mut state = 11u64;
+        let mut rand = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let tol = 0.01;
+        let mut v: Vec<P3> = (0..2000).map(|_| [rand(), rand(), rand()]).collect();
+        // Near copies of some, within and just past the tolerance, on cell borders too.
+        for i in 0..400 {
+            let d = if i % 2 == 0 { 0.9 * tol } else { 1.1 * tol };
+            let mut q = v[i * 3];
+            q[i % 3] += d;
+            v.push(q);
+        }
+        v.push([0.5 * 2.0 * tol, 0.3, 0.3]);
+        v.push([0.5 * 2.0 * tol + 0.5 * tol, 0.3, 0.3]);
+        let rep = merge_vertices(&v, tol);
+        for i in 0..v.len() {
+            let r = rep[i] as usize;
+            if r != i {
+                assert!(r < i && rep[r] as usize == r && norm(sub(v[r], v[i])) <= tol, "{i} → {r}");
+            } else {
+                assert!((0..i).all(|j| rep[j] as usize != j || norm(sub(v[j], v[i])) > tol), "{i} kept beside an earlier kept vertex");
+            }
+        }
+        assert!(rep.iter().enumerate().filter(|(i, r)| **r as usize != *i).count() >= 200);
+    }
 
     #[test]
     fn merges_drops_and_keeps_the_big_piece() {
