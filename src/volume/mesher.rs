@@ -359,6 +359,26 @@ fn outline_edges(f: &[[u32; 3]], face_electrode: &[u32]) -> crate::hash::HashMap
     side.into_iter().filter(|(_, tags)| tags.len() == 2 && tags[0] != tags[1]).map(|(edge, tags)| (edge, tags[0].max(tags[1]))).collect()
 }
 
+/// How each node may move in the star smoothing. A fixed surface's nodes slide on it but
+/// for those that keep a line (`keep_line`: the electrode outlines and the creases); a
+/// surface not fixed keeps its fixed nodes (contours, creases) and slides the rest of its
+/// boundary nodes (`on_surface`); the other nodes are inside.
+fn smoothing_mobility(p: &[P3], t: &[[u32; 4]], fixed: usize, fixed_surface: bool, keep_line: &[u32], on_surface: &[bool]) -> Vec<super::star_smoothing::Mobility> {
+    use super::star_smoothing::Mobility;
+    let mut keeps = vec![false; p.len()];
+    keep_line.iter().for_each(|&i| keeps[i as usize] = true);
+    let mut mobility: Vec<Mobility> = (0..p.len()).map(|i| if i < fixed && (keeps[i] || !fixed_surface) { Mobility::Fixed } else { Mobility::Inside }).collect();
+    for f in boundary_faces(p, t) {
+        for &k in &f {
+            let k = k as usize;
+            if mobility[k] == Mobility::Inside {
+                mobility[k] = if (k < fixed && fixed_surface) || on_surface[k] { Mobility::OnSurface } else { Mobility::Fixed };
+            }
+        }
+    }
+    mobility
+}
+
 /// Each surface vertex with the mean length of its edges, where that is under the
 /// largest size (the rest of the surface asks for nothing).
 fn surface_edge_sizes(surface: &SurfaceMesh) -> Vec<(P3, f64, f64)> {
@@ -517,10 +537,13 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         let depth: Vec<f64> = pp
             .par_iter()
             .enumerate()
-            .map(|(i, &x)| match asked.get(i) {
-                Some(&(then, d)) if then == x => d,
-                Some(&(then, d)) if d - crate::vec3::norm(crate::vec3::sub(x, then)) > 2.0 * sizing.at(x) => d - crate::vec3::norm(crate::vec3::sub(x, then)),
-                _ => (-level_set.distance(x)).max(0.0),
+            .map(|(i, &x)| {
+                let bound = asked.get(i).map(|&(then, d)| d - crate::vec3::norm(crate::vec3::sub(x, then)));
+                match (asked.get(i), bound) {
+                    (Some(&(then, d)), _) if then == x => d,
+                    (_, Some(b)) if b > 2.0 * sizing.at(x) => b,
+                    _ => (-level_set.distance(x)).max(0.0),
+                }
             })
             .collect();
         asked = pp.iter().copied().zip(depth.iter().copied()).collect();
@@ -587,8 +610,11 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // Where the boundary holds the other diagonal of two of the surface's triangles, a flip
     // brings them back. An electrode's outline edge is worth a tet down to 10°: without it
     // a triangle's area (about 0.5 % of an electrode's) crosses the outline.
+    let outline = match (&drawn, params.fixed_surface) {
+        (Some(d), true) => outline_edges(&d.surface.f, &d.face_electrode),
+        _ => Default::default(),
+    };
     if params.fixed_surface {
-        let outline = drawn.as_ref().map(|d| outline_edges(&d.surface.f, &d.face_electrode)).unwrap_or_default();
         let floor = |e: [u32; 2]| if outline.contains_key(&e) { OUTLINE_MIN_DIHEDRAL } else { params.min_dihedral };
         let flipped = super::boundary_flip::restore_own_triangles(&p, &mut t, &surface.f, &floor, 4);
         if flipped > 0 {
@@ -601,30 +627,11 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // The tets are final; the nodes move once more, each to raise its star's radius ratios
     // (on the phantom, mean 0.869 to 0.881 for the interior nodes, 0.888 with the surface's
     // sliding on it), and the flips are looked for again.
-    use super::star_smoothing::Mobility;
-    // Nodes on the surface slide on it too, but for those that keep a line: the electrode
-    // outlines and the creases (and every fixed node of a surface not fixed).
-    let mut keep_line = vec![false; p.len()];
+    let mut keep_line: Vec<u32> = outline.keys().flatten().copied().collect();
     if params.fixed_surface {
-        let outline = drawn.as_ref().map(|d| outline_edges(&d.surface.f, &d.face_electrode)).unwrap_or_default();
-        for (&[a, b], _) in &outline {
-            keep_line[a as usize] = true;
-            keep_line[b as usize] = true;
-        }
-        for &(a, b) in &creases {
-            keep_line[a as usize] = true;
-            keep_line[b as usize] = true;
-        }
+        keep_line.extend(creases.iter().flat_map(|&(a, b)| [a, b]));
     }
-    let mut mobility: Vec<Mobility> = (0..p.len()).map(|i| if i < spring.fixed && (keep_line[i] || !params.fixed_surface) { Mobility::Fixed } else { Mobility::Inside }).collect();
-    for f in boundary_faces(&p, &t) {
-        for &k in &f {
-            let k = k as usize;
-            if mobility[k] == Mobility::Inside {
-                mobility[k] = if (k < spring.fixed && params.fixed_surface) || on_surface[k] { Mobility::OnSurface } else { Mobility::Fixed };
-            }
-        }
-    }
+    let mobility = smoothing_mobility(&p, &t, spring.fixed, params.fixed_surface, &keep_line, &on_surface);
     // A surface node's faces keep within 0.05 h(x) of the surface (the checks allow 0.1):
     // sliding over a rounded ridge would cut it off.
     let rule = super::star_smoothing::SurfaceRule { project: &|q: P3| level_set.query(q).1, stray: &|x: P3| level_set.distance(x).abs() / sizing.at(x), limit: 0.05 };
