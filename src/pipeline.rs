@@ -28,6 +28,8 @@ pub enum PipelineError {
     Fix { scan: PathBuf, source: crate::surface::fix::FixError },
     #[error("{}: electrodes incomplete: {why} (electrodes.json lists what was found, marked incomplete)", scan.display())]
     Incomplete { scan: PathBuf, why: String },
+    #[error("{}: {source}. The surface's nodes were sliding (the `mesh` default); if the surface is remeshed already (as `eitmesh fix` writes it), add --fixed-surface to keep its vertices as the boundary, as `run` does", surface.display())]
+    Sliding { surface: PathBuf, source: crate::volume::validate::ValidationError },
 }
 
 /// What `eitmesh electrodes` is asked for.
@@ -179,7 +181,10 @@ pub fn mesh(job: &MeshJob) -> Result<(crate::volume::mesher::MeshReport, Vec<Pat
         Some(p) => crate::io::electrodes_json::read_electrodes(p)?,
         None => ElectrodeSet::new(Vec::new(), Vec::new(), "mm", &Expect::Anything),
     };
-    mesh_surface(&surface, &electrodes, job.h, job.ratio, job.fixed_surface, &job.out)
+    mesh_surface(&surface, &electrodes, job.h, job.ratio, job.fixed_surface, &job.out).map_err(|e| match e {
+        PipelineError::Mesh(crate::volume::mesher::MeshError::Invalid(source)) if !job.fixed_surface => PipelineError::Sliding { surface: job.surface.clone(), source },
+        other => other,
+    })
 }
 
 /// The volume stage on surfaces in memory, with a progress bar over the spring iterations.
