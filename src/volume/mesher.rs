@@ -622,7 +622,8 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         }
     }
     let flips = super::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
-    log::info!("volume: {} 2-3 and {} 3-2 flips raised the worst tet where they acted", flips.two_three, flips.three_two);
+    let removed = super::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
+    log::info!("volume: {} 2-3 and {} 3-2 flips and {removed} edge removals raised the worst tet where they acted", flips.two_three, flips.three_two);
     lap("boundary and flips", &mut clock);
     // The tets are final; the nodes move once more, each to raise its star's radius ratios
     // (on the phantom, mean 0.869 to 0.881 for the interior nodes, 0.888 with the surface's
@@ -637,8 +638,11 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let rule = super::star_smoothing::SurfaceRule { project: &|q: P3| level_set.query(q).1, stray: &|x: P3| level_set.distance(x).abs() / sizing.at(x), limit: 0.05 };
     let smoothing = super::star_smoothing::smooth_stars(&mut p, &t, &mobility, &rule, params.min_dihedral, 8, 2e-4);
     let more = super::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
+    let more_removed = super::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
+    let lifted = super::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
+    log::info!("volume: {lifted} moves of the slivers' nodes (fewer tets under the floor round them, then a larger least angle)");
     log::info!(
-        "volume: {} smoothing passes moved nodes {} times, mean radius ratio {:.4} → {:.4}; then {} 2-3 and {} 3-2 flips",
+        "volume: {} smoothing passes moved nodes {} times, mean radius ratio {:.4} → {:.4}; then {} 2-3 and {} 3-2 flips and {more_removed} edge removals",
         smoothing.passes, smoothing.moves, smoothing.mean_before, smoothing.mean_after, more.two_three, more.three_two
     );
     lap("smoothing", &mut clock);

@@ -5,6 +5,7 @@ pub mod boundary;
 pub mod boundary_flip;
 pub mod contour_snap;
 pub mod delaunay;
+pub mod edge_removal;
 pub mod level_set;
 pub mod manifold;
 pub mod mesher;

@@ -250,6 +250,107 @@ pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &
     report
 }
 
+/// The slivers' own nodes, last: each free node of a tet under `floor` moves to lower the
+/// number of its star's tets under `floor` and then raise its star's least dihedral angle
+/// (the max-min of Freitag and Ollivier-Gooch, by a compass
+/// search: 26 directions inside, 8 in the tangent plane on the surface, from 0.2 of the
+/// star's mean edge down to a 64th of that). A move is kept only if every tet stays positive
+/// (exact) and, on the surface, `rule` allows it. Returns the moves made.
+pub fn lift_slivers(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &SurfaceRule, floor: f64, rounds: usize) -> usize {
+    let stars = Stars::new(p.len(), t);
+    let mut faces: Vec<Vec<[u32; 3]>> = vec![Vec::new(); p.len()];
+    if mobility.contains(&Mobility::OnSurface) {
+        for f in super::boundary::boundary_faces(p, t) {
+            for &k in &f {
+                if mobility[k as usize] == Mobility::OnSurface {
+                    faces[k as usize].push(f);
+                }
+            }
+        }
+    }
+    let mut moves = 0;
+    for _ in 0..rounds {
+        let mut nodes: Vec<usize> = t
+            .iter()
+            .filter(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); least_dihedral(a, b, c, d) < floor })
+            .flat_map(|x| x.map(|i| i as usize))
+            .filter(|&v| mobility[v] != Mobility::Fixed)
+            .collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        let before = moves;
+        for v in nodes {
+            let on = (mobility[v] == Mobility::OnSurface).then(|| faces[v].as_slice());
+            if let Some(q) = max_min_place(p, t, stars.of(v), v, floor, on, rule) {
+                p[v] = q;
+                moves += 1;
+            }
+        }
+        if moves == before {
+            break;
+        }
+    }
+    moves
+}
+
+/// Where node `v` gives its star the largest least dihedral angle, by the compass search of
+/// `lift_slivers`; `None` if nowhere near is better.
+fn max_min_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, faces: Option<&[[u32; 3]]>, rule: &SurfaceRule) -> Option<P3> {
+    let x = p[v];
+    let (mut s, mut n) = (0.0, 0);
+    for &j in star {
+        for &k in &t[j as usize] {
+            if k as usize != v {
+                s += crate::vec3::norm(crate::vec3::sub(p[k as usize], x));
+                n += 1;
+            }
+        }
+    }
+    let len = s / n.max(1) as f64;
+    let directions: Vec<P3> = match faces {
+        None => (0..27).filter(|&k| k != 13).map(|k| [(k % 3) as f64 - 1.0, ((k / 3) % 3) as f64 - 1.0, (k / 9) as f64 - 1.0]).map(|d| { let l = crate::vec3::norm(d); d.map(|c| c / l) }).collect(),
+        Some(f) => {
+            let nrm = normal(p, f)?;
+            let seed = if nrm[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+            let u = crate::vec3::cross(nrm, seed);
+            let u = u.map(|c| c / crate::vec3::norm(u));
+            let w = crate::vec3::cross(nrm, u);
+            (0..8).map(|k| { let a = std::f64::consts::TAU * k as f64 / 8.0; [0, 1, 2].map(|i| a.cos() * u[i] + a.sin() * w[i]) }).collect()
+        }
+    };
+    // Fewer tets under the floor first, then a larger least angle.
+    let score = |q: P3| star_angles(p, t, star, v, q, floor).map(|(m, under)| (-(under as f64), m));
+    let better = |a: (f64, f64), b: (f64, f64)| a.0 > b.0 || a.0 == b.0 && a.1 > b.1 + 1e-6;
+    let start = score(x)?;
+    let (mut at, mut best) = (x, start);
+    let mut step = 0.2 * len;
+    for _ in 0..7 {
+        loop {
+            let mut found = None;
+            for d in &directions {
+                let mut q: P3 = std::array::from_fn(|k| at[k] + step * d[k]);
+                if faces.is_some() {
+                    q = (rule.project)(q);
+                }
+                if let Some(m) = score(q) {
+                    if better(m, best) && faces.is_none_or(|f| stays_near(p, f, v, q, rule)) && found.is_none_or(|(_, b)| better(m, b)) {
+                        found = Some((q, m));
+                    }
+                }
+            }
+            match found {
+                Some((q, m)) => {
+                    at = q;
+                    best = m;
+                }
+                None => break,
+            }
+        }
+        step *= 0.5;
+    }
+    better(best, start).then_some(at)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -300,6 +401,26 @@ mod tests {
         assert!(under(&before) > 0, "the test wants slivers to start with");
         assert!(under(&after) <= under(&before), "{} → {} tets under 18°", under(&before), under(&after));
         assert!(least(&after) >= least(&before), "{} → {}", least(&before), least(&after));
+    }
+
+    #[test]
+    fn lifting_the_slivers_nodes_raises_the_least_angle_and_turns_no_tet_over() {
+        // After the smoothing (which never lowers a star's least angle), the compass search on
+        // the slivers' own nodes raises the least angle of the whole mesh.
+        let (mut p, t, inner) = jittered_grid(0.6);
+        let mobility: Vec<Mobility> = inner.iter().map(|&i| if i { Mobility::Inside } else { Mobility::Fixed }).collect();
+        smooth_stars(&mut p, &t, &mobility, &ANYWHERE, 18.0, 8, 1e-5);
+        let least = |p: &[P3]| t.iter().map(|&x| min_dihedral(p, x)).fold(180.0, f64::min);
+        let under = |p: &[P3]| t.iter().filter(|&&x| min_dihedral(p, x) < 18.0).count();
+        let (l0, u0) = (least(&p), under(&p));
+        assert!(u0 > 0, "the test wants slivers left after the smoothing");
+        let fixed: Vec<P3> = (0..p.len()).filter(|&i| !inner[i]).map(|i| p[i]).collect();
+        let moves = lift_slivers(&mut p, &t, &mobility, &ANYWHERE, 18.0, 3);
+        assert!(moves > 0);
+        assert!(least(&p) > l0 + 1.0, "least angle {l0} -> {}", least(&p));
+        assert!(under(&p) <= u0, "{u0} -> {} tets under 18°", under(&p));
+        assert!(t.iter().all(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); orient(a, b, c, d) > 0 }));
+        assert_eq!(fixed, (0..p.len()).filter(|&i| !inner[i]).map(|i| p[i]).collect::<Vec<P3>>());
     }
 
     #[test]
