@@ -47,6 +47,24 @@ fn ball_is_valid_good_and_sliver_free() {
     }
 }
 
+/// Same surface and seed, the same mesh, node for node and tet for tet: with the global
+/// thread pool and with one thread (the spring triangulates on a thread of its own and
+/// takes each triangulation up at a fixed iteration, so thread timing cannot show).
+#[test]
+fn same_mesh_every_time_and_on_one_thread() {
+    let s = icosphere(50.0, 5);
+    let params = MeshParams::new(4.0, 1.0);
+    let a = mesh_volume(&s, &[], &params, &|_, _| {}).unwrap();
+    let b = mesh_volume(&s, &[], &params, &|_, _| {}).unwrap();
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let c = one.install(|| mesh_volume(&s, &[], &params, &|_, _| {}).unwrap());
+    assert!(a.mesh.t.len() > 1000);
+    for other in [&b, &c] {
+        assert_eq!(a.mesh.p, other.mesh.p);
+        assert_eq!(a.mesh.t, other.mesh.t);
+    }
+}
+
 #[test]
 fn electrodes_get_finer_elements_and_their_faces() {
     let s = icosphere(50.0, 5);

@@ -2,7 +2,9 @@
 //! of their Delaunay triangulation repel like compressed springs, F = k (L0 − L) for L < L0,
 //! L0 following h(x); nodes that leave the domain are put back on the surface (its closest
 //! point); electrode contour nodes stay fixed. Repeated, retriangulating when nodes have
-//! moved enough, until the nodes are at rest.
+//! moved enough, until the nodes are at rest. Each triangulation is found on a thread of
+//! its own while the nodes move on along the old edges, and taken up a fixed number of
+//! iterations later (the same mesh whatever the threads' timing).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -59,6 +61,9 @@ pub enum SpringError {
 
 const DELTA_T: f64 = 0.1;
 const F_SCALE: f64 = 1.1;
+/// Iterations the nodes move on along the old edges while a new triangulation is found on
+/// another thread.
+const TRIANGULATION_LAG: usize = 3;
 /// Retriangulate when a node has moved this share of its h (of the local h, not the
 /// smallest: on the phantom 68 triangulations instead of 87, the same quality).
 const RETRIANGULATE: f64 = 0.1;
@@ -101,81 +106,111 @@ pub fn spring_mesh(
     // the next triangulation drops them, and the iteration of the first of them.
     let mut escaped = vec![false; p.len()];
     let mut escaped_since: Option<usize> = None;
-    // Seconds spent triangulating and in the forces, for the log.
+    // Seconds spent triangulating (in the background) and in the forces, for the log.
     let (mut triangulating, mut pushing) = (0.0, 0.0);
-    for it in 0..params.max_iterations {
-        iterations = it + 1;
-        progress(iterations);
-        let moved_far = p.par_iter().zip(&at_triangulation).any(|(a, b)| sq(sub(*a, *b)) > (RETRIANGULATE * sizing.at(*b)).powi(2));
-        let drop_due = escaped_since.is_some_and(|since| it >= since + ESCAPED_WAIT);
-        if it > 0 && (moved_far || drop_due) {
-            if escaped_since.take().is_some() {
-                drop_nodes(&mut p, &mut dist, &mut moved_since, &mut escaped, &mut sides);
+    std::thread::scope(|scope| -> Result<(), SpringError> {
+        // A triangulation under way on another thread: the nodes as they were when it started,
+        // and the iteration that takes it up (always the same one, whatever the threads do).
+        let mut pending: Option<(usize, std::thread::ScopedJoinHandle<'_, Triangulated>)> = None;
+        for it in 0..params.max_iterations {
+            iterations = it + 1;
+            progress(iterations);
+            if pending.as_ref().is_some_and(|(due, _)| it >= *due) {
+                let (_, handle) = pending.take().expect("checked above");
+                let done = handle.join().expect("the triangulating thread does not panic");
+                sides = done.sides;
+                tets = done.tets?;
+                edges = edges_of(&tets);
+                at_triangulation = done.nodes;
+                triangulating += done.seconds;
+            }
+            let moved_far = p.par_iter().zip(&at_triangulation).any(|(a, b)| sq(sub(*a, *b)) > (RETRIANGULATE * sizing.at(*b)).powi(2));
+            let drop_due = escaped_since.is_some_and(|since| it >= since + ESCAPED_WAIT);
+            if it > 0 && pending.is_none() && (moved_far || drop_due) {
+                if escaped_since.take().is_some() {
+                    let gone = escaped.clone();
+                    drop_nodes(&mut p, &mut dist, &mut moved_since, &mut escaped, &mut sides);
+                    // The edges in use until the new triangulation comes, renumbered.
+                    retain_unless(&mut at_triangulation, &gone);
+                    edges = renumber_edges(&edges, &gone);
+                }
+                // The nodes move on along the old edges for TRIANGULATION_LAG iterations while
+                // the new ones are found (the spring's forces run on the other core).
+                let nodes = p.clone();
+                let near = depth(&dist, &moved_since);
+                let mut own = std::mem::take(&mut sides);
+                pending = Some((
+                    it + TRIANGULATION_LAG,
+                    scope.spawn(move || {
+                        let clock = std::time::Instant::now();
+                        let tets = own.inside_tets(level_set, &nodes, &near, geps);
+                        Triangulated { sides: own, tets, nodes, seconds: clock.elapsed().as_secs_f64() }
+                    }),
+                ));
+                retriangulations += 1;
             }
             let clock = std::time::Instant::now();
-            tets = sides.inside_tets(level_set, &p, &depth(&dist, &moved_since), geps)?;
-            edges = edges_of(&tets);
-            at_triangulation = p.clone();
-            retriangulations += 1;
-            triangulating += clock.elapsed().as_secs_f64();
-        }
-        let clock = std::time::Instant::now();
-        let force = forces(&p, &edges, sizing);
-        pushing += clock.elapsed().as_secs_f64();
-        let mut max_move = 0.0f64;
-        // Interior moves, kept only for the debug log's percentile.
-        let log_moves = it % 10 == 0 && log::log_enabled!(log::Level::Debug);
-        let mut moves: Vec<f64> = Vec::new();
-        for i in nfix..p.len() {
-            if escaped[i] {
-                continue;
-            }
-            let step = force[i].map(|f| DELTA_T * f);
-            p[i] = [p[i][0] + step[0], p[i][1] + step[1], p[i][2] + step[2]];
-            let len = sq(step).sqrt();
-            moved_since[i] += len;
-            if dist[i] < -geps {
-                let share = len / sizing.at(p[i]);
-                max_move = max_move.max(share);
-                if log_moves {
-                    moves.push(share);
+            let force = forces(&p, &edges, sizing);
+            pushing += clock.elapsed().as_secs_f64();
+            let mut max_move = 0.0f64;
+            // Interior moves, kept only for the debug log's percentile.
+            let log_moves = it % 10 == 0 && log::log_enabled!(log::Level::Debug);
+            let mut moves: Vec<f64> = Vec::new();
+            for i in nfix..p.len() {
+                if escaped[i] {
+                    continue;
+                }
+                let step = force[i].map(|f| DELTA_T * f);
+                p[i] = [p[i][0] + step[0], p[i][1] + step[1], p[i][2] + step[2]];
+                let len = sq(step).sqrt();
+                moved_since[i] += len;
+                if dist[i] < -geps {
+                    let share = len / sizing.at(p[i]);
+                    max_move = max_move.max(share);
+                    if log_moves {
+                        moves.push(share);
+                    }
                 }
             }
-        }
-        // A node whose last |d| exceeds its movement since cannot have crossed the surface.
-        let need: Vec<usize> = (nfix..p.len()).filter(|&i| !escaped[i] && moved_since[i] >= -dist[i]).collect();
-        queries += need.len();
-        let answers: Vec<(f64, P3)> = need.par_iter().map(|&i| level_set.query(p[i])).collect();
-        let mut newly_escaped = 0;
-        for (&i, (d, q)) in need.iter().zip(answers) {
-            if d > 0.0 && params.boundary_fixed {
-                // One node too many where it was: it goes (putting it back inside only
-                // starts it rocking).
-                escaped[i] = true;
-                dist[i] = d;
-                newly_escaped += 1;
-                escaped_since.get_or_insert(it);
-            } else if d > 0.0 {
-                p[i] = q;
-                dist[i] = 0.0;
-            } else {
-                dist[i] = d;
+            // A node whose last |d| exceeds its movement since cannot have crossed the surface.
+            let need: Vec<usize> = (nfix..p.len()).filter(|&i| !escaped[i] && moved_since[i] >= -dist[i]).collect();
+            queries += need.len();
+            let answers: Vec<(f64, P3)> = need.par_iter().map(|&i| level_set.query(p[i])).collect();
+            let mut newly_escaped = 0;
+            for (&i, (d, q)) in need.iter().zip(answers) {
+                if d > 0.0 && params.boundary_fixed {
+                    // One node too many where it was: it goes (putting it back inside only
+                    // starts it rocking).
+                    escaped[i] = true;
+                    dist[i] = d;
+                    newly_escaped += 1;
+                    escaped_since.get_or_insert(it);
+                } else if d > 0.0 {
+                    p[i] = q;
+                    dist[i] = 0.0;
+                } else {
+                    dist[i] = d;
+                }
+                moved_since[i] = 0.0;
             }
-            moved_since[i] = 0.0;
+            // At rest when no interior node moves more than the tolerance. (Stopping when 99 %
+            // have stopped, logged here, halves the phantom's time but costs 0.01-0.02 of mean
+            // radius ratio.)
+            if it % 10 == 0 && !moves.is_empty() && log::log_enabled!(log::Level::Debug) {
+                let k = moves.len() * 99 / 100;
+                let p99 = *moves.select_nth_unstable_by(k, f64::total_cmp).1;
+                log::debug!("spring: iteration {it}, interior moves: largest {max_move:.4} h, 99 % under {p99:.4} h; {newly_escaped} escaped, {retriangulations} triangulations");
+            }
+            if max_move < params.tolerance {
+                log::debug!("spring: at rest after {} iterations (interior moves under {} h)", it + 1, params.tolerance);
+                break;
+            }
         }
-        // At rest when no interior node moves more than the tolerance. (Stopping when 99 %
-        // have stopped, logged here, halves the phantom's time but costs 0.01-0.02 of mean
-        // radius ratio.)
-        if it % 10 == 0 && !moves.is_empty() && log::log_enabled!(log::Level::Debug) {
-            let k = moves.len() * 99 / 100;
-            let p99 = *moves.select_nth_unstable_by(k, f64::total_cmp).1;
-            log::debug!("spring: iteration {it}, interior moves: largest {max_move:.4} h, 99 % under {p99:.4} h; {newly_escaped} escaped, {retriangulations} triangulations");
+        if let Some((_, handle)) = pending.take() {
+            sides = handle.join().expect("the triangulating thread does not panic").sides;
         }
-        if max_move < params.tolerance {
-            log::debug!("spring: at rest after {} iterations (interior moves under {} h)", it + 1, params.tolerance);
-            break;
-        }
-    }
+        Ok(())
+    })?;
     if escaped_since.is_some() {
         drop_nodes(&mut p, &mut dist, &mut moved_since, &mut escaped, &mut sides);
     }
@@ -362,6 +397,28 @@ fn drop_nodes(p: &mut Vec<P3>, dist: &mut Vec<f64>, moved_since: &mut Vec<f64>, 
     *escaped = vec![false; p.len()];
 }
 
+/// A triangulation found in the background, with the state it was found from.
+struct Triangulated {
+    sides: TetSides,
+    tets: Result<Vec<[u32; 4]>, SpringError>,
+    nodes: Vec<P3>,
+    seconds: f64,
+}
+
+/// The edges without the nodes marked `gone`, the others renumbered as `retain_unless`
+/// leaves them.
+fn renumber_edges(edges: &[[u32; 2]], gone: &[bool]) -> Vec<[u32; 2]> {
+    let mut index = vec![u32::MAX; gone.len()];
+    let mut next = 0;
+    for (i, &g) in gone.iter().enumerate() {
+        if !g {
+            index[i] = next;
+            next += 1;
+        }
+    }
+    edges.iter().filter(|e| !gone[e[0] as usize] && !gone[e[1] as usize]).map(|e| e.map(|v| index[v as usize])).collect()
+}
+
 /// Drops the entries marked `gone`, keeping the order.
 pub fn retain_unless<T>(v: &mut Vec<T>, gone: &[bool]) {
     let mut k = 0;
@@ -469,6 +526,12 @@ mod tests {
         plain.dedup();
         assert_eq!(edges_of(&t), plain);
         assert!(edges_of(&[]).is_empty());
+    }
+
+    #[test]
+    fn edges_of_dropped_nodes_go_and_the_others_are_renumbered() {
+        let gone = [false, true, false, false, true, false];
+        assert_eq!(renumber_edges(&[[0, 1], [0, 2], [2, 3], [3, 4], [3, 5]], &gone), vec![[0, 1], [1, 2], [2, 3]]);
     }
 
     #[test]
