@@ -3,7 +3,7 @@
 //! join a and b to a triangulation of the ring, the triangulation chosen by dynamic
 //! programming over the ring polygon (Klincsek 1980) to make the worst tet best. The 3-2
 //! flip is the case n = 3 (`quality_flips.rs`); this takes rings of 4 to 7, which no single
-//! flip can undo: the slivers left between four surface nodes are often on such edges.
+//! flip can undo.
 //!
 //! A removal is made only where the worst of the new tets beats the worst of the old by
 //! `gain`, and each new tet is positive by the exact `orient`, with a and b on either side
@@ -18,7 +18,8 @@ type P3 = [f64; 3];
 /// Rings longer than this are left (the table grows as n³, and such edges are rare).
 const MAX_RING: usize = 7;
 
-/// Only edges with a tet under this radius ratio are tried.
+/// Only edges with a tet under this radius ratio are tried. (At 0.6 the phantom's mean
+/// radius ratio fell by 0.001: n tets become 2(n − 2), a better worst but a worse mean.)
 const TRY_UNDER: f64 = 0.35;
 
 /// Removes edges as above in rounds, non-overlapping within a round, until a round removes

@@ -639,12 +639,13 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let smoothing = super::star_smoothing::smooth_stars(&mut p, &t, &mobility, &rule, params.min_dihedral, 8, 2e-4);
     let more = super::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
     let more_removed = super::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
-    let lifted = super::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
-    log::info!("volume: {lifted} moves of the slivers' nodes (fewer tets under the floor round them, then a larger least angle)");
     log::info!(
         "volume: {} smoothing passes moved nodes {} times, mean radius ratio {:.4} → {:.4}; then {} 2-3 and {} 3-2 flips and {more_removed} edge removals",
         smoothing.passes, smoothing.moves, smoothing.mean_before, smoothing.mean_after, more.two_three, more.three_two
     );
+    // Last, the slivers' own nodes (on the phantom, the one or two slivers the rest leaves).
+    let lifted = super::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
+    log::info!("volume: {lifted} moves of the slivers' nodes (fewer tets under the floor round them, then a larger least angle)");
     lap("smoothing", &mut clock);
     if log::log_enabled!(log::Level::Debug) {
         // Where the slivers left are: how many of their nodes are fixed, how many faces on

@@ -97,6 +97,35 @@ fn star_angles(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3, floor: f
     Some((worst, under))
 }
 
+/// The boundary faces round each node on the surface, for its normal.
+fn surface_faces(p: &[P3], t: &[[u32; 4]], mobility: &[Mobility]) -> Vec<Vec<[u32; 3]>> {
+    let mut faces: Vec<Vec<[u32; 3]>> = vec![Vec::new(); p.len()];
+    if mobility.contains(&Mobility::OnSurface) {
+        for f in super::boundary::boundary_faces(p, t) {
+            for &k in &f {
+                if mobility[k as usize] == Mobility::OnSurface {
+                    faces[k as usize].push(f);
+                }
+            }
+        }
+    }
+    faces
+}
+
+/// The mean length of the edges from node `v` in its star (each counted once per tet).
+fn mean_edge(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize) -> f64 {
+    let (mut s, mut n) = (0.0, 0);
+    for &j in star {
+        for &k in &t[j as usize] {
+            if k as usize != v {
+                s += crate::vec3::norm(crate::vec3::sub(p[k as usize], p[v]));
+                n += 1;
+            }
+        }
+    }
+    s / n.max(1) as f64
+}
+
 /// The outward normal at node `v` of the boundary faces round it (area-weighted).
 fn normal(p: &[P3], faces: &[[u32; 3]]) -> Option<P3> {
     let mut n = [0.0; 3];
@@ -117,18 +146,7 @@ fn normal(p: &[P3], faces: &[[u32; 3]]) -> Option<P3> {
 /// faces' tangent plane and each trial point is put back and checked by `rule`.
 fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, faces: Option<&[[u32; 3]]>, rule: &SurfaceRule) -> Option<P3> {
     let x = p[v];
-    let len = {
-        let (mut s, mut n) = (0.0, 0);
-        for &j in star {
-            for &k in &t[j as usize] {
-                if k as usize != v {
-                    s += crate::vec3::norm(crate::vec3::sub(p[k as usize], x));
-                    n += 1;
-                }
-            }
-        }
-        s / n.max(1) as f64
-    };
+    let len = mean_edge(p, t, star, v);
     if len <= 0.0 {
         return None;
     }
@@ -212,17 +230,7 @@ pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &
     let mut report = SmoothingReport { mean_before: mean(p), ..Default::default() };
     report.mean_after = report.mean_before;
     let stars = Stars::new(p.len(), t);
-    // The boundary faces round each node on the surface, for its normal.
-    let mut faces: Vec<Vec<[u32; 3]>> = vec![Vec::new(); p.len()];
-    if mobility.contains(&Mobility::OnSurface) {
-        for f in super::boundary::boundary_faces(p, t) {
-            for &k in &f {
-                if mobility[k as usize] == Mobility::OnSurface {
-                    faces[k as usize].push(f);
-                }
-            }
-        }
-    }
+    let faces = surface_faces(p, t, mobility);
     let movable: Vec<bool> = mobility.iter().map(|&m| m != Mobility::Fixed).collect();
     let classes = colours(p.len(), t, &movable);
     for _ in 0..passes {
@@ -258,16 +266,7 @@ pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &
 /// (exact) and, on the surface, `rule` allows it. Returns the moves made.
 pub fn lift_slivers(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &SurfaceRule, floor: f64, rounds: usize) -> usize {
     let stars = Stars::new(p.len(), t);
-    let mut faces: Vec<Vec<[u32; 3]>> = vec![Vec::new(); p.len()];
-    if mobility.contains(&Mobility::OnSurface) {
-        for f in super::boundary::boundary_faces(p, t) {
-            for &k in &f {
-                if mobility[k as usize] == Mobility::OnSurface {
-                    faces[k as usize].push(f);
-                }
-            }
-        }
-    }
+    let faces = surface_faces(p, t, mobility);
     let mut moves = 0;
     for _ in 0..rounds {
         let mut nodes: Vec<usize> = t
@@ -297,16 +296,7 @@ pub fn lift_slivers(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &
 /// `lift_slivers`; `None` if nowhere near is better.
 fn max_min_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, faces: Option<&[[u32; 3]]>, rule: &SurfaceRule) -> Option<P3> {
     let x = p[v];
-    let (mut s, mut n) = (0.0, 0);
-    for &j in star {
-        for &k in &t[j as usize] {
-            if k as usize != v {
-                s += crate::vec3::norm(crate::vec3::sub(p[k as usize], x));
-                n += 1;
-            }
-        }
-    }
-    let len = s / n.max(1) as f64;
+    let len = mean_edge(p, t, star, v);
     let directions: Vec<P3> = match faces {
         None => (0..27).filter(|&k| k != 13).map(|k| [(k % 3) as f64 - 1.0, ((k / 3) % 3) as f64 - 1.0, (k / 9) as f64 - 1.0]).map(|d| { let l = crate::vec3::norm(d); d.map(|c| c / l) }).collect(),
         Some(f) => {
