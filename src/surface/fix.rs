@@ -221,6 +221,13 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     }
     let max_hole = params.max_hole.unwrap_or(6.0 * h);
     let scan_noise = super::noise::noise_level(&cleaned.v, &cleaned.f);
+    // The scan's closest-point index serves only the checks and the colour, at the end: it
+    // is built on a thread of its own meanwhile (about 1 s for a 1M-triangle scan; most of
+    // what comes between holds one core).
+    let scan_index = {
+        let (v, f) = (cleaned.v.clone(), cleaned.f.clone());
+        std::thread::spawn(move || Projector::new(&v, &f))
+    };
     lap("clean", &mut clock);
 
     let loops = boundary_loops(&cleaned.v, &cleaned.f);
@@ -320,18 +327,18 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     rim.sort_unstable();
     rim.dedup();
     let clock2 = Instant::now();
-    let on_surface = Projector::new(&v, &f).ok_or(FixError::Empty)?;
-    log::debug!("fix: closest-point index of {} triangles ({:.2} s)", f.len(), clock2.elapsed().as_secs_f64());
+    // Curved places (the nipple) get shorter edges, so that chords stay within 0.05 h of
+    // the surface; the curvature is read at scale 1.5 h, above the scan's noise. (Found
+    // while the closest-point index is built, which holds one core.)
+    let (on_surface, curvature) = rayon::join(|| Projector::new(&v, &f), || super::features::curvature_sizes(&v, &f, 1.5 * h, 0.05 * h));
+    let on_surface = on_surface.ok_or(FixError::Empty)?;
+    log::debug!("fix: closest-point index of {} triangles and curvature sizes ({:.2} s)", f.len(), clock2.elapsed().as_secs_f64());
     let on_rim = LineProjector::new(&v, &rim);
     let reference = Reference { surface: &on_surface, rim: &on_rim };
-    // Curved places (the nipple) get shorter edges, so that chords stay within 0.05 h of
-    // the surface; the curvature is read at scale 1.5 h, above the scan's noise.
-    let curvature = super::features::curvature_sizes(&v, &f, 1.5 * h, 0.05 * h);
     let by_curvature = |x: P3| {
         let t = f[on_surface.project(x).triangle];
         t.iter().map(|&i| curvature[i as usize]).fold(f64::INFINITY, f64::min).max(h / 8.0)
     };
-    log::debug!("fix: curvature sizes ({:.2} s)", clock2.elapsed().as_secs_f64());
     let combined = |x: P3| size.map_or(h, |s| s(x)).min(by_curvature(x));
     let size: &(dyn Fn(P3) -> f64 + Sync) = &combined;
     let (rv, mut rf, feat, remesh_report) = remesh(&v, &f, &rim, size, &reference, params.iterations);
@@ -361,7 +368,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     // Distance to the scan over the part kept: vertices and triangle centres of the fixed
     // surface whose closest point on the closed surface lies on the scan itself (not on
     // the cap or a patch).
-    let on_scan = Projector::new(&cleaned.v, &cleaned.f).ok_or(FixError::Empty)?;
+    let on_scan = scan_index.join().expect("building the scan's index does not panic").ok_or(FixError::Empty)?;
     let probes: Vec<P3> = rv.iter().copied().chain(rf.iter().map(|t| triangle_centroid(&rv, *t))).collect();
     use rayon::prelude::*;
     let d: Vec<(f64, P3)> = probes
@@ -436,6 +443,12 @@ fn clip_at(v: &[P3], f: &[[u32; 3]], p: &Plane, h: f64, area: f64) -> Result<(Su
     let clock = std::time::Instant::now();
     let (cv, cf) = vtk::clip_plane(v, f, p.origin, p.normal)?;
     log::debug!("fix: VTK's clip ({:.2} s)", clock.elapsed().as_secs_f64());
+    // Triangles lying in the plane belong to the cap's side: they go, and the cap covers
+    // their place (else the cap would be stitched across them). They go before the
+    // cleaning, which then mends what their going leaves (a vertex pinched between two
+    // fans) and finds the pieces.
+    let tol = 2e-3 * h;
+    let cf: Vec<[u32; 3]> = cf.into_iter().filter(|t| !t.iter().all(|&i| p.height(cv[i as usize]).abs() <= tol)).collect();
     // The clip leaves points a hair apart where it passes next to a vertex: merged.
     let clipped_area: f64 = cf.iter().map(|t| triangle_area(&cv, *t)).sum();
     let (piece, _) = super::clean::clean_within(&SurfaceMesh::new(cv, cf), 1e-3 * h);
@@ -445,16 +458,6 @@ fn clip_at(v: &[P3], f: &[[u32; 3]], p: &Plane, h: f64, area: f64) -> Result<(Su
     if piece_area < 0.99 * clipped_area {
         return Err(FixError::PlaneSplits { plane: p.coefficients(), kept: piece_area / area, lost: (clipped_area - piece_area) / area });
     }
-    // Triangles lying in the plane belong to the cap's side: they go, and the cap covers
-    // their place (else the cap would be stitched across them).
-    let tol = 2e-3 * h;
-    let flat = |t: &[u32; 3]| t.iter().all(|&i| p.height(piece.v[i as usize]).abs() <= tol);
-    let piece = if piece.f.iter().any(flat) {
-        let kept: Vec<[u32; 3]> = piece.f.iter().filter(|t| !flat(t)).copied().collect();
-        super::clean::clean_within(&SurfaceMesh::new(piece.v.clone(), kept), 1e-3 * h).0
-    } else {
-        piece
-    };
     if piece.f.is_empty() {
         return Err(FixError::NothingKept(p.coefficients()));
     }
