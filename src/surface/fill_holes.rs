@@ -51,14 +51,18 @@ pub fn fill_holes(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, keep_open: &[u32]) -> 
         // VTK does not orient its patches; an edge counts as closed only when used both ways.
         orient_consistently(f);
     }
-    let open: HashSet<u32> = holes_of(v, f).into_iter().flatten().collect();
+    // What VTK left: the loops as they are now (a partly closed loop counts as open).
+    let left = holes_of(v, f);
+    let open: HashSet<u32> = left.iter().flatten().copied().collect();
     for (hole, l) in holes.iter_mut().zip(&loops) {
         if !l.iter().any(|i| open.contains(i)) {
             hole.filled_by = "vtk".into();
         }
     }
-    // What VTK left: the loops as they are now (a partly closed loop counts as open).
-    for l in holes_of(v, f) {
+    if left.is_empty() {
+        return Ok(holes);
+    }
+    for l in left {
         let how = match plane_patch(v, &l) {
             Some(tris) => {
                 f.extend(tris);
