@@ -48,9 +48,17 @@ pub fn hilbert_key(mut x: [u32; 3]) -> u64 {
     key
 }
 
-/// Indices of `points` in BRIO order: a fixed-seed shuffle, then recursively the first
-/// eighth ordered the same way and the rest along the Hilbert curve. Deterministic.
-pub fn brio_order(points: &[[f64; 3]]) -> Vec<u32> {
+/// Indices of `points` along the Hilbert curve (ties in index order): consecutive
+/// points are close, for the cache.
+pub fn hilbert_order(points: &[[f64; 3]]) -> Vec<u32> {
+    let key = hilbert_keys(points);
+    let mut keys: Vec<(u64, u32)> = (0..points.len() as u32).map(|i| (key(i), i)).collect();
+    keys.sort_unstable();
+    keys.into_iter().map(|(_, i)| i).collect()
+}
+
+/// The Hilbert key of each point on a grid of 2^BITS cells over the points' bounding box.
+fn hilbert_keys(points: &[[f64; 3]]) -> impl Fn(u32) -> u64 + '_ {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for p in points {
@@ -63,10 +71,16 @@ pub fn brio_order(points: &[[f64; 3]]) -> Vec<u32> {
         let extent = hi[k] - lo[k];
         if extent > 0.0 { ((1u32 << BITS) - 1) as f64 / extent } else { 0.0 }
     });
-    let key = |i: u32| {
+    move |i: u32| {
         let p = points[i as usize];
         hilbert_key(std::array::from_fn(|k| ((p[k] - lo[k]) * scale[k]) as u32))
-    };
+    }
+}
+
+/// Indices of `points` in BRIO order: a fixed-seed shuffle, then recursively the first
+/// eighth ordered the same way and the rest along the Hilbert curve. Deterministic.
+pub fn brio_order(points: &[[f64; 3]]) -> Vec<u32> {
+    let key = hilbert_keys(points);
     let mut order: Vec<u32> = (0..points.len() as u32).collect();
     order.shuffle(&mut ChaCha8Rng::seed_from_u64(0x5EED));
     let mut keys: Vec<(u64, u32)> = Vec::with_capacity(order.len());
@@ -104,6 +118,21 @@ mod tests {
         for w in cells.windows(2) {
             let d: u32 = (0..3).map(|k| w[0].1[k].abs_diff(w[1].1[k])).sum();
             assert_eq!(d, 1, "{:?} -> {:?}", w[0].1, w[1].1);
+        }
+    }
+
+    #[test]
+    fn hilbert_order_is_a_permutation_with_neighbours_in_turn() {
+        // A 4×4×4 grid of points: each is next to the one before it.
+        let pts: Vec<[f64; 3]> = (0..64).map(|i| [(i % 4) as f64, ((i / 4) % 4) as f64, (i / 16) as f64]).collect();
+        let order = hilbert_order(&pts);
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..64).collect::<Vec<u32>>());
+        for w in order.windows(2) {
+            let (a, b) = (pts[w[0] as usize], pts[w[1] as usize]);
+            let d: f64 = (0..3).map(|k| (a[k] - b[k]).abs()).sum();
+            assert_eq!(d, 1.0, "{a:?} -> {b:?}");
         }
     }
 

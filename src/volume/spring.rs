@@ -88,6 +88,12 @@ pub fn spring_mesh(
     let geps = 0.1 * h_min;
     let mut p = initial_nodes(level_set, bbox, sizing, fixed, surface, params.seed);
     let nfix = fixed.len();
+    // The free nodes along the Hilbert curve: the edges' and the sizing table's memory is
+    // then read nearly in order (the lattice came in rows).
+    let order = super::spatial_sort::hilbert_order(&p[nfix..]);
+    let free: Vec<P3> = order.iter().map(|&i| p[nfix + i as usize]).collect();
+    p.truncate(nfix);
+    p.extend(free);
     if p.len() <= nfix + 4 {
         return Err(SpringError::Empty(h_min));
     }
@@ -96,6 +102,8 @@ pub fn spring_mesh(
     let mut queries = p.len();
     let mut moved_since = vec![0.0f64; p.len()];
     let mut at_triangulation = p.clone();
+    // How far each node may go from there before the next triangulation (squared).
+    let mut reach = reaches(&at_triangulation, sizing);
     let mut sides = TetSides::default();
     let mut tets = sides.inside_tets(level_set, &p, &depth(&dist, &moved_since), geps)?;
     let first = (p.clone(), tets.clone());
@@ -122,9 +130,10 @@ pub fn spring_mesh(
                 tets = done.tets?;
                 edges = edges_of(&tets);
                 at_triangulation = done.nodes;
+                reach = done.reach;
                 triangulating += done.seconds;
             }
-            let moved_far = p.par_iter().zip(&at_triangulation).any(|(a, b)| sq(sub(*a, *b)) > (RETRIANGULATE * sizing.at(*b)).powi(2));
+            let moved_far = p.par_iter().zip(&at_triangulation).zip(&reach).any(|((a, b), r)| sq(sub(*a, *b)) > *r);
             let drop_due = escaped_since.is_some_and(|since| it >= since + ESCAPED_WAIT);
             if it > 0 && pending.is_none() && (moved_far || drop_due) {
                 if escaped_since.take().is_some() {
@@ -132,6 +141,7 @@ pub fn spring_mesh(
                     drop_nodes(&mut p, &mut dist, &mut moved_since, &mut escaped, &mut sides);
                     // The edges in use until the new triangulation comes, renumbered.
                     retain_unless(&mut at_triangulation, &gone);
+                    retain_unless(&mut reach, &gone);
                     edges = renumber_edges(&edges, &gone);
                 }
                 // The nodes move on along the old edges for TRIANGULATION_LAG iterations while
@@ -144,7 +154,8 @@ pub fn spring_mesh(
                     scope.spawn(move || {
                         let clock = std::time::Instant::now();
                         let tets = own.inside_tets(level_set, &nodes, &near, geps);
-                        Triangulated { sides: own, tets, nodes, seconds: clock.elapsed().as_secs_f64() }
+                        let reach = reaches(&nodes, sizing);
+                        Triangulated { sides: own, tets, nodes, reach, seconds: clock.elapsed().as_secs_f64() }
                     }),
                 ));
                 retriangulations += 1;
@@ -402,7 +413,13 @@ struct Triangulated {
     sides: TetSides,
     tets: Result<Vec<[u32; 4]>, SpringError>,
     nodes: Vec<P3>,
+    reach: Vec<f64>,
     seconds: f64,
+}
+
+/// The squared distance each node may move from `nodes` before a new triangulation is due.
+fn reaches(nodes: &[P3], sizing: &Sizing) -> Vec<f64> {
+    nodes.par_iter().map(|&x| (RETRIANGULATE * sizing.at(x)).powi(2)).collect()
 }
 
 /// The edges without the nodes marked `gone`, the others renumbered as `retain_unless`
