@@ -359,6 +359,13 @@ fn outline_edges(f: &[[u32; 3]], face_electrode: &[u32]) -> crate::hash::HashMap
     side.into_iter().filter(|(_, tags)| tags.len() == 2 && tags[0] != tags[1]).map(|(edge, tags)| (edge, tags[0].max(tags[1]))).collect()
 }
 
+/// The process's peak resident memory as the kernel reports it (Linux), for the log.
+fn peak_memory() -> Option<String> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    Some(line["VmHWM:".len()..].trim().to_string())
+}
+
 /// How each node may move in the star smoothing. A fixed surface's nodes slide on it but
 /// for those that keep a line (`keep_line`: the electrode outlines and the creases); a
 /// surface not fixed keeps its fixed nodes (contours, creases) and slides the rest of its
@@ -454,6 +461,9 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let mut clock = Instant::now();
     let mut lap = |name: &str, clock: &mut Instant| {
         log::info!("volume: {name} done ({:.2} s)", clock.elapsed().as_secs_f64());
+        if let Some(peak) = peak_memory() {
+            log::debug!("volume: peak memory so far {peak}");
+        }
         seconds.push((name.to_string(), clock.elapsed().as_secs_f64()));
         *clock = Instant::now();
     };

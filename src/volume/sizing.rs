@@ -21,7 +21,9 @@ struct Grid {
     lo: P3,
     step: f64,
     n: [usize; 3],
-    values: Vec<f64>,
+    /// In single precision: the table is most of the mesher's memory at fine h (20M cells
+    /// at h = 0.97 on the phantom), and 7 digits are more than a target length needs.
+    values: Vec<f32>,
 }
 
 impl Sizing {
@@ -50,7 +52,7 @@ impl Sizing {
         let lo = bbox.0.map(|x| x - 2.0 * step);
         let n: [usize; 3] = std::array::from_fn(|k| ((bbox.1[k] - bbox.0[k]) / step).ceil() as usize + 5);
         let idx = |i: usize, j: usize, k: usize| (k * n[1] + j) * n[0] + i;
-        let mut values = vec![self.ratio * self.h; n[0] * n[1] * n[2]];
+        let mut values = vec![(self.ratio * self.h) as f32; n[0] * n[1] * n[2]];
         let at = |c: [usize; 3]| [0, 1, 2].map(|k| lo[k] + c[k] as f64 * step);
         for &(c, r, size) in &self.sources {
             let reach = ((r / step).ceil() as i64) + 1;
@@ -67,7 +69,7 @@ impl Sizing {
                         let d = ((x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2) + (x[2] - c[2]).powi(2)).sqrt();
                         let v = size + self.gradient * (d - r).max(0.0);
                         let cell = &mut values[idx(q[0], q[1], q[2])];
-                        *cell = cell.min(v);
+                        *cell = cell.min(v as f32);
                     }
                 }
             }
@@ -88,14 +90,14 @@ impl Sizing {
             let sign = if pass == 0 { 1 } else { -1 };
             for c in order {
                 let (i, j, k) = ((c % n[0]) as i64, ((c / n[0]) % n[1]) as i64, (c / (n[0] * n[1])) as i64);
-                let mut v = values[c];
+                let mut v = values[c] as f64;
                 for &(d, cost) in &before {
                     let q = [i + sign * d[0], j + sign * d[1], k + sign * d[2]];
                     if (0..3).all(|m| q[m] >= 0 && q[m] < n[m] as i64) {
-                        v = v.min(values[idx(q[0] as usize, q[1] as usize, q[2] as usize)] + cost);
+                        v = v.min(values[idx(q[0] as usize, q[1] as usize, q[2] as usize)] as f64 + cost);
                     }
                 }
-                values[c] = v;
+                values[c] = v as f32;
             }
         }
         self.grid = Some(Grid { lo, step, n, values });
@@ -119,7 +121,7 @@ impl Sizing {
         let i: [usize; 3] = f.map(|v| v as usize);
         let i = [i[0].min(g.n[0] - 2), i[1].min(g.n[1] - 2), i[2].min(g.n[2] - 2)];
         let t: [f64; 3] = std::array::from_fn(|k| f[k] - i[k] as f64);
-        let at = |a: usize, b: usize, c: usize| g.values[(i[2] + c) * g.n[0] * g.n[1] + (i[1] + b) * g.n[0] + i[0] + a];
+        let at = |a: usize, b: usize, c: usize| g.values[(i[2] + c) * g.n[0] * g.n[1] + (i[1] + b) * g.n[0] + i[0] + a] as f64;
         let mut v = 0.0;
         for (a, wa) in [(0, 1.0 - t[0]), (1, t[0])] {
             for (b, wb) in [(0, 1.0 - t[1]), (1, t[1])] {
