@@ -21,8 +21,8 @@ struct Grid {
     lo: P3,
     step: f64,
     n: [usize; 3],
-    /// In single precision: the table is most of the mesher's memory at fine h (20M cells
-    /// at h = 0.97 on the phantom), and 7 digits are more than a target length needs.
+    /// In single precision: 7 digits are more than a target length needs, and at fine h the
+    /// table is large (6.5M cells at h = 0.97 on the phantom: 26 MB instead of 52).
     values: Vec<f32>,
 }
 

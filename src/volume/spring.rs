@@ -64,11 +64,10 @@ const F_SCALE: f64 = 1.1;
 /// Iterations the nodes move on along the old edges while a new triangulation is found on
 /// another thread.
 const TRIANGULATION_LAG: usize = 3;
-/// Retriangulate when a node has moved this share of its h (of the local h, not the
-/// smallest: on the phantom 68 triangulations instead of 87, the same quality). At 0.15
-/// rather than DistMesh's 0.1: phantom seeds 1-3 26-32 triangulations instead of 36-43,
-/// the same mean radius ratio (the later stages take the slivers this lets in); 0.2 was
-/// no faster.
+/// Retriangulate when a node has moved this share of its local h (local rather than the
+/// smallest h: fewer triangulations, the same quality). 0.15 rather than DistMesh's 0.1:
+/// on phantom seeds 1-3 26-32 triangulations instead of 36-43 and the same mean radius
+/// ratio (the later stages take the slivers this lets in); 0.2 was no faster.
 const RETRIANGULATE: f64 = 0.15;
 /// Iterations an escaped node waits for a triangulation due anyway before one is made to
 /// drop it (dropping each at once made most of the phantom's 65 triangulations).
