@@ -489,3 +489,58 @@ pub fn g(x: f64) -> String {
     format!("{x:.digits$}")
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A closed box whose bottom lies at height `z0`, each face a fan of 4 triangles round
+    /// its centre.
+    fn box_on_the_plane(z0: f64) -> (Vec<P3>, Vec<[u32; 3]>) {
+        let quads: [[P3; 4]; 6] = [
+            [[-1.0, -1.0, 0.0], [-1.0, 1.0, 0.0], [1.0, 1.0, 0.0], [1.0, -1.0, 0.0]],
+            [[-1.0, -1.0, 2.0], [1.0, -1.0, 2.0], [1.0, 1.0, 2.0], [-1.0, 1.0, 2.0]],
+            [[-1.0, -1.0, 0.0], [-1.0, -1.0, 2.0], [-1.0, 1.0, 2.0], [-1.0, 1.0, 0.0]],
+            [[1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [1.0, 1.0, 2.0], [1.0, -1.0, 2.0]],
+            [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, -1.0, 2.0], [-1.0, -1.0, 2.0]],
+            [[-1.0, 1.0, 0.0], [-1.0, 1.0, 2.0], [1.0, 1.0, 2.0], [1.0, 1.0, 0.0]],
+        ];
+        let mut v: Vec<P3> = Vec::new();
+        let mut index = |p: P3, v: &mut Vec<P3>| match v.iter().position(|q| *q == p) {
+            Some(i) => i as u32,
+            None => {
+                v.push(p);
+                (v.len() - 1) as u32
+            }
+        };
+        let mut f = Vec::new();
+        for q in quads.map(|q| q.map(|p| if p[2] == 0.0 { [p[0], p[1], z0] } else { p })) {
+            let centre = [0, 1, 2].map(|k| q.iter().map(|p| p[k]).sum::<f64>() / 4.0);
+            let c = index(centre, &mut v);
+            for k in 0..4 {
+                let (a, b) = (index(q[k], &mut v), index(q[(k + 1) % 4], &mut v));
+                f.push([c, a, b]);
+            }
+        }
+        (v, f)
+    }
+
+    #[test]
+    fn the_clip_drops_the_triangles_lying_in_the_plane_and_leaves_their_outline_open_on_it() {
+        // The bottom a thousandth of h above the plane: VTK keeps it, and it lies in the
+        // plane within the clip's tolerance (VTK itself drops a face exactly in the plane).
+        let (v, f) = box_on_the_plane(1e-3);
+        assert_eq!((v.len(), f.len()), (14, 24));
+        let area: f64 = f.iter().map(|t| triangle_area(&v, *t)).sum();
+        let plane = Plane { origin: [0.0; 3], normal: [0.0, 0.0, 1.0] };
+        let (piece, on, off) = clip_at(&v, &f, &plane, 1.0, area).expect("the box clips");
+        // The bottom's 4 triangles go, and its centre with them; the sides and top stay.
+        assert_eq!(piece.f.len(), 20);
+        assert_eq!(piece.v.len(), 13);
+        assert!(piece.f.iter().all(|t| t.iter().any(|&i| piece.v[i as usize][2] > 0.01)));
+        // One open loop, the bottom's square, on the plane; none off it.
+        assert_eq!(on.len(), 1, "{on:?}");
+        assert_eq!(on[0].len(), 4);
+        assert!(off.is_empty(), "{off:?}");
+    }
+}
