@@ -489,7 +489,6 @@ pub fn g(x: f64) -> String {
     format!("{x:.digits$}")
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -461,7 +461,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let mut clock = Instant::now();
     let mut lap = |name: &str, clock: &mut Instant| {
         log::info!("volume: {name} done ({:.2} s)", clock.elapsed().as_secs_f64());
-        if let Some(peak) = peak_memory() {
+        if let Some(peak) = log::log_enabled!(log::Level::Debug).then(peak_memory).flatten() {
             log::debug!("volume: peak memory so far {peak}");
         }
         seconds.push((name.to_string(), clock.elapsed().as_secs_f64()));
