@@ -163,7 +163,10 @@ pub fn spring_mesh(
                 retriangulations += 1;
             }
             let clock = std::time::Instant::now();
-            let force = forces(&p, &edges, sizing);
+            // h at each node; an edge's is the mean of its ends' (a sixth of the lookups of
+            // h at the edges' midpoints, which were a tenth of the mesher's time).
+            let node_h: Vec<f64> = p.par_iter().map(|&x| sizing.at(x)).collect();
+            let force = forces(&p, &edges, &node_h);
             pushing += clock.elapsed().as_secs_f64();
             let mut max_move = 0.0f64;
             // Interior moves, kept only for the debug log's percentile.
@@ -178,7 +181,7 @@ pub fn spring_mesh(
                 let len = sq(step).sqrt();
                 moved_since[i] += len;
                 if dist[i] < -geps {
-                    let share = len / sizing.at(p[i]);
+                    let share = len / node_h[i];
                     max_move = max_move.max(share);
                     if log_moves {
                         moves.push(share);
@@ -490,15 +493,12 @@ fn edges_of(t: &[[u32; 4]]) -> Vec<[u32; 2]> {
 }
 
 /// Net spring force on each node: repulsive only, L0 scaled so that the springs' total
-/// volume matches the nodes' (DistMesh's Fscale · (ΣL³/Σh³)^⅓).
-fn forces(p: &[P3], edges: &[[u32; 2]], sizing: &Sizing) -> Vec<P3> {
+/// volume matches the nodes' (DistMesh's Fscale · (ΣL³/Σh³)^⅓). An edge's h is the mean
+/// of `node_h` at its ends.
+fn forces(p: &[P3], edges: &[[u32; 2]], node_h: &[f64]) -> Vec<P3> {
     let lh: Vec<(f64, f64)> = edges
         .par_iter()
-        .map(|&[a, b]| {
-            let (pa, pb) = (p[a as usize], p[b as usize]);
-            let mid = [0, 1, 2].map(|k| 0.5 * (pa[k] + pb[k]));
-            (sq(sub(pa, pb)).sqrt(), sizing.at(mid))
-        })
+        .map(|&[a, b]| (sq(sub(p[a as usize], p[b as usize])).sqrt(), 0.5 * (node_h[a as usize] + node_h[b as usize])))
         .collect();
     let (sl, sh) = lh.iter().fold((0.0, 0.0), |a, (l, h)| (a.0 + l.powi(3), a.1 + h.powi(3)));
     let scale = F_SCALE * (sl / sh).cbrt();
