@@ -65,10 +65,12 @@ const F_SCALE: f64 = 1.1;
 /// another thread.
 const TRIANGULATION_LAG: usize = 3;
 /// Retriangulate when a node has moved this share of its local h (local rather than the
-/// smallest h: fewer triangulations, the same quality). 0.15 rather than DistMesh's 0.1:
-/// on phantom seeds 1-3 26-32 triangulations instead of 36-43 and the same mean radius
-/// ratio (the later stages take the slivers this lets in); 0.2 was no faster.
-const RETRIANGULATE: f64 = 0.15;
+/// smallest h: fewer triangulations, the same quality). 0.25 rather than DistMesh's 0.1:
+/// the spring waits on its triangulations, and on phantom seeds 1-3 this makes 19-23 of
+/// them instead of 26-31 at 0.15 (36-43 at 0.1) with the same mean radius ratio (±0.0004;
+/// the later stages take the slivers this lets in), as on the ball and the scalp; at 0.3
+/// seed 1 lost 0.0007.
+const RETRIANGULATE: f64 = 0.25;
 /// Iterations an escaped node waits for a triangulation due anyway before one is made to
 /// drop it (dropping each at once made most of the phantom's 65 triangulations).
 const ESCAPED_WAIT: usize = 10;
@@ -116,8 +118,9 @@ pub fn spring_mesh(
     // the next triangulation drops them, and the iteration of the first of them.
     let mut escaped = vec![false; p.len()];
     let mut escaped_since: Option<usize> = None;
-    // Seconds spent triangulating (in the background) and in the forces, for the log.
-    let (mut triangulating, mut pushing) = (0.0, 0.0);
+    // Seconds spent triangulating (in the background), in the forces and waiting for a
+    // triangulation, for the log.
+    let (mut triangulating, mut pushing, mut waiting) = (0.0, 0.0, 0.0);
     std::thread::scope(|scope| -> Result<(), SpringError> {
         // A triangulation under way on another thread: the nodes as they were when it started,
         // and the iteration that takes it up (always the same one, whatever the threads do).
@@ -127,7 +130,9 @@ pub fn spring_mesh(
             progress(iterations);
             if pending.as_ref().is_some_and(|(due, _)| it >= *due) {
                 let (_, handle) = pending.take().expect("checked above");
+                let clock = std::time::Instant::now();
                 let done = handle.join().expect("the triangulating thread does not panic");
+                waiting += clock.elapsed().as_secs_f64();
                 sides = done.sides;
                 tets = done.tets?;
                 edges = edges_of(&tets);
@@ -230,7 +235,7 @@ pub fn spring_mesh(
     if escaped_since.is_some() {
         drop_nodes(&mut p, &mut dist, &mut moved_since, &mut escaped, &mut sides);
     }
-    log::debug!("spring: {triangulating:.2} s triangulating ({retriangulations} times), {pushing:.2} s in the forces");
+    log::debug!("spring: {triangulating:.2} s triangulating ({retriangulations} times), {pushing:.2} s in the forces, {waiting:.2} s waiting for a triangulation");
     // The final cut keeps every tet whose centroid is inside or within a twentieth of h
     // outside: flat tets on a scan's noisy surface then close the boundary instead of leaving
     // cracks, and the boundary follows the surface without the dents a margin would leave
