@@ -5,7 +5,7 @@
 //! radius ratio beats the old ones' by `gain`. The boundary is never touched: the outer
 //! faces of the tets flipped are the same before and after.
 
-use crate::hash::HashMap;
+use rayon::prelude::*;
 
 use super::manifold::sorted_faces;
 use super::quality::{fills_the_same, positively, radius_ratio};
@@ -19,7 +19,9 @@ pub struct FlipReport {
 }
 
 /// Flips as above in rounds, each over every face and edge of the tets as they are,
-/// non-overlapping, until a round makes none (at most `rounds`).
+/// non-overlapping, until a round makes none (at most `rounds`). Within a round every
+/// candidate is judged on the round's tets (in parallel), then taken in the order of its
+/// edge's or face's vertices unless an earlier flip took one of its tets.
 pub fn improve_by_flips(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usize) -> FlipReport {
     let rr = |x: &[u32; 4]| {
         let [a, b, c, d] = x.map(|i| p[i as usize]);
@@ -28,61 +30,59 @@ pub fn improve_by_flips(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usiz
     let worst = |xs: &[[u32; 4]]| xs.iter().map(rr).fold(f64::INFINITY, f64::min);
     let mut report = FlipReport::default();
     for _ in 0..rounds {
-        let mut by_face: HashMap<[u32; 3], Vec<usize>> = HashMap::default();
-        let mut by_edge: HashMap<[u32; 2], Vec<usize>> = HashMap::default();
-        for (j, x) in t.iter().enumerate() {
-            for f in sorted_faces(x) {
-                by_face.entry(f).or_default().push(j);
-            }
-            for (a, b) in [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
-                by_edge.entry([x[a].min(x[b]), x[a].max(x[b])]).or_default().push(j);
-            }
-        }
+        let faces = keyed(t, |x| sorted_faces(x).to_vec());
+        let edges = keyed(t, |x| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| [x[a].min(x[b]), x[a].max(x[b])]).to_vec());
+        let has_edge = |e: [u32; 2]| edges.binary_search_by(|(k, _)| k.cmp(&e)).is_ok();
+        // 3-2: an edge with three tets round it, its ring closed.
+        let three_two: Vec<([usize; 3], [[u32; 4]; 2])> = groups(&edges)
+            .filter(|g| g.len() == 3)
+            .collect::<Vec<_>>()
+            .par_iter()
+            .filter_map(|g| {
+                let [a, b] = g[0].0;
+                let users = [0, 1, 2].map(|k| g[k].1 as usize);
+                let mut ring: Vec<u32> = users.iter().flat_map(|&j| t[j]).filter(|&v| v != a && v != b).collect();
+                ring.sort_unstable();
+                // Closed: three ring vertices, each in two of the tets (an open ring is the boundary's).
+                if ring.len() != 6 || ring[0] != ring[1] || ring[2] != ring[3] || ring[4] != ring[5] || ring[1] == ring[2] || ring[3] == ring[4] {
+                    return None;
+                }
+                let (c, d, e) = (ring[0], ring[2], ring[4]);
+                let made = [positively(p, [c, d, e, a]), positively(p, [c, d, e, b])];
+                let old = users.map(|j| t[j]);
+                (fills_the_same(p, &old, &made, 0.0) && worst(&made) > worst(&old) + gain).then_some((users, made))
+            })
+            .collect();
+        // 2-3: an interior face, the edge between its apexes not already there.
+        let two_three: Vec<([usize; 2], [[u32; 4]; 3])> = groups(&faces)
+            .filter(|g| g.len() == 2)
+            .collect::<Vec<_>>()
+            .par_iter()
+            .filter_map(|g| {
+                let [a, b, c] = g[0].0;
+                let (j1, j2) = (g[0].1 as usize, g[1].1 as usize);
+                let apex = |j: usize| t[j].into_iter().find(|v| ![a, b, c].contains(v));
+                let (d, e) = (apex(j1)?, apex(j2)?);
+                if has_edge([d.min(e), d.max(e)]) {
+                    return None;
+                }
+                let made = [positively(p, [a, b, d, e]), positively(p, [b, c, d, e]), positively(p, [c, a, d, e])];
+                (fills_the_same(p, &[t[j1], t[j2]], &made, 0.0) && worst(&made) > worst(&[t[j1], t[j2]]) + gain).then_some(([j1, j2], made))
+            })
+            .collect();
         let mut gone = vec![false; t.len()];
         let mut added: Vec<[u32; 4]> = Vec::new();
         let before = (report.two_three, report.three_two);
-        // 3-2 first: an edge with three tets round it, its ring closed.
-        let mut edges: Vec<(&[u32; 2], &Vec<usize>)> = by_edge.iter().filter(|(_, u)| u.len() == 3).collect();
-        edges.sort_unstable();
-        for (&[a, b], users) in edges {
-            if users.iter().any(|&j| gone[j]) {
-                continue;
-            }
-            let ring: Vec<u32> = {
-                let mut r: Vec<u32> = users.iter().flat_map(|&j| t[j]).filter(|&v| v != a && v != b).collect();
-                r.sort_unstable();
-                r
-            };
-            // Closed: three ring vertices, each in two of the tets (an open ring is the boundary's).
-            if ring.len() != 6 || ring[0] != ring[1] || ring[2] != ring[3] || ring[4] != ring[5] || ring[1] == ring[2] || ring[3] == ring[4] {
-                continue;
-            }
-            let (c, d, e) = (ring[0], ring[2], ring[4]);
-            let made = [positively(p, [c, d, e, a]), positively(p, [c, d, e, b])];
-            let old: Vec<[u32; 4]> = users.iter().map(|&j| t[j]).collect();
-            if fills_the_same(p, &old, &made, 0.0) && worst(&made) > worst(&old) + gain {
+        for (users, made) in three_two {
+            if users.iter().all(|&j| !gone[j]) {
                 users.iter().for_each(|&j| gone[j] = true);
                 added.extend(made);
                 report.three_two += 1;
             }
         }
-        // 2-3: an interior face whose two tets are both still there.
-        let mut faces: Vec<(&[u32; 3], &Vec<usize>)> = by_face.iter().filter(|(_, u)| u.len() == 2).collect();
-        faces.sort_unstable();
-        for (&[a, b, c], users) in faces {
-            let (j1, j2) = (users[0], users[1]);
-            if gone[j1] || gone[j2] {
-                continue;
-            }
-            let apex = |j: usize| t[j].into_iter().find(|v| ![a, b, c].contains(v));
-            let (Some(d), Some(e)) = (apex(j1), apex(j2)) else { continue };
-            if by_edge.contains_key(&[d.min(e), d.max(e)]) {
-                continue;
-            }
-            let made = [positively(p, [a, b, d, e]), positively(p, [b, c, d, e]), positively(p, [c, a, d, e])];
-            if fills_the_same(p, &[t[j1], t[j2]], &made, 0.0) && worst(&made) > worst(&[t[j1], t[j2]]) + gain {
-                gone[j1] = true;
-                gone[j2] = true;
+        for (users, made) in two_three {
+            if users.iter().all(|&j| !gone[j]) {
+                users.iter().for_each(|&j| gone[j] = true);
                 added.extend(made);
                 report.two_three += 1;
             }
@@ -94,6 +94,18 @@ pub fn improve_by_flips(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usiz
         t.extend(added);
     }
     report
+}
+
+/// Each tet's keys (its faces or edges) with the tet's index, sorted by key and then index.
+fn keyed<K: Ord + Send + Copy>(t: &[[u32; 4]], keys: impl Fn(&[u32; 4]) -> Vec<K> + Sync) -> Vec<(K, u32)> {
+    let mut v: Vec<(K, u32)> = t.par_iter().enumerate().flat_map_iter(|(j, x)| keys(x).into_iter().map(move |k| (k, j as u32))).collect();
+    v.par_sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(&b.1)));
+    v
+}
+
+/// The runs of equal keys in a sorted `keyed` list.
+fn groups<K: PartialEq>(v: &[(K, u32)]) -> impl Iterator<Item = &[(K, u32)]> {
+    v.chunk_by(|a, b| a.0 == b.0)
 }
 
 #[cfg(test)]
