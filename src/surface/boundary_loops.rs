@@ -17,6 +17,12 @@ pub fn boundary_loops(v: &[P3], f: &[[u32; 3]]) -> Vec<Vec<u32>> {
             let k = (s % 3) as usize;
             (t[k], t[(k + 1) % 3])
         };
+        // Most edges: two triangles running them opposite ways.
+        if let [x, y] = run {
+            if directed(x) == (directed(y).1, directed(y).0) {
+                continue;
+            }
+        }
         let (forward, backward) = run.iter().map(directed).partition::<Vec<_>, _>(|(a, b)| a < b);
         for (one, other) in [(&forward, &backward), (&backward, &forward)] {
             if let (Some(&(a, b)), true) = (one.first(), other.is_empty()) {

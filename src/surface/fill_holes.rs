@@ -43,13 +43,18 @@ pub fn fill_holes(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, keep_open: &[u32]) -> 
     let on_hole: HashSet<u32> = loops.iter().flatten().copied().collect();
     let ring: Vec<[u32; 3]> = f.iter().filter(|t| t.iter().any(|i| on_hole.contains(i))).copied().collect();
     let before: HashSet<[u32; 3]> = ring.iter().map(|t| sorted(*t)).collect();
+    let before_len = ring.len();
     // VTK's filter takes a size, not a list: it is used only when that size spares the base.
     let (vv, ff) = if 1.01 * largest < base { vtk::fill_holes(v, &ring, 1.01 * largest)? } else { (Vec::new(), Vec::new()) };
     if vv.len() == v.len() {
-        let mut added: Vec<[u32; 3]> = ff.into_iter().filter(|t| !before.contains(&sorted(*t)) && t.iter().all(|i| on_hole.contains(i))).collect();
-        f.append(&mut added);
+        let added: Vec<[u32; 3]> = ff.into_iter().filter(|t| !before.contains(&sorted(*t)) && t.iter().all(|i| on_hole.contains(i))).collect();
         // VTK does not orient its patches; an edge counts as closed only when used both ways.
-        orient_consistently(f);
+        // The patches turn to agree with the ring round them (oriented, and first: each
+        // piece's first triangle keeps its way).
+        let mut local = ring;
+        local.extend(added);
+        orient_consistently(&mut local);
+        f.extend_from_slice(&local[before_len..]);
     }
     // What VTK left: the loops as they are now (a partly closed loop counts as open).
     let left = holes_of(v, f);
