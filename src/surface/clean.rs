@@ -212,44 +212,67 @@ pub fn merge_vertices(v: &[P3], tol: f64) -> Vec<u32> {
 
 /// Splits every vertex whose triangles form more than one edge-connected fan; the copies
 /// go to the end of `v`, `origin` says which vertex each copy came from. Returns the number
-/// of copies made.
+/// of copies made. The fans are found on the triangles as given (in parallel): splitting a
+/// vertex never parts two triangles that share an edge, so no split changes another's fans.
 fn split_fans(v: &mut Vec<P3>, origin: &mut Vec<u32>, f: &mut [[u32; 3]]) -> usize {
-    let mut vf: Vec<Vec<u32>> = vec![Vec::new(); v.len()];
-    for (j, t) in f.iter().enumerate() {
+    use rayon::prelude::*;
+    // Each vertex's triangles, a counting sort by vertex.
+    let mut start = vec![0u32; v.len() + 1];
+    for t in f.iter() {
         for &i in t {
-            vf[i as usize].push(j as u32);
+            start[i as usize + 1] += 1;
         }
     }
-    let mut copies = 0;
-    for i in 0..vf.len() {
-        let around = std::mem::take(&mut vf[i]);
-        if around.len() < 2 {
-            continue;
+    for i in 0..v.len() {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut around_all = vec![0u32; start[v.len()] as usize];
+    for (j, t) in f.iter().enumerate() {
+        for &i in t {
+            around_all[fill[i as usize] as usize] = j as u32;
+            fill[i as usize] += 1;
         }
-        // Fans: triangles round i joined when they share an edge through i.
-        let mut fan = vec![usize::MAX; around.len()];
-        let mut n = 0;
-        for s in 0..around.len() {
-            if fan[s] != usize::MAX {
-                continue;
+    }
+    let faces: &[[u32; 3]] = f;
+    // The fan of each triangle round each vertex with more than one fan.
+    let split: Vec<(usize, Vec<usize>, usize)> = (0..v.len())
+        .into_par_iter()
+        .filter_map(|i| {
+            let around = &around_all[start[i] as usize..start[i + 1] as usize];
+            if around.len() < 2 {
+                return None;
             }
-            fan[s] = n;
-            let mut stack = vec![s];
-            while let Some(x) = stack.pop() {
-                let tx = f[around[x] as usize];
-                for y in 0..around.len() {
-                    if fan[y] == usize::MAX {
-                        let ty = f[around[y] as usize];
-                        let shared = tx.iter().filter(|&&a| a != i as u32 && ty.contains(&a)).count();
-                        if shared > 0 {
-                            fan[y] = n;
-                            stack.push(y);
+            // Fans: triangles round i joined when they share an edge through i.
+            let mut fan = vec![usize::MAX; around.len()];
+            let mut n = 0;
+            let mut stack = Vec::new();
+            for s in 0..around.len() {
+                if fan[s] != usize::MAX {
+                    continue;
+                }
+                fan[s] = n;
+                stack.push(s);
+                while let Some(x) = stack.pop() {
+                    let tx = faces[around[x] as usize];
+                    for y in 0..around.len() {
+                        if fan[y] == usize::MAX {
+                            let ty = faces[around[y] as usize];
+                            if tx.iter().any(|&a| a != i as u32 && ty.contains(&a)) {
+                                fan[y] = n;
+                                stack.push(y);
+                            }
                         }
                     }
                 }
+                n += 1;
             }
-            n += 1;
-        }
+            (n > 1).then_some((i, fan, n))
+        })
+        .collect();
+    let mut copies = 0;
+    for (i, fan, n) in split {
+        let around = &around_all[start[i] as usize..start[i + 1] as usize];
         for k in 1..n {
             let copy = v.len() as u32;
             v.push(v[i]);
