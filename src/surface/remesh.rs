@@ -73,6 +73,8 @@ struct Work {
     feature_edge: HashSet<(u32, u32)>,
     /// h at each vertex, refreshed when it moves; an edge wants the mean of its ends'.
     h: Vec<f64>,
+    /// Reused lists of neighbours (a collapse looks at both ends').
+    scratch: [Vec<u32>; 2],
 }
 
 fn key(a: u32, b: u32) -> (u32, u32) {
@@ -113,7 +115,7 @@ impl Work {
             feature_edge.insert(key(a, b));
         }
         let h = v.par_iter().map(|&p| size(p)).collect();
-        Work { v: v.to_vec(), f: f.to_vec(), face_alive: vec![true; f.len()], vf, vertex_alive: vec![true; v.len()], feature_vertex, feature_edge, h }
+        Work { v: v.to_vec(), f: f.to_vec(), face_alive: vec![true; f.len()], vf, vertex_alive: vec![true; v.len()], feature_vertex, feature_edge, h, scratch: Default::default() }
     }
 
     fn edges(&self) -> Vec<(u32, u32)> {
@@ -129,16 +131,34 @@ impl Work {
         e
     }
 
-    /// The (two, on a closed manifold) faces using edge a-b.
-    fn edge_faces(&self, a: u32, b: u32) -> Vec<u32> {
-        self.vf[a as usize].iter().copied().filter(|&j| self.f[j as usize].contains(&b)).collect()
+    /// The two faces using edge a-b, if exactly two do (as on a closed manifold).
+    fn edge_faces(&self, a: u32, b: u32) -> Option<[u32; 2]> {
+        let mut found = [u32::MAX; 2];
+        let mut n = 0;
+        for &j in &self.vf[a as usize] {
+            if self.f[j as usize].contains(&b) {
+                if n == 2 {
+                    return None;
+                }
+                found[n] = j;
+                n += 1;
+            }
+        }
+        (n == 2).then_some(found)
     }
 
     fn neighbours(&self, a: u32) -> Vec<u32> {
-        let mut n: Vec<u32> = self.vf[a as usize].iter().flat_map(|&j| self.f[j as usize]).filter(|&x| x != a).collect();
+        let mut n = Vec::new();
+        self.neighbours_into(a, &mut n);
+        n
+    }
+
+    /// The vertices joined to `a`, sorted, into `n` (cleared first).
+    fn neighbours_into(&self, a: u32, n: &mut Vec<u32>) {
+        n.clear();
+        n.extend(self.vf[a as usize].iter().flat_map(|&j| self.f[j as usize]).filter(|&x| x != a));
         n.sort_unstable();
         n.dedup();
-        n
     }
 
     fn feature_degree(&self, a: u32) -> usize {
@@ -158,10 +178,7 @@ impl Work {
     }
 
     fn split(&mut self, a: u32, b: u32, size: &(dyn Fn(P3) -> f64 + Sync)) -> bool {
-        let faces = self.edge_faces(a, b);
-        if faces.len() != 2 {
-            return false;
-        }
+        let Some(faces) = self.edge_faces(a, b) else { return false };
         let m = self.v.len() as u32;
         let at = mid(self.v[a as usize], self.v[b as usize]);
         self.v.push(at);
@@ -226,21 +243,32 @@ impl Work {
             (false, true) => (b, a, self.v[b as usize]),
             _ => (b, a, mid(self.v[a as usize], self.v[b as usize])),
         };
-        let faces = self.edge_faces(a, b);
-        if faces.len() != 2 {
-            return false;
-        }
+        let Some(faces) = self.edge_faces(a, b) else { return false };
         let opp = [self.opposite(faces[0], a, b), self.opposite(faces[1], a, b)];
         if opp[0] == opp[1] || opp.iter().any(|&o| self.vf[o as usize].len() <= 3) {
             return false;
         }
-        let (na, nb) = (self.neighbours(gone), self.neighbours(keep));
+        let (mut na, mut nb) = (std::mem::take(&mut self.scratch[0]), std::mem::take(&mut self.scratch[1]));
+        self.neighbours_into(gone, &mut na);
+        self.neighbours_into(keep, &mut nb);
+        let ok = self.collapse_allowed(a, b, gone, keep, at, faces, &na, &nb, max_ratio);
+        if ok {
+            self.collapse(a, b, gone, keep, at, faces, &na);
+        }
+        self.scratch = [na, nb];
+        ok
+    }
+
+    /// Whether moving `gone` and `keep` (the ends of a-b, with `faces` on it) to `at` keeps
+    /// the surface manifold, unfolded and without edges over `max_ratio` of the target.
+    #[allow(clippy::too_many_arguments)]
+    fn collapse_allowed(&self, a: u32, b: u32, gone: u32, keep: u32, at: P3, faces: [u32; 2], na: &[u32], nb: &[u32], max_ratio: f64) -> bool {
         let common = na.iter().filter(|x| nb.binary_search(x).is_ok()).count();
         if common != 2 {
             return false;
         }
         let limit = max_ratio * self.target(a, b);
-        for &x in na.iter().chain(&nb) {
+        for &x in na.iter().chain(nb) {
             if x != a && x != b && norm(sub(self.v[x as usize], at)) > limit {
                 return false;
             }
@@ -269,6 +297,12 @@ impl Work {
                 return false;
             }
         }
+        true
+    }
+
+    /// Collapses a-b as `collapse_allowed` judged it; `na` are `gone`'s neighbours.
+    #[allow(clippy::too_many_arguments)]
+    fn collapse(&mut self, a: u32, b: u32, gone: u32, keep: u32, at: P3, faces: [u32; 2], na: &[u32]) {
         for j in faces {
             self.face_alive[j as usize] = false;
             for x in self.f[j as usize] {
@@ -289,14 +323,13 @@ impl Work {
         self.h[keep as usize] = self.h[keep as usize].min(self.h[gone as usize]);
         if self.feature_vertex[gone as usize] {
             self.feature_edge.remove(&key(a, b));
-            for x in na {
+            for &x in na {
                 if self.feature_edge.remove(&key(gone, x)) {
                     self.feature_edge.insert(key(keep, x));
                 }
             }
             self.feature_vertex[keep as usize] = true;
         }
-        true
     }
 
     fn collapse_short(&mut self) -> usize {
@@ -321,10 +354,7 @@ impl Work {
         if self.feature_edge.contains(&key(a, b)) {
             return None;
         }
-        let faces = self.edge_faces(a, b);
-        if faces.len() != 2 {
-            return None;
-        }
+        let faces = self.edge_faces(a, b)?;
         let (c, d) = (self.opposite(faces[0], a, b), self.opposite(faces[1], a, b));
         if c == d || self.vf[c as usize].iter().any(|&j| self.f[j as usize].contains(&d)) {
             return None;
@@ -332,7 +362,7 @@ impl Work {
         if self.vf[a as usize].len() <= 3 || self.vf[b as usize].len() <= 3 {
             return None;
         }
-        Some((c, d, [faces[0], faces[1]]))
+        Some((c, d, faces))
     }
 
     /// Flips a-b to c-d if the new faces keep within 30° of the old ones' plane.
