@@ -33,15 +33,11 @@ fn weighted_circumcentre(a: P3, b: P3, c: P3, d: P3) -> (P3, f64) {
 /// The density's power: ρ = h⁻³ (on the phantom, mean radius ratio 0.861 against 0.855 for
 /// h⁻⁵ and 0.810 for a uniform density, which crowds the nodes out of the fine places).
 const DENSITY_POWER: f64 = 3.0;
-/// Moves between triangulations: on phantom seeds 1-3, two (the second on the tets of the
-/// first) cost 0.0000-0.0003 of mean radius ratio and save 0.3-0.5 s of the 1.2-1.4 s.
-const MOVES_PER_TRIANGULATION: usize = 2;
 /// No node is moved to within this share of h from the surface.
 const MARGIN: f64 = 0.3;
 
 /// Moves the free interior nodes of `(p, t)` (`frozen[i]` nodes and nodes on the boundary
-/// stay) `iterations` times, retriangulating after every `MOVES_PER_TRIANGULATION` moves and
-/// after the last. `retriangulate` gives the domain's tets of the moved nodes.
+/// stay) `iterations` times. `retriangulate` gives the domain's tets of the moved nodes.
 pub fn odt_smooth<E>(
     level_set: &LevelSet,
     sizing: &Sizing,
@@ -53,7 +49,7 @@ pub fn odt_smooth<E>(
 ) -> Result<OdtReport, E> {
     let mut last_move = 0.0;
     let mut done = 0;
-    for it in 0..iterations {
+    for _ in 0..iterations {
         done += 1;
         let boundary = boundary_nodes(p, t);
         let mut sum = vec![([0.0f64; 3], 0.0f64); p.len()];
@@ -97,9 +93,7 @@ pub fn odt_smooth<E>(
                 last_move = f64::max(last_move, share);
             }
         }
-        if (it + 1) % MOVES_PER_TRIANGULATION == 0 || it + 1 == iterations {
-            *t = retriangulate(p)?;
-        }
+        *t = retriangulate(p)?;
     }
     Ok(OdtReport { iterations: done, last_move })
 }
