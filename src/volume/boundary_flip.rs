@@ -6,9 +6,12 @@
 //! The boundary is the surface's own again, and an electrode outline along a-b is an edge
 //! of the mesh.
 
-use crate::hash::{HashMap, HashSet};
+use rayon::prelude::*;
+
+use crate::hash::HashMap;
 
 use super::manifold::sorted_faces;
+use super::quality_flips::{keyed, run_of};
 use super::quality::{fills_the_same, min_dihedral, positively, volume};
 
 type P3 = [f64; 3];
@@ -38,22 +41,20 @@ pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3
     pairs.sort_unstable();
     let mut total = 0;
     for _ in 0..rounds {
-        let mut by_face: HashMap<[u32; 3], Vec<usize>> = HashMap::default();
-        let mut edges: HashSet<[u32; 2]> = HashSet::default();
-        for (j, x) in t.iter().enumerate() {
-            for f in sorted_faces(x) {
-                by_face.entry(f).or_default().push(j);
-            }
-            for (a, b) in [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
-                edges.insert(edge(x[a], x[b]));
-            }
-        }
-        let boundary_tet = |f: [u32; 3]| by_face.get(&sorted3(f)).filter(|u| u.len() == 1).map(|u| u[0]);
+        // Each face's tets and the edges, in sorted lists (a hash map of lists took 50 MB
+        // at the paper's size, the mesher's peak).
+        let faces = keyed(t, |x| sorted_faces(x).to_vec());
+        let mut edges: Vec<[u32; 2]> = t.par_iter().flat_map_iter(|x| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| edge(x[a], x[b]))).collect();
+        edges.par_sort_unstable();
+        edges.dedup();
+        let has_edge = |e: &[u32; 2]| edges.binary_search(e).is_ok();
+        let users = |f: [u32; 3]| -> Vec<usize> { run_of(&faces, &sorted3(f)).iter().map(|x| x.1 as usize).collect() };
+        let boundary_tet = |f: [u32; 3]| Some(users(f)).filter(|u| u.len() == 1).map(|u| u[0]);
         let mut gone = vec![false; t.len()];
         let mut added: Vec<[u32; 4]> = Vec::new();
         let mut flips = 0;
         for &([a, b], [c, d]) in &pairs {
-            if edges.contains(&[a, b]) {
+            if has_edge(&[a, b]) {
                 continue;
             }
             let (Some(t1), Some(t2)) = (boundary_tet([a, c, d]), boundary_tet([b, c, d])) else { continue };
@@ -78,15 +79,15 @@ pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3
                 // Three tets round c-d: t1, m on (c, d, x1, x2), t2. Without c-d the place
                 // is two pyramids over the quad a-x1-x2-b, apexes c and d, each cut by the
                 // same diagonal of the quad (the better of the two).
-                let Some(&m) = by_face.get(&sorted3([c, d, x1])).and_then(|u| u.iter().find(|&&o| o != t1)) else { continue };
-                if gone[m] || !t[m].contains(&x2) || !by_face.get(&sorted3([c, d, x2])).is_some_and(|u| u.contains(&m) && u.contains(&t2)) {
+                let Some(&m) = users([c, d, x1]).iter().find(|&&o| o != t1) else { continue };
+                if gone[m] || !t[m].contains(&x2) || !Some(users([c, d, x2])).is_some_and(|u| u.contains(&m) && u.contains(&t2)) {
                     continue;
                 }
                 let cut = |[u, v]: [u32; 2], [w, z]: [u32; 2]| [c, d].into_iter().flat_map(|apex| [positively(p, [apex, u, v, w]), positively(p, [apex, u, w, z])]).collect::<Vec<_>>();
                 // Diagonal a-x2: triangles (a, x1, x2), (a, x2, b); diagonal x1-b: (a, x1, b), (x1, x2, b).
                 let choices = [(edge(a, x2), cut([a, x1], [x2, b])), (edge(x1, b), cut([x1, x2], [b, a]))];
                 let old = [t[t1], t[m], t[t2]];
-                let Some((_, made)) = choices.into_iter().filter(|(diagonal, made)| !edges.contains(diagonal) && fills_the_same(p, &old, made, flat)).max_by(|x, y| worst(&x.1).total_cmp(&worst(&y.1))) else { continue };
+                let Some((_, made)) = choices.into_iter().filter(|(diagonal, made)| !has_edge(diagonal) && fills_the_same(p, &old, made, flat)).max_by(|x, y| worst(&x.1).total_cmp(&worst(&y.1))) else { continue };
                 (vec![t1, m, t2], made)
             };
             let before = old.iter().map(|&j| min_dihedral(p, t[j])).fold(180.0, f64::min);

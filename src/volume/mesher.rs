@@ -280,20 +280,13 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
 /// apex q and their shared edge has only these three tets round it, a 3-2 flip puts q on
 /// the two own triangles instead, and the flat tet is gone. Returns the flips made.
 fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::HashSet<[u32; 3]>, min_dihedral: f64) -> usize {
-    use crate::hash::HashMap;
+    use super::quality_flips::{keyed, run_of};
     let faces_of = super::manifold::sorted_faces;
-    let mut by_face: HashMap<[u32; 3], Vec<usize>> = HashMap::default();
-    for (j, x) in t.iter().enumerate() {
-        for f in faces_of(x) {
-            by_face.entry(f).or_default().push(j);
-        }
-    }
-    let mut by_edge: HashMap<[u32; 2], usize> = HashMap::default();
-    for x in t.iter() {
-        for (a, b) in [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
-            *by_edge.entry([x[a].min(x[b]), x[a].max(x[b])]).or_insert(0) += 1;
-        }
-    }
+    // Each face's and each edge's tets, in sorted lists (hash maps of lists took 42 MB at
+    // the paper's size, the mesher's peak).
+    let by_face = keyed(t, |x| faces_of(x).to_vec());
+    let by_edge = keyed(t, |x| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| [x[a].min(x[b]), x[a].max(x[b])]).to_vec());
+    let users = |f: &[u32; 3]| run_of(&by_face, f);
     let min_angle = |x: [u32; 4]| min_dihedral_of(p, x);
     let mut gone = vec![false; t.len()];
     let mut added = Vec::new();
@@ -303,7 +296,7 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
             continue;
         }
         let faces = faces_of(&x);
-        let outer: Vec<usize> = (0..4).filter(|&k| by_face[&faces[k]].len() == 1).collect();
+        let outer: Vec<usize> = (0..4).filter(|&k| users(&faces[k]).len() == 1).collect();
         if outer.len() != 2 || !outer.iter().all(|&k| own.contains(&faces[k])) {
             continue;
         }
@@ -313,14 +306,14 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
         }
         // The inner faces are opposite vertices inner[0], inner[1]; they share the edge of
         // the other two (the outer faces' vertices opposite are x[outer]).
-        let nb: Vec<usize> = inner.iter().filter_map(|&k| by_face[&faces[k]].iter().copied().find(|&o| o != j)).collect();
+        let nb: Vec<usize> = inner.iter().filter_map(|&k| users(&faces[k]).iter().map(|x| x.1 as usize).find(|&o| o != j)).collect();
         if nb.len() != 2 || nb.iter().any(|&o| gone[o]) {
             continue;
         }
         let apex = |o: usize, f: [u32; 3]| t[o].into_iter().find(|v| !f.contains(v));
         let (Some(q1), Some(q2)) = (apex(nb[0], faces[inner[0]]), apex(nb[1], faces[inner[1]])) else { continue };
         let shared = [x[outer[0]].min(x[outer[1]]), x[outer[0]].max(x[outer[1]])];
-        if q1 != q2 || by_edge.get(&shared) != Some(&3) {
+        if q1 != q2 || run_of(&by_edge, &shared).len() != 3 {
             continue;
         }
         let made: Vec<[u32; 4]> = outer.iter().map(|&k| { let f = faces[k]; super::quality::positively(p, [f[0], f[1], f[2], q1]) }).collect();
