@@ -9,6 +9,7 @@ pub mod electrodes;
 pub mod hash;
 pub mod info;
 pub mod io;
+pub mod memory;
 pub mod mesh;
 pub mod phantom;
 pub mod pipeline;

@@ -300,11 +300,18 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
     let det = detect(&scan, &Options { diameter: job.diameter, pixel: None })?;
     stage.finish(format!("{} identified, {} rejected", det.electrodes.len(), det.rejected.len()));
     crate::io::texture::write_image(&job.out.join("overlay.png"), &overlay(&det), ImageFormat::Png)?;
+    // The projection and its labels are done with (they would otherwise stay through the
+    // meshing: 10-30 MB).
+    let (found, det_rejected) = (det.electrodes, det.rejected);
 
     let h = job.h.unwrap_or(job.diameter / 5.0);
     let stage = Stage::start("fix surface");
     let params = crate::surface::fix::FixParams { h: Some(h), plane: job.plane, max_hole: job.max_hole, ..Default::default() };
-    let fv = fix_for_volume(&scan, det.electrodes, h, job.ratio, &params).map_err(|source| PipelineError::Fix { scan: job.scan.clone(), source })?;
+    let fv = fix_for_volume(&scan, found, h, job.ratio, &params).map_err(|source| PipelineError::Fix { scan: job.scan.clone(), source })?;
+    // So is the scan, with its texture; and the fixing's freed memory goes back before
+    // the meshing (on the paper-size phantom the run's peak was 50 MB over the mesher's own).
+    drop(scan);
+    crate::memory::give_back_freed();
     stage.finish(format!(
         "{} triangles, {} holes filled, cap of {} triangles, angles ≥ 30° {:.1} %",
         fv.surface.f.len(),
@@ -313,7 +320,7 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
         100.0 * fv.report.angles.share_at_least_30
     ));
     let (fixed, fix_report, kept) = (fv.surface, fv.report, fv.electrodes);
-    let rejected: Vec<_> = det.rejected.iter().cloned().chain(fv.cut).collect();
+    let rejected: Vec<_> = det_rejected.into_iter().chain(fv.cut).collect();
     let set = ElectrodeSet::new(kept, rejected, "mm", &job.expect);
     for r in &set.rejected {
         log::warn!("marker at [{:.1}, {:.1}, {:.1}] rejected ({}): {}", r.centre[0], r.centre[1], r.centre[2], r.colours_read, r.reason);

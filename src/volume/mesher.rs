@@ -458,6 +458,9 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             log::debug!("volume: peak memory so far {peak}");
         }
         seconds.push((name.to_string(), clock.elapsed().as_secs_f64()));
+        // What the stage freed goes back to the system (a stage's garbage sits in the
+        // arenas of the threads that made it, where the next stage may not reuse it).
+        crate::memory::give_back_freed();
         *clock = Instant::now();
     };
     let mut level_set = LevelSet::new(&surface.v, &surface.f)?;
