@@ -128,6 +128,11 @@ enum Command {
         /// Edge length away from the electrodes, as a multiple of h.
         #[arg(long, default_value_t = 3.0)]
         ratio: f64,
+        /// Growth of the edge length per mm away from the electrodes, up to ratio·h: 0.3
+        /// by default; 0.2 gives a mean radius ratio of 0.90 on the phantom with 30 % more
+        /// nodes and time.
+        #[arg(long, default_value_t = eitmesh::volume::sizing::GRADIENT, value_parser = parse_gradient)]
+        gradient: f64,
         /// Base plane: auto, none, or nx,ny,nz,d.
         #[arg(long, default_value = "auto")]
         plane: String,
@@ -152,6 +157,11 @@ enum Command {
         /// Edge length away from the electrodes, as a multiple of h.
         #[arg(long, default_value_t = 3.0)]
         ratio: f64,
+        /// Growth of the edge length per mm away from the electrodes, up to ratio·h: 0.3
+        /// by default; 0.2 gives a mean radius ratio of 0.90 on the phantom with 30 % more
+        /// nodes and time.
+        #[arg(long, default_value_t = eitmesh::volume::sizing::GRADIENT, value_parser = parse_gradient)]
+        gradient: f64,
         /// Keep the surface's own vertices as the fixed boundary nodes (for a surface
         /// already remeshed to the sizes wanted, as `fix` makes it).
         #[arg(long)]
@@ -293,6 +303,13 @@ fn print_run(s: &pipeline::RunSummary) {
     }
 }
 
+fn parse_gradient(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(g) if g > 0.0 && g.is_finite() => Ok(g),
+        _ => Err(format!("expected a growth per unit length above 0 (the default is {})", eitmesh::volume::sizing::GRADIENT)),
+    }
+}
+
 fn parse_plane(s: &str) -> Result<eitmesh::surface::fix::PlaneChoice, String> {
     use eitmesh::surface::fix::PlaneChoice;
     match s {
@@ -345,10 +362,10 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             println!("{} electrodes identified ({}), {} rejected: {}", set.electrodes.len(), if set.complete { "complete" } else { "incomplete" }, set.rejected.len(), out.display());
             Ok(())
         }
-        Command::Run { scan, out, markers, h, ratio, plane, max_hole, texture } => {
+        Command::Run { scan, out, markers, h, ratio, gradient, plane, max_hole, texture } => {
             let MarkerArgs { diameter, expect, expect_ids } = markers;
             let expect = expectation(expect, expect_ids, diameter)?;
-            let job = pipeline::RunJob { scan, texture, out, diameter, expect, h, ratio, plane: parse_plane(&plane)?, max_hole };
+            let job = pipeline::RunJob { scan, texture, out, diameter, expect, h, ratio, gradient, plane: parse_plane(&plane)?, max_hole };
             let s = pipeline::run(&job)?;
             print_run(&s);
             Ok(())
@@ -367,8 +384,8 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             );
             Ok(())
         }
-        Command::Mesh { surface, electrodes, out, h, ratio, fixed_surface } => {
-            let (report, files) = pipeline::mesh(&pipeline::MeshJob { surface, electrodes, out, h, ratio, fixed_surface })?;
+        Command::Mesh { surface, electrodes, out, h, ratio, gradient, fixed_surface } => {
+            let (report, files) = pipeline::mesh(&pipeline::MeshJob { surface, electrodes, out, h, ratio, gradient, fixed_surface })?;
             println!(
                 "{} nodes, {} tets: radius ratio mean {:.3}, min {:.3}; dihedral min {:.1}°",
                 report.nodes, report.tets, report.quality.radius_ratio_mean, report.quality.radius_ratio_min, report.quality.dihedral_min

@@ -109,6 +109,7 @@ pub fn demo(out: &Path, seed: u64) -> Result<DemoSummary, PipelineError> {
         expect: Expect::Count(ph.truth.electrodes.len()),
         h: None,
         ratio: 3.0,
+        gradient: crate::volume::sizing::GRADIENT,
         plane: crate::surface::fix::PlaneChoice::Auto,
         max_hole: None,
     };
@@ -157,6 +158,7 @@ pub struct MeshJob {
     pub out: PathBuf,
     pub h: Option<f64>,
     pub ratio: f64,
+    pub gradient: f64,
     pub fixed_surface: bool,
 }
 
@@ -181,7 +183,7 @@ pub fn mesh(job: &MeshJob) -> Result<(crate::volume::mesher::MeshReport, Vec<Pat
         Some(p) => crate::io::electrodes_json::read_electrodes(p)?,
         None => ElectrodeSet::new(Vec::new(), Vec::new(), "mm", &Expect::Anything),
     };
-    mesh_surface(&surface, &electrodes, job.h, job.ratio, job.fixed_surface, &job.out).map_err(|e| match e {
+    mesh_surface(&surface, &electrodes, job.h, (job.ratio, job.gradient), job.fixed_surface, &job.out).map_err(|e| match e {
         PipelineError::Mesh(crate::volume::mesher::MeshError::Invalid(source)) if !job.fixed_surface => PipelineError::Sliding { surface: job.surface.clone(), source },
         other => other,
     })
@@ -192,12 +194,12 @@ pub fn mesh_surface(
     surface: &crate::mesh::SurfaceMesh,
     electrodes: &ElectrodeSet,
     h: Option<f64>,
-    ratio: f64,
+    (ratio, gradient): (f64, f64),
     fixed_surface: bool,
     out: &Path,
 ) -> Result<(crate::volume::mesher::MeshReport, Vec<PathBuf>), PipelineError> {
     let h = h.unwrap_or_else(|| default_h(surface, electrodes));
-    let params = crate::volume::mesher::MeshParams { fixed_surface, ..crate::volume::mesher::MeshParams::new(h, ratio) };
+    let params = crate::volume::mesher::MeshParams { fixed_surface, gradient, ..crate::volume::mesher::MeshParams::new(h, ratio) };
     let bar = indicatif::ProgressBar::new(params.spring.max_iterations as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} iterations {elapsed}").expect("template"));
     bar.set_message("spring mesher");
@@ -274,6 +276,8 @@ pub struct RunJob {
     /// Edge length under the electrodes; default a fifth of the diameter.
     pub h: Option<f64>,
     pub ratio: f64,
+    /// Growth of h per unit length away from the electrodes.
+    pub gradient: f64,
     pub plane: crate::surface::fix::PlaneChoice,
     pub max_hole: Option<f64>,
 }
@@ -307,7 +311,7 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
     let h = job.h.unwrap_or(job.diameter / 5.0);
     let stage = Stage::start("fix surface");
     let params = crate::surface::fix::FixParams { h: Some(h), plane: job.plane, max_hole: job.max_hole, ..Default::default() };
-    let fv = fix_for_volume(&scan, found, h, job.ratio, &params).map_err(|source| PipelineError::Fix { scan: job.scan.clone(), source })?;
+    let fv = fix_for_volume(&scan, found, h, (job.ratio, job.gradient), &params).map_err(|source| PipelineError::Fix { scan: job.scan.clone(), source })?;
     // So is the scan, with its texture; and the fixing's freed memory goes back before
     // the meshing (on the paper-size phantom the run's peak was 50 MB over the mesher's own).
     drop(scan);
@@ -336,7 +340,7 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
     let fix_path = job.out.join("fix.json");
     let json = serde_json::to_string_pretty(&fix_report).expect("report serialises");
     crate::io::atomic::write_atomic(&fix_path, |w| std::io::Write::write_all(w, json.as_bytes()))?;
-    let (mesh_report, mut files) = mesh_surface(&fixed, &set, Some(h), job.ratio, true, &job.out)?;
+    let (mesh_report, mut files) = mesh_surface(&fixed, &set, Some(h), (job.ratio, job.gradient), true, &job.out)?;
     files.extend([fixed_path, fix_path, job.out.join("overlay.png")]);
     Ok(RunSummary { fix: fix_report, electrodes: set, mesh: mesh_report, files })
 }
@@ -359,12 +363,12 @@ pub fn fix_for_volume(
     scan: &crate::mesh::SurfaceMesh,
     electrodes: Vec<crate::electrodes::detect::Electrode>,
     h: f64,
-    ratio: f64,
+    (ratio, gradient): (f64, f64),
     params: &crate::surface::fix::FixParams,
 ) -> Result<FixedForVolume, crate::surface::fix::FixError> {
     use crate::surface::fix::FixError;
     let bbox = scan.bounding_box().ok_or(FixError::Empty)?;
-    let sizing = crate::volume::sizing::Sizing::new(h, ratio, electrodes.iter().map(|e| (e.centre, e.radius)).collect()).tabulated(bbox);
+    let sizing = crate::volume::sizing::Sizing::new(h, ratio, electrodes.iter().map(|e| (e.centre, e.radius)).collect()).with_gradient(gradient).tabulated(bbox);
     let size = |x: [f64; 3]| sizing.at(x);
     let (surface, report) = crate::surface::fix::fix(scan, params, Some(&size))?;
     let on_fixed = crate::surface::projector::Projector::new(&surface.v, &surface.f).ok_or(FixError::Empty)?;

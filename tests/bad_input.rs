@@ -145,4 +145,14 @@ fn cli_reports_errors_with_nonzero_exit_and_no_panic() {
     assert_eq!(out.status.code(), Some(1));
     assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
     assert_eq!(std::fs::read(&file).unwrap(), b"keep me");
+
+    // A growth of h that is not positive: refused before anything is read or written.
+    for g in ["0", "-0.1", "nan"] {
+        let out_dir = dir.path().join(format!("g{g}"));
+        let out = eitmesh(&["mesh", bad.to_str().unwrap(), &format!("--gradient={g}"), "--out", out_dir.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains("--gradient") && stderr.contains("above 0") && !stderr.contains("panicked"), "{stderr}");
+        assert!(!out_dir.exists());
+    }
 }

@@ -79,6 +79,21 @@ fn electrodes_get_finer_elements_and_their_faces() {
     assert!(r.quality.dihedral_min >= 18.0, "min dihedral {:.2}°", r.quality.dihedral_min);
 }
 
+/// A gentler growth of h away from the electrodes and the surface: more nodes, the same h
+/// under the electrodes.
+#[test]
+fn a_gentler_gradient_gives_more_nodes_and_the_same_size_under_the_electrodes() {
+    let s = icosphere(50.0, 4);
+    let electrodes = ball_electrodes();
+    // The sphere's own vertices as the boundary (its edges are about 4.6 long): the
+    // gradient shows inside.
+    let at = |gradient: f64| mesh_volume(&s, &electrodes, &MeshParams { gradient, fixed_surface: true, ..MeshParams::new(4.6, 3.0) }, &|_, _| {}).unwrap().report;
+    let (steep, gentle) = (at(0.6), at(0.15));
+    assert!(gentle.nodes as f64 > 1.3 * steep.nodes as f64, "nodes {} at 0.15 against {} at 0.6", gentle.nodes, steep.nodes);
+    let under = (steep.edge_under_electrodes, gentle.edge_under_electrodes);
+    assert!((under.0 - under.1).abs() < 0.15 * under.0, "edges under the electrodes {:.2} and {:.2}", under.0, under.1);
+}
+
 #[test]
 fn outputs_are_read_by_vtk_and_as_gmsh_4_1() {
     let s = icosphere(50.0, 5);

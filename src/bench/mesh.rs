@@ -85,7 +85,7 @@ fn fixed(scan: &SurfaceMesh, electrodes: Vec<Electrode>, mut h: f64, ratio: f64)
     use crate::surface::fix::{FixError, FixParams};
     for tries in 0.. {
         let params = FixParams { h: Some(h), ..Default::default() };
-        match crate::pipeline::fix_for_volume(scan, electrodes.clone(), h, ratio, &params) {
+        match crate::pipeline::fix_for_volume(scan, electrodes.clone(), h, (ratio, crate::volume::sizing::GRADIENT), &params) {
             Err(e @ (FixError::Strays { .. } | FixError::Misses { .. })) if tries < 6 => {
                 log::info!("bench: at h = {h:.3} {e}; trying h = {:.3}", 0.85 * h);
                 h *= 0.85;

@@ -26,6 +26,8 @@ pub struct MeshParams {
     pub h: f64,
     /// Edge length away from them, as a multiple of h.
     pub ratio: f64,
+    /// Growth of h per unit length away from the electrodes (`sizing::GRADIENT` by default).
+    pub gradient: f64,
     pub spring: SpringParams,
     /// No tet keeps a dihedral angle under this (degrees).
     pub min_dihedral: f64,
@@ -39,7 +41,7 @@ pub struct MeshParams {
 
 impl MeshParams {
     pub fn new(h: f64, ratio: f64) -> MeshParams {
-        MeshParams { h, ratio, spring: SpringParams::default(), min_dihedral: 18.0, fixed_surface: false, odt_iterations: 10 }
+        MeshParams { h, ratio, gradient: super::sizing::GRADIENT, spring: SpringParams::default(), min_dihedral: 18.0, fixed_surface: false, odt_iterations: 10 }
     }
 }
 
@@ -447,8 +449,8 @@ pub fn mesh_volume_retrying(surface: &SurfaceMesh, electrodes: &[Electrode], par
 
 /// Meshes the inside of the closed `surface`, finer under `electrodes`.
 pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams, progress: &(dyn Fn(&str, usize) + Sync)) -> Result<VolumeMesh, MeshError> {
-    if !(params.h > 0.0 && params.h.is_finite()) || params.ratio < 1.0 {
-        return Err(MeshError::Params(format!("h = {} must be positive and ratio = {} at least 1", params.h, params.ratio)));
+    if !(params.h > 0.0 && params.h.is_finite()) || params.ratio < 1.0 || !(params.gradient > 0.0 && params.gradient.is_finite()) {
+        return Err(MeshError::Params(format!("h = {} must be positive, ratio = {} at least 1 and gradient = {} positive", params.h, params.ratio, params.gradient)));
     }
     let mut seconds = Vec::new();
     let mut clock = Instant::now();
@@ -499,7 +501,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let curved = surface.v.iter().zip(&want).filter(|(_, w)| **w < params.ratio * params.h).map(|(x, w)| (*x, 0.0, *w));
     // A fixed surface brings its own sizes: each vertex wants the mean length of its edges.
     let own: Vec<(P3, f64, f64)> = if params.fixed_surface { surface_edge_sizes(surface) } else { Vec::new() };
-    let sizing = Sizing::new(params.h, params.ratio, sources).with_sources(curved).with_sources(own).tabulated(bbox);
+    let sizing = Sizing::new(params.h, params.ratio, sources).with_gradient(params.gradient).with_sources(curved).with_sources(own).tabulated(bbox);
     let mut fixed: Vec<P3> = if params.fixed_surface { Vec::new() } else { contours(&level_set, electrodes, params.h).into_iter().flat_map(|o| o.points).collect() };
     let grid = PointGrid::new(&fixed, 0.5 * params.h);
     let (extra, seeds): (Vec<P3>, &[P3]) = if params.fixed_surface { (surface.v.clone(), &[]) } else { (along, &surface.v) };
