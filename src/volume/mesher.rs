@@ -652,7 +652,20 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         smoothing.passes, smoothing.moves, smoothing.mean_before, smoothing.mean_after, more.two_three, more.three_two
     );
     // Last, the slivers' own nodes (on the phantom, the one or two slivers the rest leaves).
-    let lifted = super::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
+    let mut lifted = super::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
+    // Moved nodes may make a flip worth it where it was not; then the lift again.
+    let under = |p: &[P3], t: &[[u32; 4]]| t.iter().filter(|x| min_dihedral_of(p, **x) < params.min_dihedral).count();
+    for _ in 0..2 {
+        if under(&p, &t) == 0 {
+            break;
+        }
+        let flipped = super::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
+        let removed = super::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
+        if flipped.two_three + flipped.three_two + removed == 0 {
+            break;
+        }
+        lifted += super::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
+    }
     log::info!("volume: {lifted} moves of the slivers' nodes (fewer tets under the floor round them, then a larger least angle)");
     lap("smoothing", &mut clock);
     if log::log_enabled!(log::Level::Debug) {
