@@ -282,10 +282,10 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
 /// apex q and their shared edge has only these three tets round it, a 3-2 flip puts q on
 /// the two own triangles instead, and the flat tet is gone. Returns the flips made.
 fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::HashSet<[u32; 3]>, min_dihedral: f64) -> usize {
-    use super::quality_flips::{keyed, run_of};
+    use super::incidence::{keyed, run_of};
     let faces_of = super::manifold::sorted_faces;
-    // Each face's and each edge's tets, in sorted lists (hash maps of lists took 42 MB at
-    // the paper's size, the mesher's peak).
+    // Each face's and each edge's tets, in sorted lists (hash maps of lists took 42 MB here
+    // at the paper's size, the mesher's peak).
     let by_face = keyed(t, |x| faces_of(x).to_vec());
     let by_edge = keyed(t, |x| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| [x[a].min(x[b]), x[a].max(x[b])]).to_vec());
     let users = |f: &[u32; 3]| run_of(&by_face, f);

@@ -12,6 +12,7 @@ pub mod mesher;
 pub mod odt;
 pub mod predicates;
 pub mod quality;
+pub mod incidence;
 pub mod quality_flips;
 pub mod sizing;
 pub mod slivers;

@@ -7,6 +7,7 @@
 
 use rayon::prelude::*;
 
+use super::incidence::{groups, keyed};
 use super::manifold::sorted_faces;
 use super::quality::{fills_the_same, positively, radius_ratio};
 
@@ -94,25 +95,6 @@ pub fn improve_by_flips(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usiz
         t.extend(added);
     }
     report
-}
-
-/// Each tet's keys (its faces or edges) with the tet's index, sorted by key and then index.
-pub fn keyed<K: Ord + Send + Copy>(t: &[[u32; 4]], keys: impl Fn(&[u32; 4]) -> Vec<K> + Sync) -> Vec<(K, u32)> {
-    let mut v: Vec<(K, u32)> = t.par_iter().enumerate().flat_map_iter(|(j, x)| keys(x).into_iter().map(move |k| (k, j as u32))).collect();
-    v.par_sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(&b.1)));
-    v
-}
-
-/// The entries of `key` in a sorted `keyed` list (its tets, in index order).
-pub fn run_of<'a, K: Ord>(v: &'a [(K, u32)], key: &K) -> &'a [(K, u32)] {
-    let start = v.partition_point(|x| x.0 < *key);
-    let end = start + v[start..].partition_point(|x| x.0 == *key);
-    &v[start..end]
-}
-
-/// The runs of equal keys in a sorted `keyed` list.
-fn groups<K: PartialEq>(v: &[(K, u32)]) -> impl Iterator<Item = &[(K, u32)]> {
-    v.chunk_by(|a, b| a.0 == b.0)
 }
 
 #[cfg(test)]

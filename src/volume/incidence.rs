@@ -1,0 +1,41 @@
+//! Which tets hold each face or edge, as a list sorted by the face's or edge's vertices and
+//! then the tet's index (built by a parallel sort; a hash map of lists per face was several
+//! times the size and the mesher's largest transient).
+
+use rayon::prelude::*;
+
+/// Each tet's keys (its faces or edges) with the tet's index, sorted by key and then index.
+pub fn keyed<K: Ord + Send + Copy>(t: &[[u32; 4]], keys: impl Fn(&[u32; 4]) -> Vec<K> + Sync) -> Vec<(K, u32)> {
+    let mut v: Vec<(K, u32)> = t.par_iter().enumerate().flat_map_iter(|(j, x)| keys(x).into_iter().map(move |k| (k, j as u32))).collect();
+    v.par_sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(&b.1)));
+    v
+}
+
+/// The entries of `key` in a sorted `keyed` list (its tets, in index order).
+pub fn run_of<'a, K: Ord>(v: &'a [(K, u32)], key: &K) -> &'a [(K, u32)] {
+    let start = v.partition_point(|x| x.0 < *key);
+    let end = start + v[start..].partition_point(|x| x.0 == *key);
+    &v[start..end]
+}
+
+/// The runs of equal keys in a sorted `keyed` list.
+pub fn groups<K: PartialEq>(v: &[(K, u32)]) -> impl Iterator<Item = &[(K, u32)]> {
+    v.chunk_by(|a, b| a.0 == b.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_face_lists_its_tets_in_index_order() {
+        let t = [[0u32, 1, 2, 3], [1, 2, 3, 4], [5, 1, 2, 3]];
+        let faces = keyed(&t, |x| super::super::manifold::sorted_faces(x).to_vec());
+        assert_eq!(faces.len(), 12);
+        let shared: Vec<u32> = run_of(&faces, &[1, 2, 3]).iter().map(|x| x.1).collect();
+        assert_eq!(shared, vec![0, 1, 2]);
+        assert_eq!(run_of(&faces, &[0, 1, 2]).len(), 1);
+        assert!(run_of(&faces, &[0, 1, 4]).is_empty());
+        assert_eq!(groups(&faces).count(), 10);
+    }
+}
