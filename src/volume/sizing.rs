@@ -96,16 +96,28 @@ impl Sizing {
                 }
             }
         }
+        // Away from the grid's faces every neighbour exists: a fixed offset in the table.
+        let offsets: Vec<(i64, f64)> = before.iter().map(|&(d, cost)| ((d[2] * n[1] as i64 + d[1]) * n[0] as i64 + d[0], cost)).collect();
+        let inner = |m: usize, x: usize| x >= 1 && x + 1 < n[m];
+        // Forward in table order, then backward.
+        let cells = (0..n[2]).flat_map(|k| (0..n[1]).flat_map(move |j| (0..n[0]).map(move |i| (i, j, k))));
         for pass in 0..2 {
-            let order: Box<dyn Iterator<Item = usize>> = if pass == 0 { Box::new(0..values.len()) } else { Box::new((0..values.len()).rev()) };
             let sign = if pass == 0 { 1 } else { -1 };
-            for c in order {
-                let (i, j, k) = ((c % n[0]) as i64, ((c / n[0]) % n[1]) as i64, (c / (n[0] * n[1])) as i64);
+            for (i, j, k) in cells.clone() {
+                let (i, j, k) = if pass == 0 { (i, j, k) } else { (n[0] - 1 - i, n[1] - 1 - j, n[2] - 1 - k) };
+                let c = idx(i, j, k);
                 let mut v = values[c] as f64;
-                for &(d, cost) in &before {
-                    let q = [i + sign * d[0], j + sign * d[1], k + sign * d[2]];
-                    if (0..3).all(|m| q[m] >= 0 && q[m] < n[m] as i64) {
-                        v = v.min(values[idx(q[0] as usize, q[1] as usize, q[2] as usize)] as f64 + cost);
+                if inner(0, i) && inner(1, j) && inner(2, k) {
+                    for &(off, cost) in &offsets {
+                        v = v.min(values[(c as i64 + sign * off) as usize] as f64 + cost);
+                    }
+                } else {
+                    let (i, j, k) = (i as i64, j as i64, k as i64);
+                    for &(d, cost) in &before {
+                        let q = [i + sign * d[0], j + sign * d[1], k + sign * d[2]];
+                        if (0..3).all(|m| q[m] >= 0 && q[m] < n[m] as i64) {
+                            v = v.min(values[idx(q[0] as usize, q[1] as usize, q[2] as usize)] as f64 + cost);
+                        }
                     }
                 }
                 values[c] = v as f32;
