@@ -328,7 +328,8 @@ pub fn inside_tets(level_set: &LevelSet, p: &[P3], depth: &[f64], geps: f64) -> 
 /// surface, whose nodes never move).
 #[derive(Debug, Default)]
 pub struct TetSides {
-    last: crate::hash::HashMap<[u32; 4], (P3, f64)>,
+    /// Each tet (vertices sorted) with its centroid and distance then, sorted by the tet.
+    last: Vec<([u32; 4], (P3, f64))>,
 }
 
 impl TetSides {
@@ -344,7 +345,8 @@ impl TetSides {
             }
         }
         let last = std::mem::take(&mut self.last);
-        self.last = last.into_iter().filter_map(|(k, v)| (!k.iter().any(|&i| gone[i as usize])).then(|| (k.map(|i| index[i as usize]), v))).collect();
+        // The renumbering keeps the order, so the list stays sorted.
+        self.last = last.into_iter().filter(|(k, _)| !k.iter().any(|&i| gone[i as usize])).map(|(k, v)| (k.map(|i| index[i as usize]), v)).collect();
     }
 
     /// As the free function `inside_tets`, remembering each tet's side for the next call.
@@ -367,7 +369,8 @@ impl TetSides {
                 let mut key = *t;
                 key.sort_unstable();
                 let flat = super::quality::volume(a, b, c, d).abs() < 1e-6 * longest.powi(3);
-                if let Some(&(then, dist)) = last.get(&key) {
+                if let Ok(at) = last.binary_search_by(|e| e.0.cmp(&key)) {
+                    let (then, dist) = last[at].1;
                     if !flat && sq(sub(centre, then)).sqrt() < (dist - limit).abs() {
                         return (dist < limit, Some((then, dist)));
                     }
@@ -376,20 +379,18 @@ impl TetSides {
                 (keep, Some((centre, dist)))
             })
             .collect();
-        let mut next = crate::hash::map_with_capacity(all.len());
-        let mut kept = Vec::with_capacity(all.len());
-        for (t, (keep, memo)) in all.into_iter().zip(judged) {
-            if let Some(m) = memo {
-                let mut key = t;
+        let mut next: Vec<([u32; 4], (P3, f64))> = all
+            .par_iter()
+            .zip(&judged)
+            .filter_map(|(t, (_, memo))| {
+                let mut key = *t;
                 key.sort_unstable();
-                next.insert(key, m);
-            }
-            if keep {
-                kept.push(t);
-            }
-        }
+                memo.map(|m| (key, m))
+            })
+            .collect();
+        next.par_sort_unstable_by(|a, b| a.0.cmp(&b.0));
         self.last = next;
-        Ok(kept)
+        Ok(all.into_iter().zip(judged).filter(|(_, (keep, _))| *keep).map(|(t, _)| t).collect())
     }
 }
 
@@ -561,9 +562,7 @@ mod tests {
     #[test]
     fn renumbering_forgets_the_dropped_nodes_tets_and_shifts_the_others() {
         let mut sides = TetSides::default();
-        sides.last.insert([0, 1, 2, 3], ([1.0; 3], -0.5));
-        sides.last.insert([1, 3, 4, 5], ([2.0; 3], -0.25));
-        sides.last.insert([2, 4, 5, 6], ([3.0; 3], 0.5));
+        sides.last = vec![([0, 1, 2, 3], ([1.0; 3], -0.5)), ([1, 3, 4, 5], ([2.0; 3], -0.25)), ([2, 4, 5, 6], ([3.0; 3], 0.5))];
         // Node 2 goes: the tets with it are forgotten, nodes 3-6 become 2-5.
         sides.renumber(&[false, false, true, false, false, false, false]);
         let mut kept: Vec<_> = sides.last.into_iter().collect();
