@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use crate::hash::HashMap;
 
-use super::manifold::sorted_faces;
+use super::manifold::{sorted_edges, sorted_faces};
 use super::incidence::{keyed, run_of};
 use super::quality::{fills_the_same, min_dihedral, positively, volume};
 
@@ -42,8 +42,8 @@ pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3
     let mut total = 0;
     for _ in 0..rounds {
         // Each face's tets and the edges, in sorted lists.
-        let faces = keyed(t, |x| sorted_faces(x).to_vec());
-        let mut edges: Vec<[u32; 2]> = t.par_iter().flat_map_iter(|x| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| edge(x[a], x[b]))).collect();
+        let faces = keyed(t, sorted_faces);
+        let mut edges: Vec<[u32; 2]> = t.par_iter().flat_map_iter(sorted_edges).collect();
         edges.par_sort_unstable();
         edges.dedup();
         let has_edge = |e: &[u32; 2]| edges.binary_search(e).is_ok();

@@ -35,7 +35,7 @@ pub fn remove_edges(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usize) -
         let mut edges: Vec<[u32; 2]> = t
             .iter()
             .filter(|x| rr(x) < TRY_UNDER)
-            .flat_map(|x| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(i, j)| [x[i].min(x[j]), x[i].max(x[j])]))
+            .flat_map(super::manifold::sorted_edges)
             .collect();
         edges.sort_unstable();
         edges.dedup();

@@ -5,7 +5,7 @@
 use rayon::prelude::*;
 
 /// Each tet's keys (its faces or edges) with the tet's index, sorted by key and then index.
-pub fn keyed<K: Ord + Send + Copy>(t: &[[u32; 4]], keys: impl Fn(&[u32; 4]) -> Vec<K> + Sync) -> Vec<(K, u32)> {
+pub fn keyed<K: Ord + Send + Copy, I: IntoIterator<Item = K>>(t: &[[u32; 4]], keys: impl Fn(&[u32; 4]) -> I + Sync) -> Vec<(K, u32)> {
     let mut v: Vec<(K, u32)> = t.par_iter().enumerate().flat_map_iter(|(j, x)| keys(x).into_iter().map(move |k| (k, j as u32))).collect();
     v.par_sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(&b.1)));
     v
@@ -30,7 +30,7 @@ mod tests {
     #[test]
     fn each_face_lists_its_tets_in_index_order() {
         let t = [[0u32, 1, 2, 3], [1, 2, 3, 4], [5, 1, 2, 3]];
-        let faces = keyed(&t, |x| super::super::manifold::sorted_faces(x).to_vec());
+        let faces = keyed(&t, super::super::manifold::sorted_faces);
         assert_eq!(faces.len(), 12);
         let shared: Vec<u32> = run_of(&faces, &[1, 2, 3]).iter().map(|x| x.1).collect();
         assert_eq!(shared, vec![0, 1, 2]);

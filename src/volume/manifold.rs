@@ -9,6 +9,11 @@ use super::level_set::LevelSet;
 
 type P3 = [f64; 3];
 
+/// The six edges of a tet, each smaller vertex first.
+pub fn sorted_edges(tet: &[u32; 4]) -> [[u32; 2]; 6] {
+    [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| [tet[a].min(tet[b]), tet[a].max(tet[b])])
+}
+
 /// The four faces of a tet, each with its vertices sorted (a key shared by both sides).
 pub fn sorted_faces(tet: &[u32; 4]) -> [[u32; 3]; 4] {
     let mut f = [[tet[1], tet[2], tet[3]], [tet[0], tet[2], tet[3]], [tet[0], tet[1], tet[3]], [tet[0], tet[1], tet[2]]];

@@ -286,8 +286,8 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
     let faces_of = super::manifold::sorted_faces;
     // Each face's and each edge's tets, in sorted lists (hash maps of lists took 42 MB here
     // at the paper's size, the mesher's peak).
-    let by_face = keyed(t, |x| faces_of(x).to_vec());
-    let by_edge = keyed(t, |x| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| [x[a].min(x[b]), x[a].max(x[b])]).to_vec());
+    let by_face = keyed(t, faces_of);
+    let by_edge = keyed(t, super::manifold::sorted_edges);
     let users = |f: &[u32; 3]| run_of(&by_face, f);
     let min_angle = |x: [u32; 4]| min_dihedral_of(p, x);
     let mut gone = vec![false; t.len()];

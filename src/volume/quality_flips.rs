@@ -8,7 +8,7 @@
 use rayon::prelude::*;
 
 use super::incidence::{groups, keyed};
-use super::manifold::sorted_faces;
+use super::manifold::{sorted_edges, sorted_faces};
 use super::quality::{fills_the_same, positively, radius_ratio};
 
 type P3 = [f64; 3];
@@ -31,8 +31,8 @@ pub fn improve_by_flips(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usiz
     let worst = |xs: &[[u32; 4]]| xs.iter().map(rr).fold(f64::INFINITY, f64::min);
     let mut report = FlipReport::default();
     for _ in 0..rounds {
-        let faces = keyed(t, |x| sorted_faces(x).to_vec());
-        let edges = keyed(t, |x| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| [x[a].min(x[b]), x[a].max(x[b])]).to_vec());
+        let faces = keyed(t, sorted_faces);
+        let edges = keyed(t, sorted_edges);
         let has_edge = |e: [u32; 2]| edges.binary_search_by(|(k, _)| k.cmp(&e)).is_ok();
         // 3-2: an edge with three tets round it, its ring closed.
         let three_two: Vec<([usize; 3], [[u32; 4]; 2])> = groups(&edges)
