@@ -304,9 +304,12 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
     let det = detect(&scan, &Options { diameter: job.diameter, pixel: None })?;
     stage.finish(format!("{} identified, {} rejected", det.electrodes.len(), det.rejected.len()));
     crate::io::texture::write_image(&job.out.join("overlay.png"), &overlay(&det), ImageFormat::Png)?;
-    // The projection and its labels are done with (they would otherwise stay through the
-    // meshing: 10-30 MB).
-    let (found, det_rejected) = (det.electrodes, det.rejected);
+    // The projection and its labels are done with: dropped here, in the block (moving two
+    // fields out would leave the rest alive until the run ends, through the meshing).
+    let (found, det_rejected) = {
+        let det = det;
+        (det.electrodes, det.rejected)
+    };
 
     let h = job.h.unwrap_or(job.diameter / 5.0);
     let stage = Stage::start("fix surface");

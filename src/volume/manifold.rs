@@ -4,6 +4,8 @@
 
 use crate::hash::{HashMap, HashSet};
 
+use super::incidence::{groups, keyed, run_of};
+
 use super::delaunay::Delaunay;
 use super::level_set::LevelSet;
 
@@ -23,51 +25,39 @@ pub fn sorted_faces(tet: &[u32; 4]) -> [[u32; 3]; 4] {
     f
 }
 
-fn boundary_edge_counts(t: &[[u32; 4]], inside: &[bool]) -> HashMap<(u32, u32), u32> {
-    let mut faces: HashMap<[u32; 3], u32> = HashMap::default();
-    for (tet, _) in t.iter().zip(inside).filter(|(_, &k)| k) {
-        for f in sorted_faces(tet) {
-            *faces.entry(f).or_insert(0) += 1;
-        }
-    }
-    let mut edges: HashMap<(u32, u32), u32> = HashMap::default();
-    for (f, n) in faces {
-        if n == 1 {
-            for (a, b) in [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])] {
-                *edges.entry((a, b)).or_insert(0) += 1;
-            }
-        }
-    }
-    edges
+/// The edges of the boundary of the tets marked `inside` with other than two boundary
+/// faces round them, sorted.
+fn bad_boundary_edges(t: &[[u32; 4]], inside: &[bool]) -> Vec<(u32, u32)> {
+    let kept: Vec<[u32; 4]> = t.iter().zip(inside).filter(|(_, &k)| k).map(|(x, _)| *x).collect();
+    let faces = keyed(&kept, sorted_faces);
+    let mut edges: Vec<(u32, u32)> = groups(&faces).filter(|g| g.len() == 1).flat_map(|g| { let f = g[0].0; [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])] }).collect();
+    edges.sort_unstable();
+    edges.chunk_by(|a, b| a == b).filter(|g| g.len() != 2).map(|g| g[0]).collect()
 }
 
 /// The tets of the Delaunay triangulation of `p` on the inside (centroid at most
 /// `keep_outside` outside), with the boundary repaired;
 /// returns them and the number of tets that changed side.
 pub fn manifold_inside(level_set: &LevelSet, p: &[P3], keep_outside: f64, rounds: usize) -> (Vec<[u32; 4]>, usize) {
-    let Ok(dt) = Delaunay::new(p) else { return (Vec::new(), 0) };
-    let t: Vec<[u32; 4]> = dt.finite_tets().collect();
+    let t: Vec<[u32; 4]> = match Delaunay::new(p) {
+        Ok(dt) => dt.finite_tets().collect(),
+        Err(_) => return (Vec::new(), 0),
+    };
     use rayon::prelude::*;
     let (mut inside, d): (Vec<bool>, Vec<f64>) = t.par_iter().map(|tet| super::spring::keeps(level_set, p, *tet, keep_outside)).unzip();
-    let mut around: HashMap<(u32, u32), Vec<usize>> = HashMap::default();
-    for (i, tet) in t.iter().enumerate() {
-        for a in 0..4 {
-            for b in a + 1..4 {
-                around.entry((tet[a].min(tet[b]), tet[a].max(tet[b]))).or_default().push(i);
-            }
-        }
-    }
+    // The tets round each edge, listed only once an edge needs them (most calls find none).
+    let mut around: Option<Vec<([u32; 2], u32)>> = None;
     let mut toggled: HashSet<usize> = HashSet::default();
     for _ in 0..rounds {
-        let mut bad: Vec<(u32, u32)> = boundary_edge_counts(&t, &inside).into_iter().filter(|(_, n)| *n != 2).map(|(e, _)| e).collect();
-        // In a fixed order: which tet changes side depends on the edges handled before.
-        bad.sort_unstable();
+        // Sorted: which tet changes side depends on the edges handled before.
+        let bad = bad_boundary_edges(&t, &inside);
         if bad.is_empty() {
             break;
         }
-        for e in bad {
-            let Some(ring) = around.get(&e) else { continue };
-            if let Some(&i) = ring.iter().filter(|i| !toggled.contains(i)).min_by(|&&a, &&b| (d[a] - keep_outside).abs().total_cmp(&(d[b] - keep_outside).abs())) {
+        let around = around.get_or_insert_with(|| keyed(&t, sorted_edges));
+        for (a, b) in bad {
+            let ring = run_of(around, &[a, b]).iter().map(|x| x.1 as usize);
+            if let Some(i) = ring.filter(|i| !toggled.contains(i)).min_by(|&a, &b| (d[a] - keep_outside).abs().total_cmp(&(d[b] - keep_outside).abs())) {
                 inside[i] = !inside[i];
                 toggled.insert(i);
             }
@@ -112,20 +102,12 @@ pub fn snap_boundary(level_set: &LevelSet, p: &mut [P3], t: &[[u32; 4]], fixed: 
 /// more than `tolerance` from the surface while their own centroid is no deeper than that.
 /// Returns how many went.
 pub fn carve_bridges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, tolerance: f64) -> usize {
-    let mut owner: HashMap<[u32; 3], usize> = HashMap::default();
-    let mut count: HashMap<[u32; 3], u32> = HashMap::default();
-    for (k, tet) in t.iter().enumerate() {
-        for f in sorted_faces(tet) {
-            *count.entry(f).or_insert(0) += 1;
-            owner.insert(f, k);
-        }
-    }
+    let faces = keyed(t, sorted_faces);
     let centre = |idx: &[u32]| [0, 1, 2].map(|k| idx.iter().map(|&i| p[i as usize][k]).sum::<f64>() / idx.len() as f64);
-    let mut gone: Vec<usize> = count
-        .iter()
-        .filter(|(_, &n)| n == 1)
-        .filter(|(f, _)| level_set.distance(centre(&f[..])).abs() > tolerance)
-        .map(|(f, _)| owner[f])
+    let mut gone: Vec<usize> = groups(&faces)
+        .filter(|g| g.len() == 1)
+        .filter(|g| level_set.distance(centre(&g[0].0[..])).abs() > tolerance)
+        .map(|g| g[0].1 as usize)
         .filter(|&k| level_set.distance(centre(&t[k])) > -tolerance)
         .collect();
     gone.sort_unstable();
@@ -143,7 +125,7 @@ pub fn trim_bad_edges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, rou
     let mut gone_total = 0;
     for _ in 0..rounds {
         let all = vec![true; t.len()];
-        let bad: HashSet<(u32, u32)> = boundary_edge_counts(t, &all).into_iter().filter(|(_, n)| *n != 2).map(|(e, _)| e).collect();
+        let bad: HashSet<(u32, u32)> = bad_boundary_edges(t, &all).into_iter().collect();
         if bad.is_empty() {
             break;
         }

@@ -583,10 +583,12 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         if super::manifold::carve_bridges(&level_set, &p, &mut t, 0.08 * params.h) == 0 {
             break;
         }
-        let kept: crate::hash::HashSet<[u32; 4]> = t.iter().map(|x| { let mut y = *x; y.sort_unstable(); y }).collect();
+        let sorted = |x: &[u32; 4]| { let mut y = *x; y.sort_unstable(); y };
+        let mut kept: Vec<[u32; 4]> = t.iter().map(sorted).collect();
+        rayon::slice::ParallelSliceMut::par_sort_unstable(&mut kept[..]);
         let (repaired, _) = super::manifold::manifold_inside(&level_set, &p, spring_params.keep_outside * params.h, 20);
         // Keep the carving: a repaired tet comes back only if it was kept before.
-        t = repaired.into_iter().filter(|x| { let mut y = *x; y.sort_unstable(); kept.contains(&y) }).collect();
+        t = repaired.into_iter().filter(|x| kept.binary_search(&sorted(x)).is_ok()).collect();
     }
     let snapped = super::manifold::snap_boundary(&level_set, &mut p, &t, spring.fixed, 0.02 * params.h);
     if snapped > 0 {
