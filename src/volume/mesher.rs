@@ -468,8 +468,12 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let mut level_set = LevelSet::new(&surface.v, &surface.f)?;
     // On a fixed surface the electrode contours are drawn with the surface's own vertices.
     let drawn = (params.fixed_surface && !electrodes.is_empty()).then(|| {
-        let d = super::contour_snap::draw_contours(surface, &contours(&level_set, electrodes, params.h), 0.7 * params.h);
+        let mut d = super::contour_snap::draw_contours(surface, &contours(&level_set, electrodes, params.h), 0.7 * params.h);
         log::info!("volume: {} of {} electrode outlines drawn with the surface's vertices and edges (the others tagged by distance from the centre)", d.exact.iter().filter(|x| **x).count(), d.exact.len());
+        // Drawing leaves thin triangles along the outlines, each the foot of a poor tet.
+        let creases = crate::surface::features::sharp_edges(&d.surface.v, &d.surface.f, 60.0);
+        let mended = super::outline_smoothing::mend_round_outlines(&mut d.surface, &d.face_electrode, &creases, &|q: P3| level_set.query(q).1);
+        log::info!("volume: triangles round the outlines mended: {} flips, {} vertex moves", mended.flips, mended.moves);
         if log::log_enabled!(log::Level::Debug) {
             let tags: Vec<i32> = d.face_electrode.iter().map(|&x| x as i32).collect();
             let areas = electrode_areas(&d.surface.v, &d.surface.f, &tags, electrodes);

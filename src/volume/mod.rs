@@ -10,6 +10,7 @@ pub mod level_set;
 pub mod manifold;
 pub mod mesher;
 pub mod odt;
+pub mod outline_smoothing;
 pub mod predicates;
 pub mod quality;
 pub mod incidence;
