@@ -64,13 +64,16 @@ pub fn min_dihedral(p: &[P3], t: [u32; 4]) -> f64 {
     least_dihedral(a, b, c, d)
 }
 
+/// The corners of the face opposite each corner of a tet, in order.
+const OPPOSITE: [[usize; 3]; 4] = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]];
+
 /// The smallest of the six dihedral angles (degrees) of tet `(a, b, c, d)`, with one arc
 /// cosine instead of six: the angle at an edge is 180° less the angle between the outward
 /// normals of its two faces, so the least is at the pair whose normals' cosine is least.
 pub fn least_dihedral(a: P3, b: P3, c: P3, d: P3) -> f64 {
     let p = [a, b, c, d];
     let n: [P3; 4] = std::array::from_fn(|i| {
-        let f: Vec<usize> = (0..4).filter(|&j| j != i).collect();
+        let f = OPPOSITE[i];
         let nn = cross(sub(p[f[1]], p[f[0]]), sub(p[f[2]], p[f[0]]));
         let s = if dot(nn, sub(p[i], p[f[0]])) > 0.0 { -1.0 } else { 1.0 };
         let l = norm(nn).max(1e-300);
@@ -86,7 +89,7 @@ pub fn dihedral_angles(a: P3, b: P3, c: P3, d: P3) -> [f64; 6] {
     // Outward face normals; face i is opposite vertex i.
     let n: Vec<P3> = (0..4)
         .map(|i| {
-            let f: Vec<usize> = (0..4).filter(|&j| j != i).collect();
+            let f = OPPOSITE[i];
             let nn = cross(sub(p[f[1]], p[f[0]]), sub(p[f[2]], p[f[0]]));
             let s = if dot(nn, sub(p[i], p[f[0]])) > 0.0 { -1.0 } else { 1.0 };
             let l = norm(nn).max(1e-300);
