@@ -381,6 +381,12 @@ fn smoothing_mobility(p: &[P3], t: &[[u32; 4]], fixed: usize, fixed_surface: boo
     mobility
 }
 
+/// The size the volume wants next to a fixed surface's vertex, as a share of the mean length
+/// of the vertex's edges. At 1 the spring left the first nodes inside too far from the
+/// surface (the tets on the surface's triangles 8 % longer to their apex than round their
+/// base, radius ratio 0.83 on phantom seed 1); of 0.6-1.05, 0.7-0.8 gave the best mean.
+const OWN_SIZE: f64 = 0.8;
+
 /// Each surface vertex with the mean length of its edges, where that is under the
 /// largest size (the rest of the surface asks for nothing).
 fn surface_edge_sizes(surface: &SurfaceMesh) -> Vec<(P3, f64, f64)> {
@@ -503,8 +509,9 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // within the 0.1 h that the checks allow (with a margin).
     let want = crate::surface::features::curvature_sizes(&surface.v, &surface.f, 1.5 * params.h, 0.05 * params.h);
     let curved = surface.v.iter().zip(&want).filter(|(_, w)| **w < params.ratio * params.h).map(|(x, w)| (*x, 0.0, *w));
-    // A fixed surface brings its own sizes: each vertex wants the mean length of its edges.
-    let own: Vec<(P3, f64, f64)> = if params.fixed_surface { surface_edge_sizes(surface) } else { Vec::new() };
+    // A fixed surface brings its own sizes: each vertex wants OWN_SIZE of the mean length of
+    // its edges.
+    let own: Vec<(P3, f64, f64)> = if params.fixed_surface { surface_edge_sizes(surface).into_iter().map(|(x, d, l)| (x, d, OWN_SIZE * l)).collect() } else { Vec::new() };
     let sizing = Sizing::new(params.h, params.ratio, sources).with_gradient(params.gradient).with_sources(curved).with_sources(own).tabulated(bbox);
     let mut fixed: Vec<P3> = if params.fixed_surface { Vec::new() } else { contours(&level_set, electrodes, params.h).into_iter().flat_map(|o| o.points).collect() };
     let grid = PointGrid::new(&fixed, 0.5 * params.h);
