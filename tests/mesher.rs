@@ -47,6 +47,20 @@ fn ball_is_valid_good_and_sliver_free() {
     }
 }
 
+/// A spring step too large for the springs (DistMesh's explicit Euler step diverges past
+/// about 0.25 on the phantom) is halved as soon as the moves grow, and the mesh comes out
+/// nearly as good as at the default step instead of falling apart (without the halving,
+/// step 0.45 on this ball did not finish in 17 minutes).
+#[test]
+fn a_step_too_large_is_halved_and_the_mesh_stays_good() {
+    use eitmesh::volume::spring::SpringParams;
+    let s = icosphere(50.0, 5);
+    let at = |delta_t: f64| mesh_volume(&s, &[], &MeshParams { spring: SpringParams { delta_t, ..SpringParams::default() }, ..MeshParams::new(4.0, 1.0) }, &|_, _| {}).unwrap().report;
+    let (usual, large) = (at(SpringParams::default().delta_t), at(0.45));
+    assert!(large.quality.radius_ratio_mean >= usual.quality.radius_ratio_mean - 0.07, "mean radius ratio {:.3} at step 0.45, {:.3} at the default", large.quality.radius_ratio_mean, usual.quality.radius_ratio_mean);
+    assert!(large.nodes as f64 >= 0.9 * usual.nodes as f64, "{} nodes at step 0.45, {} at the default", large.nodes, usual.nodes);
+}
+
 /// Same surface and seed, the same mesh, node for node and tet for tet: with the global
 /// thread pool and with one thread (the spring triangulates on a thread of its own and
 /// takes each triangulation up at a fixed iteration, so thread timing cannot show).

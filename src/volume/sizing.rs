@@ -4,10 +4,11 @@
 
 type P3 = [f64; 3];
 
-/// The default growth of h per unit distance from a refined place. On phantom seeds 1-2:
-/// mean radius ratio 0.888 and 0.887 at 0.3; 0.894 at 0.25 (12 % more nodes); 0.900 and
-/// 0.899 at 0.2 (30 % more nodes and time).
-pub const GRADIENT: f64 = 0.3;
+/// The default growth of h per unit distance from a refined place. On phantom seeds 1-3
+/// (with the spring's step 0.2 and the volume's 0.8 of the surface's edges next to it):
+/// mean radius ratio 0.897, 0.898, 0.896 at 0.3; 0.902, 0.901, 0.902 at 0.25 (15-16 % more
+/// tets). Earlier, at 0.2: 30 % more nodes than at 0.3.
+pub const GRADIENT: f64 = 0.25;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sizing {
@@ -168,7 +169,7 @@ mod tests {
 
     #[test]
     fn grows_from_the_sources_and_the_table_agrees() {
-        let s = Sizing::new(2.0, 3.0, vec![([0.0; 3], 5.0)]);
+        let s = Sizing::new(2.0, 3.0, vec![([0.0; 3], 5.0)]).with_gradient(0.3);
         assert_eq!(s.direct([3.0, 0.0, 0.0]), 2.0);
         assert!((s.direct([15.0, 0.0, 0.0]) - 5.0).abs() < 1e-12);
         assert_eq!(s.direct([100.0, 0.0, 0.0]), 6.0);

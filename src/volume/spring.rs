@@ -28,11 +28,13 @@ pub struct SpringParams {
     pub boundary_fixed: bool,
     /// Tets whose centroid is at most this share of h outside are kept.
     pub keep_outside: f64,
+    /// The Euler step.
+    pub delta_t: f64,
 }
 
 impl Default for SpringParams {
     fn default() -> Self {
-        SpringParams { max_iterations: 200, tolerance: 1e-3, seed: 1, boundary_fixed: false, keep_outside: KEEP_OUTSIDE }
+        SpringParams { max_iterations: 200, tolerance: 1e-3, seed: 1, boundary_fixed: false, keep_outside: KEEP_OUTSIDE, delta_t: DELTA_T }
     }
 }
 
@@ -59,7 +61,18 @@ pub enum SpringError {
     Delaunay(#[from] DelaunayError),
 }
 
-const DELTA_T: f64 = 0.1;
+/// The Euler step (DistMesh's: 0.2 in its 2D examples, 0.1 in 3D). At 0.1 the phantom's
+/// graded spring was still settling after its 200 iterations (300 gave 0.002 more mean
+/// radius ratio); 0.2 settles within them (phantom seeds 1-3, mean radius ratio +0.003-0.004,
+/// the ball and the scalp the same). At 0.25 the moves stop shrinking, at 0.3 they grow until
+/// the mesh falls apart: the step halves when they grow (`STEADY`).
+const DELTA_T: f64 = 0.2;
+/// The step halves when the mean interior move (a share of h) exceeds this many times the
+/// least it has been since the step was set, from iteration 10 on. The moves shrink
+/// steadily otherwise: at 0.2 on phantom seeds 1-3, the ball and the scalp it never acts;
+/// at 0.3 it halves the step at iteration 19 of seed 1 (mean radius ratio 0.896, where the
+/// step left alone gave 0.667).
+const STEADY: f64 = 1.3;
 const F_SCALE: f64 = 1.1;
 /// Iterations the nodes move on along the old edges while a new triangulation is found on
 /// another thread.
@@ -118,6 +131,8 @@ pub fn spring_mesh(
     // the next triangulation drops them, and the iteration of the first of them.
     let mut escaped = vec![false; p.len()];
     let mut escaped_since: Option<usize> = None;
+    let mut delta_t = params.delta_t;
+    let mut calmest = f64::INFINITY;
     // Seconds spent triangulating (in the background), in the forces and waiting for a
     // triangulation, for the log.
     let (mut triangulating, mut pushing, mut waiting) = (0.0, 0.0, 0.0);
@@ -173,7 +188,7 @@ pub fn spring_mesh(
             let node_h: Vec<f64> = p.par_iter().map(|&x| sizing.at(x)).collect();
             let force = forces(&p, &edges, &node_h);
             pushing += clock.elapsed().as_secs_f64();
-            let mut max_move = 0.0f64;
+            let (mut max_move, mut sum_move, mut counted) = (0.0f64, 0.0f64, 0usize);
             // Interior moves, kept only for the debug log's percentile.
             let log_moves = it % 10 == 0 && log::log_enabled!(log::Level::Debug);
             let mut moves: Vec<f64> = Vec::new();
@@ -181,13 +196,15 @@ pub fn spring_mesh(
                 if escaped[i] {
                     continue;
                 }
-                let step = force[i].map(|f| DELTA_T * f);
+                let step = force[i].map(|f| delta_t * f);
                 p[i] = [p[i][0] + step[0], p[i][1] + step[1], p[i][2] + step[2]];
                 let len = sq(step).sqrt();
                 moved_since[i] += len;
                 if dist[i] < -geps {
                     let share = len / node_h[i];
                     max_move = max_move.max(share);
+                    sum_move += share;
+                    counted += 1;
                     if log_moves {
                         moves.push(share);
                     }
@@ -221,6 +238,14 @@ pub fn spring_mesh(
                 let k = moves.len() * 99 / 100;
                 let p99 = *moves.select_nth_unstable_by(k, f64::total_cmp).1;
                 log::debug!("spring: iteration {it}, interior moves: largest {max_move:.4} h, 99 % under {p99:.4} h; {newly_escaped} escaped, {retriangulations} triangulations");
+            }
+            let mean_move = sum_move / counted.max(1) as f64;
+            if it >= 10 && mean_move > STEADY * calmest {
+                delta_t *= 0.5;
+                calmest = f64::INFINITY;
+                log::info!("spring: the moves grew at iteration {it} (mean {mean_move:.4} h): step halved to {delta_t}");
+            } else if it >= 10 {
+                calmest = calmest.min(mean_move);
             }
             if max_move < params.tolerance {
                 log::debug!("spring: at rest after {} iterations (interior moves under {} h)", it + 1, params.tolerance);
