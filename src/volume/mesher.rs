@@ -342,18 +342,6 @@ const SLIVER_ROUNDS: usize = 4;
 /// edge (other flips keep to `MeshParams::min_dihedral`).
 const OUTLINE_MIN_DIHEDRAL: f64 = 10.0;
 
-/// The edges of `f` between triangles of different electrodes (`face_electrode`, 0 for
-/// skin), each (smaller vertex first) with the electrode it bounds.
-fn outline_edges(f: &[[u32; 3]], face_electrode: &[u32]) -> crate::hash::HashMap<[u32; 2], u32> {
-    let mut side: crate::hash::HashMap<[u32; 2], Vec<u32>> = crate::hash::HashMap::default();
-    for (t, &e) in f.iter().zip(face_electrode) {
-        for k in 0..3 {
-            side.entry([t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3])]).or_default().push(e);
-        }
-    }
-    side.into_iter().filter(|(_, tags)| tags.len() == 2 && tags[0] != tags[1]).map(|(edge, tags)| (edge, tags[0].max(tags[1]))).collect()
-}
-
 /// The process's peak resident memory as the kernel reports it (Linux), for the log.
 fn peak_memory() -> Option<String> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -632,7 +620,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // brings them back. An electrode's outline edge is worth a tet down to 10°: without it
     // a triangle's area (about 0.5 % of an electrode's) crosses the outline.
     let outline = match (&drawn, params.fixed_surface) {
-        (Some(d), true) => outline_edges(&d.surface.f, &d.face_electrode),
+        (Some(d), true) => super::contour_snap::outline_edges(&d.surface.f, &d.face_electrode),
         _ => Default::default(),
     };
     if params.fixed_surface {
@@ -736,7 +724,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             }
         }
         let mut missing: std::collections::BTreeMap<u32, (usize, usize)> = std::collections::BTreeMap::new();
-        for (&[a, b], &e) in &outline_edges(&d.surface.f, &d.face_electrode) {
+        for (&[a, b], &e) in &super::contour_snap::outline_edges(&d.surface.f, &d.face_electrode) {
             let m = missing.entry(e).or_insert((0, 0));
             m.1 += 1;
             let (ia, ib) = (index[a as usize], index[b as usize]);

@@ -46,19 +46,13 @@ pub fn mend_round_outlines(s: &mut SurfaceMesh, face_electrode: &[u32], creases:
         t.iter().for_each(|&i| faces_of[i as usize].push(j as u32));
     }
     // The edges to keep: the outlines' and the creases'; their vertices stay.
+    let outline = super::contour_snap::outline_edges(&s.f, face_electrode);
     let mut kept: HashSet<[u32; 2]> = creases.iter().map(|&(a, b)| key(a, b)).collect();
     let mut stays = vec![false; n];
     let mut zone = vec![false; n];
-    for (j, t) in s.f.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            let other = faces_of[a as usize].iter().find(|&&g| g as usize != j && s.f[g as usize].contains(&b));
-            if other.is_some_and(|&g| face_electrode[g as usize] != face_electrode[j]) {
-                kept.insert(key(a, b));
-                zone[a as usize] = true;
-                zone[b as usize] = true;
-            }
-        }
+    for e in outline.keys() {
+        kept.insert(*e);
+        e.iter().for_each(|&i| zone[i as usize] = true);
     }
     for e in &kept {
         e.iter().for_each(|&i| stays[i as usize] = true);
