@@ -61,6 +61,25 @@ fn a_step_too_large_is_halved_and_the_mesh_stays_good() {
     assert!(large.nodes as f64 >= 0.9 * usual.nodes as f64, "{} nodes at step 0.45, {} at the default", large.nodes, usual.nodes);
 }
 
+/// A spring that comes apart (the ball at step 0.45 with the step's guard off: its moves
+/// grow until the nodes collapse) is refused with what was measured, in the time the
+/// spring takes, instead of handing its mostly flat tets to the later stages (which then
+/// ran for more than 17 minutes).
+#[test]
+fn a_spring_that_comes_apart_is_refused_not_passed_on() {
+    use eitmesh::volume::mesher::MeshError;
+    use eitmesh::volume::spring::SpringParams;
+    let s = icosphere(50.0, 5);
+    let params = MeshParams { spring: SpringParams { delta_t: 0.45, steady: f64::INFINITY, ..SpringParams::default() }, ..MeshParams::new(4.0, 1.0) };
+    match mesh_volume(&s, &[], &params, &|_, _| {}) {
+        Err(e @ MeshError::Unsettled { share, .. }) => {
+            assert!(share > 0.1, "{share}");
+            assert!(e.to_string().contains("did not settle") && e.to_string().contains("--h"), "{e}");
+        }
+        other => panic!("expected Unsettled, got {:?}", other.map(|m| m.report.quality.radius_ratio_mean)),
+    }
+}
+
 /// Same surface and seed, the same mesh, node for node and tet for tet: with the global
 /// thread pool and with one thread (the spring triangulates on a thread of its own and
 /// takes each triangulation up at a fixed iteration, so thread timing cannot show).

@@ -99,7 +99,15 @@ pub enum MeshError {
     Invalid(#[from] ValidationError),
     #[error("invalid mesh parameters: {0}")]
     Params(String),
+    #[error("the spring mesher did not settle: after {iterations} iterations {:.0} % of its {tets} tets are flat (radius ratio under {UNSETTLED_RADIUS_RATIO}); nothing was written. Check that the surface is closed and smooth at this h (try a larger --h), and report the input if it is", 100.0 * share)]
+    Unsettled { share: f64, tets: usize, iterations: usize },
 }
+
+/// Radius ratio under which a tet of the spring's output counts as flat.
+const UNSETTLED_RADIUS_RATIO: f64 = 0.1;
+/// Share of flat tets past which the spring counts as come apart. A settled one leaves
+/// under 1 % (phantom seeds 1-3 at the default and the paper's size, the ball, the scalp).
+const UNSETTLED_SHARE: f64 = 0.1;
 
 /// A checked volume mesh, with per-tet quality for the output files.
 #[derive(Debug, Clone)]
@@ -514,6 +522,18 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let spring_params = SpringParams { boundary_fixed: params.fixed_surface, keep_outside, ..params.spring.clone() };
     let spring = spring_mesh(&level_set, bbox, &sizing, &fixed, seeds, &spring_params, &|i| progress("spring", i))?;
     lap("spring", &mut clock);
+    // A spring that came apart leaves mostly flat tets, and the later stages' work grows
+    // with their number (a collapsed ball kept the sliver removal busy for over 17 minutes):
+    // refused here, with what was measured.
+    let flat = {
+        use rayon::prelude::*;
+        spring.t.par_iter().filter(|x| { let [a, b, c, d] = x.map(|i| spring.p[i as usize]); super::quality::radius_ratio(a, b, c, d) < UNSETTLED_RADIUS_RATIO }).count()
+    };
+    let flat_share = flat as f64 / spring.t.len().max(1) as f64;
+    log::debug!("volume: {flat} of the spring's {} tets ({:.2} %) have a radius ratio under {UNSETTLED_RADIUS_RATIO}", spring.t.len(), 100.0 * flat_share);
+    if flat_share > UNSETTLED_SHARE {
+        return Err(MeshError::Unsettled { share: flat_share, tets: spring.t.len(), iterations: spring.iterations });
+    }
 
     let mut p = spring.p.clone();
     let mut t = spring.t.clone();

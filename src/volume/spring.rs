@@ -30,11 +30,14 @@ pub struct SpringParams {
     pub keep_outside: f64,
     /// The Euler step.
     pub delta_t: f64,
+    /// The step halves when the mean interior move exceeds this many times its least since
+    /// the step was set (`STEADY`; infinite: never).
+    pub steady: f64,
 }
 
 impl Default for SpringParams {
     fn default() -> Self {
-        SpringParams { max_iterations: 200, tolerance: 1e-3, seed: 1, boundary_fixed: false, keep_outside: KEEP_OUTSIDE, delta_t: DELTA_T }
+        SpringParams { max_iterations: 200, tolerance: 1e-3, seed: 1, boundary_fixed: false, keep_outside: KEEP_OUTSIDE, delta_t: DELTA_T, steady: STEADY }
     }
 }
 
@@ -240,7 +243,7 @@ pub fn spring_mesh(
                 log::debug!("spring: iteration {it}, interior moves: largest {max_move:.4} h, 99 % under {p99:.4} h; {newly_escaped} escaped, {retriangulations} triangulations");
             }
             let mean_move = sum_move / counted.max(1) as f64;
-            if it >= 10 && mean_move > STEADY * calmest {
+            if it >= 10 && mean_move > params.steady * calmest {
                 delta_t *= 0.5;
                 calmest = f64::INFINITY;
                 log::info!("spring: the moves grew at iteration {it} (mean {mean_move:.4} h): step halved to {delta_t}");
