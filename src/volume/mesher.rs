@@ -106,7 +106,8 @@ pub enum MeshError {
 /// Radius ratio under which a tet of the spring's output counts as flat.
 const UNSETTLED_RADIUS_RATIO: f64 = 0.1;
 /// Share of flat tets past which the spring counts as come apart. A settled one leaves
-/// under 1 % (phantom seeds 1-3 at the default and the paper's size, the ball, the scalp).
+/// 0.15-0.18 % (phantom seeds 1-3), 0.13 % (the phantom at the paper's size), 0.08 %
+/// (NNscalp fixed, with `--fixed-surface`).
 const UNSETTLED_SHARE: f64 = 0.1;
 
 /// A checked volume mesh, with per-tet quality for the output files.
