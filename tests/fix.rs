@@ -122,11 +122,30 @@ fn an_open_sphere_gives_the_volume_of_its_cap() {
 }
 
 #[test]
-fn a_face_mask_whose_rim_a_plane_cannot_cut_cleanly_is_refused_not_shrunk_to_its_nose() {
-    // fran_cut's open edge runs round a face: a plane past its deepest point keeps only the
-    // tip of the nose (5 % of the scan). That is refused, naming the plane and the share.
+fn a_face_mask_whose_rim_no_plane_can_cut_is_capped_where_it_is_whole() {
+    // fran_cut's open edge runs round a face: a plane past its deepest point would keep only
+    // the tip of the nose (5 % of the scan). Its top and bottom rows run edge-on from the
+    // front, so no membrane over the edge clears the skin; a cone to a point behind it does.
     let scan = eitmesh::io::read_surface(&data("fran_cut.obj"), None).unwrap();
-    match fix(&scan, &FixParams::default(), None) {
+    let (s, r) = fix(&scan, &FixParams::default(), None).unwrap_or_else(|e| panic!("fran_cut: {e}"));
+    assert_good("fran_cut", &s, &r);
+    assert_eq!((r.plane, r.capped_in_place), (None, Some("cone")));
+    // The whole face is kept: all but a handful of the scan's vertices (the edge's hanging
+    // triangles dropped) lie within the allowance of the fixed surface.
+    assert!(r.scan_far_share < 0.002, "{:.2} % of the face is far from the fixed surface", 100.0 * r.scan_far_share);
+    // The face's colour came along from its texture: dark and light both.
+    let colour = s.colour.as_ref().expect("colour carried from the texture");
+    let lightness: Vec<u32> = colour.iter().map(|c| c[0] as u32 + c[1] as u32 + c[2] as u32).collect();
+    assert!(lightness.iter().max().unwrap() - lightness.iter().min().unwrap() > 200, "the face's colours vary");
+}
+
+#[test]
+fn a_given_plane_that_cuts_the_scan_into_pieces_is_refused_naming_the_share_kept() {
+    // The plane past fran_cut's open edge (what `auto` would fit): given by hand, it is the
+    // user's choice, so it is refused rather than replaced.
+    let scan = eitmesh::io::read_surface(&data("fran_cut.obj"), None).unwrap();
+    let plane = eitmesh::surface::base_plane::Plane::from_coefficients([0.8113, -0.03146, -0.5837, 0.1239]).unwrap();
+    match fix(&scan, &FixParams { plane: PlaneChoice::Given(plane), ..FixParams::default() }, None) {
         Err(e @ FixError::PlaneSplits { kept, .. }) => {
             assert!(kept < 0.5, "{kept}");
             assert!(e.to_string().contains("--plane"), "{e}");

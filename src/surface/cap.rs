@@ -13,6 +13,10 @@ pub enum CapError {
     SelfCrossing(P3),
     #[error("the cut outline has two vertices at one place near ({:.1}, {:.1}, {:.1}) mm", .0[0], .0[1], .0[2])]
     Duplicate(P3),
+    #[error("the scan's open edge, seen square to its best-fit plane, crosses itself near ({:.1}, {:.1}, {:.1}): it can be capped neither by a plane past it nor where it is; give a plane that cuts across the scan with --plane nx,ny,nz,d (normal toward the kept side)", .0[0], .0[1], .0[2])]
+    RimCrossing(P3),
+    #[error("a membrane spanning the scan's open edge crosses the scan near ({:.1}, {:.1}, {:.1}), however far it bulges: the edge can be capped neither by a plane past it nor where it is; give a plane that cuts across the scan with --plane nx,ny,nz,d (normal toward the kept side)", .0[0], .0[1], .0[2])]
+    MembraneCrosses(P3),
     #[error("spade could not triangulate the cap: {0}")]
     Spade(String),
 }
@@ -22,29 +26,69 @@ pub enum CapError {
 /// Returns the number of triangles added.
 pub fn cap(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, loops: &[Vec<u32>], plane: &Plane, h: f64) -> Result<usize, CapError> {
     let n = plane.normal;
-    let helper = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
-    let u = normalise(cross(helper, n));
-    let w = cross(n, u);
+    let (u, w) = frame(n);
     let to2 = |x: P3| {
         let d = [x[0] - plane.origin[0], x[1] - plane.origin[1], x[2] - plane.origin[2]];
         [dot(d, u), dot(d, w)]
     };
-    let mut index: Vec<u32> = Vec::new();
-    let mut pts: Vec<[f64; 2]> = Vec::new();
-    let mut segs: Vec<[usize; 2]> = Vec::new();
-    for l in loops {
-        let first = pts.len();
-        for (k, &i) in l.iter().enumerate() {
-            index.push(i);
-            pts.push(to2(v[i as usize]));
-            segs.push([first + k, first + (k + 1) % l.len()]);
-        }
+    let index: Vec<u32> = loops.iter().flatten().copied().collect();
+    let outline: Vec<[f64; 2]> = index.iter().map(|&i| to2(v[i as usize])).collect();
+    let filled = fill_outline(&outline, &loop_segments(loops), h).map_err(|e| match e {
+        FillError::Crossing(k) => CapError::SelfCrossing(v[index[k] as usize]),
+        FillError::Duplicate(k) => CapError::Duplicate(v[index[k] as usize]),
+        FillError::Spade(s) => CapError::Spade(s),
+    })?;
+    let mut index = index;
+    for &[x, y] in &filled.interior {
+        index.push(v.len() as u32);
+        v.push([0, 1, 2].map(|k| plane.origin[k] + x * u[k] + y * w[k]));
     }
-    let boundary: Vec<[[f64; 2]; 2]> = segs.iter().map(|s| [pts[s[0]], pts[s[1]]]).collect();
+    // Counter-clockwise in (u, w) faces +normal, into the kept side: turned round.
+    f.extend(filled.triangles.iter().map(|&[a, b, c]| [index[a], index[c], index[b]]));
+    Ok(filled.triangles.len())
+}
 
-    // Interior points: a hexagonal lattice at spacing h, inside and clear of the outline.
+/// Two unit vectors that make a right-handed frame (u, w, n) with the unit normal `n`.
+pub fn frame(n: P3) -> (P3, P3) {
+    let helper = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+    let u = normalise(cross(helper, n));
+    (u, cross(n, u))
+}
+
+/// The closing segments of `loops`, as positions in the loops' concatenation.
+pub fn loop_segments(loops: &[Vec<u32>]) -> Vec<[usize; 2]> {
+    let mut segs = Vec::new();
+    let mut first = 0;
+    for l in loops {
+        segs.extend((0..l.len()).map(|k| [first + k, first + (k + 1) % l.len()]));
+        first += l.len();
+    }
+    segs
+}
+
+/// A polygon triangulated with interior points: the outline's points come first (as
+/// given), then `interior`; triangles are counter-clockwise.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Filled {
+    pub interior: Vec<[f64; 2]>,
+    pub triangles: Vec<[usize; 3]>,
+}
+
+/// Why an outline could not be filled; the numbers are positions in the outline.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FillError {
+    Crossing(usize),
+    Duplicate(usize),
+    Spade(String),
+}
+
+/// Triangulates the polygon `outline` (closed by `segments`; several loops: even-odd rule)
+/// with spade's constrained Delaunay triangulation, with interior points on a hexagonal
+/// lattice about `h` apart, clear of the outline.
+pub fn fill_outline(outline: &[[f64; 2]], segments: &[[usize; 2]], h: f64) -> Result<Filled, FillError> {
+    let boundary: Vec<[[f64; 2]; 2]> = segments.iter().map(|s| [outline[s[0]], outline[s[1]]]).collect();
     let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
-    for p in &pts {
+    for p in outline {
         for k in 0..2 {
             lo[k] = lo[k].min(p[k]);
             hi[k] = hi[k].max(p[k]);
@@ -52,6 +96,7 @@ pub fn cap(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, loops: &[Vec<u32>], plane: &P
     }
     let grid = SegmentGrid::new(&boundary, h);
     let row = h * 3f64.sqrt() / 2.0;
+    let mut interior = Vec::new();
     let mut j = 0;
     let mut y = lo[1] + 0.5 * row;
     while y < hi[1] {
@@ -59,43 +104,40 @@ pub fn cap(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, loops: &[Vec<u32>], plane: &P
         while x < hi[0] {
             let p = [x, y];
             if inside(&boundary, p) && grid.clear(p, 0.6 * h) {
-                index.push(v.len() as u32);
-                v.push([0, 1, 2].map(|k| plane.origin[k] + x * u[k] + y * w[k]));
-                pts.push(p);
+                interior.push(p);
             }
             x += h;
         }
         y += row;
         j += 1;
     }
-
+    let pts: Vec<[f64; 2]> = outline.iter().chain(&interior).copied().collect();
     let vertices: Vec<Point2<f64>> = pts.iter().map(|p| Point2::new(p[0], p[1])).collect();
     let count = vertices.len();
     let mut conflict = None;
-    let cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(vertices, segs, |e| {
+    let cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(vertices, segments.to_vec(), |e| {
         conflict.get_or_insert(e);
     })
-    .map_err(|e| CapError::Spade(format!("{e:?}")))?;
+    .map_err(|e| FillError::Spade(format!("{e:?}")))?;
     if let Some(e) = conflict {
-        return Err(CapError::SelfCrossing(v[index[e[0].min(index.len() - 1)] as usize]));
+        return Err(FillError::Crossing(e[0].min(outline.len() - 1)));
     }
     if cdt.num_vertices() != count {
         // Which one: the first repeated 2D point.
         let mut sorted: Vec<(usize, [f64; 2])> = pts.iter().copied().enumerate().collect();
         sorted.sort_by(|a, b| a.1[0].total_cmp(&b.1[0]).then(a.1[1].total_cmp(&b.1[1])));
         let at = sorted.windows(2).find(|p| p[0].1 == p[1].1).map(|p| p[0].0).unwrap_or(0);
-        return Err(CapError::Duplicate(v[index[at] as usize]));
+        return Err(FillError::Duplicate(at.min(outline.len() - 1)));
     }
-    let before = f.len();
+    let mut triangles = Vec::new();
     for face in cdt.inner_faces() {
         let [a, b, c] = face.vertices().map(|x| x.fix().index());
         let centre = [(pts[a][0] + pts[b][0] + pts[c][0]) / 3.0, (pts[a][1] + pts[b][1] + pts[c][1]) / 3.0];
         if inside(&boundary, centre) {
-            // Counter-clockwise in (u, w) faces +normal, into the kept side: turn it round.
-            f.push([index[a], index[c], index[b]]);
+            triangles.push([a, b, c]);
         }
     }
-    Ok(f.len() - before)
+    Ok(Filled { interior, triangles })
 }
 
 /// Even-odd rule over all the outline's segments.

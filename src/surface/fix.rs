@@ -1,5 +1,7 @@
 //! The surface stage in order: clean → base plane → clip (VTK) → cap (spade) → small holes
-//! (VTK, then spade) → remesh to h(x) → checks → colour carried over. What it did and
+//! (VTK, then spade) → remesh to h(x) → checks → colour carried over. An open edge too far
+//! from flat for an automatic plane (one past it would cut the scan into pieces) is capped
+//! where it is instead (`rim_cap`). What it did and
 //! measured goes into a [`FixReport`] (`fix.json`).
 
 use std::time::Instant;
@@ -111,6 +113,13 @@ pub struct FixReport {
     pub plane: Option<[f64; 4]>,
     /// How far an automatic plane was raised past the rim to where the skin is steep.
     pub plane_raised: f64,
+    /// The open edge was too far from flat for a base plane (which would have cut the scan
+    /// into pieces) and was capped where it is (`plane` is then null): "membrane" (spanned
+    /// by the edge) or "cone" (to a point behind it).
+    pub capped_in_place: Option<&'static str>,
+    /// How far that membrane bulges away from the scan, or how far behind the edge the
+    /// cone's apex is.
+    pub cap_depth: f64,
     /// Boundary loops after cleaning: perimeter, centre, vertices.
     pub loops: Vec<LoopInfo>,
     pub cap_triangles: usize,
@@ -278,6 +287,8 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
 
     // Clip at the plane, keep the largest piece on its kept side, cap the cut.
     let mut cap_triangles = 0;
+    let mut capped_in_place = None;
+    let mut cap_depth = 0.0;
     let mut rim_loops = Vec::new();
     let (mut plane, mut plane_raised) = (plane, plane_raised);
     if let Some(mut p) = plane {
@@ -292,21 +303,39 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
             lift += 0.2 * h;
         }
         log::debug!("fix: pinch test done ({:.2} s)", clock.elapsed().as_secs_f64());
-        let (piece, on, off) = clip_at(&v, &f, &p, h, area)?;
-        plane = Some(p);
-        plane_raised += lift;
-        v = piece.v;
-        f = piece.f;
-        lap("clip", &mut clock);
-        if let Some(l) = off.first() {
-            let (centre, _) = loop_extent(&v, l);
-            return Err(FixError::Check(format!("after clipping, an open edge of {} vertices near ({:.1}, {:.1}, {:.1}) is not on the plane", l.len(), centre[0], centre[1], centre[2])));
+        match clip_at(&v, &f, &p, h, area) {
+            // A rim too far from flat for any plane past it (a face mask: the plane keeps
+            // the nose): capped where it is instead of refused, the whole scan kept.
+            Err(FixError::PlaneSplits { kept, .. }) if auto_base => {
+                log::info!("fix: a base plane past the open edge would keep only {:.0} % of the scan: the edge is capped where it is", 100.0 * kept);
+                lap("clip", &mut clock);
+                let made = super::rim_cap::cap_in_place(&mut v, &mut f, base, h)?;
+                cap_triangles = made.triangles;
+                cap_depth = made.depth;
+                capped_in_place = Some(made.shape);
+                rim_loops = vec![made.rim];
+                plane = None;
+                plane_raised = 0.0;
+                lap("cap", &mut clock);
+            }
+            clipped => {
+                let (piece, on, off) = clipped?;
+                plane = Some(p);
+                plane_raised += lift;
+                v = piece.v;
+                f = piece.f;
+                lap("clip", &mut clock);
+                if let Some(l) = off.first() {
+                    let (centre, _) = loop_extent(&v, l);
+                    return Err(FixError::Check(format!("after clipping, an open edge of {} vertices near ({:.1}, {:.1}, {:.1}) is not on the plane", l.len(), centre[0], centre[1], centre[2])));
+                }
+                if !on.is_empty() {
+                    cap_triangles = cap(&mut v, &mut f, &on, &p, h)?;
+                }
+                rim_loops = on;
+                lap("cap", &mut clock);
+            }
         }
-        if !on.is_empty() {
-            cap_triangles = cap(&mut v, &mut f, &on, &p, h)?;
-        }
-        rim_loops = on;
-        lap("cap", &mut clock);
     } else if !base.is_empty() {
         holes.extend(fill_holes(&mut v, &mut f, &[])?);
     }
@@ -415,6 +444,8 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
         clean: clean_report,
         plane: plane.map(|p| p.coefficients()),
         plane_raised,
+        capped_in_place,
+        cap_depth,
         loops: loop_info,
         cap_triangles,
         holes,

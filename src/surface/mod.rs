@@ -15,5 +15,6 @@ pub mod orient;
 pub mod pinch;
 pub mod projector;
 pub mod remesh;
+pub mod rim_cap;
 pub mod self_intersection;
 pub mod topology;

@@ -155,6 +155,69 @@ pub fn self_intersections(v: &[P3], f: &[[u32; 3]]) -> Vec<(u32, u32)> {
     hits
 }
 
+/// Pairs of intersecting triangles (indices into `f`, smaller first, sorted) of which at
+/// least one is among the new ones, `f[from..]`: the check of a patch added to a surface
+/// known to be clean, in time that grows with the patch (a grid over the new triangles
+/// only) plus one box lookup per old triangle.
+pub fn crossings_with_new(v: &[P3], f: &[[u32; 3]], from: usize) -> Vec<(u32, u32)> {
+    if from >= f.len() {
+        return Vec::new();
+    }
+    let bounds = |t: &[u32; 3]| {
+        let p = t.map(|i| v[i as usize]);
+        ([0, 1, 2].map(|k| p[0][k].min(p[1][k]).min(p[2][k])), [0, 1, 2].map(|k| p[0][k].max(p[1][k]).max(p[2][k])))
+    };
+    let boxes: Vec<(P3, P3)> = f.par_iter().map(bounds).collect();
+    let new = &boxes[from..];
+    let cell = 2.0 * new.iter().map(|(lo, hi)| (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max)).sum::<f64>() / new.len() as f64;
+    let cell = if cell > 0.0 { cell } else { 1.0 };
+    let idx = |x: f64| (x / cell).floor() as i64;
+    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::default();
+    for (j, (lo, hi)) in new.iter().enumerate() {
+        for x in idx(lo[0])..=idx(hi[0]) {
+            for y in idx(lo[1])..=idx(hi[1]) {
+                for z in idx(lo[2])..=idx(hi[2]) {
+                    grid.entry([x, y, z]).or_default().push((from + j) as u32);
+                }
+            }
+        }
+    }
+    let (lo_all, hi_all) = new.iter().fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), b| ([0, 1, 2].map(|k| lo[k].min(b.0[k])), [0, 1, 2].map(|k| hi[k].max(b.1[k]))));
+    let overlap = |a: &(P3, P3), b: &(P3, P3)| (0..3).all(|k| a.0[k] <= b.1[k] && b.0[k] <= a.1[k]);
+    let mut hits: Vec<(u32, u32)> = (0..f.len() as u32)
+        .into_par_iter()
+        .flat_map_iter(|i| {
+            let bi = &boxes[i as usize];
+            let mut out = Vec::new();
+            if !overlap(bi, &(lo_all, hi_all)) {
+                return out;
+            }
+            // Only the cells within the new triangles' box (an old triangle may be large).
+            let lo = [0, 1, 2].map(|k| idx(bi.0[k].max(lo_all[k])));
+            let hi = [0, 1, 2].map(|k| idx(bi.1[k].min(hi_all[k])));
+            for x in lo[0]..=hi[0] {
+                for y in lo[1]..=hi[1] {
+                    for z in lo[2]..=hi[2] {
+                        for &j in grid.get(&[x, y, z]).map(|l| l.as_slice()).unwrap_or(&[]) {
+                            // A pair of new triangles is looked at from its smaller one.
+                            if j <= i || !overlap(bi, &boxes[j as usize]) {
+                                continue;
+                            }
+                            if triangles_intersect(v, f[i as usize], f[j as usize]) {
+                                out.push((i, j));
+                            }
+                        }
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    hits.sort_unstable();
+    hits.dedup();
+    hits
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -168,6 +231,21 @@ mod tests {
         // Push one vertex through to the far side.
         v[0] = v[0].map(|x| -1.2 * x);
         assert!(!self_intersections(&v, &s.f).is_empty());
+    }
+
+    #[test]
+    fn the_crossings_of_new_triangles_are_those_of_the_whole_test_that_involve_them() {
+        // A sphere with a vertex pushed through, its triangles split into old and new at
+        // several places: the pairs with a new triangle are the whole test's.
+        let s = icosphere(10.0, 3);
+        let mut v = s.v.clone();
+        v[0] = v[0].map(|x| -1.2 * x);
+        let all = self_intersections(&v, &s.f);
+        assert!(!all.is_empty());
+        for from in [0, 1, s.f.len() / 3, s.f.len() - 7, s.f.len()] {
+            let expect: Vec<(u32, u32)> = all.iter().copied().filter(|&(a, b)| a as usize >= from || b as usize >= from).collect();
+            assert_eq!(crossings_with_new(&v, &s.f, from), expect, "from {from}");
+        }
     }
 
     #[test]
