@@ -78,15 +78,23 @@ const DELTA_T: f64 = 0.2;
 const STEADY: f64 = 1.3;
 const F_SCALE: f64 = 1.1;
 /// Iterations the nodes move on along the old edges while a new triangulation is found on
-/// another thread.
+/// another thread. (8 let the spring run on stale edges too long: mean radius ratio 0.877
+/// instead of 0.902 on phantom seeds 1-3.)
 const TRIANGULATION_LAG: usize = 3;
-/// Retriangulate when a node has moved this share of its local h (local rather than the
+/// A node has moved far when it has gone this share of its local h (local rather than the
 /// smallest h: fewer triangulations, the same quality). 0.25 rather than DistMesh's 0.1:
 /// the spring waits on its triangulations, and on phantom seeds 1-3 this makes 19-23 of
 /// them instead of 26-31 at 0.15 (36-43 at 0.1) with the same mean radius ratio (±0.0004;
 /// the later stages take the slivers this lets in), as on the ball and the scalp; at 0.3
 /// seed 1 lost 0.0007.
 const RETRIANGULATE: f64 = 0.25;
+/// A triangulation is due when one node in this many has moved its `RETRIANGULATE` share
+/// of h, or any one twice that. After the first dozen iterations one to three wanderers
+/// (of 15,000 nodes) set off most triangulations on their own: on phantom seeds 1-3 this
+/// makes 24-26 triangulations instead of 30-35 (the paper's size: 27 instead of 39), the
+/// spring 15-27 % faster, with the same mean radius ratio (±0.0005). One in 200 let a
+/// sliver of 14.5° through on seed 3.
+const FEW_FAR: usize = 2000;
 /// Iterations an escaped node waits for a triangulation due anyway before one is made to
 /// drop it (dropping each at once made most of the phantom's 65 triangulations).
 const ESCAPED_WAIT: usize = 10;
@@ -158,7 +166,16 @@ pub fn spring_mesh(
                 reach = done.reach;
                 triangulating += done.seconds;
             }
-            let moved_far = p.par_iter().zip(&at_triangulation).zip(&reach).any(|((a, b), r)| sq(sub(*a, *b)) > *r);
+            let (far, very_far) = p
+                .par_iter()
+                .zip(&at_triangulation)
+                .zip(&reach)
+                .map(|((a, b), r)| {
+                    let d = sq(sub(*a, *b));
+                    ((d > *r) as usize, d > 4.0 * *r)
+                })
+                .reduce(|| (0, false), |x, y| (x.0 + y.0, x.1 || y.1));
+            let moved_far = very_far || far * FEW_FAR >= p.len();
             let drop_due = escaped_since.is_some_and(|since| it >= since + ESCAPED_WAIT);
             if it > 0 && pending.is_none() && (moved_far || drop_due) {
                 if escaped_since.take().is_some() {
