@@ -53,6 +53,8 @@ pub fn odt_smooth<E>(
 ) -> Result<OdtReport, E> {
     let mut last_move = 0.0;
     let mut done = 0;
+    // A lower bound of each node's distance inside (0: not known yet).
+    let mut depth = vec![0.0f64; p.len()];
     let mut triangulations = 0;
     for _ in 0..iterations {
         done += 1;
@@ -77,7 +79,7 @@ pub fn odt_smooth<E>(
                 s.1 += w;
             }
         }
-        let moves: Vec<Option<(P3, f64)>> = (0..p.len())
+        let moves: Vec<Option<(P3, f64, f64)>> = (0..p.len())
             .into_par_iter()
             .map(|i| {
                 if frozen[i] || boundary[i] || sum[i].1 <= 0.0 {
@@ -85,16 +87,21 @@ pub fn odt_smooth<E>(
                 }
                 let target = sum[i].0.map(|x| x / sum[i].1);
                 let h = sizing.at(target);
-                if level_set.distance(target) > -MARGIN * h {
+                // The distance is 1-Lipschitz: a target nearer the node than the node's
+                // depth less the margin is inside without asking the level set.
+                let bound = depth[i] - sq(sub(target, p[i])).sqrt();
+                let inside = if bound > MARGIN * h { bound } else { -level_set.distance(target) };
+                if inside < MARGIN * h {
                     return None;
                 }
-                Some((target, sq(sub(target, p[i])).sqrt() / h))
+                Some((target, sq(sub(target, p[i])).sqrt() / h, inside))
             })
             .collect();
         last_move = 0.0;
         for (i, m) in moves.into_iter().enumerate() {
-            if let Some((q, share)) = m {
+            if let Some((q, share, inside)) = m {
                 p[i] = q;
+                depth[i] = inside;
                 last_move = f64::max(last_move, share);
             }
         }
