@@ -369,8 +369,20 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
         t.iter().map(|&i| curvature[i as usize]).fold(f64::INFINITY, f64::min).max(h / 8.0)
     };
     let combined = |x: P3| size.map_or(h, |s| s(x)).min(by_curvature(x));
+    // At a vertex the closest triangle is one of its own: where no vertex round it asks for
+    // less than the size, the size holds without asking the closest-point index (most
+    // vertices: 294k of the 1M-triangle phantom's projections otherwise).
+    let mut ring_curvature = curvature.clone();
+    for t in &f {
+        let least = t.iter().map(|&i| curvature[i as usize]).fold(f64::INFINITY, f64::min);
+        t.iter().for_each(|&i| ring_curvature[i as usize] = ring_curvature[i as usize].min(least));
+    }
+    let at_vertices: Vec<f64> = {
+        use rayon::prelude::*;
+        v.par_iter().zip(&ring_curvature).map(|(&x, &ring)| { let s = size.map_or(h, |s| s(x)); if ring >= s { s } else { combined(x) } }).collect()
+    };
     let size: &(dyn Fn(P3) -> f64 + Sync) = &combined;
-    let (rv, mut rf, feat, remesh_report) = remesh(&v, &f, &rim, size, &reference, params.iterations);
+    let (rv, mut rf, feat, remesh_report) = remesh(&v, &f, &rim, size, Some(at_vertices), &reference, params.iterations);
     orient_outward(&rv, &mut rf);
     lap("remesh", &mut clock);
 

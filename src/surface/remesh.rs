@@ -29,17 +29,19 @@ pub struct Reference<'a> {
 }
 
 /// Remeshes the closed manifold `(v, f)` to edge lengths `size(x)`. `features` are edges
-/// of `f` to keep as a line. Returns the new surface and which of its vertices lie on a
+/// of `f` to keep as a line. `at_vertices`, when given, is `size` at each vertex of `v`
+/// (found faster by the caller). Returns the new surface and which of its vertices lie on a
 /// feature line.
 pub fn remesh(
     v: &[P3],
     f: &[[u32; 3]],
     features: &[[u32; 2]],
     size: &(dyn Fn(P3) -> f64 + Sync),
+    at_vertices: Option<Vec<f64>>,
     reference: &Reference,
     iterations: usize,
 ) -> (Vec<P3>, Vec<[u32; 3]>, Vec<bool>, RemeshReport) {
-    let mut m = Work::new(v, f, features, size);
+    let mut m = Work::new(v, f, features, at_vertices.unwrap_or_else(|| v.par_iter().map(|&p| size(p)).collect()));
     let mut report = RemeshReport::default();
     for _ in 0..iterations {
         report.iterations += 1;
@@ -100,7 +102,7 @@ pub fn min_angle(a: P3, b: P3, c: P3) -> f64 {
 }
 
 impl Work {
-    fn new(v: &[P3], f: &[[u32; 3]], features: &[[u32; 2]], size: &(dyn Fn(P3) -> f64 + Sync)) -> Work {
+    fn new(v: &[P3], f: &[[u32; 3]], features: &[[u32; 2]], h: Vec<f64>) -> Work {
         let mut vf = vec![Vec::new(); v.len()];
         for (j, t) in f.iter().enumerate() {
             for &i in t {
@@ -114,7 +116,6 @@ impl Work {
             feature_vertex[b as usize] = true;
             feature_edge.insert(key(a, b));
         }
-        let h = v.par_iter().map(|&p| size(p)).collect();
         Work { v: v.to_vec(), f: f.to_vec(), face_alive: vec![true; f.len()], vf, vertex_alive: vec![true; v.len()], feature_vertex, feature_edge, h, scratch: Default::default() }
     }
 
@@ -537,7 +538,7 @@ mod tests {
         let proj = Projector::new(&fine.v, &fine.f).unwrap();
         let rim = LineProjector::new(&fine.v, &[]);
         let reference = Reference { surface: &proj, rim: &rim };
-        let (v, f, _, _) = remesh(&coarse.v, &coarse.f, &[], &|_| 1.5, &reference, 8);
+        let (v, f, _, _) = remesh(&coarse.v, &coarse.f, &[], &|_| 1.5, None, &reference, 8);
         let t = topology(v.len(), &f);
         assert_eq!((t.boundary_edges, t.non_manifold_edges, t.components), (0, 0, 1));
         let worst = v.iter().map(|p| (norm(*p) - 10.0).abs()).fold(0.0, f64::max);
