@@ -44,7 +44,26 @@ pub fn manifold_inside(level_set: &LevelSet, p: &[P3], keep_outside: f64, rounds
         Err(_) => return (Vec::new(), 0),
     };
     use rayon::prelude::*;
-    let (mut inside, d): (Vec<bool>, Vec<f64>) = t.par_iter().map(|tet| super::spring::keeps(level_set, p, *tet, keep_outside)).unzip();
+    // Each node's depth inside (negative outside): a tet whose centroid is nearer a corner than
+    // that corner's depth, less the margins `keeps` judges by, is inside without asking the
+    // level set at its centroid (the distance is 1-Lipschitz: most tets, for a query per
+    // node instead of one per tet). Its exact distance is found if the repair needs it.
+    let depth: Vec<f64> = p.par_iter().map(|&x| -level_set.distance(x)).collect();
+    let (mut inside, d): (Vec<bool>, Vec<Option<f64>>) = t
+        .par_iter()
+        .map(|tet| {
+            let x = tet.map(|i| p[i as usize]);
+            let centre = [0, 1, 2].map(|k| (x[0][k] + x[1][k] + x[2][k] + x[3][k]) / 4.0);
+            let bound = tet.iter().zip(x).map(|(&i, c)| crate::vec3::norm(crate::vec3::sub(centre, c)) - depth[i as usize]).fold(f64::MAX, f64::min);
+            let longest = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].iter().map(|&(a, b)| crate::vec3::norm(crate::vec3::sub(x[a], x[b]))).fold(0.0, f64::max);
+            if bound < keep_outside.min(-0.1 * longest) {
+                return (true, None);
+            }
+            let (keep, dist) = super::spring::keeps(level_set, p, *tet, keep_outside);
+            (keep, Some(dist))
+        })
+        .unzip();
+    let exact = |i: usize| d[i].unwrap_or_else(|| super::spring::keeps(level_set, p, t[i], keep_outside).1);
     // The tets round each edge, listed only once an edge needs them (most calls find none).
     let mut around: Option<Vec<([u32; 2], u32)>> = None;
     let mut toggled: HashSet<usize> = HashSet::default();
@@ -57,7 +76,7 @@ pub fn manifold_inside(level_set: &LevelSet, p: &[P3], keep_outside: f64, rounds
         let around = around.get_or_insert_with(|| keyed(&t, sorted_edges));
         for (a, b) in bad {
             let ring = run_of(around, &[a, b]).iter().map(|x| x.1 as usize);
-            if let Some(i) = ring.filter(|i| !toggled.contains(i)).min_by(|&a, &b| (d[a] - keep_outside).abs().total_cmp(&(d[b] - keep_outside).abs())) {
+            if let Some(i) = ring.filter(|i| !toggled.contains(i)).min_by(|&a, &b| (exact(a) - keep_outside).abs().total_cmp(&(exact(b) - keep_outside).abs())) {
                 inside[i] = !inside[i];
                 toggled.insert(i);
             }
