@@ -15,7 +15,7 @@ pub enum CapError {
     Duplicate(P3),
     #[error("the scan's open edge, seen square to its best-fit plane, crosses itself near ({:.1}, {:.1}, {:.1}): it can be capped neither by a plane past it nor where it is; give a plane that cuts across the scan with --plane nx,ny,nz,d (normal toward the kept side)", .0[0], .0[1], .0[2])]
     RimCrossing(P3),
-    #[error("a membrane spanning the scan's open edge crosses the scan near ({:.1}, {:.1}, {:.1}), however far it bulges: the edge can be capped neither by a plane past it nor where it is; give a plane that cuts across the scan with --plane nx,ny,nz,d (normal toward the kept side)", .0[0], .0[1], .0[2])]
+    #[error("every cap tried over the scan's open edge where it is (membranes bulged up to 0.7 of its radius, cones to points up to 2 radii behind it) crosses the scan, the first near ({:.1}, {:.1}, {:.1}): the edge can be capped neither by a plane past it nor where it is; give a plane that cuts across the scan with --plane nx,ny,nz,d (normal toward the kept side)", .0[0], .0[1], .0[2])]
     MembraneCrosses(P3),
     #[error("spade could not triangulate the cap: {0}")]
     Spade(String),

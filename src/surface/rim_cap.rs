@@ -1,8 +1,12 @@
 //! A cap over an open edge where it is, for a scan whose edge is too far from flat for a
-//! base plane (a face mask: a plane past its deepest point keeps only the nose). The edge
-//! is seen square to its least-squares plane; its outline there is filled as the planar cap
-//! is (spade, interior points at the target density), and the interior points are lifted to
-//! the harmonic interpolation of the edge's heights: a membrane spanned by the edge.
+//! base plane (a face mask: a plane past its deepest point keeps only the nose). Triangles
+//! hanging from the edge by one side go first. Then a membrane: the edge seen along its
+//! least-squares plane's normal (or tilted from it), its outline filled as the planar cap
+//! is (spade, interior points at the target density), the interior points lifted to the
+//! harmonic interpolation of the edge's heights and bulged away from the scan as far as it
+//! takes to cross none of its triangles. Where no membrane clears the scan (an edge that
+//! runs edge-on in every view), a cone to a point behind the edge. Every candidate is
+//! checked against the scan exactly.
 
 use super::base_plane::fit_plane;
 use super::cap::{fill_outline, frame, loop_segments, CapError, FillError};
@@ -82,8 +86,8 @@ const TILTS: [f64; 3] = [0.0, 20.0, 40.0];
 /// `h` apart, on the side away from the bulk of `v` as the planar cap is: seen along a
 /// direction near the normal of the rim's best-fit plane, the harmonic interpolation of the
 /// rim's heights over its outline, bulged away from the bulk by the least of `BULGES` that
-/// crosses no scan triangle (the first direction of `TILTS` that allows one). Returns the
-/// number of triangles added and the bulge's depth.
+/// crosses no scan triangle (the first direction of `TILTS` that allows one); failing
+/// every one, a cone to an apex behind the edge (`APEX_DEPTHS`). Returns what was made.
 pub fn cap_in_place(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, rim: &[u32], h: f64) -> Result<InPlace, CapError> {
     let (rim, ears) = clip_ears(f, rim);
     if ears > 0 {

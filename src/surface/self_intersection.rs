@@ -99,32 +99,51 @@ pub fn triangles_intersect(v: &[P3], s: [u32; 3], t: [u32; 3]) -> bool {
     }
 }
 
-/// Pairs of intersecting triangles (indices into `f`, smaller first), sorted.
-pub fn self_intersections(v: &[P3], f: &[[u32; 3]]) -> Vec<(u32, u32)> {
-    if f.is_empty() {
-        return Vec::new();
-    }
-    let boxes: Vec<(P3, P3)> = f
-        .iter()
+/// Each triangle's bounding box.
+fn triangle_boxes(v: &[P3], f: &[[u32; 3]]) -> Vec<(P3, P3)> {
+    f.par_iter()
         .map(|t| {
             let p = t.map(|i| v[i as usize]);
             ([0, 1, 2].map(|k| p[0][k].min(p[1][k]).min(p[2][k])), [0, 1, 2].map(|k| p[0][k].max(p[1][k]).max(p[2][k])))
         })
-        .collect();
-    let cell = 2.0 * boxes.iter().map(|(lo, hi)| (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max)).sum::<f64>() / f.len() as f64;
-    let cell = if cell > 0.0 { cell } else { 1.0 };
+        .collect()
+}
+
+/// The grid's cell: twice the boxes' mean largest side.
+fn cell_size(boxes: &[(P3, P3)]) -> f64 {
+    let cell = 2.0 * boxes.iter().map(|(lo, hi)| (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max)).sum::<f64>() / boxes.len().max(1) as f64;
+    if cell > 0.0 { cell } else { 1.0 }
+}
+
+/// The boxes bucketed by the grid cells they cover; box `j` is listed as `first + j`.
+fn box_grid(boxes: &[(P3, P3)], first: usize, cell: f64) -> HashMap<[i64; 3], Vec<u32>> {
     let idx = |x: f64| (x / cell).floor() as i64;
     let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::default();
     for (j, (lo, hi)) in boxes.iter().enumerate() {
         for x in idx(lo[0])..=idx(hi[0]) {
             for y in idx(lo[1])..=idx(hi[1]) {
                 for z in idx(lo[2])..=idx(hi[2]) {
-                    grid.entry([x, y, z]).or_default().push(j as u32);
+                    grid.entry([x, y, z]).or_default().push((first + j) as u32);
                 }
             }
         }
     }
-    let overlap = |a: &(P3, P3), b: &(P3, P3)| (0..3).all(|k| a.0[k] <= b.1[k] && b.0[k] <= a.1[k]);
+    grid
+}
+
+fn overlap(a: &(P3, P3), b: &(P3, P3)) -> bool {
+    (0..3).all(|k| a.0[k] <= b.1[k] && b.0[k] <= a.1[k])
+}
+
+/// Pairs of intersecting triangles (indices into `f`, smaller first), sorted.
+pub fn self_intersections(v: &[P3], f: &[[u32; 3]]) -> Vec<(u32, u32)> {
+    if f.is_empty() {
+        return Vec::new();
+    }
+    let boxes = triangle_boxes(v, f);
+    let cell = cell_size(&boxes);
+    let idx = |x: f64| (x / cell).floor() as i64;
+    let grid = box_grid(&boxes, 0, cell);
     let mut cells: Vec<(&[i64; 3], &Vec<u32>)> = grid.iter().collect();
     cells.sort_unstable_by_key(|(k, _)| **k);
     let mut hits: Vec<(u32, u32)> = cells
@@ -163,27 +182,12 @@ pub fn crossings_with_new(v: &[P3], f: &[[u32; 3]], from: usize) -> Vec<(u32, u3
     if from >= f.len() {
         return Vec::new();
     }
-    let bounds = |t: &[u32; 3]| {
-        let p = t.map(|i| v[i as usize]);
-        ([0, 1, 2].map(|k| p[0][k].min(p[1][k]).min(p[2][k])), [0, 1, 2].map(|k| p[0][k].max(p[1][k]).max(p[2][k])))
-    };
-    let boxes: Vec<(P3, P3)> = f.par_iter().map(bounds).collect();
+    let boxes = triangle_boxes(v, f);
     let new = &boxes[from..];
-    let cell = 2.0 * new.iter().map(|(lo, hi)| (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max)).sum::<f64>() / new.len() as f64;
-    let cell = if cell > 0.0 { cell } else { 1.0 };
+    let cell = cell_size(new);
     let idx = |x: f64| (x / cell).floor() as i64;
-    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::default();
-    for (j, (lo, hi)) in new.iter().enumerate() {
-        for x in idx(lo[0])..=idx(hi[0]) {
-            for y in idx(lo[1])..=idx(hi[1]) {
-                for z in idx(lo[2])..=idx(hi[2]) {
-                    grid.entry([x, y, z]).or_default().push((from + j) as u32);
-                }
-            }
-        }
-    }
+    let grid = box_grid(new, from, cell);
     let (lo_all, hi_all) = new.iter().fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), b| ([0, 1, 2].map(|k| lo[k].min(b.0[k])), [0, 1, 2].map(|k| hi[k].max(b.1[k]))));
-    let overlap = |a: &(P3, P3), b: &(P3, P3)| (0..3).all(|k| a.0[k] <= b.1[k] && b.0[k] <= a.1[k]);
     let mut hits: Vec<(u32, u32)> = (0..f.len() as u32)
         .into_par_iter()
         .flat_map_iter(|i| {
