@@ -131,14 +131,62 @@ fn insert_locate_and_move() {
     }
     assert!(matches!(dt.locate([5.0, 0.5, 0.5]), Location::Outside(_)));
 
-    // A tiny move keeps the connectivity; a big one needs a rebuild; both end Delaunay.
-    let nudged: Vec<[f64; 3]> = pts.iter().map(|p| [p[0] + 1e-12, p[1], p[2]]).collect();
-    assert_eq!(dt.move_points(&nudged).unwrap(), Moved::Kept);
-    dt.check().unwrap();
+    // No move keeps it; a big shake ends in the Delaunay triangulation of the new points.
+    let none = vec![false; pts.len()];
+    assert_eq!(dt.move_points(&none, &pts).unwrap(), Moved::Kept);
     let shaken = points(2000, Distribution::Uniform, 12);
-    assert_eq!(dt.move_points(&shaken).unwrap(), Moved::Rebuilt);
+    dt.move_points(&none, &shaken).unwrap();
     dt.check().unwrap();
     assert_eq!(sorted_tets(dt.finite_tets()), sorted_tets(Delaunay::new(&shaken).unwrap().finite_tets()));
+}
+
+/// A small xorshift for the tests' moves.
+fn jitter(seed: u64) -> impl FnMut() -> f64 {
+    let mut x = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+}
+
+#[test]
+fn moved_and_thinned_points_are_repaired_to_the_triangulation_a_rebuild_gives() {
+    // Spacing about 0.03 for 40k uniform points; the grid's spacing is 1.
+    let sets = [
+        ("uniform", points(40_000, Distribution::Uniform, 21), 0.0015),
+        ("grid (cospherical)", points(4096, Distribution::Grid, 0), 0.0),
+        ("sphere (all on the hull)", points(3000, Distribution::Surface, 22), 0.0),
+    ];
+    for (name, mut pts, step) in sets {
+        let mut dt = Delaunay::new(&pts).unwrap();
+        let mut rnd = jitter(pts.len() as u64);
+        let mut repaired = 0;
+        for round in 0..4 {
+            // One vertex in 50 goes; the others move by up to `step`. The grid's and the
+            // sphere's points only go: on the grid any move breaks the ties of the cospherical
+            // cubes round it, on the sphere the hull, too much for a repair (it rebuilds).
+            let gone: Vec<bool> = (0..pts.len()).map(|_| rnd() > 0.48).collect();
+            let moved: Vec<[f64; 3]> = pts
+                .iter()
+                .zip(&gone)
+                .filter(|(_, g)| !**g)
+                .map(|(p, _)| [p[0] + step * rnd(), p[1] + step * rnd(), p[2] + step * rnd()])
+                .collect();
+            let how = dt.move_points(&gone, &moved).unwrap();
+            if let Moved::Repaired(r) = how {
+                repaired += 1;
+                assert_eq!(r.removed, gone.iter().filter(|g| **g).count(), "{name} round {round}");
+            }
+            dt.check().unwrap_or_else(|e| panic!("{name} round {round} ({how:?}): {e}"));
+            let rebuilt = Delaunay::new(&moved).unwrap();
+            assert_eq!(dt.num_finite_tets(), rebuilt.num_finite_tets(), "{name} round {round}");
+            assert_eq!(sorted_tets(dt.finite_tets()), sorted_tets(rebuilt.finite_tets()), "{name} round {round} ({how:?})");
+            pts = moved;
+        }
+        assert_eq!(repaired, 4, "{name}: repaired {repaired} of 4 rounds");
+    }
 }
 
 #[cfg(feature = "reference")]

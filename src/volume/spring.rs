@@ -375,6 +375,9 @@ pub fn inside_tets(level_set: &LevelSet, p: &[P3], depth: &[f64], geps: f64) -> 
 pub struct TetSides {
     /// Each tet (vertices sorted) with its centroid and distance then, sorted by the tet.
     last: Vec<([u32; 4], (P3, f64))>,
+    /// The last triangulation, repaired for the next nodes rather than built again, and
+    /// which of its vertices have gone since.
+    dt: Option<(Delaunay, Vec<bool>)>,
 }
 
 impl TetSides {
@@ -389,6 +392,16 @@ impl TetSides {
                 next += 1;
             }
         }
+        if let Some((dt, dropped)) = &mut self.dt {
+            // Mark the newly gone among the triangulation's vertices still there.
+            let mut still = dropped.iter_mut().filter(|d| !**d);
+            for &g in gone {
+                if let Some(d) = still.next() {
+                    *d = g;
+                }
+            }
+            debug_assert_eq!(dt.points().len(), dropped.len());
+        }
         let last = std::mem::take(&mut self.last);
         // The renumbering keeps the order, so the list stays sorted.
         self.last = last.into_iter().filter(|(k, _)| !k.iter().any(|&i| gone[i as usize])).map(|(k, v)| (k.map(|i| index[i as usize]), v)).collect();
@@ -396,7 +409,15 @@ impl TetSides {
 
     /// As the free function `inside_tets`, remembering each tet's side for the next call.
     pub fn inside_tets(&mut self, level_set: &LevelSet, p: &[P3], depth: &[f64], geps: f64) -> Result<Vec<[u32; 4]>, SpringError> {
-        let dt = Delaunay::new(p)?;
+        let clock = std::time::Instant::now();
+        let dt = match self.dt.take() {
+            Some((mut dt, gone)) if gone.iter().filter(|g| !**g).count() == p.len() => {
+                let how = dt.move_points(&gone, p)?;
+                log::trace!("triangulation: {how:?} ({:.3} s)", clock.elapsed().as_secs_f64());
+                dt
+            }
+            _ => Delaunay::new(p)?,
+        };
         let all: Vec<[u32; 4]> = dt.finite_tets().collect();
         let limit = -geps;
         let last = &self.last;
@@ -435,6 +456,7 @@ impl TetSides {
             .collect();
         next.par_sort_unstable_by(|a, b| a.0.cmp(&b.0));
         self.last = next;
+        self.dt = Some((dt, vec![false; p.len()]));
         Ok(all.into_iter().zip(judged).filter(|(_, (keep, _))| *keep).map(|(t, _)| t).collect())
     }
 }

@@ -23,6 +23,9 @@
 use super::predicates::{in_circle_coplanar_perturbed, in_sphere, in_sphere_perturbed, orient, projection_axis, P3};
 use super::spatial_sort::brio_order;
 
+mod repair;
+pub use repair::Repair;
+
 /// The vertex at infinity: every hull face has one tet on it.
 pub const INFINITE: u32 = u32::MAX;
 /// Marks a freed tet slot.
@@ -61,9 +64,11 @@ pub enum Location {
 /// What [`Delaunay::move_points`] had to do.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Moved {
-    /// Every tet stayed positive and Delaunay: the connectivity was kept.
+    /// Nothing moved and nothing went.
     Kept,
-    /// The moves broke the triangulation somewhere: it was built again.
+    /// Repaired in place (vertices removed, faces flipped, vertices put in again).
+    Repaired(Repair),
+    /// The repair could not be done: it was built again.
     Rebuilt,
 }
 
@@ -88,6 +93,10 @@ pub struct Delaunay {
     made: Vec<([u32; 4], u32)>,
     /// Open-addressing table pairing the new tets' faces through p, by their edge.
     links: Vec<(u64, u32)>,
+    // Scratch buffers of the repair's replacements (`repair.rs`).
+    outer: Vec<([u32; 3], u32)>,
+    faces: Vec<([u32; 3], u32, u8)>,
+    made_ids: Vec<TetId>,
 }
 
 fn face(i: usize) -> [usize; 3] {
@@ -126,6 +135,9 @@ impl Delaunay {
             boundary: Vec::new(),
             made: Vec::new(),
             links: Vec::new(),
+            outer: Vec::new(),
+            faces: Vec::new(),
+            made_ids: Vec::new(),
         };
         let first = dt.first_tet(&order)?;
         for &i in &order {
@@ -214,22 +226,6 @@ impl Delaunay {
     pub fn locate(&mut self, p: [f64; 3]) -> Location {
         let t = self.walk(p);
         if self.is_finite(t) { Location::Inside(t) } else { Location::Outside(t) }
-    }
-
-    /// Moves the vertices to `points` (same count). If every tet stays positive and every
-    /// face locally Delaunay the connectivity is kept (an O(n) check); otherwise the
-    /// triangulation is built again from the new points.
-    pub fn move_points(&mut self, points: &[[f64; 3]]) -> Result<Moved, DelaunayError> {
-        assert_eq!(points.len(), self.points.len(), "move_points: one position per vertex");
-        if let Some(index) = points.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
-            return Err(DelaunayError::NonFinite { index, point: points[index] });
-        }
-        self.points = points.to_vec();
-        if self.duplicates.is_empty() && self.locally_delaunay() {
-            return Ok(Moved::Kept);
-        }
-        *self = Delaunay::new(points)?;
-        Ok(Moved::Rebuilt)
     }
 
     fn p(&self, v: u32) -> P3 {
@@ -452,40 +448,6 @@ impl Delaunay {
         self.boundary = boundary;
         self.made = made;
         self.links = links;
-    }
-
-    /// True if every finite tet is positive, every interior face locally Delaunay and the
-    /// hull convex: then the triangulation is the Delaunay triangulation of its points.
-    fn locally_delaunay(&self) -> bool {
-        for t in 0..self.tets.len() as u32 {
-            let v = self.tets[t as usize];
-            if v[0] == DEAD {
-                continue;
-            }
-            if v.contains(&INFINITE) {
-                // Across each face the vertex opposite must lie inside the hull face's plane.
-                for i in 0..4 {
-                    let a = self.adj[t as usize][i];
-                    let w = self.tets[(a >> 2) as usize][(a & 3) as usize];
-                    if w != INFINITE && self.in_conflict(t, self.p(w)) {
-                        return false;
-                    }
-                }
-                continue;
-            }
-            let [a, b, c, d] = v.map(|x| self.p(x));
-            if orient(a, b, c, d) <= 0 {
-                return false;
-            }
-            for i in 0..4 {
-                let n = self.adj[t as usize][i];
-                let w = self.tets[(n >> 2) as usize][(n & 3) as usize];
-                if w != INFINITE && in_sphere_perturbed(a, b, c, d, self.p(w)) > 0 {
-                    return false;
-                }
-            }
-        }
-        true
     }
 
     /// Checks the whole structure: links symmetric and on shared faces, finite tets
