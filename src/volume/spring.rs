@@ -98,6 +98,9 @@ const FEW_FAR: usize = 2000;
 /// Iterations an escaped node waits for a triangulation due anyway before one is made to
 /// drop it (dropping each at once made most of the phantom's 65 triangulations).
 const ESCAPED_WAIT: usize = 10;
+/// A node's h is looked up again when it has moved this share of it (h changes by at most
+/// `GRADIENT` times the move, so by 1.25 % of h at most in between).
+const H_FRESH: f64 = 0.05;
 /// Tets whose centroid is at most this share of h outside are kept (sliding boundary).
 pub const KEEP_OUTSIDE: f64 = 0.05;
 
@@ -147,6 +150,8 @@ pub fn spring_mesh(
     // Seconds spent triangulating (in the background), in the forces and waiting for a
     // triangulation, for the log.
     let (mut triangulating, mut pushing, mut waiting) = (0.0, 0.0, 0.0);
+    // h at each node, and where the node was when it was looked up.
+    let (mut node_h, mut h_at): (Vec<f64>, Vec<P3>) = (Vec::new(), Vec::new());
     std::thread::scope(|scope| -> Result<(), SpringError> {
         // A triangulation under way on another thread: the nodes as they were when it started,
         // and the iteration that takes it up (always the same one, whatever the threads do).
@@ -204,8 +209,19 @@ pub fn spring_mesh(
             }
             let clock = std::time::Instant::now();
             // h at each node; an edge's is the mean of its ends' (a sixth of the lookups of
-            // h at the edges' midpoints, which were a tenth of the mesher's time).
-            let node_h: Vec<f64> = p.par_iter().map(|&x| sizing.at(x)).collect();
+            // h at the edges' midpoints, which were a tenth of the mesher's time). Looked up
+            // again only where the node has moved H_FRESH of it since (or the nodes changed).
+            if node_h.len() != p.len() {
+                h_at = p.clone();
+                node_h = p.par_iter().map(|&x| sizing.at(x)).collect();
+            } else {
+                node_h.par_iter_mut().zip(&mut h_at).zip(&p).for_each(|((h, at), &x)| {
+                    if sq(sub(x, *at)) > (H_FRESH * *h).powi(2) {
+                        *at = x;
+                        *h = sizing.at(x);
+                    }
+                });
+            }
             let force = forces(&p, &edges, &node_h);
             pushing += clock.elapsed().as_secs_f64();
             let (mut max_move, mut sum_move, mut counted) = (0.0f64, 0.0f64, 0usize);

@@ -233,19 +233,27 @@ pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &
     let faces = surface_faces(p, t, mobility);
     let movable: Vec<bool> = mobility.iter().map(|&m| m != Mobility::Fixed).collect();
     let classes = colours(p.len(), t, &movable);
+    // A node that stayed put, with no node of its star moved since, would stay put again:
+    // only the others are tried (the same moves, fewer trials).
+    let mut dirty = vec![true; p.len()];
     for _ in 0..passes {
         report.passes += 1;
         for class in &classes {
             let places: Vec<(usize, P3)> = class
                 .par_iter()
+                .filter(|&&v| dirty[v])
                 .filter_map(|&v| {
                     let on = (mobility[v] == Mobility::OnSurface).then(|| faces[v].as_slice());
                     better_place(p, t, stars.of(v), v, floor, on, rule).map(|q| (v, q))
                 })
                 .collect();
             report.moves += places.len();
+            class.iter().for_each(|&v| dirty[v] = false);
             for (v, q) in places {
                 p[v] = q;
+                for &j in stars.of(v) {
+                    t[j as usize].iter().for_each(|&k| dirty[k as usize] = true);
+                }
             }
         }
         let now = mean(p);
