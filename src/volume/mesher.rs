@@ -12,7 +12,7 @@ use super::quality::{min_dihedral as min_dihedral_of, quality, QualityReport};
 use super::sizing::Sizing;
 use super::slivers::{remove_slivers, SliverReport};
 use super::star_smoothing::SmoothingReport;
-use super::spring::{inside_tets, spring_mesh, SpringError, SpringParams};
+use super::spring::{spring_mesh, SpringError, SpringParams};
 use super::validate::{validate, Validation, ValidationError};
 use crate::electrodes::detect::Electrode;
 use crate::mesh::{bounding_box, SurfaceMesh, TetMesh};
@@ -539,6 +539,9 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let mut p = spring.p.clone();
     let mut t = spring.t.clone();
     let mut on_surface = spring.on_surface.clone();
+    // The domain's tets of moved nodes, for ODT and the sliver rounds: the spring's last
+    // triangulation repaired, and the tets' sides remembered.
+    let mut sides = spring.sides;
     if params.fixed_surface {
         // Free nodes that came to rest against the fixed boundary (within a third of h of
         // it: in the plane of a flat cap, no spring pushes them inward) make slivers with
@@ -547,16 +550,14 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         let keep: Vec<bool> = p.par_iter().enumerate().map(|(i, &x)| i < spring.fixed || level_set.distance(x) < -0.35 * sizing.at(x)).collect();
         let dropped = keep.iter().filter(|k| !**k).count();
         if dropped > 0 {
-            let mut k = keep.iter();
-            p.retain(|_| *k.next().unwrap_or(&true));
-            let mut k = keep.iter();
-            on_surface.retain(|_| *k.next().unwrap_or(&true));
-            t = inside_tets(&level_set, &p, &vec![0.0; p.len()], -spring_params.keep_outside * params.h)?;
+            let gone: Vec<bool> = keep.iter().map(|k| !k).collect();
+            sides.renumber(&gone);
+            super::spring::retain_unless(&mut p, &gone);
+            super::spring::retain_unless(&mut on_surface, &gone);
+            t = sides.inside_tets(&level_set, &p, &vec![0.0; p.len()], -spring_params.keep_outside * params.h)?;
             log::info!("volume: {dropped} free nodes resting against the boundary removed");
         }
     }
-    // The domain's tets of moved nodes, for ODT and the sliver rounds: sides remembered.
-    let mut sides = super::spring::TetSides::default();
     // Each node's depth where it was last asked: a node that has not moved keeps it, and one
     // still deeper than 2 h(x) by the 1-Lipschitz bound needs no exact value.
     let mut asked: Vec<(P3, f64)> = Vec::new();

@@ -54,6 +54,8 @@ pub struct SpringResult {
     pub distance_queries: usize,
     /// Nodes put back on the surface (the boundary nodes).
     pub on_surface: Vec<bool>,
+    /// The last triangulation and the tets' sides, for the later stages to repair.
+    pub sides: TetSides,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -301,9 +303,9 @@ pub fn spring_mesh(
     // outside: flat tets on a scan's noisy surface then close the boundary instead of leaving
     // cracks, and the boundary follows the surface without the dents a margin would leave
     // (the flat tets let in are slivers, which sliver removal deals with).
-    let t = inside_tets(level_set, &p, &depth(&dist, &moved_since), -params.keep_outside * h_min)?;
+    let t = sides.inside_tets(level_set, &p, &depth(&dist, &moved_since), -params.keep_outside * h_min)?;
     let on_surface = (0..p.len()).map(|i| i < nfix || dist[i] == 0.0).collect();
-    Ok(SpringResult { p, t, fixed: nfix, iterations, retriangulations: retriangulations + 1, first, distance_queries: queries, on_surface })
+    Ok(SpringResult { p, t, fixed: nfix, iterations, retriangulations: retriangulations + 1, first, distance_queries: queries, on_surface, sides })
 }
 
 
@@ -375,19 +377,11 @@ fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &
     p
 }
 
-/// Delaunay tets of `p` whose centroid lies inside by more than `geps`. `depth[i]` is a
-/// lower bound of node i's distance inside the surface (0 if unknown): a tet whose centroid
-/// is nearer a vertex than that vertex's depth (less geps) lies inside without asking the
-/// level set.
-pub fn inside_tets(level_set: &LevelSet, p: &[P3], depth: &[f64], geps: f64) -> Result<Vec<[u32; 4]>, SpringError> {
-    TetSides::default().inside_tets(level_set, p, depth, geps)
-}
-
 /// Which side each tet of the last triangulation fell on, with its centroid and distance
 /// then: a tet that comes back, whose centroid has moved less than its distance from the
 /// cut, is on the same side without asking the level set again (most tets against a fixed
 /// surface, whose nodes never move).
-#[derive(Debug, Default)]
+#[derive(Debug, Clone, Default)]
 pub struct TetSides {
     /// Each tet (vertices sorted) with its centroid and distance then, sorted by the tet.
     last: Vec<([u32; 4], (P3, f64))>,
@@ -423,7 +417,11 @@ impl TetSides {
         self.last = last.into_iter().filter(|(k, _)| !k.iter().any(|&i| gone[i as usize])).map(|(k, v)| (k.map(|i| index[i as usize]), v)).collect();
     }
 
-    /// As the free function `inside_tets`, remembering each tet's side for the next call.
+    /// Delaunay tets of `p` whose centroid lies inside by more than `geps`. `depth[i]` is a
+    /// lower bound of node i's distance inside the surface (0 if unknown): a tet whose centroid
+    /// is nearer a vertex than that vertex's depth (less geps) lies inside without asking the
+    /// level set.
+    /// Each tet's side is remembered for the next call, and the triangulation is repaired.
     pub fn inside_tets(&mut self, level_set: &LevelSet, p: &[P3], depth: &[f64], geps: f64) -> Result<Vec<[u32; 4]>, SpringError> {
         let clock = std::time::Instant::now();
         let dt = match self.dt.take() {
