@@ -384,7 +384,7 @@ fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &
 #[derive(Debug, Clone, Default)]
 pub struct TetSides {
     /// Each tet (vertices sorted) with its centroid and distance then, sorted by the tet.
-    last: Vec<([u32; 4], (P3, f64))>,
+    last: Vec<([u32; 4], Side)>,
     /// The last triangulation, repaired for the next nodes rather than built again, and
     /// which of its vertices have gone since.
     dt: Option<(Delaunay, Vec<bool>)>,
@@ -435,7 +435,7 @@ impl TetSides {
         let all: Vec<[u32; 4]> = dt.finite_tets().collect();
         let limit = -geps;
         let last = &self.last;
-        let judged: Vec<(bool, Option<(P3, f64)>)> = all
+        let judged: Vec<(bool, Option<Side>)> = all
             .par_iter()
             .map(|t| {
                 let [a, b, c, d] = t.map(|i| p[i as usize]);
@@ -450,16 +450,22 @@ impl TetSides {
                 key.sort_unstable();
                 let flat = super::quality::volume(a, b, c, d).abs() < 1e-6 * longest.powi(3);
                 if let Ok(at) = last.binary_search_by(|e| e.0.cmp(&key)) {
-                    let (then, dist) = last[at].1;
-                    if !flat && sq(sub(centre, then)).sqrt() < (dist - limit).abs() {
-                        return (dist < limit, Some((then, dist)));
+                    let then = last[at].1;
+                    // A flat tet's side also depends on whether it lies in the surface: it is
+                    // the same only if the tet has not moved (the 7,000 flat tets of a
+                    // phantom's flat base, whose nodes never move, were most of the queries).
+                    if !flat && sq(sub(centre, then.centre)).sqrt() < (then.dist - limit).abs() {
+                        return (then.dist < limit, Some(then));
+                    }
+                    if flat && centre == then.centre {
+                        return (then.dist < limit && !then.in_surface, Some(then));
                     }
                 }
-                let (keep, dist) = keeps(level_set, p, *t, limit);
-                (keep, Some((centre, dist)))
+                let (dist, in_surface) = side(level_set, p, *t);
+                (dist < limit && !in_surface, Some(Side { centre, dist, in_surface }))
             })
             .collect();
-        let mut next: Vec<([u32; 4], (P3, f64))> = all
+        let mut next: Vec<([u32; 4], Side)> = all
             .par_iter()
             .zip(&judged)
             .filter_map(|(t, (_, memo))| {
@@ -475,10 +481,25 @@ impl TetSides {
     }
 }
 
+/// Where a tet's centroid was when its side was found, its signed distance then, and
+/// whether it was a flat tet lying in the surface.
+#[derive(Debug, Clone, Copy)]
+struct Side {
+    centre: P3,
+    dist: f64,
+    in_surface: bool,
+}
+
 /// Whether tet `t` belongs to the domain: its centroid's signed distance is below `limit`,
 /// and it is not a flat tet lying in the surface (coplanar nodes of a flat cap on the hull
 /// belong to neither side). Also returns that distance.
 pub fn keeps(level_set: &LevelSet, p: &[P3], t: [u32; 4], limit: f64) -> (bool, f64) {
+    let (dist, in_surface) = side(level_set, p, t);
+    (dist < limit && !in_surface, dist)
+}
+
+/// The signed distance of tet `t`'s centroid, and whether it is a flat tet lying in the surface.
+fn side(level_set: &LevelSet, p: &[P3], t: [u32; 4]) -> (f64, bool) {
     let [a, b, c, d] = t.map(|i| p[i as usize]);
     let centre = [0, 1, 2].map(|k| (a[k] + b[k] + c[k] + d[k]) / 4.0);
     let dist = level_set.distance(centre);
@@ -486,8 +507,8 @@ pub fn keeps(level_set: &LevelSet, p: &[P3], t: [u32; 4], limit: f64) -> (bool, 
     let flat = super::quality::volume(a, b, c, d).abs() < 1e-6 * longest.powi(3);
     // Only a flat tet whose corners are all on the surface lies in it; a flat one inside
     // stays (removing it would leave a cavity).
-    let in_surface = || flat && dist > -0.1 * longest && [a, b, c, d].iter().all(|&x| level_set.distance(x).abs() <= 1e-3 * longest);
-    (dist < limit && !in_surface(), dist)
+    let in_surface = flat && dist > -0.1 * longest && [a, b, c, d].iter().all(|&x| level_set.distance(x).abs() <= 1e-3 * longest);
+    (dist, in_surface)
 }
 
 /// Drops the nodes marked `escaped` (and their distances and moves), renumbering the
