@@ -56,9 +56,10 @@ pub fn odt_smooth<E>(
     // A lower bound of each node's distance inside (0: not known yet).
     let mut depth = vec![0.0f64; p.len()];
     let mut triangulations = 0;
+    // The nodes on the boundary of the tets (found again only when the tets change).
+    let mut boundary = boundary_nodes(p, t);
     for _ in 0..iterations {
         done += 1;
-        let boundary = boundary_nodes(p, t);
         let mut sum = vec![([0.0f64; 3], 0.0f64); p.len()];
         let parts: Vec<(P3, f64)> = t
             .par_iter()
@@ -111,6 +112,9 @@ pub fn odt_smooth<E>(
         if done % RETRIANGULATE_EVERY == 0 || done == iterations || turned() {
             *t = retriangulate(p)?;
             triangulations += 1;
+            if done < iterations {
+                boundary = boundary_nodes(p, t);
+            }
         }
     }
     log::debug!("odt: {done} iterations, {triangulations} triangulations");
