@@ -47,15 +47,21 @@ pub fn circumcentre_numerator(a: P3, b: P3, c: P3, d: P3) -> P3 {
 
 /// 3·r_in/R_circ; 0 for a degenerate or inverted tet.
 pub fn radius_ratio(a: P3, b: P3, c: P3, d: P3) -> f64 {
-    let v = volume(a, b, c, d);
-    if v <= 0.0 {
+    // With u, v, w the edges from a: 6V = u·(v×w); the faces' doubled areas are |v×w|,
+    // |w×u|, |u×v| and |v×w + w×u + u×v| (the face bcd); 12·V·R = |n| with n the
+    // circumcentre numerator. Then 3·r_in/R = 3·(3V/S)·(12V/|n|) = 6·(6V)² / (2S·|n|):
+    // one set of cross products for all of it (the smoothing's inner loop).
+    let (u, v, w) = (sub(b, a), sub(c, a), sub(d, a));
+    let (vw, wu, uv) = (cross(v, w), cross(w, u), cross(u, v));
+    let six_v = dot(u, vw);
+    if six_v <= 0.0 {
         return 0.0;
     }
-    let area = |p: P3, q: P3, r: P3| 0.5 * norm(cross(sub(q, p), sub(r, p)));
-    let s = area(b, c, d) + area(a, c, d) + area(a, b, d) + area(a, b, c);
-    let r_in = 3.0 * v / s;
-    let r_circ = norm(circumcentre_numerator(a, b, c, d)) / (12.0 * v);
-    (3.0 * r_in / r_circ).min(1.0)
+    let (su, sv, sw) = (dot(u, u), dot(v, v), dot(w, w));
+    let n: P3 = std::array::from_fn(|k| su * vw[k] + sv * wu[k] + sw * uv[k]);
+    let bcd: P3 = std::array::from_fn(|k| vw[k] + wu[k] + uv[k]);
+    let two_s = norm(vw) + norm(wu) + norm(uv) + norm(bcd);
+    (6.0 * six_v * six_v / (two_s * norm(n))).min(1.0)
 }
 
 /// The smallest dihedral angle (degrees) of tet `t` of nodes `p`.

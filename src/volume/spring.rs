@@ -483,7 +483,7 @@ impl TetSides {
 
 /// Where a tet's centroid was when its side was found, its signed distance then, and
 /// whether it was a flat tet lying in the surface.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct Side {
     centre: P3,
     dist: f64,
@@ -664,11 +664,12 @@ mod tests {
     #[test]
     fn renumbering_forgets_the_dropped_nodes_tets_and_shifts_the_others() {
         let mut sides = TetSides::default();
-        sides.last = vec![([0, 1, 2, 3], ([1.0; 3], -0.5)), ([1, 3, 4, 5], ([2.0; 3], -0.25)), ([2, 4, 5, 6], ([3.0; 3], 0.5))];
+        let side = |c: f64, dist: f64| Side { centre: [c; 3], dist, in_surface: false };
+        sides.last = vec![([0, 1, 2, 3], side(1.0, -0.5)), ([1, 3, 4, 5], side(2.0, -0.25)), ([2, 4, 5, 6], side(3.0, 0.5))];
         // Node 2 goes: the tets with it are forgotten, nodes 3-6 become 2-5.
         sides.renumber(&[false, false, true, false, false, false, false]);
         let mut kept: Vec<_> = sides.last.into_iter().collect();
         kept.sort_by(|a, b| a.0.cmp(&b.0));
-        assert_eq!(kept, vec![([1, 2, 3, 4], ([2.0; 3], -0.25))]);
+        assert_eq!(kept, vec![([1, 2, 3, 4], side(2.0, -0.25))]);
     }
 }
