@@ -6,7 +6,6 @@ use crate::hash::{HashMap, HashSet};
 
 use super::incidence::{groups, keyed, run_of};
 
-use super::delaunay::Delaunay;
 use super::level_set::LevelSet;
 
 type P3 = [f64; 3];
@@ -35,14 +34,10 @@ fn bad_boundary_edges(t: &[[u32; 4]], inside: &[bool]) -> Vec<(u32, u32)> {
     edges.chunk_by(|a, b| a == b).filter(|g| g.len() != 2).map(|g| g[0]).collect()
 }
 
-/// The tets of the Delaunay triangulation of `p` on the inside (centroid at most
+/// The tets of `t`, the Delaunay triangulation of `p`, on the inside (centroid at most
 /// `keep_outside` outside), with the boundary repaired;
 /// returns them and the number of tets that changed side.
-pub fn manifold_inside(level_set: &LevelSet, p: &[P3], keep_outside: f64, rounds: usize) -> (Vec<[u32; 4]>, usize) {
-    let t: Vec<[u32; 4]> = match Delaunay::new(p) {
-        Ok(dt) => dt.finite_tets().collect(),
-        Err(_) => return (Vec::new(), 0),
-    };
+pub fn manifold_inside(level_set: &LevelSet, p: &[P3], t: &[[u32; 4]], keep_outside: f64, rounds: usize) -> (Vec<[u32; 4]>, usize) {
     use rayon::prelude::*;
     // Each node's depth inside (negative outside): a tet whose centroid is nearer a corner than
     // that corner's depth, less the margins `keeps` judges by, is inside without asking the
@@ -69,11 +64,11 @@ pub fn manifold_inside(level_set: &LevelSet, p: &[P3], keep_outside: f64, rounds
     let mut toggled: HashSet<usize> = HashSet::default();
     for _ in 0..rounds {
         // Sorted: which tet changes side depends on the edges handled before.
-        let bad = bad_boundary_edges(&t, &inside);
+        let bad = bad_boundary_edges(t, &inside);
         if bad.is_empty() {
             break;
         }
-        let around = around.get_or_insert_with(|| keyed(&t, sorted_edges));
+        let around = around.get_or_insert_with(|| keyed(t, sorted_edges));
         for (a, b) in bad {
             let ring = run_of(around, &[a, b]).iter().map(|x| x.1 as usize);
             if let Some(i) = ring.filter(|i| !toggled.contains(i)).min_by(|&a, &b| (exact(a) - keep_outside).abs().total_cmp(&(exact(b) - keep_outside).abs())) {

@@ -593,7 +593,8 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // in the same quality and the same tets under 18°, 0.6-1.5 s later.
     let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, SLIVER_ROUNDS, params.spring.seed, &mut |pp| retriangulate(pp).unwrap_or_default());
     lap("slivers", &mut clock);
-    let (repaired, changed) = super::manifold::manifold_inside(&level_set, &p, spring_params.keep_outside * params.h, 20);
+    let all = sides.delaunay_tets(&p)?;
+    let (repaired, changed) = super::manifold::manifold_inside(&level_set, &p, &all, spring_params.keep_outside * params.h, 20);
     if changed > 0 {
         log::info!("boundary repair: {changed} tets changed side");
         t = repaired;
@@ -607,7 +608,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         let sorted = |x: &[u32; 4]| { let mut y = *x; y.sort_unstable(); y };
         let mut kept: Vec<[u32; 4]> = t.iter().map(sorted).collect();
         rayon::slice::ParallelSliceMut::par_sort_unstable(&mut kept[..]);
-        let (repaired, _) = super::manifold::manifold_inside(&level_set, &p, spring_params.keep_outside * params.h, 20);
+        let (repaired, _) = super::manifold::manifold_inside(&level_set, &p, &all, spring_params.keep_outside * params.h, 20);
         // Keep the carving: a repaired tet comes back only if it was kept before.
         t = repaired.into_iter().filter(|x| kept.binary_search(&sorted(x)).is_ok()).collect();
     }

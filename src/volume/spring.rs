@@ -417,21 +417,35 @@ impl TetSides {
         self.last = last.into_iter().filter(|(k, _)| !k.iter().any(|&i| gone[i as usize])).map(|(k, v)| (k.map(|i| index[i as usize]), v)).collect();
     }
 
-    /// Delaunay tets of `p` whose centroid lies inside by more than `geps`. `depth[i]` is a
-    /// lower bound of node i's distance inside the surface (0 if unknown): a tet whose centroid
-    /// is nearer a vertex than that vertex's depth (less geps) lies inside without asking the
-    /// level set.
-    /// Each tet's side is remembered for the next call, and the triangulation is repaired.
-    pub fn inside_tets(&mut self, level_set: &LevelSet, p: &[P3], depth: &[f64], geps: f64) -> Result<Vec<[u32; 4]>, SpringError> {
+    /// The Delaunay triangulation of `p`: the last one repaired (see `Delaunay::move_points`),
+    /// or a new one.
+    fn triangulation(&mut self, p: &[P3]) -> Result<Delaunay, SpringError> {
         let clock = std::time::Instant::now();
-        let dt = match self.dt.take() {
+        Ok(match self.dt.take() {
             Some((mut dt, gone)) if gone.iter().filter(|g| !**g).count() == p.len() => {
                 let how = dt.move_points(&gone, p)?;
                 log::trace!("triangulation: {how:?} ({:.3} s)", clock.elapsed().as_secs_f64());
                 dt
             }
             _ => Delaunay::new(p)?,
-        };
+        })
+    }
+
+    /// All the Delaunay tets of `p` (inside and out), from the last triangulation repaired.
+    pub fn delaunay_tets(&mut self, p: &[P3]) -> Result<Vec<[u32; 4]>, SpringError> {
+        let dt = self.triangulation(p)?;
+        let all = dt.finite_tets().collect();
+        self.dt = Some((dt, vec![false; p.len()]));
+        Ok(all)
+    }
+
+    /// Delaunay tets of `p` whose centroid lies inside by more than `geps`. `depth[i]` is a
+    /// lower bound of node i's distance inside the surface (0 if unknown): a tet whose centroid
+    /// is nearer a vertex than that vertex's depth (less geps) lies inside without asking the
+    /// level set.
+    /// Each tet's side is remembered for the next call, and the triangulation is repaired.
+    pub fn inside_tets(&mut self, level_set: &LevelSet, p: &[P3], depth: &[f64], geps: f64) -> Result<Vec<[u32; 4]>, SpringError> {
+        let dt = self.triangulation(p)?;
         let all: Vec<[u32; 4]> = dt.finite_tets().collect();
         let limit = -geps;
         let last = &self.last;
