@@ -159,6 +159,16 @@ fn moved_and_thinned_points_are_repaired_to_the_triangulation_a_rebuild_gives() 
         ("grid (cospherical)", points(4096, Distribution::Grid, 0), 0.0),
         ("sphere (all on the hull)", points(3000, Distribution::Surface, 22), 0.0),
     ];
+    // A body-centred cubic lattice, as the spring starts from: its cubes' corners are
+    // cospherical, so the perturbation decides there, in the repair as in the rebuild.
+    let bcc: Vec<[f64; 3]> = (0..2 * 12 * 12 * 12)
+        .map(|i| {
+            let (c, k) = (i % 2, i / 2);
+            let half = 0.5 * c as f64;
+            [(k % 12) as f64 + half, ((k / 12) % 12) as f64 + half, (k / 144) as f64 + half]
+        })
+        .collect();
+    let sets = [sets[0].clone(), sets[1].clone(), sets[2].clone(), ("body-centred lattice", bcc, 1e-3)];
     for (name, mut pts, step) in sets {
         let mut dt = Delaunay::new(&pts).unwrap();
         let mut rnd = jitter(pts.len() as u64);
@@ -172,7 +182,11 @@ fn moved_and_thinned_points_are_repaired_to_the_triangulation_a_rebuild_gives() 
                 .iter()
                 .zip(&gone)
                 .filter(|(_, g)| !**g)
-                .map(|(p, _)| [p[0] + step * rnd(), p[1] + step * rnd(), p[2] + step * rnd()])
+                .map(|(p, _)| {
+                    // The lattice's flat sides stay (as the spring's fixed surface does).
+                    let step = if name.starts_with("body") && p.iter().any(|&c| c <= 0.0 || c >= 11.0) { 0.0 } else { step };
+                    [p[0] + step * rnd(), p[1] + step * rnd(), p[2] + step * rnd()]
+                })
                 .collect();
             let how = dt.move_points(&gone, &moved).unwrap();
             if let Moved::Repaired(r) = how {
