@@ -28,9 +28,13 @@ pub fn improve_by_flips(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usiz
         let [a, b, c, d] = x.map(|i| p[i as usize]);
         radius_ratio(a, b, c, d)
     };
-    let worst = |xs: &[[u32; 4]]| xs.iter().map(rr).fold(f64::INFINITY, f64::min);
+    // Whether every one of the tets `made` is better than `floor` (their worst, without
+    // finding it when one falls short).
+    let all_above = |made: &[[u32; 4]], floor: f64| made.iter().all(|x| rr(x) > floor);
     let mut report = FlipReport::default();
     for _ in 0..rounds {
+        let rr_of: Vec<f64> = t.par_iter().map(rr).collect();
+        let worst = |users: &[usize]| users.iter().map(|&j| rr_of[j]).fold(f64::INFINITY, f64::min);
         let faces = keyed(t, sorted_faces);
         let edges = keyed(t, sorted_edges);
         let has_edge = |e: [u32; 2]| edges.binary_search_by(|(k, _)| k.cmp(&e)).is_ok();
@@ -51,7 +55,7 @@ pub fn improve_by_flips(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usiz
                 let (c, d, e) = (ring[0], ring[2], ring[4]);
                 let made = [positively(p, [c, d, e, a]), positively(p, [c, d, e, b])];
                 let old = users.map(|j| t[j]);
-                (fills_the_same(p, &old, &made, 0.0) && worst(&made) > worst(&old) + gain).then_some((users, made))
+                (all_above(&made, worst(&users) + gain) && fills_the_same(p, &old, &made, 0.0)).then_some((users, made))
             })
             .collect();
         // 2-3: an interior face, the edge between its apexes not already there.
@@ -68,7 +72,7 @@ pub fn improve_by_flips(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usiz
                     return None;
                 }
                 let made = [positively(p, [a, b, d, e]), positively(p, [b, c, d, e]), positively(p, [c, a, d, e])];
-                (fills_the_same(p, &[t[j1], t[j2]], &made, 0.0) && worst(&made) > worst(&[t[j1], t[j2]]) + gain).then_some(([j1, j2], made))
+                (all_above(&made, worst(&[j1, j2]) + gain) && fills_the_same(p, &[t[j1], t[j2]], &made, 0.0)).then_some(([j1, j2], made))
             })
             .collect();
         let mut gone = vec![false; t.len()];
