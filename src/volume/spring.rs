@@ -383,8 +383,9 @@ fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &
 /// surface, whose nodes never move).
 #[derive(Debug, Clone, Default)]
 pub struct TetSides {
-    /// Each tet (vertices sorted) with its centroid and distance then, sorted by the tet.
-    last: Vec<([u32; 4], Side)>,
+    /// Each tet (vertices sorted) with its centroid and distance then, by its slot in the
+    /// triangulation (a repair keeps the slots of the tets it leaves alone).
+    last: Vec<Option<([u32; 4], Side)>>,
     /// The last triangulation, repaired for the next nodes rather than built again, and
     /// which of its vertices have gone since.
     dt: Option<(Delaunay, Vec<bool>)>,
@@ -412,28 +413,30 @@ impl TetSides {
             }
             debug_assert_eq!(dt.points().len(), dropped.len());
         }
-        let last = std::mem::take(&mut self.last);
-        // The renumbering keeps the order, so the list stays sorted.
-        self.last = last.into_iter().filter(|(k, _)| !k.iter().any(|&i| gone[i as usize])).map(|(k, v)| (k.map(|i| index[i as usize]), v)).collect();
+        // The renumbering keeps the order, so each key stays sorted.
+        for entry in self.last.iter_mut() {
+            *entry = entry.filter(|(k, _)| !k.iter().any(|&i| gone[i as usize])).map(|(k, v)| (k.map(|i| index[i as usize]), v));
+        }
     }
 
     /// The Delaunay triangulation of `p`: the last one repaired (see `Delaunay::move_points`),
     /// or a new one.
-    fn triangulation(&mut self, p: &[P3]) -> Result<Delaunay, SpringError> {
+    /// Also says whether it was built anew (its tets' slots then mean nothing).
+    fn triangulation(&mut self, p: &[P3]) -> Result<(Delaunay, bool), SpringError> {
         let clock = std::time::Instant::now();
         Ok(match self.dt.take() {
             Some((mut dt, gone)) if gone.iter().filter(|g| !**g).count() == p.len() => {
                 let how = dt.move_points(&gone, p)?;
                 log::trace!("triangulation: {how:?} ({:.3} s)", clock.elapsed().as_secs_f64());
-                dt
+                (dt, how == super::delaunay::Moved::Rebuilt)
             }
-            _ => Delaunay::new(p)?,
+            _ => (Delaunay::new(p)?, true),
         })
     }
 
     /// All the Delaunay tets of `p` (inside and out), from the last triangulation repaired.
     pub fn delaunay_tets(&mut self, p: &[P3]) -> Result<Vec<[u32; 4]>, SpringError> {
-        let dt = self.triangulation(p)?;
+        let (dt, _) = self.triangulation(p)?;
         let all = dt.finite_tets().collect();
         self.dt = Some((dt, vec![false; p.len()]));
         Ok(all)
@@ -445,13 +448,18 @@ impl TetSides {
     /// level set.
     /// Each tet's side is remembered for the next call, and the triangulation is repaired.
     pub fn inside_tets(&mut self, level_set: &LevelSet, p: &[P3], depth: &[f64], geps: f64) -> Result<Vec<[u32; 4]>, SpringError> {
-        let dt = self.triangulation(p)?;
-        let all: Vec<[u32; 4]> = dt.finite_tets().collect();
+        let (dt, rebuilt) = self.triangulation(p)?;
+        let ids: Vec<u32> = dt.finite_tet_ids().collect();
+        let all: Vec<[u32; 4]> = ids.iter().map(|&id| dt.tet(id)).collect();
         let limit = -geps;
         let last = &self.last;
-        let judged: Vec<(bool, Option<Side>)> = all
+        // A rebuilt triangulation's slots are new: the tets are looked up by their vertices.
+        let mut by_key: Vec<([u32; 4], Side)> = if rebuilt { last.iter().flatten().copied().collect() } else { Vec::new() };
+        by_key.par_sort_unstable_by(|a, b| a.0.cmp(&b.0));
+        let judged: Vec<(bool, Option<([u32; 4], Side)>)> = all
             .par_iter()
-            .map(|t| {
+            .zip(&ids)
+            .map(|(t, &id)| {
                 let [a, b, c, d] = t.map(|i| p[i as usize]);
                 let centre = [0, 1, 2].map(|k| (a[k] + b[k] + c[k] + d[k]) / 4.0);
                 // The signed distance is 1-Lipschitz: d(centre) ≤ −depth(v) + |centre − v|.
@@ -463,32 +471,30 @@ impl TetSides {
                 let mut key = *t;
                 key.sort_unstable();
                 let flat = super::quality::volume(a, b, c, d).abs() < 1e-6 * longest.powi(3);
-                if let Ok(at) = last.binary_search_by(|e| e.0.cmp(&key)) {
-                    let then = last[at].1;
+                let then = if rebuilt {
+                    by_key.binary_search_by(|e| e.0.cmp(&key)).ok().map(|at| by_key[at].1)
+                } else {
+                    last.get(id as usize).copied().flatten().filter(|e| e.0 == key).map(|e| e.1)
+                };
+                if let Some(then) = then {
                     // A flat tet's side also depends on whether it lies in the surface: it is
                     // the same only if the tet has not moved (the 7,000 flat tets of a
                     // phantom's flat base, whose nodes never move, were most of the queries).
                     if !flat && sq(sub(centre, then.centre)).sqrt() < (then.dist - limit).abs() {
-                        return (then.dist < limit, Some(then));
+                        return (then.dist < limit, Some((key, then)));
                     }
                     if flat && centre == then.centre {
-                        return (then.dist < limit && !then.in_surface, Some(then));
+                        return (then.dist < limit && !then.in_surface, Some((key, then)));
                     }
                 }
                 let (dist, in_surface) = side(level_set, p, *t);
-                (dist < limit && !in_surface, Some(Side { centre, dist, in_surface }))
+                (dist < limit && !in_surface, Some((key, Side { centre, dist, in_surface })))
             })
             .collect();
-        let mut next: Vec<([u32; 4], Side)> = all
-            .par_iter()
-            .zip(&judged)
-            .filter_map(|(t, (_, memo))| {
-                let mut key = *t;
-                key.sort_unstable();
-                memo.map(|m| (key, m))
-            })
-            .collect();
-        next.par_sort_unstable_by(|a, b| a.0.cmp(&b.0));
+        let mut next = vec![None; dt.slots()];
+        for (&id, (_, memo)) in ids.iter().zip(&judged) {
+            next[id as usize] = *memo;
+        }
         self.last = next;
         self.dt = Some((dt, vec![false; p.len()]));
         Ok(all.into_iter().zip(judged).filter(|(_, (keep, _))| *keep).map(|(t, _)| t).collect())
@@ -679,11 +685,9 @@ mod tests {
     fn renumbering_forgets_the_dropped_nodes_tets_and_shifts_the_others() {
         let mut sides = TetSides::default();
         let side = |c: f64, dist: f64| Side { centre: [c; 3], dist, in_surface: false };
-        sides.last = vec![([0, 1, 2, 3], side(1.0, -0.5)), ([1, 3, 4, 5], side(2.0, -0.25)), ([2, 4, 5, 6], side(3.0, 0.5))];
-        // Node 2 goes: the tets with it are forgotten, nodes 3-6 become 2-5.
+        sides.last = vec![Some(([0, 1, 2, 3], side(1.0, -0.5))), None, Some(([1, 3, 4, 5], side(2.0, -0.25))), Some(([2, 4, 5, 6], side(3.0, 0.5)))];
+        // Node 2 goes: the tets with it are forgotten, nodes 3-6 become 2-5; the slots stay.
         sides.renumber(&[false, false, true, false, false, false, false]);
-        let mut kept: Vec<_> = sides.last.into_iter().collect();
-        kept.sort_by(|a, b| a.0.cmp(&b.0));
-        assert_eq!(kept, vec![([1, 2, 3, 4], side(2.0, -0.25))]);
+        assert_eq!(sides.last, vec![None, None, Some(([1, 2, 3, 4], side(2.0, -0.25))), None]);
     }
 }

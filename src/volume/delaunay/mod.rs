@@ -181,6 +181,11 @@ impl Delaunay {
         (0..self.tets.len() as u32).filter(|&t| self.is_finite(t))
     }
 
+    /// The number of tet slots (live, infinite or freed): the ids are below it.
+    pub fn slots(&self) -> usize {
+        self.tets.len()
+    }
+
     pub fn tet(&self, t: TetId) -> [u32; 4] {
         self.tets[t as usize]
     }
