@@ -61,13 +61,16 @@ pub fn odt_smooth<E>(
     for _ in 0..iterations {
         done += 1;
         let mut sum = vec![([0.0f64; 3], 0.0f64); p.len()];
+        // h at a tet is the mean of its corners' (h grows linearly, within its gradient
+        // limit): a lookup per node rather than per tet.
+        let node_h: Vec<f64> = p.par_iter().map(|&x| sizing.at(x)).collect();
         let parts: Vec<(P3, f64)> = t
             .par_iter()
             .map(|tet| {
                 let [a, b, c, d] = tet.map(|i| p[i as usize]);
                 let (vc, vol) = weighted_circumcentre(a, b, c, d);
-                let g = [0, 1, 2].map(|k| 0.25 * (a[k] + b[k] + c[k] + d[k]));
-                let rho = sizing.at(g).powf(-DENSITY_POWER);
+                let h = 0.25 * tet.iter().map(|&i| node_h[i as usize]).sum::<f64>();
+                let rho = h.powf(-DENSITY_POWER);
                 (vc.map(|x| rho * x), rho * vol)
             })
             .collect();
