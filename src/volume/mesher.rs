@@ -594,6 +594,8 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, SLIVER_ROUNDS, params.spring.seed, &mut |pp| retriangulate(pp).unwrap_or_default());
     lap("slivers", &mut clock);
     let all = sides.delaunay_tets(&p)?;
+    // The triangulation is not needed past here: its memory goes.
+    drop(sides);
     let (repaired, changed) = super::manifold::manifold_inside(&level_set, &p, &all, spring_params.keep_outside * params.h, 20);
     if changed > 0 {
         log::info!("boundary repair: {changed} tets changed side");

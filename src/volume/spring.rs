@@ -383,9 +383,12 @@ fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &
 /// surface, whose nodes never move).
 #[derive(Debug, Clone, Default)]
 pub struct TetSides {
-    /// Each tet (vertices sorted) with its centroid and distance then, by its slot in the
-    /// triangulation (a repair keeps the slots of the tets it leaves alone).
-    last: Vec<Option<([u32; 4], Side)>>,
+    /// Tets (vertices sorted; `GONE` for a tet of dropped nodes) with their centroid and
+    /// distance then.
+    last: Vec<([u32; 4], Side)>,
+    /// Where in `last` each slot of the triangulation has its tet (`u32::MAX`: nowhere). A
+    /// repair keeps the slots of the tets it leaves alone.
+    slot: Vec<u32>,
     /// The last triangulation, repaired for the next nodes rather than built again, and
     /// which of its vertices have gone since.
     dt: Option<(Delaunay, Vec<bool>)>,
@@ -414,8 +417,8 @@ impl TetSides {
             debug_assert_eq!(dt.points().len(), dropped.len());
         }
         // The renumbering keeps the order, so each key stays sorted.
-        for entry in self.last.iter_mut() {
-            *entry = entry.filter(|(k, _)| !k.iter().any(|&i| gone[i as usize])).map(|(k, v)| (k.map(|i| index[i as usize]), v));
+        for (k, _) in self.last.iter_mut() {
+            *k = if k.iter().any(|&i| i == u32::MAX || gone[i as usize]) { GONE } else { k.map(|i| index[i as usize]) };
         }
     }
 
@@ -452,11 +455,11 @@ impl TetSides {
         let ids: Vec<u32> = dt.finite_tet_ids().collect();
         let all: Vec<[u32; 4]> = ids.iter().map(|&id| dt.tet(id)).collect();
         let limit = -geps;
-        let last = &self.last;
+        let (last, slot) = (&self.last, &self.slot);
         // A rebuilt triangulation's slots are new: the tets are looked up by their vertices.
-        let mut by_key: Vec<([u32; 4], Side)> = if rebuilt { last.iter().flatten().copied().collect() } else { Vec::new() };
+        let mut by_key: Vec<([u32; 4], Side)> = if rebuilt { last.iter().filter(|e| e.0 != GONE).copied().collect() } else { Vec::new() };
         by_key.par_sort_unstable_by(|a, b| a.0.cmp(&b.0));
-        let judged: Vec<(bool, Option<([u32; 4], Side)>)> = all
+        let judged: Vec<(bool, Option<Side>)> = all
             .par_iter()
             .zip(&ids)
             .map(|(t, &id)| {
@@ -474,32 +477,41 @@ impl TetSides {
                 let then = if rebuilt {
                     by_key.binary_search_by(|e| e.0.cmp(&key)).ok().map(|at| by_key[at].1)
                 } else {
-                    last.get(id as usize).copied().flatten().filter(|e| e.0 == key).map(|e| e.1)
+                    slot.get(id as usize).and_then(|&at| last.get(at as usize)).filter(|e| e.0 == key).map(|e| e.1)
                 };
                 if let Some(then) = then {
                     // A flat tet's side also depends on whether it lies in the surface: it is
                     // the same only if the tet has not moved (the 7,000 flat tets of a
                     // phantom's flat base, whose nodes never move, were most of the queries).
                     if !flat && sq(sub(centre, then.centre)).sqrt() < (then.dist - limit).abs() {
-                        return (then.dist < limit, Some((key, then)));
+                        return (then.dist < limit, Some(then));
                     }
                     if flat && centre == then.centre {
-                        return (then.dist < limit && !then.in_surface, Some((key, then)));
+                        return (then.dist < limit && !then.in_surface, Some(then));
                     }
                 }
                 let (dist, in_surface) = side(level_set, p, *t);
-                (dist < limit && !in_surface, Some((key, Side { centre, dist, in_surface })))
+                (dist < limit && !in_surface, Some(Side { centre, dist, in_surface }))
             })
             .collect();
-        let mut next = vec![None; dt.slots()];
-        for (&id, (_, memo)) in ids.iter().zip(&judged) {
-            next[id as usize] = *memo;
+        let mut slot = vec![u32::MAX; dt.slots()];
+        let mut next = Vec::new();
+        for ((&id, t), (_, memo)) in ids.iter().zip(&all).zip(&judged) {
+            if let Some(side) = memo {
+                let mut key = *t;
+                key.sort_unstable();
+                slot[id as usize] = next.len() as u32;
+                next.push((key, *side));
+            }
         }
-        self.last = next;
+        (self.last, self.slot) = (next, slot);
         self.dt = Some((dt, vec![false; p.len()]));
         Ok(all.into_iter().zip(judged).filter(|(_, (keep, _))| *keep).map(|(t, _)| t).collect())
     }
 }
+
+/// The key of a remembered tet one of whose nodes has been dropped.
+const GONE: [u32; 4] = [u32::MAX; 4];
 
 /// Where a tet's centroid was when its side was found, its signed distance then, and
 /// whether it was a flat tet lying in the surface.
@@ -685,9 +697,9 @@ mod tests {
     fn renumbering_forgets_the_dropped_nodes_tets_and_shifts_the_others() {
         let mut sides = TetSides::default();
         let side = |c: f64, dist: f64| Side { centre: [c; 3], dist, in_surface: false };
-        sides.last = vec![Some(([0, 1, 2, 3], side(1.0, -0.5))), None, Some(([1, 3, 4, 5], side(2.0, -0.25))), Some(([2, 4, 5, 6], side(3.0, 0.5)))];
-        // Node 2 goes: the tets with it are forgotten, nodes 3-6 become 2-5; the slots stay.
+        sides.last = vec![([0, 1, 2, 3], side(1.0, -0.5)), ([1, 3, 4, 5], side(2.0, -0.25)), ([2, 4, 5, 6], side(3.0, 0.5))];
+        // Node 2 goes: the tets with it are forgotten, nodes 3-6 become 2-5; the places stay.
         sides.renumber(&[false, false, true, false, false, false, false]);
-        assert_eq!(sides.last, vec![None, None, Some(([1, 2, 3, 4], side(2.0, -0.25))), None]);
+        assert_eq!(sides.last, vec![(GONE, side(1.0, -0.5)), ([1, 2, 3, 4], side(2.0, -0.25)), (GONE, side(3.0, 0.5))]);
     }
 }
