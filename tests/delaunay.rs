@@ -233,3 +233,20 @@ fn cospherical_grid_like_cgal() {
     let vol: f64 = theirs.iter().map(|&t| ours.volume(t).abs()).sum();
     assert!((hull_volume(&ours) - vol).abs() < 1e-9);
 }
+
+#[test]
+fn hull_vertices_pushed_out_or_in_are_repaired_or_rebuilt_to_the_same_triangulation() {
+    // A few points of a sphere (all on the hull) move out or in: hull faces turn, and the
+    // vertices held back include ones whose hull face stayed while a neighbour moved.
+    let mut pts = points(3000, Distribution::Surface, 31);
+    let mut dt = Delaunay::new(&pts).unwrap();
+    let none = vec![false; pts.len()];
+    for round in 0..6 {
+        let scale = if round % 2 == 0 { 1.05 } else { 0.97 };
+        let moved: Vec<[f64; 3]> = pts.iter().enumerate().map(|(i, p)| if (i + round) % 499 == 0 { p.map(|c| c * scale) } else { *p }).collect();
+        let how = dt.move_points(&none, &moved).unwrap();
+        dt.check().unwrap_or_else(|e| panic!("round {round} ({how:?}): {e}"));
+        assert_eq!(sorted_tets(dt.finite_tets()), sorted_tets(Delaunay::new(&moved).unwrap().finite_tets()), "round {round} ({how:?})");
+        pts = moved;
+    }
+}

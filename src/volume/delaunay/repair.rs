@@ -106,20 +106,22 @@ impl Delaunay {
             if wrong.is_empty() {
                 break;
             }
+            let before = holding;
             for t in wrong {
                 let far = self.tets[t as usize]
                     .into_iter()
                     .filter(|&v| v != INFINITE && !held[v as usize])
                     .map(|v| (crate::vec3::sq(crate::vec3::sub(points[v as usize], old[v as usize])), v))
                     .max_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-                // All four already held: the tet is as it was, so another held vertex turns it.
+                // None left to hold: a hull face as it was, beyond which a neighbour's far
+                // vertex moved (held in its own turn, or the rebuild below).
                 if let Some((_, v)) = far {
                     held[v as usize] = true;
                     self.points[v as usize] = old[v as usize];
                     holding += 1;
                 }
             }
-            if holding * HELD_SHARE > points.len() {
+            if holding == before || holding * HELD_SHARE > points.len() {
                 return None;
             }
         }
