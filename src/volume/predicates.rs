@@ -25,16 +25,72 @@ fn sign(x: f64) -> i8 {
     }
 }
 
+/// The range of the largest coordinate differences (per axis) in which the static bounds
+/// below hold: no product over- or underflows enough to matter.
+fn in_range(m: [f64; 3]) -> bool {
+    m.iter().all(|&x| x > 1e-30 && x < 1e30)
+}
+
 /// Exact sign of the orientation of `(a, b, c, d)`.
 pub fn orient(a: P3, b: P3, c: P3, d: P3) -> i8 {
-    // Shewchuk's orient3d is positive for the opposite orientation.
+    // Shewchuk's orient3d determinant of the rounded differences (positive for the
+    // opposite orientation to ours). His first error bound is (7 + 56ε)ε times the
+    // permanent, which is at most 6·mx·my·mz (mx the largest |x| difference, ...): a
+    // static bound needs no permanent, and where it cannot decide, his adaptive
+    // predicate does.
+    let (ad, bd, cd) = (sub(a, d), sub(b, d), sub(c, d));
+    let det = ad[2] * (bd[0] * cd[1] - cd[0] * bd[1]) + bd[2] * (cd[0] * ad[1] - ad[0] * cd[1]) + cd[2] * (ad[0] * bd[1] - bd[0] * ad[1]);
+    let m: [f64; 3] = std::array::from_fn(|k| ad[k].abs().max(bd[k].abs()).max(cd[k].abs()));
+    if in_range(m) {
+        let bound = ORIENT_BOUND * (m[0] * m[1] * m[2]);
+        if det > bound {
+            return -1;
+        }
+        if det < -bound {
+            return 1;
+        }
+    }
     -sign(robust::orient3d(c3(a), c3(b), c3(c), c3(d)))
+}
+
+/// 6·(7 + 56ε)ε = 4.66e-15 (ε = 2⁻⁵³), rounded up.
+const ORIENT_BOUND: f64 = 5e-15;
+/// 24·(16 + 224ε)ε = 4.26e-14, rounded up.
+const IN_SPHERE_BOUND: f64 = 4.5e-14;
+
+fn sub(a: P3, b: P3) -> P3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
 /// Exact sign of `e` against the sphere through the positive tet `(a, b, c, d)`:
 /// positive inside, negative outside, zero on it.
 pub fn in_sphere(a: P3, b: P3, c: P3, d: P3, e: P3) -> i8 {
-    // Shewchuk's insphere expects his positive orientation, i.e. our negative one.
+    // Shewchuk's insphere determinant (for his positive orientation, i.e. our negative
+    // one), decided by a static bound as `orient` is: his permanent is at most
+    // 24·mx·my·mz·(mx² + my² + mz²).
+    let (ae, be, ce, de) = (sub(a, e), sub(b, e), sub(c, e), sub(d, e));
+    let ab = ae[0] * be[1] - be[0] * ae[1];
+    let bc = be[0] * ce[1] - ce[0] * be[1];
+    let cd = ce[0] * de[1] - de[0] * ce[1];
+    let da = de[0] * ae[1] - ae[0] * de[1];
+    let ac = ae[0] * ce[1] - ce[0] * ae[1];
+    let bd = be[0] * de[1] - de[0] * be[1];
+    let abc = ae[2] * bc - be[2] * ac + ce[2] * ab;
+    let bcd = be[2] * cd - ce[2] * bd + de[2] * bc;
+    let cda = ce[2] * da + de[2] * ac + ae[2] * cd;
+    let dab = de[2] * ab + ae[2] * bd + be[2] * da;
+    let lift = |v: P3| v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    let det = (lift(de) * abc - lift(ce) * dab) + (lift(be) * cda - lift(ae) * bcd);
+    let m: [f64; 3] = std::array::from_fn(|k| ae[k].abs().max(be[k].abs()).max(ce[k].abs()).max(de[k].abs()));
+    if in_range(m) {
+        let bound = IN_SPHERE_BOUND * (m[0] * m[1] * m[2]) * (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
+        if det > bound {
+            return -1;
+        }
+        if det < -bound {
+            return 1;
+        }
+    }
     -sign(robust::insphere(c3(a), c3(b), c3(c), c3(d), c3(e)))
 }
 
@@ -162,6 +218,35 @@ mod tests {
         assert_eq!(in_sphere(A, B, C, D, e), -1);
         let e = [1.0, 1.0, 1.0 - f64::EPSILON / 2.0];
         assert_eq!(in_sphere(A, B, C, D, e), 1);
+    }
+
+    #[test]
+    fn the_static_bounds_agree_with_the_adaptive_predicates_near_ties() {
+        let mut state = 7u64;
+        let mut rand = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let ulps = |x: f64, k: i64| f64::from_bits((x.to_bits() as i64 + k) as u64);
+        for i in 0..200_000 {
+            let scale = [1e-3, 1.0, 150.0][i % 3];
+            let [a, b, c, d]: [P3; 4] = std::array::from_fn(|_| [scale * rand(), scale * rand(), scale * rand()]);
+            // Near ties: e on the plane abc or on the sphere abcd, give or take a few ulps.
+            let w = [rand(), rand()];
+            let on_plane: P3 = std::array::from_fn(|k| a[k] + w[0] * (b[k] - a[k]) + w[1] * (c[k] - a[k]));
+            let e = on_plane.map(|x| ulps(x, (i % 7) as i64 - 3));
+            assert_eq!(orient(a, b, c, e), -sign(robust::orient3d(c3(a), c3(b), c3(c), c3(e))), "{a:?} {b:?} {c:?} {e:?}");
+            let (a, b) = if orient(a, b, c, d) > 0 { (a, b) } else { (b, a) };
+            let n = super::super::quality::circumcentre_numerator(a, b, c, d);
+            let six_v = 6.0 * super::super::quality::volume(a, b, c, d);
+            let o: P3 = std::array::from_fn(|k| a[k] + n[k] / (2.0 * six_v));
+            let r = ((a[0] - o[0]).powi(2) + (a[1] - o[1]).powi(2) + (a[2] - o[2]).powi(2)).sqrt();
+            let (u, v) = (std::f64::consts::TAU * rand(), (2.0 * rand() - 1.0).acos());
+            let e: P3 = [o[0] + r * v.sin() * u.cos(), o[1] + r * v.sin() * u.sin(), o[2] + r * v.cos()].map(|x| ulps(x, (i % 5) as i64 - 2));
+            assert_eq!(in_sphere(a, b, c, d, e), -sign(robust::insphere(c3(a), c3(b), c3(c), c3(d), c3(e))), "{a:?} {b:?} {c:?} {d:?} {e:?}");
+            let far = [2.0 * scale * rand(), 2.0 * scale * rand(), 2.0 * scale * rand()];
+            assert_eq!(in_sphere(a, b, c, d, far), -sign(robust::insphere(c3(a), c3(b), c3(c), c3(d), c3(far))));
+        }
     }
 
     #[test]
