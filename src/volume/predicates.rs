@@ -9,6 +9,8 @@ use std::cmp::Ordering;
 
 use robust::{Coord, Coord3D};
 
+use crate::vec3::sub;
+
 pub type P3 = [f64; 3];
 
 fn c3(p: P3) -> Coord3D<f64> {
@@ -57,10 +59,6 @@ pub fn orient(a: P3, b: P3, c: P3, d: P3) -> i8 {
 const ORIENT_BOUND: f64 = 5e-15;
 /// 24·(16 + 224ε)ε = 4.26e-14, rounded up.
 const IN_SPHERE_BOUND: f64 = 4.5e-14;
-
-fn sub(a: P3, b: P3) -> P3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
 
 /// Exact sign of `e` against the sphere through the positive tet `(a, b, c, d)`:
 /// positive inside, negative outside, zero on it.

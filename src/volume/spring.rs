@@ -463,17 +463,17 @@ impl TetSides {
             .par_iter()
             .zip(&ids)
             .map(|(t, &id)| {
-                let [a, b, c, d] = t.map(|i| p[i as usize]);
-                let centre = [0, 1, 2].map(|k| (a[k] + b[k] + c[k] + d[k]) / 4.0);
+                let corners = t.map(|i| p[i as usize]);
+                let centre = [0, 1, 2].map(|k| corners.iter().map(|x| x[k]).sum::<f64>() / 4.0);
                 // The signed distance is 1-Lipschitz: d(centre) ≤ −depth(v) + |centre − v|.
-                let bound = t.iter().zip([a, b, c, d]).map(|(&i, x)| sq(sub(centre, x)).sqrt() - depth[i as usize]).fold(f64::MAX, f64::min);
+                let bound = t.iter().zip(corners).map(|(&i, x)| sq(sub(centre, x)).sqrt() - depth[i as usize]).fold(f64::MAX, f64::min);
                 if bound < limit {
                     return (true, None);
                 }
-                let longest = [(a, b), (a, c), (a, d), (b, c), (b, d), (c, d)].iter().map(|&(x, y)| sq(sub(x, y))).fold(0.0, f64::max).sqrt();
+                let shape = Shape::of(corners);
+                let flat = shape.flat;
                 let mut key = *t;
                 key.sort_unstable();
-                let flat = super::quality::volume(a, b, c, d).abs() < 1e-6 * longest.powi(3);
                 let then = if rebuilt {
                     by_key.binary_search_by(|e| e.0.cmp(&key)).ok().map(|at| by_key[at].1)
                 } else {
@@ -490,7 +490,7 @@ impl TetSides {
                         return (then.dist < limit && !then.in_surface, Some(then));
                     }
                 }
-                let (dist, in_surface) = side(level_set, p, *t);
+                let (dist, in_surface) = side(level_set, corners, &shape);
                 (dist < limit && !in_surface, Some(Side { centre, dist, in_surface }))
             })
             .collect();
@@ -526,20 +526,34 @@ struct Side {
 /// and it is not a flat tet lying in the surface (coplanar nodes of a flat cap on the hull
 /// belong to neither side). Also returns that distance.
 pub fn keeps(level_set: &LevelSet, p: &[P3], t: [u32; 4], limit: f64) -> (bool, f64) {
-    let (dist, in_surface) = side(level_set, p, t);
+    let corners = t.map(|i| p[i as usize]);
+    let (dist, in_surface) = side(level_set, corners, &Shape::of(corners));
     (dist < limit && !in_surface, dist)
 }
 
-/// The signed distance of tet `t`'s centroid, and whether it is a flat tet lying in the surface.
-fn side(level_set: &LevelSet, p: &[P3], t: [u32; 4]) -> (f64, bool) {
-    let [a, b, c, d] = t.map(|i| p[i as usize]);
-    let centre = [0, 1, 2].map(|k| (a[k] + b[k] + c[k] + d[k]) / 4.0);
-    let dist = level_set.distance(centre);
-    let longest = [(a, b), (a, c), (a, d), (b, c), (b, d), (c, d)].iter().map(|&(x, y)| sq(sub(x, y))).fold(0.0, f64::max).sqrt();
-    let flat = super::quality::volume(a, b, c, d).abs() < 1e-6 * longest.powi(3);
+/// What the side of a tet depends on besides the level set: its centroid, longest edge and
+/// whether it is flat.
+struct Shape {
+    centre: P3,
+    longest: f64,
+    flat: bool,
+}
+
+impl Shape {
+    fn of([a, b, c, d]: [P3; 4]) -> Shape {
+        let centre = [0, 1, 2].map(|k| (a[k] + b[k] + c[k] + d[k]) / 4.0);
+        let longest = [(a, b), (a, c), (a, d), (b, c), (b, d), (c, d)].iter().map(|&(x, y)| sq(sub(x, y))).fold(0.0, f64::max).sqrt();
+        let flat = super::quality::volume(a, b, c, d).abs() < 1e-6 * longest.powi(3);
+        Shape { centre, longest, flat }
+    }
+}
+
+/// The signed distance of a tet's centroid, and whether it is a flat tet lying in the surface.
+fn side(level_set: &LevelSet, corners: [P3; 4], shape: &Shape) -> (f64, bool) {
+    let dist = level_set.distance(shape.centre);
     // Only a flat tet whose corners are all on the surface lies in it; a flat one inside
     // stays (removing it would leave a cavity).
-    let in_surface = flat && dist > -0.1 * longest && [a, b, c, d].iter().all(|&x| level_set.distance(x).abs() <= 1e-3 * longest);
+    let in_surface = shape.flat && dist > -0.1 * shape.longest && corners.iter().all(|&x| level_set.distance(x).abs() <= 1e-3 * shape.longest);
     (dist, in_surface)
 }
 

@@ -233,6 +233,21 @@ impl Delaunay {
         if self.is_finite(t) { Location::Inside(t) } else { Location::Outside(t) }
     }
 
+    /// The vertex of tet `t`'s neighbour across its face `i` that is not on that face.
+    fn far_vertex(&self, t: TetId, i: usize) -> u32 {
+        let a = self.adj[t as usize][i];
+        self.tets[(a >> 2) as usize][(a & 3) as usize]
+    }
+
+    /// For an infinite tet: whether some neighbour's far vertex lies beyond its hull face
+    /// (the hull is not convex there).
+    fn hull_dented(&self, t: TetId) -> bool {
+        (0..4).any(|i| {
+            let w = self.far_vertex(t, i);
+            w != INFINITE && self.in_conflict(t, self.p(w))
+        })
+    }
+
     fn p(&self, v: u32) -> P3 {
         self.points[v as usize]
     }
@@ -479,12 +494,8 @@ impl Delaunay {
                 }
             }
             if v.contains(&INFINITE) {
-                for i in 0..4 {
-                    let a = self.adj[t][i];
-                    let w = self.tets[(a >> 2) as usize][(a & 3) as usize];
-                    if w != INFINITE && self.in_conflict(t as u32, self.p(w)) {
-                        return Err(format!("hull not convex at infinite tet {t}"));
-                    }
+                if self.hull_dented(t as u32) {
+                    return Err(format!("hull not convex at infinite tet {t}"));
                 }
                 continue;
             }
@@ -493,8 +504,7 @@ impl Delaunay {
                 return Err(format!("tet {t} {v:?} is not positively oriented"));
             }
             for i in 0..4 {
-                let a = self.adj[t][i];
-                let w = self.tets[(a >> 2) as usize][(a & 3) as usize];
+                let w = self.far_vertex(t as u32, i);
                 if w == INFINITE {
                     continue;
                 }

@@ -150,11 +150,7 @@ impl Delaunay {
                     return false;
                 }
                 if v.contains(&INFINITE) {
-                    return (0..4).any(|i| {
-                        let a = self.adj[t as usize][i];
-                        let w = self.tets[(a >> 2) as usize][(a & 3) as usize];
-                        w != INFINITE && self.in_conflict(t, self.p(w))
-                    });
+                    return self.hull_dented(t);
                 }
                 let [a, b, c, d] = v.map(|x| self.p(x));
                 orient(a, b, c, d) <= 0
@@ -169,13 +165,11 @@ impl Delaunay {
         if v[0] == DEAD || v.contains(&INFINITE) {
             return false;
         }
-        let a = self.adj[t as usize][i];
-        let n = self.tets[(a >> 2) as usize];
-        if n.contains(&INFINITE) {
+        if self.tets[(self.adj[t as usize][i] >> 2) as usize].contains(&INFINITE) {
             return false;
         }
         let [pa, pb, pc, pd] = v.map(|x| self.p(x));
-        in_sphere_perturbed(pa, pb, pc, pd, self.p(n[(a & 3) as usize])) > 0
+        in_sphere_perturbed(pa, pb, pc, pd, self.p(self.far_vertex(t, i))) > 0
     }
 
     /// Lawson's flips until every face is locally Delaunay (every tet positive to begin
