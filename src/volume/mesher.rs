@@ -547,14 +547,17 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         // it: in the plane of a flat cap, no spring pushes them inward) make slivers with
         // it; they go.
         use rayon::prelude::*;
-        let keep: Vec<bool> = p.par_iter().enumerate().map(|(i, &x)| i < spring.fixed || level_set.distance(x) < -0.35 * sizing.at(x)).collect();
+        // Each free node's depth inside, which also spares the cut most of its queries.
+        let mut depth: Vec<f64> = p.par_iter().enumerate().map(|(i, &x)| if i < spring.fixed { 0.0 } else { (-level_set.distance(x)).max(0.0) }).collect();
+        let keep: Vec<bool> = p.par_iter().zip(&depth).enumerate().map(|(i, (&x, &d))| i < spring.fixed || d > 0.35 * sizing.at(x)).collect();
         let dropped = keep.iter().filter(|k| !**k).count();
         if dropped > 0 {
             let gone: Vec<bool> = keep.iter().map(|k| !k).collect();
             sides.renumber(&gone);
             super::spring::retain_unless(&mut p, &gone);
             super::spring::retain_unless(&mut on_surface, &gone);
-            t = sides.inside_tets(&level_set, &p, &vec![0.0; p.len()], -spring_params.keep_outside * params.h)?;
+            super::spring::retain_unless(&mut depth, &gone);
+            t = sides.inside_tets(&level_set, &p, &depth, -spring_params.keep_outside * params.h)?;
             log::info!("volume: {dropped} free nodes resting against the boundary removed");
         }
     }

@@ -136,7 +136,7 @@ pub fn spring_mesh(
     let mut moved_since = vec![0.0f64; p.len()];
     let mut at_triangulation = p.clone();
     // How far each node may go from there before the next triangulation (squared).
-    let mut reach = reaches(&at_triangulation, sizing);
+    let mut reach = reaches(&at_triangulation.par_iter().map(|&x| sizing.at(x)).collect::<Vec<f64>>());
     let mut sides = TetSides::default();
     let mut tets = sides.inside_tets(level_set, &p, &depth(&dist, &moved_since), geps)?;
     let first = (p.clone(), tets.clone());
@@ -191,20 +191,22 @@ pub fn spring_mesh(
                     // The edges in use until the new triangulation comes, renumbered.
                     retain_unless(&mut at_triangulation, &gone);
                     retain_unless(&mut reach, &gone);
+                    retain_unless(&mut node_h, &gone);
+                    retain_unless(&mut h_at, &gone);
                     edges = renumber_edges(&edges, &gone);
                 }
                 // The nodes move on along the old edges for TRIANGULATION_LAG iterations while
                 // the new ones are found (the spring's forces run on the other core).
                 let nodes = p.clone();
                 let near = depth(&dist, &moved_since);
+                let next_reach = reaches(&node_h);
                 let mut own = std::mem::take(&mut sides);
                 pending = Some((
                     it + TRIANGULATION_LAG,
                     scope.spawn(move || {
                         let clock = std::time::Instant::now();
                         let tets = own.inside_tets(level_set, &nodes, &near, geps);
-                        let reach = reaches(&nodes, sizing);
-                        Triangulated { sides: own, tets, nodes, reach, seconds: clock.elapsed().as_secs_f64() }
+                        Triangulated { sides: own, tets, nodes, reach: next_reach, seconds: clock.elapsed().as_secs_f64() }
                     }),
                 ));
                 retriangulations += 1;
@@ -212,7 +214,7 @@ pub fn spring_mesh(
             let clock = std::time::Instant::now();
             // h at each node; an edge's is the mean of its ends' (a sixth of the lookups of
             // h at the edges' midpoints, which were a tenth of the mesher's time). Looked up
-            // again only where the node has moved H_FRESH of it since (or the nodes changed).
+            // again only where the node has moved H_FRESH of it since (a dropped node's goes with it).
             if node_h.len() != p.len() {
                 h_at = p.clone();
                 node_h = p.par_iter().map(|&x| sizing.at(x)).collect();
@@ -576,9 +578,10 @@ struct Triangulated {
     seconds: f64,
 }
 
-/// The squared distance each node may move from `nodes` before a new triangulation is due.
-fn reaches(nodes: &[P3], sizing: &Sizing) -> Vec<f64> {
-    nodes.par_iter().map(|&x| (RETRIANGULATE * sizing.at(x)).powi(2)).collect()
+/// The squared distance each node may move before a new triangulation is due, from h at
+/// the nodes.
+fn reaches(node_h: &[f64]) -> Vec<f64> {
+    node_h.iter().map(|&h| (RETRIANGULATE * h).powi(2)).collect()
 }
 
 /// The edges without the nodes marked `gone`, the others renumbered as `retain_unless`

@@ -101,13 +101,11 @@ impl Delaunay {
         // until none is left; past a share of the vertices a rebuild is quicker.
         let mut held = vec![false; points.len()];
         let mut holding = 0;
-        loop {
-            let wrong = self.wrong_tets();
-            if wrong.is_empty() {
-                break;
-            }
+        let mut wrong = self.wrong_tets();
+        while !wrong.is_empty() {
             let before = holding;
-            for t in wrong {
+            let mut near = Vec::new();
+            for &t in &wrong {
                 let far = self.tets[t as usize]
                     .into_iter()
                     .filter(|&v| v != INFINITE && !held[v as usize])
@@ -119,11 +117,20 @@ impl Delaunay {
                     held[v as usize] = true;
                     self.points[v as usize] = old[v as usize];
                     holding += 1;
+                    near.extend(self.star(t, v));
                 }
             }
             if holding == before || holding * HELD_SHARE > points.len() {
                 return None;
             }
+            // Only the tets of a vertex just held back, their neighbours (whose hull faces
+            // those vertices may lie beyond) and the tets still as they were can be wrong.
+            let around: Vec<TetId> = near.iter().flat_map(|&t| self.adj[t as usize].map(|a| a >> 2)).collect();
+            near.extend(around);
+            near.extend(wrong);
+            near.sort_unstable();
+            near.dedup();
+            wrong = near.into_iter().filter(|&t| self.is_wrong(t)).collect();
         }
         report.flips = self.flip_to_delaunay()?;
         for v in (0..held.len()).filter(|&v| held[v]) {
@@ -142,20 +149,43 @@ impl Delaunay {
     /// Finite tets not positive, and infinite tets whose hull face a neighbour's far
     /// vertex lies beyond (the hull is not convex there).
     fn wrong_tets(&self) -> Vec<TetId> {
-        (0..self.tets.len() as u32)
-            .into_par_iter()
-            .filter(|&t| {
-                let v = self.tets[t as usize];
-                if v[0] == DEAD {
-                    return false;
+        (0..self.tets.len() as u32).into_par_iter().filter(|&t| self.is_wrong(t)).collect()
+    }
+
+    fn is_wrong(&self, t: TetId) -> bool {
+        let v = self.tets[t as usize];
+        if v[0] == DEAD {
+            return false;
+        }
+        if v.contains(&INFINITE) {
+            return self.hull_dented(t);
+        }
+        let [a, b, c, d] = v.map(|x| self.p(x));
+        orient(a, b, c, d) <= 0
+    }
+
+    /// The tets of vertex `v`, found from `start`, one of them, across their faces through v.
+    fn star(&mut self, start: TetId, v: u32) -> Vec<TetId> {
+        self.generation += 1;
+        let seen = 2 * self.generation;
+        let mut star = vec![start];
+        self.mark[start as usize] = seen;
+        let mut next = 0;
+        while next < star.len() {
+            let t = star[next];
+            next += 1;
+            for i in 0..4 {
+                if self.tets[t as usize][i] == v {
+                    continue;
                 }
-                if v.contains(&INFINITE) {
-                    return self.hull_dented(t);
+                let n = self.adj[t as usize][i] >> 2;
+                if self.mark[n as usize] != seen {
+                    self.mark[n as usize] = seen;
+                    star.push(n);
                 }
-                let [a, b, c, d] = v.map(|x| self.p(x));
-                orient(a, b, c, d) <= 0
-            })
-            .collect()
+            }
+        }
+        star
     }
 
     /// Whether the face of finite tet `t` opposite its vertex `i` has the far vertex of a
@@ -268,26 +298,7 @@ impl Delaunay {
         if !self.tets[start as usize].contains(&v) {
             return None;
         }
-        // The star of v, by its faces through v.
-        self.generation += 1;
-        let seen = 2 * self.generation;
-        let mut star = vec![start];
-        self.mark[start as usize] = seen;
-        let mut next = 0;
-        while next < star.len() {
-            let t = star[next];
-            next += 1;
-            for i in 0..4 {
-                if self.tets[t as usize][i] == v {
-                    continue;
-                }
-                let n = self.adj[t as usize][i] >> 2;
-                if self.mark[n as usize] != seen {
-                    self.mark[n as usize] = seen;
-                    star.push(n);
-                }
-            }
-        }
+        let star = self.star(start, v);
         let mut link: Vec<u32> = star.iter().flat_map(|&t| self.tets[t as usize]).filter(|&x| x != v && x != INFINITE).collect();
         link.sort_unstable();
         link.dedup();
