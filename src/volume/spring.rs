@@ -140,7 +140,7 @@ pub fn spring_mesh(
     let mut sides = TetSides::default();
     let mut tets = sides.inside_tets(level_set, &p, &depth(&dist, &moved_since), geps)?;
     let first = (p.clone(), tets.clone());
-    let mut edges = edges_of(&tets);
+    let mut edges = Springs::of(edges_of(&tets), p.len());
     let mut retriangulations = 1;
     let mut iterations = 0;
     // Nodes pushed out of the domain (with every boundary node given), held still until
@@ -168,7 +168,7 @@ pub fn spring_mesh(
                 waiting += clock.elapsed().as_secs_f64();
                 sides = done.sides;
                 tets = done.tets?;
-                edges = edges_of(&tets);
+                edges = Springs::of(edges_of(&tets), p.len());
                 at_triangulation = done.nodes;
                 reach = done.reach;
                 triangulating += done.seconds;
@@ -193,7 +193,7 @@ pub fn spring_mesh(
                     retain_unless(&mut reach, &gone);
                     retain_unless(&mut node_h, &gone);
                     retain_unless(&mut h_at, &gone);
-                    edges = renumber_edges(&edges, &gone);
+                    edges = Springs::of(renumber_edges(&edges.edges, &gone), p.len());
                 }
                 // The nodes move on along the old edges for TRIANGULATION_LAG iterations while
                 // the new ones are found (the spring's forces run on the other core).
@@ -226,7 +226,7 @@ pub fn spring_mesh(
                     }
                 });
             }
-            let force = forces(&p, &edges, &node_h);
+            let force = edges.forces(&p, &node_h);
             pushing += clock.elapsed().as_secs_f64();
             let (mut max_move, mut sum_move, mut counted) = (0.0f64, 0.0f64, 0usize);
             // Interior moves, kept only for the debug log's percentile.
@@ -649,45 +649,73 @@ fn edges_of(t: &[[u32; 4]]) -> Vec<[u32; 2]> {
     e
 }
 
-/// Net spring force on each node: repulsive only, L0 scaled so that the springs' total
-/// volume matches the nodes' (DistMesh's Fscale · (ΣL³/Σh³)^⅓). An edge's h is the mean
-/// of `node_h` at its ends.
-fn forces(p: &[P3], edges: &[[u32; 2]], node_h: &[f64]) -> Vec<P3> {
-    let lh: Vec<(f64, f64)> = edges
-        .par_iter()
-        .map(|&[a, b]| (sq(sub(p[a as usize], p[b as usize])).sqrt(), 0.5 * (node_h[a as usize] + node_h[b as usize])))
-        .collect();
-    let (sl, sh) = lh.iter().fold((0.0, 0.0), |a, (l, h)| (a.0 + l.powi(3), a.1 + h.powi(3)));
-    let scale = F_SCALE * (sl / sh).cbrt();
-    // Fixed chunks, summed in order: the same forces whatever the thread count.
-    let chunk = 1 << 16;
-    let partial: Vec<Vec<(u32, P3)>> = edges
-        .par_chunks(chunk)
-        .zip(lh.par_chunks(chunk))
-        .map(|(es, ls)| {
-            let mut out = Vec::with_capacity(2 * es.len());
-            for (&[a, b], &(l, h)) in es.iter().zip(ls) {
-                let l0 = h * scale;
-                if l >= l0 || l <= 0.0 {
-                    continue;
-                }
-                let s = (l0 - l) / l;
-                let d = sub(p[a as usize], p[b as usize]);
-                out.push((a, d.map(|x| s * x)));
-                out.push((b, d.map(|x| -s * x)));
-            }
-            out
-        })
-        .collect();
-    let mut f = vec![[0.0f64; 3]; p.len()];
-    for part in partial {
-        for (i, v) in part {
-            for k in 0..3 {
-                f[i as usize][k] += v[k];
+/// The springs: the edges (each once, sorted) and each node's neighbours along them.
+struct Springs {
+    edges: Vec<[u32; 2]>,
+    /// Node i's neighbours are `other[start[i]..start[i + 1]]`.
+    start: Vec<u32>,
+    other: Vec<u32>,
+}
+
+impl Springs {
+    fn of(edges: Vec<[u32; 2]>, nodes: usize) -> Springs {
+        let mut start = vec![0u32; nodes + 1];
+        for &[a, b] in &edges {
+            start[a as usize + 1] += 1;
+            start[b as usize + 1] += 1;
+        }
+        for i in 0..nodes {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut other = vec![0u32; 2 * edges.len()];
+        for &[a, b] in &edges {
+            for (from, to) in [(a, b), (b, a)] {
+                other[fill[from as usize] as usize] = to;
+                fill[from as usize] += 1;
             }
         }
+        Springs { edges, start, other }
     }
-    f
+
+    /// Net spring force on each node: repulsive only, L0 scaled so that the springs' total
+    /// volume matches the nodes' (DistMesh's Fscale · (ΣL³/Σh³)^⅓). An edge's h is the mean
+    /// of `node_h` at its ends. Each node sums its own springs (no scattered sums, and the
+    /// same forces whatever the thread count: the scale's sums go by fixed chunks, in order).
+    fn forces(&self, p: &[P3], node_h: &[f64]) -> Vec<P3> {
+        let sums: Vec<(f64, f64)> = self
+            .edges
+            .par_chunks(1 << 14)
+            .map(|es| {
+                es.iter().fold((0.0, 0.0), |(sl, sh), &[a, b]| {
+                    let l = sq(sub(p[a as usize], p[b as usize])).sqrt();
+                    let h = 0.5 * (node_h[a as usize] + node_h[b as usize]);
+                    (sl + l.powi(3), sh + h.powi(3))
+                })
+            })
+            .collect();
+        let (sl, sh) = sums.iter().fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        let scale = F_SCALE * (sl / sh).cbrt();
+        (0..p.len())
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(|i| {
+                let mut f = [0.0; 3];
+                for &j in &self.other[self.start[i] as usize..self.start[i + 1] as usize] {
+                    let d = sub(p[i], p[j as usize]);
+                    let l = sq(d).sqrt();
+                    let l0 = 0.5 * (node_h[i] + node_h[j as usize]) * scale;
+                    if l < l0 && l > 0.0 {
+                        let s = (l0 - l) / l;
+                        for k in 0..3 {
+                            f[k] += s * d[k];
+                        }
+                    }
+                }
+                f
+            })
+            .collect()
+    }
 }
 
 #[cfg(test)]
