@@ -64,6 +64,42 @@ pub fn radius_ratio(a: P3, b: P3, c: P3, d: P3) -> f64 {
     (6.0 * six_v * six_v / (two_s * norm(n))).min(1.0)
 }
 
+/// The radius ratio of tet (a, b, c, d) and its gradient with respect to corner `a`
+/// ((0, 0) for a degenerate or inverted tet). With f = 6V, 2S the faces' doubled areas and
+/// n the circumcentre numerator, ln(RR) = ln 6 + 2 ln f − ln 2S − ln |n|, and
+/// - ∇f = −m, m the doubled area vector of the face bcd;
+/// - ∇|m_apq| = (p − q) × m̂_apq for each face apq through a;
+/// - ∇R/R = 2η·n/|n|², η = n·m/(2f) − f (the circumcentre's height over bcd, times |m|,
+///   from R² = |o − x|² for each corner x).
+///
+/// So ∇ln(RR) = 2∇f/f − ∇(2S)/(2S) − (∇f/f + ∇R/R), as |n| = 2fR.
+pub fn radius_ratio_gradient(a: P3, b: P3, c: P3, d: P3) -> (f64, P3) {
+    let (u, v, w) = (sub(b, a), sub(c, a), sub(d, a));
+    let (vw, wu, uv) = (cross(v, w), cross(w, u), cross(u, v));
+    let f = dot(u, vw);
+    if f <= 0.0 {
+        return (0.0, [0.0; 3]);
+    }
+    let (su, sv, sw) = (dot(u, u), dot(v, v), dot(w, w));
+    let n: P3 = std::array::from_fn(|k| su * vw[k] + sv * wu[k] + sw * uv[k]);
+    let m: P3 = std::array::from_fn(|k| vw[k] + wu[k] + uv[k]);
+    let (avw, awu, auv, am) = (norm(vw), norm(wu), norm(uv), norm(m));
+    let two_s = avw + awu + auv + am;
+    let nn = dot(n, n);
+    let rr = 6.0 * f * f / (two_s * nn.sqrt());
+    // The doubled areas of the faces through a: acd (vw), adb (wu), abc (uv).
+    let area_grad = |p_q: P3, face: P3, len: f64| -> P3 { let g = cross(p_q, face); g.map(|x| x / len) };
+    let (g1, g2, g3) = (area_grad(sub(v, w), vw, avw), area_grad(sub(w, u), wu, awu), area_grad(sub(u, v), uv, auv));
+    let eta = dot(n, m) / (2.0 * f) - f;
+    let grad: P3 = std::array::from_fn(|k| {
+        let df = -m[k];
+        let ds = g1[k] + g2[k] + g3[k];
+        let dr = 2.0 * eta * n[k] / nn;
+        rr * (df / f - ds / two_s - dr)
+    });
+    (rr.min(1.0), grad)
+}
+
 /// The smallest dihedral angle (degrees) of tet `t` of nodes `p`.
 pub fn min_dihedral(p: &[P3], t: [u32; 4]) -> f64 {
     let [a, b, c, d] = t.map(|i| p[i as usize]);
@@ -161,6 +197,37 @@ pub fn quality(p: &[P3], t: &[[u32; 4]]) -> (Vec<f64>, Vec<f64>, QualityReport) 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_radius_ratio_gradient_agrees_with_central_differences() {
+        let mut seed = 12345u64;
+        let mut r = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut checked = 0;
+        for _ in 0..2000 {
+            let [a, b, c, d]: [P3; 4] = std::array::from_fn(|_| [r(), r(), r()]);
+            let (rr, g) = radius_ratio_gradient(a, b, c, d);
+            if rr < 0.05 {
+                continue;
+            }
+            assert!((rr - radius_ratio(a, b, c, d)).abs() < 1e-12, "value {rr} vs {}", radius_ratio(a, b, c, d));
+            let e = 1e-6;
+            for k in 0..3 {
+                let (mut up, mut down) = (a, a);
+                up[k] += e;
+                down[k] -= e;
+                let fd = (radius_ratio(up, b, c, d) - radius_ratio(down, b, c, d)) / (2.0 * e);
+                let scale = g.iter().map(|x| x.abs()).fold(1.0, f64::max);
+                assert!((fd - g[k]).abs() < 1e-5 * scale, "component {k}: analytic {} vs differences {fd} (rr {rr})", g[k]);
+            }
+            checked += 1;
+        }
+        assert!(checked > 500, "only {checked} tets checked");
+        // An inverted tet has none.
+        assert_eq!(radius_ratio_gradient([0.0; 3], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]), (0.0, [0.0; 3]));
+    }
 
     #[test]
     fn the_least_dihedral_is_the_least_of_the_six() {

@@ -9,7 +9,7 @@
 use rayon::prelude::*;
 
 use super::predicates::orient;
-use super::quality::{least_dihedral, radius_ratio};
+use super::quality::{least_dihedral, radius_ratio, radius_ratio_gradient};
 
 type P3 = [f64; 3];
 
@@ -81,6 +81,21 @@ fn star_sum(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3) -> f64 {
     star.iter().map(|&j| { let [a, b, c, d] = corners(p, t[j as usize], v, q); radius_ratio(a, b, c, d) }).sum()
 }
 
+/// The star's summed radius ratio and its gradient with respect to node `v`.
+fn star_sum_gradient(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize) -> (f64, P3) {
+    let (mut sum, mut g) = (0.0, [0.0; 3]);
+    for &j in star {
+        let x = t[j as usize];
+        // The tet turned (by an even permutation, keeping its orientation) to put v first.
+        let k = x.iter().position(|&i| i as usize == v).expect("a star's tets hold its node");
+        let [a, b, c, d] = [[0, 1, 2, 3], [1, 0, 3, 2], [2, 3, 0, 1], [3, 2, 1, 0]][k].map(|i| p[x[i] as usize]);
+        let (rr, dg) = radius_ratio_gradient(a, b, c, d);
+        sum += rr;
+        (0..3).for_each(|m| g[m] += dg[m]);
+    }
+    (sum, g)
+}
+
 /// The star's smallest dihedral angle with node `v` at `q` and how many of its tets have
 /// one under `floor`, or none if a tet is not positive (exactly).
 fn star_angles(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3, floor: f64) -> Option<(f64, usize)> {
@@ -138,7 +153,7 @@ fn normal(p: &[P3], faces: &[[u32; 3]]) -> Option<P3> {
     (l > 0.0).then(|| n.map(|x| x / l))
 }
 
-/// A better place for node `v`: up the (forward) finite-difference gradient of its star's sum, the
+/// A better place for node `v`: up the gradient of its star's sum, the
 /// longest of steps 0.2·len, 0.1·len, ... that raises the sum, keeps every tet positive,
 /// adds no tet under `floor` and lowers the star's least angle only while it stays above
 /// `floor` (`len` is the star's mean edge from v).
@@ -150,15 +165,7 @@ fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, fa
     if len <= 0.0 {
         return None;
     }
-    let now = star_sum(p, t, star, v, x);
-    let delta = 1e-4 * len;
-    // Forward differences: half the star sums of central ones, and the step is only a
-    // direction to search along.
-    let mut g: P3 = std::array::from_fn(|k| {
-        let mut up = x;
-        up[k] += delta;
-        (star_sum(p, t, star, v, up) - now) / delta
-    });
+    let (now, mut g) = star_sum_gradient(p, t, star, v);
     if let Some(faces) = faces {
         let n = normal(p, faces)?;
         let along = crate::vec3::dot(g, n);
