@@ -228,30 +228,53 @@ pub fn spring_mesh(
             }
             let force = edges.forces(&p, &node_h);
             pushing += clock.elapsed().as_secs_f64();
-            let (mut max_move, mut sum_move, mut counted) = (0.0f64, 0.0f64, 0usize);
             // Interior moves, kept only for the debug log's percentile.
             let log_moves = it % 10 == 0 && log::log_enabled!(log::Level::Debug);
-            let mut moves: Vec<f64> = Vec::new();
-            for i in nfix..p.len() {
-                if escaped[i] {
-                    continue;
-                }
-                let step = force[i].map(|f| delta_t * f);
-                p[i] = [p[i][0] + step[0], p[i][1] + step[1], p[i][2] + step[2]];
-                let len = sq(step).sqrt();
-                moved_since[i] += len;
-                if dist[i] < -geps {
-                    let share = len / node_h[i];
-                    max_move = max_move.max(share);
-                    sum_move += share;
-                    counted += 1;
-                    if log_moves {
-                        moves.push(share);
+            // The free nodes move, by fixed chunks in parallel; each chunk's largest and
+            // summed interior moves are added up in order (the same whatever the threads),
+            // with the nodes that may have crossed the surface: those whose last |d| does not
+            // exceed their movement since.
+            let chunks: Vec<Moves> = p[nfix..]
+                .par_chunks_mut(MOVE_CHUNK)
+                .zip(moved_since[nfix..].par_chunks_mut(MOVE_CHUNK))
+                .enumerate()
+                .map(|(c, (ps, since))| {
+                    let mut out = Moves::default();
+                    for (k, (x, m)) in ps.iter_mut().zip(since).enumerate() {
+                        let i = nfix + c * MOVE_CHUNK + k;
+                        if escaped[i] {
+                            continue;
+                        }
+                        let step = force[i].map(|f| delta_t * f);
+                        *x = [x[0] + step[0], x[1] + step[1], x[2] + step[2]];
+                        let len = sq(step).sqrt();
+                        *m += len;
+                        if dist[i] < -geps {
+                            let share = len / node_h[i];
+                            out.largest = out.largest.max(share);
+                            out.sum += share;
+                            out.counted += 1;
+                            if log_moves {
+                                out.shares.push(share);
+                            }
+                        }
+                        if *m >= -dist[i] {
+                            out.need.push(i);
+                        }
                     }
-                }
+                    out
+                })
+                .collect();
+            let (mut max_move, mut sum_move, mut counted) = (0.0f64, 0.0f64, 0usize);
+            let mut moves: Vec<f64> = Vec::new();
+            let mut need: Vec<usize> = Vec::new();
+            for c in chunks {
+                max_move = max_move.max(c.largest);
+                sum_move += c.sum;
+                counted += c.counted;
+                moves.extend(c.shares);
+                need.extend(c.need);
             }
-            // A node whose last |d| exceeds its movement since cannot have crossed the surface.
-            let need: Vec<usize> = (nfix..p.len()).filter(|&i| !escaped[i] && moved_since[i] >= -dist[i]).collect();
             queries += need.len();
             let answers: Vec<(f64, P3)> = need.par_iter().map(|&i| level_set.query(p[i])).collect();
             let mut newly_escaped = 0;
@@ -557,6 +580,21 @@ fn side(level_set: &LevelSet, corners: [P3; 4], shape: &Shape) -> (f64, bool) {
     // stays (removing it would leave a cavity).
     let in_surface = shape.flat && dist > -0.1 * shape.longest && corners.iter().all(|&x| level_set.distance(x).abs() <= 1e-3 * shape.longest);
     (dist, in_surface)
+}
+
+/// Free nodes moved per chunk of the spring's step.
+const MOVE_CHUNK: usize = 4096;
+
+/// What a chunk of the free nodes' moves found: the largest and summed interior moves (as
+/// shares of h), how many, each one for the log, and the nodes that may have crossed the
+/// surface.
+#[derive(Default)]
+struct Moves {
+    largest: f64,
+    sum: f64,
+    counted: usize,
+    shares: Vec<f64>,
+    need: Vec<usize>,
 }
 
 /// Drops the nodes marked `escaped` (and their distances and moves), renumbering the
