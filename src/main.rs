@@ -253,6 +253,10 @@ enum BenchCommand {
         /// Repeats per kernel (median reported); default 5 below 200k points, else 1.
         #[arg(long)]
         repeats: Option<usize>,
+        /// Instead, time the repair of our triangulation after every point moves by up to
+        /// this share of the mean spacing (and one in 1,000 goes) against a rebuild.
+        #[arg(long)]
+        moves: Option<f64>,
     },
 }
 
@@ -446,10 +450,19 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             }
             Ok(())
         }
-        Command::Bench { what: BenchCommand::Delaunay { points, dist, repeats } } => {
+        Command::Bench { what: BenchCommand::Delaunay { points, dist, repeats, moves } } => {
             println!("kernel, points, tets, seconds, bytes_per_tet");
             for n in points {
-                let rows = eitmesh::bench::delaunay::run(n, dist, repeats.unwrap_or(if n < 200_000 { 5 } else { 1 }))?;
+                let repeats = repeats.unwrap_or(if n < 200_000 { 5 } else { 1 });
+                if let Some(share) = moves {
+                    let rows = eitmesh::bench::delaunay::run_moves(n, dist, repeats, share)?;
+                    for r in &rows {
+                        println!("{}, {}, {}, {:.3},", r.kernel, r.points, r.tets, r.seconds);
+                    }
+                    println!("repair/rebuild time ratio at {n}: {:.2}", rows[0].seconds / rows[1].seconds);
+                    continue;
+                }
+                let rows = eitmesh::bench::delaunay::run(n, dist, repeats)?;
                 for r in &rows {
                     let bytes = r.bytes_per_tet.map_or(String::new(), |b| format!("{b:.0}"));
                     println!("{}, {}, {}, {:.3}, {bytes}", r.kernel, r.points, r.tets, r.seconds);

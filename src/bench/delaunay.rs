@@ -59,3 +59,50 @@ pub fn run(n: usize, dist: Distribution, repeats: usize) -> Result<Vec<Row>, Str
     }
     Ok(rows)
 }
+
+/// Times the repair of our triangulation (`Delaunay::move_points`) after every point moves
+/// by up to `share` of the mean spacing, in a random direction, and one in 1,000 goes,
+/// against building the triangulation of the moved points anew; alternating, `repeats`
+/// times. Both must give the same number of tets.
+pub fn run_moves(n: usize, dist: Distribution, repeats: usize, share: f64) -> Result<Vec<Row>, String> {
+    use rand::{Rng, SeedableRng};
+    let pts = points(n, dist, 1);
+    let built = Delaunay::new(&pts).map_err(|e| e.to_string())?;
+    let (lo, hi) = pts.iter().fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), p| (std::array::from_fn(|k| lo[k].min(p[k])), std::array::from_fn(|k| hi[k].max(p[k]))));
+    let spacing = ((0..3).map(|k| (hi[k] - lo[k]).max(1e-9)).product::<f64>() / n as f64).cbrt();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+    let gone: Vec<bool> = (0..pts.len()).map(|_| rng.random::<f64>() < 1e-3).collect();
+    let moved: Vec<[f64; 3]> = pts
+        .iter()
+        .zip(&gone)
+        .filter(|(_, g)| !**g)
+        .map(|(p, _)| {
+            let d: [f64; 3] = std::array::from_fn(|_| rng.random::<f64>() - 0.5);
+            let l = crate::vec3::norm(d).max(1e-12);
+            let r = share * spacing * rng.random::<f64>();
+            std::array::from_fn(|k| p[k] + r * d[k] / l)
+        })
+        .collect();
+    let (mut repair, mut rebuild) = (Vec::new(), Vec::new());
+    let (mut repaired, mut rebuilt, mut how) = (0, 0, String::new());
+    for _ in 0..repeats.max(1) {
+        let mut dt = built.clone();
+        let start = Instant::now();
+        how = format!("{:?}", dt.move_points(&gone, &moved).map_err(|e| e.to_string())?);
+        repair.push(start.elapsed().as_secs_f64());
+        repaired = dt.num_finite_tets();
+        drop(dt);
+        let start = Instant::now();
+        let fresh = Delaunay::new(&moved).map_err(|e| e.to_string())?;
+        rebuild.push(start.elapsed().as_secs_f64());
+        rebuilt = fresh.num_finite_tets();
+    }
+    if repaired != rebuilt {
+        return Err(format!("the repair gave {repaired} tets, a rebuild {rebuilt}"));
+    }
+    log::info!("bench delaunay: moves of up to {share} of the spacing: {how}");
+    Ok(vec![
+        Row { kernel: "eitmesh-repair", points: moved.len(), tets: repaired, seconds: median(repair), bytes_per_tet: None },
+        Row { kernel: "eitmesh-rebuild", points: moved.len(), tets: rebuilt, seconds: median(rebuild), bytes_per_tet: None },
+    ])
+}

@@ -80,8 +80,8 @@ impl Delaunay {
             return None;
         }
         let mut report = Repair::default();
-        for v in (0..gone.len()).filter(|&v| gone[v]) {
-            self.remove_vertex(v as u32)?;
+        for v in (0..gone.len() as u32).filter(|&v| gone[v as usize]) {
+            self.remove_vertex(v, DEAD)?;
             report.removed += 1;
         }
         // Renumber to the survivors; the held-back positions are the old ones.
@@ -133,8 +133,11 @@ impl Delaunay {
             wrong = near.into_iter().filter(|&t| self.is_wrong(t)).collect();
         }
         report.flips = self.flip_to_delaunay()?;
-        for v in (0..held.len()).filter(|&v| held[v]) {
-            self.remove_vertex(v as u32)?;
+        let holding: Vec<u32> = (0..held.len() as u32).filter(|&v| held[v as usize]).collect();
+        let hints = self.tets_holding(&holding);
+        for (&v, &hint) in holding.iter().zip(&hints) {
+            let v = v as usize;
+            self.remove_vertex(v as u32, hint)?;
             self.points[v] = points[v];
             let before = self.duplicates.len();
             self.insert_index(v as u32);
@@ -229,8 +232,12 @@ impl Delaunay {
                         if flips > budget {
                             return None;
                         }
+                        // Only the new tets' outer faces: those between two of them are
+                        // locally Delaunay (the flip took the lower side of the five
+                        // points' lifted hull).
                         for &nt in &self.made_ids {
-                            queue.extend((0..4u8).map(|k| (nt, k)));
+                            let made = &self.made_ids;
+                            queue.extend((0..4u8).filter(|&k| !made.contains(&(self.adj[nt as usize][k as usize] >> 2))).map(|k| (nt, k)));
                         }
                     }
                     None => stuck.push((t, i)),
@@ -290,11 +297,32 @@ impl Delaunay {
         self.replace(&[t, n, m], &made)
     }
 
-    /// Removes vertex `v` (the triangulation Delaunay round it); `None` if its star cannot
-    /// be filled (nothing is changed then).
-    fn remove_vertex(&mut self, v: u32) -> Option<()> {
-        let pv = self.p(v);
-        let start = self.walk(pv);
+    /// A tet holding each of the vertices `vs` (sorted), found by one scan of the tets (a
+    /// walk to each vertex from wherever the last change was crossed much of the mesh).
+    fn tets_holding(&self, vs: &[u32]) -> Vec<TetId> {
+        if vs.is_empty() {
+            return Vec::new();
+        }
+        let found: Vec<(u32, TetId)> = (0..self.tets.len() as u32)
+            .into_par_iter()
+            .flat_map_iter(|t| self.tets[t as usize].into_iter().filter(|&x| x != DEAD && x != INFINITE && vs.binary_search(&x).is_ok()).map(move |x| (x, t)))
+            .collect();
+        let mut hint = vec![DEAD; vs.len()];
+        for (x, t) in found {
+            let k = vs.binary_search(&x).expect("found among vs");
+            hint[k] = hint[k].min(t);
+        }
+        hint
+    }
+
+    /// Removes vertex `v` (the triangulation Delaunay round it), starting from tet `hint`
+    /// if that still holds it, else from a walk to it; `None` if its star cannot be filled
+    /// (nothing is changed then).
+    fn remove_vertex(&mut self, v: u32, hint: TetId) -> Option<()> {
+        let start = match self.tets.get(hint as usize) {
+            Some(t) if t.contains(&v) => hint,
+            _ => self.walk(self.p(v)),
+        };
         if !self.tets[start as usize].contains(&v) {
             return None;
         }
