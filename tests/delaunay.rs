@@ -178,7 +178,7 @@ fn moved_and_thinned_points_are_repaired_to_the_triangulation_a_rebuild_gives() 
             // sphere's points only go: on the grid any move breaks the ties of the cospherical
             // cubes round it, on the sphere the hull, too much for a repair (it rebuilds).
             let gone: Vec<bool> = (0..pts.len()).map(|_| rnd() > 0.48).collect();
-            let moved: Vec<[f64; 3]> = pts
+            let mut moved: Vec<[f64; 3]> = pts
                 .iter()
                 .zip(&gone)
                 .filter(|(_, g)| !**g)
@@ -188,10 +188,14 @@ fn moved_and_thinned_points_are_repaired_to_the_triangulation_a_rebuild_gives() 
                     [p[0] + step * rnd(), p[1] + step * rnd(), p[2] + step * rnd()]
                 })
                 .collect();
+            // The uniform set also gains 40 new points (as the sliver rounds put some in).
+            let new = if name == "uniform" { 40 } else { 0 };
+            moved.extend((0..new).map(|_| [rnd() + 0.5, rnd() + 0.5, rnd() + 0.5]));
             let how = dt.move_points(&gone, &moved).unwrap();
             if let Moved::Repaired(r) = how {
                 repaired += 1;
                 assert_eq!(r.removed, gone.iter().filter(|g| **g).count(), "{name} round {round}");
+                assert_eq!(r.inserted, new, "{name} round {round}");
             }
             dt.check().unwrap_or_else(|e| panic!("{name} round {round} ({how:?}): {e}"));
             let rebuilt = Delaunay::new(&moved).unwrap();

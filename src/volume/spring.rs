@@ -447,13 +447,13 @@ impl TetSides {
         }
     }
 
-    /// The Delaunay triangulation of `p`: the last one repaired (see `Delaunay::move_points`),
-    /// or a new one.
+    /// The Delaunay triangulation of `p`: the last one repaired (see `Delaunay::move_points`;
+    /// nodes after the last one's are put in), or a new one.
     /// Also says whether it was built anew (its tets' slots then mean nothing).
     fn triangulation(&mut self, p: &[P3]) -> Result<(Delaunay, bool), SpringError> {
         let clock = std::time::Instant::now();
         Ok(match self.dt.take() {
-            Some((mut dt, gone)) if gone.iter().filter(|g| !**g).count() == p.len() => {
+            Some((mut dt, gone)) if gone.iter().filter(|g| !**g).count() <= p.len() => {
                 let how = dt.move_points(&gone, p)?;
                 log::trace!("triangulation: {how:?} ({:.3} s)", clock.elapsed().as_secs_f64());
                 (dt, how == super::delaunay::Moved::Rebuilt)

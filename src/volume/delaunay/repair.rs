@@ -34,6 +34,8 @@ pub struct Repair {
     pub flips: usize,
     /// Vertices held back (step 2), then removed and put in again.
     pub reinserted: usize,
+    /// New points put in.
+    pub inserted: usize,
 }
 
 /// Whether `b` is an even permutation of `a` (four distinct entries).
@@ -55,11 +57,12 @@ fn face_key(t: [u32; 4], i: usize) -> [u32; 3] {
 impl Delaunay {
     /// Removes the vertices marked `gone` (one flag per current vertex) and moves the others
     /// to `points` (the survivors' new positions, in order; vertex `i` becomes the `i`-th
-    /// survivor), repairing the triangulation where it can and building it again where it
-    /// cannot. Either way the result is the Delaunay triangulation of `points`.
+    /// survivor; any points after the survivors' are new ones, put in), repairing the
+    /// triangulation where it can and building it again where it cannot. Either way the
+    /// result is the Delaunay triangulation of `points`.
     pub fn move_points(&mut self, gone: &[bool], points: &[P3]) -> Result<Moved, DelaunayError> {
         assert_eq!(gone.len(), self.points.len(), "move_points: one flag per vertex");
-        assert_eq!(points.len(), gone.iter().filter(|g| !**g).count(), "move_points: one position per survivor");
+        assert!(points.len() >= gone.iter().filter(|g| !**g).count(), "move_points: one position per survivor");
         if let Some(index) = points.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
             return Err(DelaunayError::NonFinite { index, point: points[index] });
         }
@@ -145,6 +148,15 @@ impl Delaunay {
                 return None;
             }
             report.reinserted += 1;
+        }
+        // The new points, after the survivors.
+        for v in old.len()..points.len() {
+            let before = self.duplicates.len();
+            self.insert_index(v as u32);
+            if self.duplicates.len() != before {
+                return None;
+            }
+            report.inserted += 1;
         }
         Some(report)
     }
