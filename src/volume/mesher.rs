@@ -542,6 +542,9 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // The domain's tets of moved nodes, for ODT and the sliver rounds: the spring's last
     // triangulation repaired, and the tets' sides remembered.
     let mut sides = spring.sides;
+    // Each node's depth where it was last asked: a node that has not moved keeps it, and one
+    // still deeper than 2 h(x) by the 1-Lipschitz bound needs no exact value.
+    let mut asked: Vec<(P3, f64)> = Vec::new();
     if params.fixed_surface {
         // Free nodes that came to rest against the fixed boundary (within a third of h of
         // it: in the plane of a flat cap, no spring pushes them inward) make slivers with
@@ -560,10 +563,9 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             t = sides.inside_tets(&level_set, &p, &depth, -spring_params.keep_outside * params.h)?;
             log::info!("volume: {dropped} free nodes resting against the boundary removed");
         }
+        // The depths are ODT's first (the fixed nodes lie on the surface).
+        asked = p.iter().copied().zip(depth).collect();
     }
-    // Each node's depth where it was last asked: a node that has not moved keeps it, and one
-    // still deeper than 2 h(x) by the 1-Lipschitz bound needs no exact value.
-    let mut asked: Vec<(P3, f64)> = Vec::new();
     let mut retriangulate = |pp: &[P3]| {
         use rayon::prelude::*;
         let depth: Vec<f64> = pp

@@ -356,14 +356,46 @@ fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let draws: Vec<f64> = (0..lattice.len()).map(|_| rng.random()).collect();
+    // The lattice's blocks of BLOCK³ cells: one wholly deeper inside than 0.2 of the
+    // largest h, or wholly outside, decides for its points without asking the level set for
+    // each (the signed distance is 1-Lipschitz).
+    let blocks = n.map(|x| x.div_ceil(BLOCK));
+    let block_of = |m: usize| {
+        let c = m / 2;
+        let (i, j, k) = (c / (n[1] * n[2]), (c / n[2]) % n[1], c % n[2]);
+        ((i / BLOCK) * blocks[1] + j / BLOCK) * blocks[2] + k / BLOCK
+    };
+    let mut boxes = vec![([f64::MAX; 3], [f64::MIN; 3]); blocks.iter().product()];
+    for (m, x) in lattice.iter().enumerate() {
+        let b = &mut boxes[block_of(m)];
+        b.0 = std::array::from_fn(|k| b.0[k].min(x[k]));
+        b.1 = std::array::from_fn(|k| b.1[k].max(x[k]));
+    }
+    let h_max = sizing.range().1;
+    let sure: Vec<Option<bool>> = boxes
+        .par_iter()
+        .map(|(lo, hi)| {
+            let centre: P3 = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+            let r = 0.5 * sq(sub(*hi, *lo)).sqrt();
+            let d = level_set.distance(centre);
+            if d + r < -0.2 * h_max {
+                Some(true)
+            } else if d - r > 0.0 {
+                Some(false)
+            } else {
+                None
+            }
+        })
+        .collect();
     let kept: Vec<P3> = lattice
         .par_iter()
         .zip(&draws)
-        .filter(|(x, u)| {
+        .enumerate()
+        .filter(|(m, (x, u))| {
             let h = sizing.at(**x);
-            **u < (h_min / h).powi(3) && level_set.distance(**x) < -0.2 * h
+            **u < (h_min / h).powi(3) && sure[block_of(*m)].unwrap_or_else(|| level_set.distance(**x) < -0.2 * h)
         })
-        .map(|(x, _)| *x)
+        .map(|(_, (x, _))| *x)
         .collect();
     // Greedy thinning on a hash grid of cell h_min: a point is taken if no taken point lies
     // within `share`·h of it.
@@ -581,6 +613,9 @@ fn side(level_set: &LevelSet, corners: [P3; 4], shape: &Shape) -> (f64, bool) {
     let in_surface = shape.flat && dist > -0.1 * shape.longest && corners.iter().all(|&x| level_set.distance(x).abs() <= 1e-3 * shape.longest);
     (dist, in_surface)
 }
+
+/// Lattice cells per side of the initial nodes' blocks.
+const BLOCK: usize = 6;
 
 /// Free nodes moved per chunk of the spring's step.
 const MOVE_CHUNK: usize = 4096;
