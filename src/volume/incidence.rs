@@ -1,6 +1,6 @@
 //! Which tets hold each face or edge, as a list sorted by the face's or edge's vertices and
 //! then the tet's index (built by a parallel sort; a hash map of lists per face was several
-//! times the size and the mesher's largest transient).
+//! times the size and the mesher's largest transient); and the tets round each node.
 
 use rayon::prelude::*;
 
@@ -21,6 +21,37 @@ pub fn run_of<'a, K: Ord>(v: &'a [(K, u32)], key: &K) -> &'a [(K, u32)] {
 /// The runs of equal keys in a sorted `keyed` list.
 pub fn groups<K: PartialEq>(v: &[(K, u32)]) -> impl Iterator<Item = &[(K, u32)]> {
     v.chunk_by(|a, b| a.0 == b.0)
+}
+
+/// The tets round each node, as one list with offsets.
+pub struct Stars {
+    start: Vec<usize>,
+    tets: Vec<u32>,
+}
+
+impl Stars {
+    pub fn new(n: usize, t: &[[u32; 4]]) -> Stars {
+        let mut start = vec![0usize; n + 1];
+        for x in t {
+            x.iter().for_each(|&v| start[v as usize + 1] += 1);
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut tets = vec![0u32; start[n]];
+        for (j, x) in t.iter().enumerate() {
+            for &v in x {
+                tets[fill[v as usize]] = j as u32;
+                fill[v as usize] += 1;
+            }
+        }
+        Stars { start, tets }
+    }
+
+    pub fn of(&self, v: usize) -> &[u32] {
+        &self.tets[self.start[v]..self.start[v + 1]]
+    }
 }
 
 #[cfg(test)]

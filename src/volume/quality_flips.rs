@@ -7,7 +7,7 @@
 
 use rayon::prelude::*;
 
-use super::incidence::{groups, keyed};
+use super::incidence::{groups, keyed, Stars};
 use super::manifold::{sorted_edges, sorted_faces};
 use super::quality::{fills_the_same, positively, radius_ratio};
 
@@ -19,62 +19,21 @@ pub struct FlipReport {
     pub three_two: usize,
 }
 
-/// Flips as above in rounds, each over every face and edge of the tets as they are,
-/// non-overlapping, until a round makes none (at most `rounds`). Within a round every
-/// candidate is judged on the round's tets (in parallel), then taken in the order of its
-/// edge's or face's vertices unless an earlier flip took one of its tets.
+/// Flips as above in rounds until a round makes none (at most `rounds`): the first over
+/// every face and edge of the tets, each later one over the faces and edges of the tets the
+/// round before made (elsewhere nothing changed; on the phantom the rounds after the first
+/// made 0-2 flips, and looking at every face again was two thirds of the time). Within a
+/// round every candidate is judged on the round's tets (in parallel), then taken in the
+/// order of its edge's or face's vertices unless an earlier flip took one of its tets.
 pub fn improve_by_flips(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usize) -> FlipReport {
-    let rr = |x: &[u32; 4]| {
-        let [a, b, c, d] = x.map(|i| p[i as usize]);
-        radius_ratio(a, b, c, d)
-    };
-    // Whether every one of the tets `made` is better than `floor` (their worst, without
-    // finding it when one falls short).
-    let all_above = |made: &[[u32; 4]], floor: f64| made.iter().all(|x| rr(x) > floor);
     let mut report = FlipReport::default();
+    // The tets the last round made (none before the first: every face and edge).
+    let mut made_last: Option<Vec<usize>> = None;
     for _ in 0..rounds {
-        let rr_of: Vec<f64> = t.par_iter().map(rr).collect();
-        let worst = |users: &[usize]| users.iter().map(|&j| rr_of[j]).fold(f64::INFINITY, f64::min);
-        let faces = keyed(t, sorted_faces);
-        let edges = keyed(t, sorted_edges);
-        let has_edge = |e: [u32; 2]| edges.binary_search_by(|(k, _)| k.cmp(&e)).is_ok();
-        // 3-2: an edge with three tets round it, its ring closed.
-        let three_two: Vec<([usize; 3], [[u32; 4]; 2])> = groups(&edges)
-            .filter(|g| g.len() == 3)
-            .collect::<Vec<_>>()
-            .par_iter()
-            .filter_map(|g| {
-                let [a, b] = g[0].0;
-                let users = [0, 1, 2].map(|k| g[k].1 as usize);
-                let mut ring: Vec<u32> = users.iter().flat_map(|&j| t[j]).filter(|&v| v != a && v != b).collect();
-                ring.sort_unstable();
-                // Closed: three ring vertices, each in two of the tets (an open ring is the boundary's).
-                if ring.len() != 6 || ring[0] != ring[1] || ring[2] != ring[3] || ring[4] != ring[5] || ring[1] == ring[2] || ring[3] == ring[4] {
-                    return None;
-                }
-                let (c, d, e) = (ring[0], ring[2], ring[4]);
-                let made = [positively(p, [c, d, e, a]), positively(p, [c, d, e, b])];
-                let old = users.map(|j| t[j]);
-                (all_above(&made, worst(&users) + gain) && fills_the_same(p, &old, &made, 0.0)).then_some((users, made))
-            })
-            .collect();
-        // 2-3: an interior face, the edge between its apexes not already there.
-        let two_three: Vec<([usize; 2], [[u32; 4]; 3])> = groups(&faces)
-            .filter(|g| g.len() == 2)
-            .collect::<Vec<_>>()
-            .par_iter()
-            .filter_map(|g| {
-                let [a, b, c] = g[0].0;
-                let (j1, j2) = (g[0].1 as usize, g[1].1 as usize);
-                let apex = |j: usize| t[j].into_iter().find(|v| ![a, b, c].contains(v));
-                let (d, e) = (apex(j1)?, apex(j2)?);
-                if has_edge([d.min(e), d.max(e)]) {
-                    return None;
-                }
-                let made = [positively(p, [a, b, d, e]), positively(p, [b, c, d, e]), positively(p, [c, a, d, e])];
-                (all_above(&made, worst(&[j1, j2]) + gain) && fills_the_same(p, &[t[j1], t[j2]], &made, 0.0)).then_some(([j1, j2], made))
-            })
-            .collect();
+        let (three_two, two_three) = match &made_last {
+            None => everywhere(p, t, gain),
+            Some(new) => round_the(p, t, new, gain),
+        };
         let mut gone = vec![false; t.len()];
         let mut added: Vec<[u32; 4]> = Vec::new();
         let before = (report.two_three, report.three_two);
@@ -96,9 +55,112 @@ pub fn improve_by_flips(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usiz
             break;
         }
         super::spring::retain_unless(t, &gone);
+        made_last = Some((t.len()..t.len() + added.len()).collect());
         t.extend(added);
     }
     report
+}
+
+/// A 3-2 flip taken: the three tets and the two made.
+type ThreeTwo = ([usize; 3], [[u32; 4]; 2]);
+/// A 2-3 flip taken: the two tets and the three made.
+type TwoThree = ([usize; 2], [[u32; 4]; 3]);
+
+fn rr(p: &[P3], x: &[u32; 4]) -> f64 {
+    let [a, b, c, d] = x.map(|i| p[i as usize]);
+    radius_ratio(a, b, c, d)
+}
+
+/// Whether every one of the tets `made` is better than `floor` (their worst, without
+/// finding it when one falls short).
+fn all_above(p: &[P3], made: &[[u32; 4]], floor: f64) -> bool {
+    made.iter().all(|x| rr(p, x) > floor)
+}
+
+/// The 3-2 flip of edge ab, whose tets are `users` (three, in index order), if its ring is
+/// closed and the flip raises their worst by `gain`.
+fn three_two(p: &[P3], t: &[[u32; 4]], [a, b]: [u32; 2], users: [usize; 3], worst: f64, gain: f64) -> Option<ThreeTwo> {
+    let mut ring: Vec<u32> = users.iter().flat_map(|&j| t[j]).filter(|&v| v != a && v != b).collect();
+    ring.sort_unstable();
+    // Closed: three ring vertices, each in two of the tets (an open ring is the boundary's).
+    if ring.len() != 6 || ring[0] != ring[1] || ring[2] != ring[3] || ring[4] != ring[5] || ring[1] == ring[2] || ring[3] == ring[4] {
+        return None;
+    }
+    let (c, d, e) = (ring[0], ring[2], ring[4]);
+    let made = [positively(p, [c, d, e, a]), positively(p, [c, d, e, b])];
+    let old = users.map(|j| t[j]);
+    (all_above(p, &made, worst + gain) && fills_the_same(p, &old, &made, 0.0)).then_some((users, made))
+}
+
+/// The 2-3 flip of face abc between tets j1 and j2, if the edge between their apexes is
+/// not there already (`has_edge`) and the flip raises their worst by `gain`.
+fn two_three(p: &[P3], t: &[[u32; 4]], [a, b, c]: [u32; 3], [j1, j2]: [usize; 2], worst: f64, gain: f64, has_edge: impl Fn([u32; 2]) -> bool) -> Option<TwoThree> {
+    let apex = |j: usize| t[j].into_iter().find(|v| ![a, b, c].contains(v));
+    let (d, e) = (apex(j1)?, apex(j2)?);
+    if has_edge([d.min(e), d.max(e)]) {
+        return None;
+    }
+    let made = [positively(p, [a, b, d, e]), positively(p, [b, c, d, e]), positively(p, [c, a, d, e])];
+    (all_above(p, &made, worst + gain) && fills_the_same(p, &[t[j1], t[j2]], &made, 0.0)).then_some(([j1, j2], made))
+}
+
+/// The flips worth making over every edge with three tets round it and every interior
+/// face, in the order of their vertices.
+fn everywhere(p: &[P3], t: &[[u32; 4]], gain: f64) -> (Vec<ThreeTwo>, Vec<TwoThree>) {
+    let rr_of: Vec<f64> = t.par_iter().map(|x| rr(p, x)).collect();
+    let worst = |users: &[usize]| users.iter().map(|&j| rr_of[j]).fold(f64::INFINITY, f64::min);
+    let faces = keyed(t, sorted_faces);
+    let edges = keyed(t, sorted_edges);
+    let has_edge = |e: [u32; 2]| edges.binary_search_by(|(k, _)| k.cmp(&e)).is_ok();
+    let flips_32 = groups(&edges)
+        .filter(|g| g.len() == 3)
+        .collect::<Vec<_>>()
+        .par_iter()
+        .filter_map(|g| {
+            let users = [0, 1, 2].map(|k| g[k].1 as usize);
+            three_two(p, t, g[0].0, users, worst(&users), gain)
+        })
+        .collect();
+    let flips_23 = groups(&faces)
+        .filter(|g| g.len() == 2)
+        .collect::<Vec<_>>()
+        .par_iter()
+        .filter_map(|g| {
+            let users = [g[0].1 as usize, g[1].1 as usize];
+            two_three(p, t, g[0].0, users, worst(&users), gain, has_edge)
+        })
+        .collect();
+    (flips_32, flips_23)
+}
+
+/// The flips worth making over the edges and faces of the tets `new`, in the order of
+/// their vertices; their other tets are found round their first vertex.
+fn round_the(p: &[P3], t: &[[u32; 4]], new: &[usize], gain: f64) -> (Vec<ThreeTwo>, Vec<TwoThree>) {
+    let stars = Stars::new(p.len(), t);
+    let holding = |v: u32, others: &[u32]| -> Vec<usize> { stars.of(v as usize).iter().map(|&k| k as usize).filter(|&k| others.iter().all(|o| t[k].contains(o))).collect() };
+    let worst = |users: &[usize]| users.iter().map(|&j| rr(p, &t[j])).fold(f64::INFINITY, f64::min);
+    let mut edges: Vec<[u32; 2]> = new.iter().flat_map(|&j| sorted_edges(&t[j])).collect();
+    edges.sort_unstable();
+    edges.dedup();
+    let mut faces: Vec<[u32; 3]> = new.iter().flat_map(|&j| sorted_faces(&t[j])).collect();
+    faces.sort_unstable();
+    faces.dedup();
+    let has_edge = |[d, e]: [u32; 2]| !holding(d, &[e]).is_empty();
+    let flips_32 = edges
+        .par_iter()
+        .filter_map(|&e| {
+            let users: [usize; 3] = holding(e[0], &[e[1]]).try_into().ok()?;
+            three_two(p, t, e, users, worst(&users), gain)
+        })
+        .collect();
+    let flips_23 = faces
+        .par_iter()
+        .filter_map(|&f| {
+            let users: [usize; 2] = holding(f[0], &[f[1], f[2]]).try_into().ok()?;
+            two_three(p, t, f, users, worst(&users), gain, has_edge)
+        })
+        .collect();
+    (flips_32, flips_23)
 }
 
 #[cfg(test)]

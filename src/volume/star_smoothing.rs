@@ -8,6 +8,7 @@
 
 use rayon::prelude::*;
 
+use super::incidence::Stars;
 use super::predicates::orient;
 use super::quality::{least_dihedral, radius_ratio, radius_ratio_gradient};
 
@@ -38,37 +39,6 @@ pub struct SurfaceRule<'a> {
     pub project: &'a (dyn Fn(P3) -> P3 + Sync),
     pub stray: &'a (dyn Fn(P3) -> f64 + Sync),
     pub limit: f64,
-}
-
-/// The tets round each node, as one list with offsets.
-struct Stars {
-    start: Vec<usize>,
-    tets: Vec<u32>,
-}
-
-impl Stars {
-    fn new(n: usize, t: &[[u32; 4]]) -> Stars {
-        let mut start = vec![0usize; n + 1];
-        for x in t {
-            x.iter().for_each(|&v| start[v as usize + 1] += 1);
-        }
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
-        let mut fill = start.clone();
-        let mut tets = vec![0u32; start[n]];
-        for (j, x) in t.iter().enumerate() {
-            for &v in x {
-                tets[fill[v as usize]] = j as u32;
-                fill[v as usize] += 1;
-            }
-        }
-        Stars { start, tets }
-    }
-
-    fn of(&self, v: usize) -> &[u32] {
-        &self.tets[self.start[v]..self.start[v + 1]]
-    }
 }
 
 /// Tet `x` of nodes `p` with node `v` at `q`.
