@@ -7,6 +7,7 @@
 
 use rayon::prelude::*;
 
+use super::incidence::Stars;
 use super::level_set::LevelSet;
 use super::sizing::Sizing;
 use super::quality::{circumcentre_numerator, volume};
@@ -58,9 +59,10 @@ pub fn odt_smooth<E>(
     let mut triangulations = 0;
     // The nodes on the boundary of the tets (found again only when the tets change).
     let mut boundary = boundary_nodes(p, t);
+    // The tets round each node (again when the tets change).
+    let mut stars = Stars::new(p.len(), t);
     for _ in 0..iterations {
         done += 1;
-        let mut sum = vec![([0.0f64; 3], 0.0f64); p.len()];
         // h at a tet is the mean of its corners' (h grows linearly, within its gradient
         // limit): a lookup per node rather than per tet.
         let node_h: Vec<f64> = p.par_iter().map(|&x| sizing.at(x)).collect();
@@ -74,15 +76,22 @@ pub fn odt_smooth<E>(
                 (vc.map(|x| rho * x), rho * vol)
             })
             .collect();
-        for (tet, (vc, w)) in t.iter().zip(&parts) {
-            for &i in tet {
-                let s = &mut sum[i as usize];
-                for k in 0..3 {
-                    s.0[k] += vc[k];
+        // Each node sums its own tets' parts, in the tets' order.
+        let sum: Vec<(P3, f64)> = (0..p.len())
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(|i| {
+                let mut s = ([0.0f64; 3], 0.0f64);
+                for &j in stars.of(i) {
+                    let (vc, w) = parts[j as usize];
+                    for k in 0..3 {
+                        s.0[k] += vc[k];
+                    }
+                    s.1 += w;
                 }
-                s.1 += w;
-            }
-        }
+                s
+            })
+            .collect();
         let moves: Vec<Option<(P3, f64, f64)>> = (0..p.len())
             .into_par_iter()
             .map(|i| {
@@ -117,6 +126,7 @@ pub fn odt_smooth<E>(
             triangulations += 1;
             if done < iterations {
                 boundary = boundary_nodes(p, t);
+                stars = Stars::new(p.len(), t);
             }
         }
     }

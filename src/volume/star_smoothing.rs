@@ -145,16 +145,20 @@ fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, fa
     if gn * len < 1e-6 * star.len() as f64 {
         return None;
     }
-    let (worst, under) = star_angles(p, t, star, v, x, floor)?;
-    let limit = worst.min(floor);
+    // The star's angles where v is, found when a trial first raises the sum.
+    let mut now_angles: Option<Option<(f64, usize)>> = None;
     let mut step = 0.2 * len;
     for _ in 0..6 {
         let mut q: P3 = std::array::from_fn(|k| x[k] + step * g[k] / gn);
         if faces.is_some() {
             q = (rule.project)(q);
         }
-        if star_sum(p, t, star, v, q) > now + 1e-9 && star_angles(p, t, star, v, q, floor).is_some_and(|(m, n)| m >= limit && n <= under) && faces.is_none_or(|f| stays_near(p, f, v, q, rule)) {
-            return Some(q);
+        if star_sum(p, t, star, v, q) > now + 1e-9 {
+            let (worst, under) = (*now_angles.get_or_insert_with(|| star_angles(p, t, star, v, x, floor)))?;
+            let limit = worst.min(floor);
+            if star_angles(p, t, star, v, q, floor).is_some_and(|(m, n)| m >= limit && n <= under) && faces.is_none_or(|f| stays_near(p, f, v, q, rule)) {
+                return Some(q);
+            }
         }
         step *= 0.5;
     }
