@@ -198,13 +198,18 @@ pub fn quality(p: &[P3], t: &[[u32; 4]]) -> (Vec<f64>, Vec<f64>, QualityReport) 
 mod tests {
     use super::*;
 
+    /// Uniform numbers in [0, 1) from a linear congruential generator.
+    fn uniform(mut state: u64) -> impl FnMut() -> f64 {
+        move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     #[test]
     fn the_radius_ratio_gradient_agrees_with_central_differences() {
-        let mut seed = 12345u64;
-        let mut r = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut unit = uniform(12345);
+        let mut r = || unit() - 0.5;
         let mut checked = 0;
         for _ in 0..2000 {
             let [a, b, c, d]: [P3; 4] = std::array::from_fn(|_| [r(), r(), r()]);
@@ -231,11 +236,7 @@ mod tests {
 
     #[test]
     fn the_least_dihedral_is_the_least_of_the_six() {
-        let mut state = 3u64;
-        let mut rand = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rand = uniform(3);
         for _ in 0..1000 {
             let [a, b, c, d]: [P3; 4] = std::array::from_fn(|_| [rand(), rand(), rand()]);
             let six = dihedral_angles(a, b, c, d).into_iter().fold(f64::MAX, f64::min);
