@@ -136,7 +136,10 @@ pub fn spring_mesh(
     let mut moved_since = vec![0.0f64; p.len()];
     let mut at_triangulation = p.clone();
     // How far each node may go from there before the next triangulation (squared).
-    let mut reach = reaches(&at_triangulation.par_iter().map(|&x| sizing.at(x)).collect::<Vec<f64>>());
+    // h at each node, and where the node was when it was looked up.
+    let mut node_h: Vec<f64> = p.par_iter().map(|&x| sizing.at(x)).collect();
+    let mut h_at = p.clone();
+    let mut reach = reaches(&node_h);
     let mut sides = TetSides::default();
     let mut tets = sides.inside_tets(level_set, &p, &depth(&dist, &moved_since), geps)?;
     let first = (p.clone(), tets.clone());
@@ -152,8 +155,6 @@ pub fn spring_mesh(
     // Seconds spent triangulating (in the background), in the forces and waiting for a
     // triangulation, for the log.
     let (mut triangulating, mut pushing, mut waiting) = (0.0, 0.0, 0.0);
-    // h at each node, and where the node was when it was looked up.
-    let (mut node_h, mut h_at): (Vec<f64>, Vec<P3>) = (Vec::new(), Vec::new());
     std::thread::scope(|scope| -> Result<(), SpringError> {
         // A triangulation under way on another thread: the nodes as they were when it started,
         // and the iteration that takes it up (always the same one, whatever the threads do).
@@ -215,17 +216,12 @@ pub fn spring_mesh(
             // h at each node; an edge's is the mean of its ends' (a sixth of the lookups of
             // h at the edges' midpoints, which were a tenth of the mesher's time). Looked up
             // again only where the node has moved H_FRESH of it since (a dropped node's goes with it).
-            if node_h.len() != p.len() {
-                h_at = p.clone();
-                node_h = p.par_iter().map(|&x| sizing.at(x)).collect();
-            } else {
-                node_h.par_iter_mut().zip(&mut h_at).zip(&p).for_each(|((h, at), &x)| {
-                    if sq(sub(x, *at)) > (H_FRESH * *h).powi(2) {
-                        *at = x;
-                        *h = sizing.at(x);
-                    }
-                });
-            }
+            node_h.par_iter_mut().zip(&mut h_at).zip(&p).for_each(|((h, at), &x)| {
+                if sq(sub(x, *at)) > (H_FRESH * *h).powi(2) {
+                    *at = x;
+                    *h = sizing.at(x);
+                }
+            });
             let force = edges.forces(&p, &node_h);
             pushing += clock.elapsed().as_secs_f64();
             // Interior moves, kept only for the debug log's percentile.
