@@ -659,6 +659,13 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         if flipped > 0 {
             log::info!("boundary: {flipped} pairs of the surface's own triangles restored (2-2 and 3-4 flips)");
         }
+        // Flat tets on two of the surface's own triangles that no 3-2 flip removed (the
+        // restored outline edges make some): a node in the ring round their inner edge.
+        let inserted = super::flat_tet_insertion::insert_at_flat_tets(&mut p, &mut t, params.min_dihedral);
+        if inserted > 0 {
+            on_surface.resize(p.len(), false);
+            log::info!("boundary: {inserted} flat tets on the surface replaced by a node in the ring round their inner edge");
+        }
     }
     let flips = super::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
     let removed = super::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);

@@ -6,10 +6,12 @@ pub mod boundary_flip;
 pub mod contour_snap;
 pub mod delaunay;
 pub mod edge_removal;
+pub mod flat_tet_insertion;
 pub mod level_set;
 pub mod manifold;
 pub mod mesher;
 pub mod odt;
+
 pub mod outline_smoothing;
 pub mod predicates;
 pub mod quality;
