@@ -11,7 +11,7 @@ pub mod level_set;
 pub mod manifold;
 pub mod mesher;
 pub mod odt;
-
+pub mod pair_repulsion;
 pub mod outline_smoothing;
 pub mod predicates;
 pub mod quality;

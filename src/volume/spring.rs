@@ -4,7 +4,9 @@
 //! point); electrode contour nodes stay fixed. Repeated, retriangulating when nodes have
 //! moved enough, until the nodes are at rest. Each triangulation is found on a thread of
 //! its own while the nodes move on along the old edges, and taken up a fixed number of
-//! iterations later (the same mesh whatever the threads' timing).
+//! iterations later (the same mesh whatever the threads' timing). The first iterations,
+//! whose moves are large, go without a triangulation: every pair of nodes nearer than
+//! their rest length repels (`pair_repulsion`).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -103,6 +105,20 @@ const ESCAPED_WAIT: usize = 10;
 /// A node's h is looked up again when it has moved this share of it (h changes by at most
 /// `GRADIENT` times the move, so by 1.25 % of h at most in between).
 const H_FRESH: f64 = 0.05;
+/// Iterations at the start that move the nodes by the repulsion of near pairs instead of
+/// the triangulation's edges. The lattice's random thinning leaves clumps and gaps, and
+/// the first iterations move nodes by up to half of h: a repair cannot follow such moves,
+/// and at the paper's size the first 40 iterations took 5 of the spring's 9 s, five
+/// triangulations of them built anew. 45 such iterations, then the triangulations:
+/// spring 6.1-7.1 s against 8.2-9.5 s at the paper's size (18-19 triangulations against
+/// 27), 15-34 % faster on phantom seeds 1-5, the mean radius ratio the same or up to
+/// 0.0009 higher. (20 iterations: 23 triangulations; 30: 21.)
+const PAIR_ITERATIONS: usize = 45;
+/// The pairs' rest length, in h: the triangulation's scale (ΣL³/Σh³)^⅓ is 1.47 on the
+/// thinned lattice's first triangulation, long edges included, and pairs within that
+/// pushed too hard (mean radius ratio 0.900, least angle 11.6°); at 1.1 the nodes crowd
+/// (0.9075); 1.25 gives the spring's own quality.
+const PAIR_REST: f64 = 1.25;
 /// Tets whose centroid is at most this share of h outside are kept (sliding boundary).
 pub const KEEP_OUTSIDE: f64 = 0.05;
 
@@ -141,10 +157,10 @@ pub fn spring_mesh(
     let mut h_at = p.clone();
     let mut reach = reaches(&node_h);
     let mut sides = TetSides::default();
-    let mut tets = sides.inside_tets(level_set, &p, &depth(&dist, &moved_since), geps)?;
-    let first = (p.clone(), tets.clone());
-    let mut edges = Springs::of(edges_of(&tets), p.len());
-    let mut retriangulations = 1;
+    // The first triangulation (for the report) and its nodes: the first after the pairs' iterations.
+    let mut first: Option<(Vec<P3>, Vec<[u32; 4]>)> = None;
+    let mut edges = Springs::of(Vec::new(), p.len());
+    let mut retriangulations = 0;
     let mut iterations = 0;
     // Nodes pushed out of the domain (with every boundary node given), held still until
     // the next triangulation drops them, and the iteration of the first of them.
@@ -168,8 +184,11 @@ pub fn spring_mesh(
                 let done = handle.join().expect("the triangulating thread does not panic");
                 waiting += clock.elapsed().as_secs_f64();
                 sides = done.sides;
-                tets = done.tets?;
+                let tets = done.tets?;
                 edges = Springs::of(edges_of(&tets), p.len());
+                if first.is_none() {
+                    first = Some((done.nodes.clone(), tets));
+                }
                 at_triangulation = done.nodes;
                 reach = done.reach;
                 triangulating += done.seconds;
@@ -185,7 +204,9 @@ pub fn spring_mesh(
                 .reduce(|| (0, false), |x, y| (x.0 + y.0, x.1 || y.1));
             let moved_far = very_far || far * FEW_FAR >= p.len();
             let drop_due = escaped_since.is_some_and(|since| it >= since + ESCAPED_WAIT);
-            if it > 0 && pending.is_none() && (moved_far || drop_due) {
+            // The first triangulation starts so as to be taken up when the pairs' iterations end.
+            let first_due = it + TRIANGULATION_LAG == PAIR_ITERATIONS.max(TRIANGULATION_LAG);
+            if pending.is_none() && it + TRIANGULATION_LAG >= PAIR_ITERATIONS && (moved_far || drop_due || first_due) {
                 if escaped_since.take().is_some() {
                     let gone = escaped.clone();
                     drop_nodes(&mut p, &mut dist, &mut moved_since, &mut escaped, &mut sides);
@@ -222,7 +243,7 @@ pub fn spring_mesh(
                     *h = sizing.at(x);
                 }
             });
-            let force = edges.forces(&p, &node_h);
+            let force = if it < PAIR_ITERATIONS { super::pair_repulsion::pair_forces(&p, &node_h, PAIR_REST, nfix) } else { edges.forces(&p, &node_h) };
             pushing += clock.elapsed().as_secs_f64();
             // Interior moves, kept only for the debug log's percentile.
             let log_moves = it % 10 == 0 && log::log_enabled!(log::Level::Debug);
@@ -325,6 +346,7 @@ pub fn spring_mesh(
     // cracks, and the boundary follows the surface without the dents a margin would leave
     // (the flat tets let in are slivers, which sliver removal deals with).
     let t = sides.inside_tets(level_set, &p, &depth(&dist, &moved_since), -params.keep_outside * h_min)?;
+    let first = first.unwrap_or_else(|| (p.clone(), t.clone()));
     let on_surface = (0..p.len()).map(|i| i < nfix || dist[i] == 0.0).collect();
     Ok(SpringResult { p, t, fixed: nfix, iterations, retriangulations: retriangulations + 1, first, distance_queries: queries, on_surface, sides })
 }

@@ -1,0 +1,138 @@
+//! Repulsion between nearby nodes without a triangulation, for the spring's first
+//! iterations: each node is pushed by every node nearer than a rest length L0 =
+//! `rest` · (h_i + h_j)/2, F = L0 − L along the pair (the spring's force law). The nodes
+//! are sorted into a grid of cells (a counting sort), and each node looks through the
+//! cells within `rest` · h_i of it: a node finer than its neighbour misses it when their
+//! distance lies between that and their mean L0 (the neighbour still feels it).
+
+use rayon::prelude::*;
+
+use crate::vec3::{sq, sub};
+
+type P3 = [f64; 3];
+
+/// The cells' side, as a share of the rest length at the median h: nodes at that h look
+/// through 5³ cells (at the paper's size 25 ms an iteration, against 35-40 ms for cells of
+/// the whole rest length).
+const CELL_SHARE: f64 = 0.7;
+
+/// The net force on each node from `from` on (the earlier ones get none: they are fixed).
+/// Each node sums its pairs in the grid's order: the same whatever the threads.
+pub fn pair_forces(p: &[P3], node_h: &[f64], rest: f64, from: usize) -> Vec<P3> {
+    let n = p.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let mut hs = node_h.to_vec();
+    let mid = n / 2;
+    let cell = CELL_SHARE * rest * *hs.select_nth_unstable_by(mid, f64::total_cmp).1;
+    let (mut lo, mut hi) = (p[0], p[0]);
+    for x in p {
+        for k in 0..3 {
+            lo[k] = lo[k].min(x[k]);
+            hi[k] = hi[k].max(x[k]);
+        }
+    }
+    let dims: [usize; 3] = std::array::from_fn(|k| ((hi[k] - lo[k]) / cell).floor() as usize + 1);
+    let cell_of = |x: &P3| -> [usize; 3] { std::array::from_fn(|k| (((x[k] - lo[k]) / cell) as usize).min(dims[k] - 1)) };
+    // z runs fastest: a column of cells is one run of the sorted nodes.
+    let index = |c: [usize; 3]| (c[0] * dims[1] + c[1]) * dims[2] + c[2];
+    let cells: Vec<u32> = p.par_iter().map(|x| index(cell_of(x)) as u32).collect();
+    let mut start = vec![0u32; dims.iter().product::<usize>() + 1];
+    for &c in &cells {
+        start[c as usize + 1] += 1;
+    }
+    for i in 0..start.len() - 1 {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut sorted = vec![([0.0; 3], 0.0); n];
+    for (i, &c) in cells.iter().enumerate() {
+        sorted[fill[c as usize] as usize] = (p[i], node_h[i]);
+        fill[c as usize] += 1;
+    }
+    (0..n)
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|i| {
+            if i < from {
+                return [0.0; 3];
+            }
+            let (x, h) = (p[i], node_h[i]);
+            let reach = rest * h;
+            let r = (reach / cell).ceil() as usize;
+            let c = cell_of(&x);
+            let span = |k: usize| (c[k].saturating_sub(r), (c[k] + r).min(dims[k] - 1));
+            let ((a0, a1), (b0, b1), (z0, z1)) = (span(0), span(1), span(2));
+            let mut f = [0.0; 3];
+            for a in a0..=a1 {
+                for b in b0..=b1 {
+                    let run = start[index([a, b, z0])] as usize..start[index([a, b, z1]) + 1] as usize;
+                    for &(y, hy) in &sorted[run] {
+                        let d = sub(x, y);
+                        let l2 = sq(d);
+                        let l0 = 0.5 * (h + hy) * rest;
+                        if l2 < l0 * l0 && l2 <= reach * reach && l2 > 0.0 {
+                            let l = l2.sqrt();
+                            let s = (l0 - l) / l;
+                            for k in 0..3 {
+                                f[k] += s * d[k];
+                            }
+                        }
+                    }
+                }
+            }
+            f
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Graded random points: h grows from 0.05 to 0.15 across the unit cube.
+    fn graded(n: usize) -> (Vec<P3>, Vec<f64>) {
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let p: Vec<P3> = (0..n).map(|_| [next(), next(), next()]).collect();
+        let h = p.iter().map(|x| 0.05 + 0.1 * x[0]).collect();
+        (p, h)
+    }
+
+    #[test]
+    fn the_grid_finds_every_pair_a_search_of_all_pairs_finds() {
+        let (p, h) = graded(3000);
+        let rest = 1.25;
+        let got = pair_forces(&p, &h, rest, 10);
+        for i in 0..p.len() {
+            let mut want = [0.0; 3];
+            if i >= 10 {
+                for j in 0..p.len() {
+                    let d = sub(p[i], p[j]);
+                    let l = sq(d).sqrt();
+                    let l0 = 0.5 * (h[i] + h[j]) * rest;
+                    // The pairs a node looks for: within its own rest · h.
+                    if l < l0 && l > 0.0 && l <= rest * h[i] {
+                        (0..3).for_each(|k| want[k] += (l0 - l) / l * d[k]);
+                    }
+                }
+            }
+            for k in 0..3 {
+                assert!((got[i][k] - want[k]).abs() <= 1e-12 * (1.0 + want[k].abs()), "node {i}: {:?} against {want:?}", got[i]);
+            }
+        }
+        assert!(got.iter().skip(10).filter(|f| sq(**f) > 0.0).count() > 2500, "most nodes have a neighbour that close");
+    }
+
+    #[test]
+    fn two_nodes_nearer_than_the_rest_length_push_each_other_apart_equally() {
+        let p = vec![[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [5.0, 5.0, 5.0]];
+        let f = pair_forces(&p, &[0.1, 0.1, 0.1], 1.25, 0);
+        assert!((f[0][0] + 0.025).abs() < 1e-12 && (f[1][0] - 0.025).abs() < 1e-12, "{f:?}");
+        assert_eq!(f[2], [0.0; 3]);
+    }
+}
