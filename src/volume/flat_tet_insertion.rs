@@ -15,7 +15,7 @@ use super::quality::least_dihedral;
 type P3 = [f64; 3];
 
 /// Where s may go: this share of the way from the flat tet's centroid to the mean of the
-/// ring's vertices not in it.
+/// ring's other vertices (each as often as a tet of the ring holds it).
 const PLACES: [f64; 5] = [0.2, 0.35, 0.5, 0.65, 0.8];
 
 /// Inserts nodes as above for each tet under `floor` (degrees) with two boundary faces and

@@ -72,12 +72,8 @@ pub fn pair_forces(p: &[P3], node_h: &[f64], rest: f64, from: usize) -> Vec<P3> 
                         let d = sub(x, y);
                         let l2 = sq(d);
                         let l0 = 0.5 * (h + hy) * rest;
-                        if l2 < l0 * l0 && l2 <= reach * reach && l2 > 0.0 {
-                            let l = l2.sqrt();
-                            let s = (l0 - l) / l;
-                            for k in 0..3 {
-                                f[k] += s * d[k];
-                            }
+                        if l2 < l0 * l0 && l2 <= reach * reach {
+                            super::spring::push(&mut f, d, l2.sqrt(), l0);
                         }
                     }
                 }

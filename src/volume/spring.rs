@@ -795,17 +795,22 @@ impl Springs {
                 for &j in &self.other[self.start[i] as usize..self.start[i + 1] as usize] {
                     let d = sub(p[i], p[j as usize]);
                     let l = sq(d).sqrt();
-                    let l0 = 0.5 * (node_h[i] + node_h[j as usize]) * scale;
-                    if l < l0 && l > 0.0 {
-                        let s = (l0 - l) / l;
-                        for k in 0..3 {
-                            f[k] += s * d[k];
-                        }
-                    }
+                    push(&mut f, d, l, 0.5 * (node_h[i] + node_h[j as usize]) * scale);
                 }
                 f
             })
             .collect()
+    }
+}
+
+/// The spring's force law: a spring of rest length `l0` whose ends are `l` apart along `d`
+/// (from the other end) adds (l0 − l) d / l to the force, if compressed.
+pub fn push(f: &mut P3, d: P3, l: f64, l0: f64) {
+    if l < l0 && l > 0.0 {
+        let s = (l0 - l) / l;
+        for k in 0..3 {
+            f[k] += s * d[k];
+        }
     }
 }
 
