@@ -19,20 +19,11 @@ const CELL_SHARE: f64 = 0.7;
 /// The net force on each node from `from` on (the earlier ones get none: they are fixed).
 /// Each node sums its pairs in the grid's order: the same whatever the threads.
 pub fn pair_forces(p: &[P3], node_h: &[f64], rest: f64, from: usize) -> Vec<P3> {
+    let Some((lo, hi)) = crate::mesh::bounding_box(p) else { return Vec::new() };
     let n = p.len();
-    if n == 0 {
-        return Vec::new();
-    }
     let mut hs = node_h.to_vec();
     let mid = n / 2;
     let cell = CELL_SHARE * rest * *hs.select_nth_unstable_by(mid, f64::total_cmp).1;
-    let (mut lo, mut hi) = (p[0], p[0]);
-    for x in p {
-        for k in 0..3 {
-            lo[k] = lo[k].min(x[k]);
-            hi[k] = hi[k].max(x[k]);
-        }
-    }
     let dims: [usize; 3] = std::array::from_fn(|k| ((hi[k] - lo[k]) / cell).floor() as usize + 1);
     let cell_of = |x: &P3| -> [usize; 3] { std::array::from_fn(|k| (((x[k] - lo[k]) / cell) as usize).min(dims[k] - 1)) };
     // z runs fastest: a column of cells is one run of the sorted nodes.

@@ -205,7 +205,7 @@ pub fn spring_mesh(
             let moved_far = very_far || far * FEW_FAR >= p.len();
             let drop_due = escaped_since.is_some_and(|since| it >= since + ESCAPED_WAIT);
             // The first triangulation starts so as to be taken up when the pairs' iterations end.
-            let first_due = it + TRIANGULATION_LAG == PAIR_ITERATIONS.max(TRIANGULATION_LAG);
+            let first_due = it + TRIANGULATION_LAG == PAIR_ITERATIONS;
             if pending.is_none() && it + TRIANGULATION_LAG >= PAIR_ITERATIONS && (moved_far || drop_due || first_due) {
                 if escaped_since.take().is_some() {
                     let gone = escaped.clone();
