@@ -7,6 +7,7 @@
 
 use rayon::prelude::*;
 
+use super::boundary::on_boundary;
 use super::incidence::Stars;
 use super::level_set::LevelSet;
 use super::sizing::Sizing;
@@ -57,10 +58,10 @@ pub fn odt_smooth<E>(
     // A lower bound of each node's distance inside (0: not known yet).
     let mut depth = vec![0.0f64; p.len()];
     let mut triangulations = 0;
-    // The nodes on the boundary of the tets (found again only when the tets change).
-    let mut boundary = boundary_nodes(p, t);
-    // The tets round each node (again when the tets change).
+    // The tets round each node and the nodes on the boundary of the tets (found again only
+    // when the tets change).
     let mut stars = Stars::new(p.len(), t);
+    let mut boundary = on_boundary(p.len(), t, &stars);
     for _ in 0..iterations {
         done += 1;
         // h at a tet is the mean of its corners' (h grows linearly, within its gradient
@@ -125,22 +126,13 @@ pub fn odt_smooth<E>(
             *t = retriangulate(p)?;
             triangulations += 1;
             if done < iterations {
-                boundary = boundary_nodes(p, t);
                 stars = Stars::new(p.len(), t);
+                boundary = on_boundary(p.len(), t, &stars);
             }
         }
     }
     log::debug!("odt: {done} iterations, {triangulations} triangulations");
     Ok(OdtReport { iterations: done, last_move })
-}
-
-/// Whether each node is on a boundary face of `t`.
-fn boundary_nodes(p: &[P3], t: &[[u32; 4]]) -> Vec<bool> {
-    let mut on = vec![false; p.len()];
-    for f in super::boundary::boundary_faces(p, t) {
-        f.iter().for_each(|&k| on[k as usize] = true);
-    }
-    on
 }
 
 #[cfg(test)]
