@@ -184,8 +184,8 @@ pub fn spring_mesh(
                 let done = handle.join().expect("the triangulating thread does not panic");
                 waiting += clock.elapsed().as_secs_f64();
                 sides = done.sides;
-                let tets = done.tets?;
-                edges = Springs::of(edges_of(&tets), p.len());
+                let (tets, springs) = done.tets?;
+                edges = springs;
                 if first.is_none() {
                     first = Some((done.nodes.clone(), tets));
                 }
@@ -227,7 +227,11 @@ pub fn spring_mesh(
                     it + TRIANGULATION_LAG,
                     scope.spawn(move || {
                         let clock = std::time::Instant::now();
-                        let tets = own.inside_tets(level_set, &nodes, &near, geps);
+                        // The edges too: off the loop's thread (0.04 s a time at the paper's size).
+                        let tets = own.inside_tets(level_set, &nodes, &near, geps).map(|t| {
+                            let springs = Springs::of(edges_of(&t), nodes.len());
+                            (t, springs)
+                        });
                         Triangulated { sides: own, tets, nodes, reach: next_reach, seconds: clock.elapsed().as_secs_f64() }
                     }),
                 ));
@@ -663,7 +667,8 @@ fn drop_nodes(p: &mut Vec<P3>, dist: &mut Vec<f64>, moved_since: &mut Vec<f64>, 
 /// A triangulation found in the background, with the state it was found from.
 struct Triangulated {
     sides: TetSides,
-    tets: Result<Vec<[u32; 4]>, SpringError>,
+    /// The tets inside, and their edges as springs.
+    tets: Result<(Vec<[u32; 4]>, Springs), SpringError>,
     nodes: Vec<P3>,
     reach: Vec<f64>,
     seconds: f64,
