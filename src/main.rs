@@ -128,9 +128,8 @@ enum Command {
         /// Edge length away from the electrodes, as a multiple of h.
         #[arg(long, default_value_t = 3.0)]
         ratio: f64,
-        /// Growth of the edge length per mm away from the electrodes, up to ratio·h: 0.3
-        /// by default; 0.2 gives a mean radius ratio of 0.90 on the phantom with 30 % more
-        /// nodes and time.
+        /// Growth of the edge length per mm away from the electrodes, up to ratio·h; less
+        /// grades more slowly, with more nodes and time.
         #[arg(long, default_value_t = eitmesh::volume::sizing::GRADIENT, value_parser = parse_gradient)]
         gradient: f64,
         /// Base plane: auto, none, or nx,ny,nz,d.
@@ -157,9 +156,8 @@ enum Command {
         /// Edge length away from the electrodes, as a multiple of h.
         #[arg(long, default_value_t = 3.0)]
         ratio: f64,
-        /// Growth of the edge length per mm away from the electrodes, up to ratio·h: 0.3
-        /// by default; 0.2 gives a mean radius ratio of 0.90 on the phantom with 30 % more
-        /// nodes and time.
+        /// Growth of the edge length per mm away from the electrodes, up to ratio·h; less
+        /// grades more slowly, with more nodes and time.
         #[arg(long, default_value_t = eitmesh::volume::sizing::GRADIENT, value_parser = parse_gradient)]
         gradient: f64,
         /// Keep the surface's own vertices as the fixed boundary nodes (for a surface

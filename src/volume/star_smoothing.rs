@@ -123,13 +123,16 @@ fn normal(p: &[P3], faces: &[[u32; 3]]) -> Option<P3> {
     (l > 0.0).then(|| n.map(|x| x / l))
 }
 
-/// A better place for node `v`: up the gradient of its star's sum, the
-/// longest of steps 0.2·len, 0.1·len, ... that raises the sum, keeps every tet positive,
+/// The steps a node tries: 0.2, 0.1, ... 0.00625 of its star's mean edge.
+const STEPS: usize = 6;
+
+/// A better place for node `v`: up the gradient of its star's sum, the longest of
+/// the steps from the `first` on (0.2·len, 0.1·len, ...) that raises the sum, keeps every tet positive,
 /// adds no tet under `floor` and lowers the star's least angle only while it stays above
 /// `floor` (`len` is the star's mean edge from v).
 /// On the surface (`faces`: the boundary faces round v), the gradient is taken in the
 /// faces' tangent plane and each trial point is put back and checked by `rule`.
-fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, faces: Option<&[[u32; 3]]>, rule: &SurfaceRule) -> Option<P3> {
+fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, faces: Option<&[[u32; 3]]>, rule: &SurfaceRule, first: usize) -> Option<(P3, usize)> {
     let x = p[v];
     let len = mean_edge(p, t, star, v);
     if len <= 0.0 {
@@ -147,8 +150,8 @@ fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, fa
     }
     // The star's angles where v is, found when a trial first raises the sum.
     let mut now_angles: Option<Option<(f64, usize)>> = None;
-    let mut step = 0.2 * len;
-    for _ in 0..6 {
+    let mut step = 0.2 * len * 0.5f64.powi(first as i32);
+    for k in first..STEPS {
         let mut q: P3 = std::array::from_fn(|k| x[k] + step * g[k] / gn);
         if faces.is_some() {
             q = (rule.project)(q);
@@ -157,7 +160,7 @@ fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, fa
             let (worst, under) = (*now_angles.get_or_insert_with(|| star_angles(p, t, star, v, x, floor)))?;
             let limit = worst.min(floor);
             if star_angles(p, t, star, v, q, floor).is_some_and(|(m, n)| m >= limit && n <= under) && faces.is_none_or(|f| stays_near(p, f, v, q, rule)) {
-                return Some(q);
+                return Some((q, k));
             }
         }
         step *= 0.5;
@@ -217,21 +220,25 @@ pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &
     // A node that stayed put, with no node of its star moved since, would stay put again:
     // only the others are tried (the same moves, fewer trials).
     let mut dirty = vec![true; p.len()];
+    // The step each node tries first: twice its last move's (late passes' moves are 1-3 %
+    // of the mean edge; trying from 20 % each time was most of their trials).
+    let mut first = vec![0usize; p.len()];
     for _ in 0..passes {
         report.passes += 1;
         for class in &classes {
-            let places: Vec<(usize, P3)> = class
+            let places: Vec<(usize, P3, usize)> = class
                 .par_iter()
                 .filter(|&&v| dirty[v])
                 .filter_map(|&v| {
                     let on = (mobility[v] == Mobility::OnSurface).then(|| faces[v].as_slice());
-                    better_place(p, t, stars.of(v), v, floor, on, rule).map(|q| (v, q))
+                    better_place(p, t, stars.of(v), v, floor, on, rule, first[v]).map(|(q, k)| (v, q, k))
                 })
                 .collect();
             report.moves += places.len();
             class.iter().for_each(|&v| dirty[v] = false);
-            for (v, q) in places {
+            for (v, q, k) in places {
                 p[v] = q;
+                first[v] = k.saturating_sub(1);
                 for &j in stars.of(v) {
                     t[j as usize].iter().for_each(|&k| dirty[k as usize] = true);
                 }
