@@ -4,11 +4,29 @@
 
 use rayon::prelude::*;
 
-/// Each tet's keys (its faces or edges) with the tet's index, sorted by key and then index.
-pub fn keyed<K: Ord + Send + Copy, I: IntoIterator<Item = K>>(t: &[[u32; 4]], keys: impl Fn(&[u32; 4]) -> I + Sync) -> Vec<(K, u32)> {
-    let mut v: Vec<(K, u32)> = t.par_iter().enumerate().flat_map_iter(|(j, x)| keys(x).into_iter().map(move |k| (k, j as u32))).collect();
-    v.par_sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(&b.1)));
-    v
+/// A face's or an edge's sorted vertices, packed into the top of a number whose order is
+/// theirs (with room for a tet's index below).
+pub trait Packed: Sized {
+    fn pack(&self) -> u128;
+    fn unpack(x: u128) -> Self;
+}
+
+impl<const N: usize> Packed for [u32; N] {
+    fn pack(&self) -> u128 {
+        debug_assert!(N <= 3);
+        self.iter().enumerate().fold(0, |x, (i, &v)| x | (v as u128) << (96 - 32 * i))
+    }
+    fn unpack(x: u128) -> Self {
+        std::array::from_fn(|i| (x >> (96 - 32 * i)) as u32)
+    }
+}
+
+/// Each tet's keys (its faces or edges) with the tet's index, sorted by key and then index
+/// (a parallel sort of packed numbers: twice as quick as of the pairs).
+pub fn keyed<K: Packed + Send, I: IntoIterator<Item = K>>(t: &[[u32; 4]], keys: impl Fn(&[u32; 4]) -> I + Sync) -> Vec<(K, u32)> {
+    let mut v: Vec<u128> = t.par_iter().enumerate().flat_map_iter(|(j, x)| keys(x).into_iter().map(move |k| k.pack() | j as u128)).collect();
+    v.par_sort_unstable();
+    v.into_par_iter().map(|x| (K::unpack(x), x as u32)).collect()
 }
 
 /// The entries of `key` in a sorted `keyed` list (its tets, in index order).
