@@ -259,7 +259,8 @@ pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &
 /// (the max-min of Freitag and Ollivier-Gooch, by a compass
 /// search: 26 directions inside, 8 in the tangent plane on the surface, from 0.2 of the
 /// star's mean edge down to a 64th of that). A move is kept only if every tet stays positive
-/// (exact) and, on the surface, `rule` allows it. Returns the moves made.
+/// (exact), the star's least angle does not fall and, on the surface, `rule` allows it.
+/// Returns the moves made.
 pub fn lift_slivers(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &SurfaceRule, floor: f64, rounds: usize) -> usize {
     let stars = Stars::new(p.len(), t);
     let faces = surface_faces(p, t, mobility);
@@ -304,10 +305,11 @@ fn max_min_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, f
             (0..8).map(|k| { let a = std::f64::consts::TAU * k as f64 / 8.0; [0, 1, 2].map(|i| a.cos() * u[i] + a.sin() * w[i]) }).collect()
         }
     };
-    // Fewer tets under the floor first, then a larger least angle.
+    // Fewer tets under the floor first, then a larger least angle; never a smaller least
+    // angle than the star's to start with (fewer slivers but a worse one is no gain).
     let score = |q: P3| star_angles(p, t, star, v, q, floor).map(|(m, under)| (-(under as f64), m));
-    let better = |a: (f64, f64), b: (f64, f64)| a.0 > b.0 || a.0 == b.0 && a.1 > b.1 + 1e-6;
     let start = score(x)?;
+    let better = |a: (f64, f64), b: (f64, f64)| a.1 >= start.1 && (a.0 > b.0 || a.0 == b.0 && a.1 > b.1 + 1e-6);
     let (mut at, mut best) = (x, start);
     let mut step = 0.2 * len;
     for _ in 0..7 {
