@@ -206,24 +206,18 @@ fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<super
 /// surface.
 fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, surface_node: &[bool], min_dihedral: f64, tolerance: &dyn Fn(P3) -> f64) -> usize {
     let mut total = 0;
+    use super::incidence::{groups, keyed, run_of};
     for _ in 0..10 {
-        let mut uses: crate::hash::HashMap<[u32; 3], u32> = crate::hash::HashMap::default();
-        for tet in t.iter() {
-            for f in [[tet[1], tet[2], tet[3]], [tet[0], tet[2], tet[3]], [tet[0], tet[1], tet[3]], [tet[0], tet[1], tet[2]]] {
-                let mut k = f;
-                k.sort_unstable();
-                *uses.entry(k).or_insert(0) += 1;
-            }
-        }
+        // Each face's tets, in a sorted list; the boundary's edges and nodes.
+        let faces = keyed(t, super::manifold::sorted_faces);
+        let once = |f: &[u32; 3]| run_of(&faces, f).len() == 1;
         let mut boundary_edges: crate::hash::HashSet<[u32; 2]> = crate::hash::HashSet::default();
         let mut boundary_nodes: crate::hash::HashSet<u32> = crate::hash::HashSet::default();
-        for (f, n) in &uses {
-            if *n == 1 {
-                for (a, b) in [(0, 1), (1, 2), (0, 2)] {
-                    boundary_edges.insert([f[a].min(f[b]), f[a].max(f[b])]);
-                }
-                boundary_nodes.extend(f.iter().copied());
+        for f in groups(&faces).filter(|g| g.len() == 1).map(|g| g[0].0) {
+            for (a, b) in [(0, 1), (1, 2), (0, 2)] {
+                boundary_edges.insert([f[a].min(f[b]), f[a].max(f[b])]);
             }
+            boundary_nodes.extend(f.iter().copied());
         }
         let mut gone = vec![false; t.len()];
         // Edges and nodes whose surroundings changed this round: one change at a time there.
@@ -238,7 +232,7 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
                 .filter(|&k| {
                     let mut f: Vec<u32> = (0..4).filter(|&x| x != k).map(|x| tet[x]).collect();
                     f.sort_unstable();
-                    uses.get(&[f[0], f[1], f[2]]) == Some(&1)
+                    once(&[f[0], f[1], f[2]])
                 })
                 .collect();
             if faces.is_empty() || faces.len() > 2 || min_dihedral_of(p, *tet) >= min_dihedral {
