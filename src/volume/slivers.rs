@@ -7,7 +7,9 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
+use super::incidence::Stars;
 use super::level_set::LevelSet;
 use super::quality::{least_dihedral, min_dihedral};
 use super::sizing::Sizing;
@@ -39,25 +41,20 @@ pub fn remove_slivers(
     retriangulate: &mut dyn FnMut(&[P3]) -> Vec<[u32; 4]>,
 ) -> SliverReport {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let count = |p: &[P3], t: &[[u32; 4]]| t.iter().filter(|&&x| min_dihedral(p, x) < limit).count();
+    let count = |p: &[P3], t: &[[u32; 4]]| t.par_iter().filter(|&&x| min_dihedral(p, x) < limit).count();
     let before = count(p, t);
     let mut moves = 0;
     let mut inserted = 0;
     let mut done_rounds = 0;
     let (mut frozen, mut on_surface) = (frozen.to_vec(), on_surface.to_vec());
     for _ in 0..rounds {
-        let slivers: Vec<[u32; 4]> = t.iter().copied().filter(|&x| min_dihedral(p, x) < limit).collect();
+        let slivers: Vec<[u32; 4]> = t.par_iter().copied().filter(|&x| min_dihedral(p, x) < limit).collect();
         if slivers.is_empty() {
             break;
         }
         done_rounds += 1;
         // The tets round each node.
-        let mut star: Vec<Vec<u32>> = vec![Vec::new(); p.len()];
-        for (i, x) in t.iter().enumerate() {
-            for &a in x {
-                star[a as usize].push(i as u32);
-            }
-        }
+        let stars = Stars::new(p.len(), t);
         let mut new_nodes = Vec::new();
         for s in slivers {
             if min_dihedral(p, s) >= limit {
@@ -73,7 +70,7 @@ pub fn remove_slivers(
                 if frozen[v] {
                     continue;
                 }
-                let current = star_quality(p, t, &star[v], v, p[v]);
+                let current = star_quality(p, t, stars.of(v), v, p[v]);
                 if best.is_none_or(|b| current > b.0) {
                     best = Some((current, v, p[v]));
                 }
@@ -86,7 +83,7 @@ pub fn remove_slivers(
                     } else if level_set.distance(q) > -0.05 * h {
                         continue;
                     }
-                    let score = star_quality(p, t, &star[v], v, q);
+                    let score = star_quality(p, t, stars.of(v), v, q);
                     if best.is_none_or(|b| score > b.0) {
                         best = Some((score, v, q));
                     }
