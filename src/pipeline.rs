@@ -134,19 +134,30 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
     let files = [
         "mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png",
     ].map(|f| dir.join(f));
-    crate::io::vtu::write_vtu(
-        &files[0],
-        m,
-        &[Field::i32("electrode", node_electrode)],
-        &[Field::f64("radius_ratio", 1, vm.radius_ratio.clone()), Field::f64("min_dihedral", 1, vm.min_dihedral.clone())],
-    )?;
-    let boundary = crate::mesh::SurfaceMesh::new(m.p.clone(), m.faces.clone());
-    crate::io::vtp::write_vtp(&files[1], &boundary, &[], &[Field::i32("electrode", m.face_tag.clone())])?;
-    crate::io::msh::write_msh(&files[2], m)?;
-    write_electrodes(&files[3], electrodes)?;
-    let json = serde_json::to_string_pretty(&vm.report).expect("report serialises");
-    crate::io::atomic::write_atomic(&files[4], |w| std::io::Write::write_all(w, json.as_bytes()))?;
-    crate::io::quality_png::write_quality_png(&files[5], &vm.first_radius_ratio, &vm.radius_ratio)?;
+    // The mesh's two large files are written side by side.
+    let (vtu, rest) = rayon::join(
+        || -> Result<(), PipelineError> {
+            crate::io::vtu::write_vtu(
+                &files[0],
+                m,
+                &[Field::i32("electrode", node_electrode)],
+                &[Field::f64("radius_ratio", 1, vm.radius_ratio.clone()), Field::f64("min_dihedral", 1, vm.min_dihedral.clone())],
+            )?;
+            Ok(())
+        },
+        || -> Result<(), PipelineError> {
+            crate::io::msh::write_msh(&files[2], m)?;
+            let boundary = crate::mesh::SurfaceMesh::new(m.p.clone(), m.faces.clone());
+            crate::io::vtp::write_vtp(&files[1], &boundary, &[], &[Field::i32("electrode", m.face_tag.clone())])?;
+            write_electrodes(&files[3], electrodes)?;
+            let json = serde_json::to_string_pretty(&vm.report).expect("report serialises");
+            crate::io::atomic::write_atomic(&files[4], |w| std::io::Write::write_all(w, json.as_bytes()))?;
+            crate::io::quality_png::write_quality_png(&files[5], &vm.first_radius_ratio, &vm.radius_ratio)?;
+            Ok(())
+        },
+    );
+    vtu?;
+    rest?;
     Ok(files.to_vec())
 }
 
