@@ -548,7 +548,7 @@ mod tests {
             [[-1.0, 1.0, 0.0], [-1.0, 1.0, 2.0], [1.0, 1.0, 2.0], [1.0, 1.0, 0.0]],
         ];
         let mut v: Vec<P3> = Vec::new();
-        let mut index = |p: P3, v: &mut Vec<P3>| match v.iter().position(|q| *q == p) {
+        let index = |p: P3, v: &mut Vec<P3>| match v.iter().position(|q| *q == p) {
             Some(i) => i as u32,
             None => {
                 v.push(p);
