@@ -40,6 +40,21 @@ struct MarkerArgs {
     expect_ids: Option<String>,
 }
 
+/// The mesh's sizes, for `run` and `mesh`.
+#[derive(clap::Args)]
+struct SizeArgs {
+    /// Edge length under the electrodes (mm); default a fifth of the electrode diameter.
+    #[arg(long)]
+    h: Option<f64>,
+    /// Edge length away from the electrodes, as a multiple of h.
+    #[arg(long, default_value_t = 3.0)]
+    ratio: f64,
+    /// Growth of the edge length per mm away from the electrodes, up to ratio·h; less
+    /// grades more slowly, with more nodes and time.
+    #[arg(long, default_value_t = eitmesh::volume::sizing::GRADIENT, value_parser = parse_gradient)]
+    gradient: f64,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Write a synthetic hand-held breast scan (scan.obj + mtl + texture, or scan.ply) and truth.json.
@@ -122,16 +137,8 @@ enum Command {
         out: PathBuf,
         #[command(flatten)]
         markers: MarkerArgs,
-        /// Edge length under the electrodes (mm); default a fifth of the diameter.
-        #[arg(long)]
-        h: Option<f64>,
-        /// Edge length away from the electrodes, as a multiple of h.
-        #[arg(long, default_value_t = 3.0)]
-        ratio: f64,
-        /// Growth of the edge length per mm away from the electrodes, up to ratio·h; less
-        /// grades more slowly, with more nodes and time.
-        #[arg(long, default_value_t = eitmesh::volume::sizing::GRADIENT, value_parser = parse_gradient)]
-        gradient: f64,
+        #[command(flatten)]
+        sizes: SizeArgs,
         /// Base plane: auto, none, or nx,ny,nz,d.
         #[arg(long, default_value = "auto")]
         plane: String,
@@ -150,16 +157,8 @@ enum Command {
         electrodes: Option<PathBuf>,
         #[arg(long, default_value = "mesh")]
         out: PathBuf,
-        /// Edge length under the electrodes (mm); default a fifth of the electrode diameter.
-        #[arg(long)]
-        h: Option<f64>,
-        /// Edge length away from the electrodes, as a multiple of h.
-        #[arg(long, default_value_t = 3.0)]
-        ratio: f64,
-        /// Growth of the edge length per mm away from the electrodes, up to ratio·h; less
-        /// grades more slowly, with more nodes and time.
-        #[arg(long, default_value_t = eitmesh::volume::sizing::GRADIENT, value_parser = parse_gradient)]
-        gradient: f64,
+        #[command(flatten)]
+        sizes: SizeArgs,
         /// Keep the surface's own vertices as the fixed boundary nodes (for a surface
         /// already remeshed to the sizes wanted, as `fix` makes it).
         #[arg(long)]
@@ -364,7 +363,7 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             println!("{} electrodes identified ({}), {} rejected: {}", set.electrodes.len(), if set.complete { "complete" } else { "incomplete" }, set.rejected.len(), out.display());
             Ok(())
         }
-        Command::Run { scan, out, markers, h, ratio, gradient, plane, max_hole, texture } => {
+        Command::Run { scan, out, markers, sizes: SizeArgs { h, ratio, gradient }, plane, max_hole, texture } => {
             let MarkerArgs { diameter, expect, expect_ids } = markers;
             let expect = expectation(expect, expect_ids, diameter)?;
             let job = pipeline::RunJob { scan, texture, out, diameter, expect, h, ratio, gradient, plane: parse_plane(&plane)?, max_hole };
@@ -386,7 +385,7 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             );
             Ok(())
         }
-        Command::Mesh { surface, electrodes, out, h, ratio, gradient, fixed_surface } => {
+        Command::Mesh { surface, electrodes, out, sizes: SizeArgs { h, ratio, gradient }, fixed_surface } => {
             let (report, files) = pipeline::mesh(&pipeline::MeshJob { surface, electrodes, out, h, ratio, gradient, fixed_surface })?;
             println!(
                 "{} nodes, {} tets: radius ratio mean {:.3}, min {:.3}; dihedral min {:.1}°",

@@ -48,3 +48,13 @@ fn an_unknown_suite_is_an_error_naming_the_suites() {
     let e = suite("teapot", 1000, &common::data("")).unwrap_err();
     assert!(e.contains("ball") && e.contains("phantom") && e.contains("scalp") && e.contains("bunny"), "{e}");
 }
+
+#[test]
+fn the_bunny_suite_is_fixed_at_a_fine_h_with_the_holes_its_default_fix_fills() {
+    // At 200k nodes h is 1.7 mm, whose own hole limit (6 h) is under the bunny's 12 mm
+    // holes: the suite keeps the limit its default fix used, so the surface still closes.
+    let case = suite("bunny", 200_000, &common::data("")).unwrap_or_else(|e| panic!("{e}"));
+    assert!(case.h < 2.0, "h = {} (the test wants the finer h)", case.h);
+    let t = eitmesh::surface::topology::topology(case.surface.v.len(), &case.surface.f);
+    assert_eq!((t.boundary_edges, t.non_manifold_edges, t.components), (0, 0, 1), "{t:?}");
+}

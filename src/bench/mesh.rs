@@ -81,10 +81,10 @@ fn truth_electrodes(truth: &crate::phantom::Truth) -> Vec<Electrode> {
 
 /// Fixes `scan` at h (with sizing from `electrodes`), shortening h by 0.85 up to six
 /// times if the fixed surface strays from the scan.
-fn fixed(scan: &SurfaceMesh, electrodes: Vec<Electrode>, mut h: f64, ratio: f64) -> Result<(crate::pipeline::FixedForVolume, f64), String> {
+fn fixed(scan: &SurfaceMesh, electrodes: Vec<Electrode>, mut h: f64, ratio: f64, max_hole: Option<f64>) -> Result<(crate::pipeline::FixedForVolume, f64), String> {
     use crate::surface::fix::{FixError, FixParams};
     for tries in 0.. {
-        let params = FixParams { h: Some(h), ..Default::default() };
+        let params = FixParams { h: Some(h), max_hole, ..Default::default() };
         match crate::pipeline::fix_for_volume(scan, electrodes.clone(), h, (ratio, crate::volume::sizing::GRADIENT), &params) {
             Err(e @ (FixError::Strays { .. } | FixError::Misses { .. })) if tries < 6 => {
                 log::info!("bench: at h = {h:.3} {e}; trying h = {:.3}", 0.85 * h);
@@ -122,7 +122,7 @@ pub fn suite(name: &str, nodes: usize, data: &std::path::Path) -> Result<Case, S
                 Box::new(move |x| s.at(x))
             };
             let h = h_for_nodes(&ls, bbox, nodes, 2.0, &sized);
-            let (f, h) = fixed(&ph.scan, electrodes, h, 3.0)?;
+            let (f, h) = fixed(&ph.scan, electrodes, h, 3.0, None)?;
             Ok(Case { name: format!("phantom seed 1, {} electrodes, h = {h:.2} (ratio 3)", f.electrodes.len()), surface: f.surface, electrodes: f.electrodes, h, ratio: 3.0, fixed_surface: true })
         }
         "scalp" | "bunny" => {
@@ -130,11 +130,13 @@ pub fn suite(name: &str, nodes: usize, data: &std::path::Path) -> Result<Case, S
             let mut scan = crate::io::read_surface(&data.join(file), None).map_err(|e| e.to_string())?;
             // The bunny is in metres: scaled to mm like the others.
             scan.v.iter_mut().for_each(|p| *p = p.map(|x| x * scale));
-            let (closed, _) = crate::surface::fix::fix(&scan, &Default::default(), None).map_err(|e| e.to_string())?;
+            let (closed, report) = crate::surface::fix::fix(&scan, &Default::default(), None).map_err(|e| e.to_string())?;
             let ls = LevelSet::new(&closed.v, &closed.f).map_err(|e| e.to_string())?;
             let bbox = closed.bounding_box().ok_or("empty surface")?;
             let h = h_for_nodes(&ls, bbox, nodes, 3.0, &uniform);
-            let (f, h) = fixed(&scan, Vec::new(), h, 1.0)?;
+            // The holes the default fix filled are filled at every h (by default a finer h
+            // allows only smaller holes: the bunny's 12 mm ones fail under h = 2).
+            let (f, h) = fixed(&scan, Vec::new(), h, 1.0, Some(report.max_hole))?;
             Ok(Case { name: format!("{file} fixed, h = {h:.2}"), surface: f.surface, electrodes: Vec::new(), h, ratio: 1.0, fixed_surface: true })
         }
         other => Err(format!("no suite {other:?}: the suites are {}", SUITES.join(", "))),

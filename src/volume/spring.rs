@@ -477,14 +477,7 @@ impl TetSides {
     /// Forgets the tets of the nodes marked `gone` and renumbers the others as the nodes
     /// will be once those are dropped (the order kept, so each key stays sorted).
     pub fn renumber(&mut self, gone: &[bool]) {
-        let mut index = vec![u32::MAX; gone.len()];
-        let mut next = 0;
-        for (i, &g) in gone.iter().enumerate() {
-            if !g {
-                index[i] = next;
-                next += 1;
-            }
-        }
+        let index = kept_index(gone);
         if let Some((dt, dropped)) = &mut self.dt {
             // Mark the newly gone among the triangulation's vertices still there.
             let mut still = dropped.iter_mut().filter(|d| !**d);
@@ -680,17 +673,17 @@ fn reaches(node_h: &[f64]) -> Vec<f64> {
     node_h.iter().map(|&h| (RETRIANGULATE * h).powi(2)).collect()
 }
 
+/// Each node's index once the nodes marked `gone` are dropped (order kept; `u32::MAX` for
+/// the gone).
+fn kept_index(gone: &[bool]) -> Vec<u32> {
+    let mut next = 0;
+    gone.iter().map(|&g| if g { u32::MAX } else { next += 1; next - 1 }).collect()
+}
+
 /// The edges without the nodes marked `gone`, the others renumbered as `retain_unless`
 /// leaves them.
 fn renumber_edges(edges: &[[u32; 2]], gone: &[bool]) -> Vec<[u32; 2]> {
-    let mut index = vec![u32::MAX; gone.len()];
-    let mut next = 0;
-    for (i, &g) in gone.iter().enumerate() {
-        if !g {
-            index[i] = next;
-            next += 1;
-        }
-    }
+    let index = kept_index(gone);
     edges.iter().filter(|e| !gone[e[0] as usize] && !gone[e[1] as usize]).map(|e| e.map(|v| index[v as usize])).collect()
 }
 
