@@ -254,6 +254,10 @@ fn run_takes_the_phantom_scan_to_a_tagged_volume_mesh() {
     assert!(under < 5, "{under} tets under 18°");
     let worst = report["electrodes"].as_array().unwrap().iter().map(|e| e["error_percent"].as_f64().unwrap().abs()).fold(0.0, f64::max);
     assert!(worst <= 1.0, "electrode area error up to {worst:.2} %");
+    // The skin's edges far from the electrodes are coarser than theirs (3 asked; measured
+    // 2.56 on this seed, 1.5-2.6 on seeds 1-5: the skin keeps sizes of its own there).
+    let ratio = report["size_ratio"].as_f64().unwrap_or(0.0);
+    assert!((1.3..4.0).contains(&ratio), "size ratio {ratio} (3 asked)");
     // Same input, same seed, another process (other hash orders): the same mesh.
     let again = dir.path().join("again");
     let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).arg("run").arg(dir.path().join("scan.obj")).arg("--out").arg(&again).output().unwrap();

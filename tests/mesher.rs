@@ -108,7 +108,7 @@ fn electrodes_get_finer_elements_and_their_faces() {
         assert!(e.faces > 0, "electrode {} has faces", e.id);
         assert!(e.error_percent.abs() < 15.0, "electrode {} area {:.1} vs {:.1}", e.id, e.area, e.disc_area);
     }
-    assert!(r.size_ratio > 1.5, "elements away from the electrodes are coarser: ratio {:.2}", r.size_ratio);
+    assert!(r.size_ratio.is_some_and(|x| x > 1.5), "elements away from the electrodes are coarser: ratio {:?}", r.size_ratio);
     assert!(r.quality.dihedral_min >= 18.0, "min dihedral {:.2}°", r.quality.dihedral_min);
 }
 
@@ -123,7 +123,7 @@ fn a_gentler_gradient_gives_more_nodes_and_the_same_size_under_the_electrodes() 
     let at = |gradient: f64| mesh_volume(&s, &electrodes, &MeshParams { gradient, fixed_surface: true, ..MeshParams::new(4.6, 3.0) }, &|_, _| {}).unwrap().report;
     let (steep, gentle) = (at(0.6), at(0.15));
     assert!(gentle.nodes as f64 > 1.3 * steep.nodes as f64, "nodes {} at 0.15 against {} at 0.6", gentle.nodes, steep.nodes);
-    let under = (steep.edge_under_electrodes, gentle.edge_under_electrodes);
+    let under = (steep.edge_under_electrodes.unwrap(), gentle.edge_under_electrodes.unwrap());
     assert!((under.0 - under.1).abs() < 0.15 * under.0, "edges under the electrodes {:.2} and {:.2}", under.0, under.1);
 }
 

@@ -81,10 +81,11 @@ pub struct MeshReport {
     pub retriangulations: usize,
     pub distance_queries: usize,
     pub electrodes: Vec<ElectrodeArea>,
-    /// Mean edge length under the electrodes and elsewhere, and their ratio.
-    pub edge_under_electrodes: f64,
-    pub edge_elsewhere: f64,
-    pub size_ratio: f64,
+    /// Mean boundary edge length under the electrodes and elsewhere (where the electrodes'
+    /// sizing alone reaches ratio·h), and their ratio; none where there are no such edges.
+    pub edge_under_electrodes: Option<f64>,
+    pub edge_elsewhere: Option<f64>,
+    pub size_ratio: Option<f64>,
     pub validation: Validation,
     pub seconds: Vec<(String, f64)>,
 }
@@ -774,6 +775,10 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     valid?;
 
     let electrodes_report = electrode_areas(&mesh.p, &mesh.faces, &mesh.face_tag, electrodes);
+    // "Elsewhere" is where the electrodes alone would have h grown to ratio·h: the sizing
+    // itself also holds the surface's own and curvature sizes, which on a fixed surface
+    // keep it under ratio·h on the whole skin (the phantom's size ratio read 0).
+    let from_electrodes = Sizing::new(params.h, params.ratio, electrodes.iter().map(|e| (e.centre, e.radius)).collect()).with_gradient(params.gradient);
     let (mut under, mut elsewhere) = ((0.0, 0usize), (0.0, 0usize));
     for (f, &tag) in mesh.faces.iter().zip(&mesh.face_tag) {
         for k in 0..3 {
@@ -782,12 +787,12 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             let mid = [0, 1, 2].map(|j| 0.5 * (a[j] + b[j]));
             if tag != 0 {
                 under = (under.0 + l, under.1 + 1);
-            } else if sizing.at(mid) >= 0.99 * sizing.range().1 {
+            } else if from_electrodes.direct(mid) >= 0.99 * params.ratio * params.h {
                 elsewhere = (elsewhere.0 + l, elsewhere.1 + 1);
             }
         }
     }
-    let mean = |s: (f64, usize)| if s.1 > 0 { s.0 / s.1 as f64 } else { 0.0 };
+    let mean = |s: (f64, usize)| (s.1 > 0).then(|| s.0 / s.1 as f64);
     let report = MeshReport {
         nodes: mesh.p.len(),
         tets: mesh.t.len(),
@@ -803,7 +808,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         electrodes: electrodes_report,
         edge_under_electrodes: mean(under),
         edge_elsewhere: mean(elsewhere),
-        size_ratio: if mean(under) > 0.0 { mean(elsewhere) / mean(under) } else { 0.0 },
+        size_ratio: mean(elsewhere).zip(mean(under)).map(|(e, u)| e / u),
         validation,
         seconds,
     };
