@@ -299,8 +299,16 @@ fn print_run(s: &pipeline::RunSummary) {
         m.quality.dihedral_min,
         m.electrodes.iter().map(|e| e.error_percent.abs()).fold(0.0, f64::max)
     );
+    print_size_ratio(m);
     for f in &s.files {
         println!("  {}", f.display());
+    }
+}
+
+/// The boundary's size ratio (report.json's size_ratio), where there is one.
+fn print_size_ratio(m: &eitmesh::volume::mesher::MeshReport) {
+    if let (Some(ratio), Some(under), Some(away)) = (m.size_ratio, m.edge_under_electrodes, m.edge_elsewhere) {
+        println!("boundary edges {under:.2} under the electrodes, {away:.2} away from them: {ratio:.2}×");
     }
 }
 
@@ -391,6 +399,7 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
                 "{} nodes, {} tets: radius ratio mean {:.3}, min {:.3}; dihedral min {:.1}°",
                 report.nodes, report.tets, report.quality.radius_ratio_mean, report.quality.radius_ratio_min, report.quality.dihedral_min
             );
+            print_size_ratio(&report);
             for f in files {
                 println!("  {}", f.display());
             }
