@@ -165,7 +165,6 @@ pub const STEEP_ANGLE: f64 = 60.0;
 /// uniform h when `size` is `None`), with the scan's colour carried to its vertices.
 /// Without a given h, the default is shortened (up to three times, by a quarter each)
 /// until the surface keeps within its allowance of the scan.
-
 pub fn fix(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) -> f64 + Sync)>) -> Result<(SurfaceMesh, FixReport), FixError> {
     if params.h.is_some() {
         return fix_lifting(scan, params, size);
