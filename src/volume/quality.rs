@@ -6,7 +6,6 @@ use crate::vec3::{cross, dot, norm, sub};
 
 type P3 = [f64; 3];
 
-
 /// Signed volume of tet `(a, b, c, d)`.
 pub fn volume(a: P3, b: P3, c: P3, d: P3) -> f64 {
     dot(sub(b, a), cross(sub(c, a), sub(d, a))) / 6.0
@@ -113,6 +112,18 @@ const OPPOSITE: [[usize; 3]; 4] = [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]];
 /// cosine instead of six: the angle at an edge is 180° less the angle between the outward
 /// normals of its two faces, so the least is at the pair whose normals' cosine is least.
 pub fn least_dihedral(a: P3, b: P3, c: P3, d: P3) -> f64 {
+    dihedral_of_cosine(least_normals_cosine(a, b, c, d))
+}
+
+/// The least dihedral angle (degrees) of a tet from `least_normals_cosine`: non-decreasing in
+/// it, so the least angle of many tets is this of their least cosine.
+pub fn dihedral_of_cosine(least: f64) -> f64 {
+    180.0 - least.clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+/// The least cosine between two outward face normals of tet `(a, b, c, d)`: at the edge of
+/// its least dihedral angle (see `least_dihedral`).
+pub fn least_normals_cosine(a: P3, b: P3, c: P3, d: P3) -> f64 {
     let p = [a, b, c, d];
     let n: [P3; 4] = std::array::from_fn(|i| {
         let f = OPPOSITE[i];
@@ -121,8 +132,7 @@ pub fn least_dihedral(a: P3, b: P3, c: P3, d: P3) -> f64 {
         let l = norm(nn).max(1e-300);
         nn.map(|x| s * x / l)
     });
-    let least = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].iter().map(|&(i, j)| dot(n[i], n[j])).fold(f64::INFINITY, f64::min);
-    180.0 - least.clamp(-1.0, 1.0).acos().to_degrees()
+    [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].iter().map(|&(i, j)| dot(n[i], n[j])).fold(f64::INFINITY, f64::min)
 }
 
 /// The six dihedral angles (degrees) of tet `(a, b, c, d)`, at edges ab, ac, ad, bc, bd, cd.

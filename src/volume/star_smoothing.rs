@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use super::incidence::Stars;
 use super::predicates::orient;
-use super::quality::{least_dihedral, radius_ratio, radius_ratio_gradient};
+use super::quality::{dihedral_of_cosine, least_dihedral, least_normals_cosine, radius_ratio, radius_ratio_gradient};
 
 type P3 = [f64; 3];
 
@@ -69,17 +69,21 @@ fn star_sum_gradient(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize) -> (f64, 
 /// The star's smallest dihedral angle with node `v` at `q` and how many of its tets have
 /// one under `floor`, or none if a tet is not positive (exactly).
 fn star_angles(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3, floor: f64) -> Option<(f64, usize)> {
-    let (mut worst, mut under) = (180.0f64, 0);
+    // In cosines, with one arc cosine for the star (the angle is non-decreasing in the
+    // cosine); a tet's own angle only where its cosine is too near the floor's to tell.
+    let at_floor = (180.0 - floor).to_radians().cos();
+    let (mut worst, mut under) = (f64::INFINITY, 0);
     for &j in star {
         let [a, b, c, d] = corners(p, t[j as usize], v, q);
         if orient(a, b, c, d) <= 0 {
             return None;
         }
-        let m = least_dihedral(a, b, c, d);
+        let m = least_normals_cosine(a, b, c, d);
         worst = worst.min(m);
-        under += usize::from(m < floor);
+        let below = if (m - at_floor).abs() > 1e-9 { m < at_floor } else { dihedral_of_cosine(m) < floor };
+        under += usize::from(below);
     }
-    Some((worst, under))
+    Some((if star.is_empty() { 180.0 } else { dihedral_of_cosine(worst) }, under))
 }
 
 /// The boundary faces round each node on the surface, for its normal.
@@ -369,6 +373,25 @@ mod tests {
         let d = crate::volume::delaunay::Delaunay::new(&p).expect("delaunay");
         let t: Vec<[u32; 4]> = d.finite_tets().map(|x| crate::volume::quality::positively(&p, x)).collect();
         (p, t, inner)
+    }
+
+    #[test]
+    fn a_stars_angles_in_cosines_are_its_tets_own_even_at_the_floor() {
+        // The least angle and the count under the floor, against each tet's least_dihedral,
+        // for floors of 18° and of exactly one of the star's own angles (not under it).
+        let (p, t, inner) = jittered_grid(0.6);
+        let stars = Stars::new(p.len(), &t);
+        let mut checked = 0;
+        for v in (0..p.len()).filter(|&v| inner[v]) {
+            let star = stars.of(v);
+            let own: Vec<f64> = star.iter().map(|&j| { let [a, b, c, d] = t[j as usize].map(|i| p[i as usize]); least_dihedral(a, b, c, d) }).collect();
+            for floor in [18.0, own[0], own[own.len() / 2]] {
+                let want = (own.iter().cloned().fold(180.0, f64::min), own.iter().filter(|&&m| m < floor).count());
+                assert_eq!(star_angles(&p, &t, star, v, p[v], floor), Some(want), "node {v}, floor {floor}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 100);
     }
 
     #[test]
