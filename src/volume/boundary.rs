@@ -3,6 +3,8 @@
 
 use rayon::prelude::*;
 
+use crate::surface::topology::edge_key;
+
 use super::incidence::Stars;
 use super::quality::volume;
 
@@ -64,7 +66,7 @@ pub fn on_boundary(n: usize, t: &[[u32; 4]], stars: &Stars) -> Vec<bool> {
 fn other_two(x: [u32; 4], face: &[usize; 3], v: u32) -> Option<u64> {
     let mut others = face.iter().map(|&c| x[c]).filter(|&i| i != v);
     let (a, b) = (others.next()?, others.next()?);
-    others.next().is_none().then(|| (a.min(b) as u64) << 32 | a.max(b) as u64)
+    others.next().is_none().then(|| edge_key(a, b))
 }
 
 /// The faces holding node `v` that only one tet of its star uses, each as its other two

@@ -9,6 +9,7 @@
 use rayon::prelude::*;
 
 use crate::hash::HashMap;
+use crate::surface::topology::edge_key;
 
 use super::manifold::{sorted_edges, sorted_faces};
 use super::incidence::{keyed, run_of};
@@ -44,11 +45,10 @@ pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3
         // Each face's tets and the edges, in sorted lists.
         let faces = keyed(t, sorted_faces);
         // (Packed in one number each: a sort of numbers is the quicker.)
-        let pack = |e: &[u32; 2]| (e[0] as u64) << 32 | e[1] as u64;
-        let mut edges: Vec<u64> = t.par_iter().flat_map_iter(|x| sorted_edges(x).map(|e| pack(&e))).collect();
+        let mut edges: Vec<u64> = t.par_iter().flat_map_iter(|x| sorted_edges(x).map(|e| edge_key(e[0], e[1]))).collect();
         edges.par_sort_unstable();
         edges.dedup();
-        let has_edge = |e: &[u32; 2]| edges.binary_search(&pack(e)).is_ok();
+        let has_edge = |e: &[u32; 2]| edges.binary_search(&edge_key(e[0], e[1])).is_ok();
         let users = |f: [u32; 3]| -> Vec<usize> { run_of(&faces, &sorted3(f)).iter().map(|x| x.1 as usize).collect() };
         let boundary_tet = |f: [u32; 3]| Some(users(f)).filter(|u| u.len() == 1).map(|u| u[0]);
         let mut gone = vec![false; t.len()];
