@@ -39,6 +39,13 @@ pub struct SpringParams {
 
 impl Default for SpringParams {
     fn default() -> Self {
+        // 200 iterations: the spring rarely comes to rest sooner (one to three nodes wander
+        // along the boundary), and its last ones still count. At the paper's size 150 gave a
+        // mean radius ratio of 0.9089 and 120 gave 0.9076 (0.9101 at 200), phantom seeds 3
+        // and 4 under 0.90. Heavy-ball momentum along the edges (each node keeping 0.4 of its
+        // last move) reached the same quality in 160, but its nodes move farther and set off
+        // more triangulations: no faster (three alternating rounds), and at step 0.45 the
+        // halved spring came out at 0.86 instead of within 0.07 of the default's 0.936.
         SpringParams { max_iterations: 200, tolerance: 1e-3, seed: 1, boundary_fixed: false, keep_outside: KEEP_OUTSIDE, delta_t: DELTA_T, steady: STEADY }
     }
 }
