@@ -2,6 +2,10 @@
 //! limited gradient to ratio·h away from them (the paper's 1:3); uniform h when there is
 //! nothing to refine. Tabulated on a grid once, so a lookup is a trilinear interpolation.
 
+use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
+
+use rayon::prelude::*;
+
 type P3 = [f64; 3];
 
 /// The default growth of h per unit distance from a refined place. On phantom seeds 1-3
@@ -64,9 +68,13 @@ impl Sizing {
         let lo = bbox.0.map(|x| x - 2.0 * step);
         let n: [usize; 3] = std::array::from_fn(|k| ((bbox.1[k] - bbox.0[k]) / step).ceil() as usize + 5);
         let idx = |i: usize, j: usize, k: usize| (k * n[1] + j) * n[0] + i;
-        let mut values = vec![(self.ratio * self.h) as f32; n[0] * n[1] * n[2]];
+        // The cells as bits of non-negative f32s, whose order is the numbers' order: the
+        // sources are stamped in parallel (a minimum, whatever the order) and the sweeps'
+        // rows of one wavefront written at once, with the same results as in turn.
+        let coarse = ((self.ratio * self.h) as f32).to_bits();
+        let values: Vec<AtomicU32> = (0..n[0] * n[1] * n[2]).into_par_iter().map(|_| AtomicU32::new(coarse)).collect();
         let at = |c: [usize; 3]| [0, 1, 2].map(|k| lo[k] + c[k] as f64 * step);
-        for &(c, r, size) in &self.sources {
+        self.sources.par_iter().for_each(|&(c, r, size)| {
             let reach = ((r / step).ceil() as i64) + 1;
             let g = [0, 1, 2].map(|k| ((c[k] - lo[k]) / step).round() as i64);
             for dk in -reach..=reach {
@@ -80,12 +88,12 @@ impl Sizing {
                         let x = at(q);
                         let d = ((x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2) + (x[2] - c[2]).powi(2)).sqrt();
                         let v = size + self.gradient * (d - r).max(0.0);
-                        let cell = &mut values[idx(q[0], q[1], q[2])];
-                        *cell = cell.min(v as f32);
+                        values[idx(q[0], q[1], q[2])].fetch_min((v as f32).to_bits(), Relaxed);
                     }
                 }
             }
-        }
+        });
+        let get = |c: usize| f32::from_bits(values[c].load(Relaxed)) as f64;
         // Chamfer sweeps over the 13 neighbours before (and after) each cell.
         let mut before = Vec::new();
         for dk in -1i64..=1 {
@@ -100,30 +108,40 @@ impl Sizing {
         // Away from the grid's faces every neighbour exists: a fixed offset in the table.
         let offsets: Vec<(i64, f64)> = before.iter().map(|&(d, cost)| ((d[2] * n[1] as i64 + d[1]) * n[0] as i64 + d[0], cost)).collect();
         let inner = |m: usize, x: usize| x >= 1 && x + 1 < n[m];
-        // Forward in table order, then backward.
-        let cells = (0..n[2]).flat_map(|k| (0..n[1]).flat_map(move |j| (0..n[0]).map(move |i| (i, j, k))));
+        // Forward in table order, then backward. A row (j, k) reads, besides its own
+        // cells before, rows (j ∓ 1, k) and (j − 1..j + 1, k ∓ 1): all on earlier
+        // wavefronts j + 2k (counted from the sweep's start), so each wavefront's rows go
+        // in parallel.
         for pass in 0..2 {
             let sign = if pass == 0 { 1 } else { -1 };
-            for (i, j, k) in cells.clone() {
-                let (i, j, k) = if pass == 0 { (i, j, k) } else { (n[0] - 1 - i, n[1] - 1 - j, n[2] - 1 - k) };
-                let c = idx(i, j, k);
-                let mut v = values[c] as f64;
-                if inner(0, i) && inner(1, j) && inner(2, k) {
-                    for &(off, cost) in &offsets {
-                        v = v.min(values[(c as i64 + sign * off) as usize] as f64 + cost);
-                    }
-                } else {
-                    let (i, j, k) = (i as i64, j as i64, k as i64);
-                    for &(d, cost) in &before {
-                        let q = [i + sign * d[0], j + sign * d[1], k + sign * d[2]];
-                        if (0..3).all(|m| q[m] >= 0 && q[m] < n[m] as i64) {
-                            v = v.min(values[idx(q[0] as usize, q[1] as usize, q[2] as usize)] as f64 + cost);
+            for front in 0..n[1] + 2 * n[2] - 2 {
+                let rows = (front.saturating_sub(n[1] - 1)).div_ceil(2)..=(front / 2).min(n[2] - 1);
+                rows.into_par_iter().for_each(|k| {
+                    let j = front - 2 * k;
+                    let (j, k) = if pass == 0 { (j, k) } else { (n[1] - 1 - j, n[2] - 1 - k) };
+                    for i in 0..n[0] {
+                        let i = if pass == 0 { i } else { n[0] - 1 - i };
+                        let c = idx(i, j, k);
+                        let mut v = get(c);
+                        if inner(0, i) && inner(1, j) && inner(2, k) {
+                            for &(off, cost) in &offsets {
+                                v = v.min(get((c as i64 + sign * off) as usize) + cost);
+                            }
+                        } else {
+                            let (i, j, k) = (i as i64, j as i64, k as i64);
+                            for &(d, cost) in &before {
+                                let q = [i + sign * d[0], j + sign * d[1], k + sign * d[2]];
+                                if (0..3).all(|m| q[m] >= 0 && q[m] < n[m] as i64) {
+                                    v = v.min(get(idx(q[0] as usize, q[1] as usize, q[2] as usize)) + cost);
+                                }
+                            }
                         }
+                        values[c].store((v as f32).to_bits(), Relaxed);
                     }
-                }
-                values[c] = v as f32;
+                });
             }
         }
+        let values: Vec<f32> = values.into_par_iter().map(|x| f32::from_bits(x.into_inner())).collect();
         self.grid = Some(Grid { lo, step, n, values });
         self
     }
@@ -166,6 +184,59 @@ impl Sizing {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The table's chamfer sweeps done in turn, cell after cell, from the cells as the
+    /// sources stamp them (`stamped`).
+    fn swept_in_turn(stamped: &[f32], n: [usize; 3], cost: f64) -> Vec<f32> {
+        let mut v = stamped.to_vec();
+        let idx = |i: i64, j: i64, k: i64| ((k as usize * n[1] + j as usize) * n[0] + i as usize);
+        let cells: Vec<[i64; 3]> = (0..n[2] as i64).flat_map(|k| (0..n[1] as i64).flat_map(move |j| (0..n[0] as i64).map(move |i| [i, j, k]))).collect();
+        for pass in 0..2 {
+            let order: Vec<&[i64; 3]> = if pass == 0 { cells.iter().collect() } else { cells.iter().rev().collect() };
+            let sign = if pass == 0 { 1 } else { -1 };
+            for &[i, j, k] in order {
+                let mut x = v[idx(i, j, k)] as f64;
+                for d in (-1i64..=1).flat_map(|dk| (-1i64..=1).flat_map(move |dj| (-1i64..=1).map(move |di| [di, dj, dk]))) {
+                    if (d[2], d[1], d[0]) >= (0, 0, 0) {
+                        continue;
+                    }
+                    let q = [i + sign * d[0], j + sign * d[1], k + sign * d[2]];
+                    if (0..3).all(|m| q[m] >= 0 && q[m] < n[m] as i64) {
+                        x = x.min(v[idx(q[0], q[1], q[2])] as f64 + cost * ((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) as f64).sqrt());
+                    }
+                }
+                v[idx(i, j, k)] = x as f32;
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn the_wavefront_sweeps_give_the_table_that_sweeping_cell_after_cell_gives() {
+        // Sources of several sizes and radii, two of them by the box's faces.
+        let sources = vec![([1.0, 2.0, 3.0], 0.5, 1.0), ([-7.0, 4.0, -2.0], 2.0, 1.5), ([9.5, 9.5, 5.5], 0.0, 0.8), ([9.0, -9.5, -9.5], 0.5, 0.9), ([-9.8, 0.0, 0.0], 1.0, 1.2)];
+        let sizing = Sizing::new(1.0, 3.0, Vec::new()).with_gradient(0.3).with_sources(sources.clone());
+        let table = sizing.clone().tabulated(([-10.0; 3], [10.0, 10.0, 6.0]));
+        let g = table.grid.as_ref().expect("tabulated");
+        // The cells as the sources alone set them.
+        let mut stamped = vec![3.0f32; g.values.len()];
+        for (c, v) in stamped.iter_mut().enumerate() {
+            let (i, j, k) = (c % g.n[0], (c / g.n[0]) % g.n[1], c / (g.n[0] * g.n[1]));
+            let x = [i, j, k].iter().zip(g.lo).map(|(&m, lo)| lo + m as f64 * g.step).collect::<Vec<_>>();
+            for &(s, r, size) in &sources {
+                let reach = ((r / g.step).ceil() as i64) + 1;
+                let at = [0, 1, 2].map(|m| ((s[m] - g.lo[m]) / g.step).round() as i64);
+                if [i, j, k].iter().zip(at).all(|(&m, a)| (m as i64 - a).abs() <= reach) {
+                    let d = ((x[0] - s[0]).powi(2) + (x[1] - s[1]).powi(2) + (x[2] - s[2]).powi(2)).sqrt();
+                    *v = v.min((size + 0.3 * (d - r).max(0.0)) as f32);
+                }
+            }
+        }
+        let want = swept_in_turn(&stamped, g.n, 0.3 * g.step);
+        assert!(g.values.iter().zip(&stamped).any(|(a, b)| a < b), "the sweeps spread the sources");
+        let differ = g.values.iter().zip(&want).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
+        assert_eq!(differ, 0, "{differ} of {} cells differ", want.len());
+    }
 
     #[test]
     fn grows_from_the_sources_and_the_table_agrees() {
