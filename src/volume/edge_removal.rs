@@ -10,6 +10,9 @@
 //! of its ring triangle as the old tets had them: the new tets then fill the old ones'
 //! place. The ring's faces are kept, so the boundary and the nodes are never touched.
 
+use rayon::prelude::*;
+
+use super::incidence::Stars;
 use super::predicates::orient;
 use super::quality::radius_ratio;
 
@@ -23,7 +26,9 @@ const MAX_RING: usize = 7;
 const TRY_UNDER: f64 = 0.35;
 
 /// Removes edges as above in rounds, non-overlapping within a round, until a round removes
-/// none (at most `rounds`). Returns how many were removed.
+/// none (at most `rounds`). Returns how many were removed. Within a round every candidate
+/// is judged on the round's tets (in parallel), then taken in the order of its edge's
+/// vertices unless an earlier removal took one of its tets.
 pub fn remove_edges(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usize) -> usize {
     let rr = |x: &[u32; 4]| {
         let [a, b, c, d] = x.map(|i| p[i as usize]);
@@ -31,30 +36,33 @@ pub fn remove_edges(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usize) -
     };
     let mut removed = 0;
     for _ in 0..rounds {
-        let by_node = tets_by_node(p.len(), t);
-        let mut edges: Vec<[u32; 2]> = t
-            .iter()
-            .filter(|x| rr(x) < TRY_UNDER)
-            .flat_map(super::manifold::sorted_edges)
-            .collect();
-        edges.sort_unstable();
+        let stars = Stars::new(p.len(), t);
+        let mut edges: Vec<[u32; 2]> = t.par_iter().filter(|x| rr(x) < TRY_UNDER).flat_map_iter(super::manifold::sorted_edges).collect();
+        edges.par_sort_unstable();
         edges.dedup();
+        let tets: &[[u32; 4]] = t;
+        let worth: Vec<(Vec<usize>, Vec<[u32; 4]>)> = edges
+            .par_iter()
+            .filter_map(|&[a, b]| {
+                let users: Vec<usize> = stars.of(a as usize).iter().map(|&j| j as usize).filter(|&j| tets[j].contains(&b)).collect();
+                if users.len() < 4 || users.len() > MAX_RING {
+                    return None;
+                }
+                let ring = ring_of(tets, &users, a, b)?;
+                let old_worst = users.iter().map(|&j| rr(&tets[j])).fold(f64::INFINITY, f64::min);
+                let (worst, made) = best_triangulation(p, a, b, &ring)?;
+                (worst > old_worst + gain).then_some((users, made))
+            })
+            .collect();
         let mut gone = vec![false; t.len()];
         let mut added: Vec<[u32; 4]> = Vec::new();
-        for [a, b] in edges {
-            let users: Vec<usize> = by_node[a as usize].iter().copied().filter(|&j| t[j].contains(&b)).collect();
-            if users.len() < 4 || users.len() > MAX_RING || users.iter().any(|&j| gone[j]) {
+        for (users, made) in worth {
+            if users.iter().any(|&j| gone[j]) {
                 continue;
             }
-            let Some(ring) = ring_of(t, &users, a, b) else { continue };
-            let old_worst = users.iter().map(|&j| rr(&t[j])).fold(f64::INFINITY, f64::min);
-            if let Some((worst, made)) = best_triangulation(p, a, b, &ring) {
-                if worst > old_worst + gain {
-                    users.iter().for_each(|&j| gone[j] = true);
-                    added.extend(made);
-                    removed += 1;
-                }
-            }
+            users.iter().for_each(|&j| gone[j] = true);
+            added.extend(made);
+            removed += 1;
         }
         if added.is_empty() {
             break;
@@ -63,17 +71,6 @@ pub fn remove_edges(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usize) -
         t.extend(added);
     }
     removed
-}
-
-/// The tets round each node.
-fn tets_by_node(n: usize, t: &[[u32; 4]]) -> Vec<Vec<usize>> {
-    let mut by = vec![Vec::new(); n];
-    for (j, x) in t.iter().enumerate() {
-        for &v in x {
-            by[v as usize].push(j);
-        }
-    }
-    by
 }
 
 /// The other vertices of the tets round edge ab in their cyclic order (either way round);
