@@ -40,12 +40,16 @@ pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3
     }
     let mut pairs: Vec<([u32; 2], [u32; 2])> = across.into_iter().filter(|(_, o)| o.len() == 2).map(|(e, o)| (e, [o[0], o[1]])).collect();
     pairs.sort_unstable();
+    // Every face looked up below holds two of the surface's vertices (the first nodes), and
+    // every edge one: the lists hold only those (about a fifth at the paper's size).
+    let n_surface = surface.iter().flatten().max().map_or(0, |&m| m as usize + 1);
+    let on = |i: &u32| (*i as usize) < n_surface;
     let mut total = 0;
     for _ in 0..rounds {
         // Each face's tets and the edges, in sorted lists.
-        let faces = keyed(t, sorted_faces);
+        let faces = keyed(t, |x| sorted_faces(x).into_iter().filter(|f| f.iter().filter(|i| on(i)).count() >= 2));
         // (Packed in one number each: a sort of numbers is the quicker.)
-        let mut edges: Vec<u64> = t.par_iter().flat_map_iter(|x| sorted_edges(x).map(|e| edge_key(e[0], e[1]))).collect();
+        let mut edges: Vec<u64> = t.par_iter().flat_map_iter(|x| sorted_edges(x).into_iter().filter(|e| e.iter().any(on)).map(|e| edge_key(e[0], e[1]))).collect();
         edges.par_sort_unstable();
         edges.dedup();
         let has_edge = |e: &[u32; 2]| edges.binary_search(&edge_key(e[0], e[1])).is_ok();

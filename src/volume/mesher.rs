@@ -288,19 +288,22 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
 /// apex q and their shared edge has only these three tets round it, a 3-2 flip puts q on
 /// the two own triangles instead, and the flat tet is gone. Returns the flips made.
 fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::HashSet<[u32; 3]>, min_dihedral: f64) -> usize {
-    use super::incidence::{keyed, run_of};
+    use super::incidence::{keyed, run_of, Stars};
+    use rayon::prelude::*;
     let faces_of = super::manifold::sorted_faces;
-    // Each face's and each edge's tets, in sorted lists (hash maps of lists took 42 MB here
-    // at the paper's size, the mesher's peak).
+    // Each face's tets, in a sorted list (hash maps of lists took 42 MB here at the paper's
+    // size, the mesher's peak), and each node's.
     let by_face = keyed(t, faces_of);
-    let by_edge = keyed(t, super::manifold::sorted_edges);
+    let stars = Stars::new(p.len(), t);
     let users = |f: &[u32; 3]| run_of(&by_face, f);
     let min_angle = |x: [u32; 4]| min_dihedral_of(p, x);
+    // The tets under the floor, found in parallel (at the paper's size about 1,000 of 300,000).
+    let flat: Vec<usize> = (0..t.len()).into_par_iter().filter(|&j| !(min_angle(t[j]) >= min_dihedral)).collect();
     let mut gone = vec![false; t.len()];
     let mut added = Vec::new();
-    for j in 0..t.len() {
+    for j in flat {
         let x = t[j];
-        if gone[j] || min_angle(x) >= min_dihedral {
+        if gone[j] {
             continue;
         }
         let faces = faces_of(&x);
@@ -321,7 +324,7 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
         let apex = |o: usize, f: [u32; 3]| t[o].into_iter().find(|v| !f.contains(v));
         let (Some(q1), Some(q2)) = (apex(nb[0], faces[inner[0]]), apex(nb[1], faces[inner[1]])) else { continue };
         let shared = [x[outer[0]].min(x[outer[1]]), x[outer[0]].max(x[outer[1]])];
-        if q1 != q2 || run_of(&by_edge, &shared).len() != 3 {
+        if q1 != q2 || stars.of(shared[0] as usize).iter().filter(|&&o| t[o as usize].contains(&shared[1])).count() != 3 {
             continue;
         }
         let made: Vec<[u32; 4]> = outer.iter().map(|&k| { let f = faces[k]; super::quality::positively(p, [f[0], f[1], f[2], q1]) }).collect();
