@@ -315,9 +315,13 @@ impl Delaunay {
         if vs.is_empty() {
             return Vec::new();
         }
+        // Which vertices are looked for, by a flag each (a search of vs for every corner of
+        // every tet took 4-9 ms a repair at the paper's size).
+        let mut wanted = vec![false; self.points.len()];
+        vs.iter().for_each(|&v| wanted[v as usize] = true);
         let found: Vec<(u32, TetId)> = (0..self.tets.len() as u32)
             .into_par_iter()
-            .flat_map_iter(|t| self.tets[t as usize].into_iter().filter(|&x| x != DEAD && x != INFINITE && vs.binary_search(&x).is_ok()).map(move |x| (x, t)))
+            .flat_map_iter(|t| self.tets[t as usize].into_iter().filter(|&x| x != DEAD && x != INFINITE && wanted[x as usize]).map(move |x| (x, t)))
             .collect();
         let mut hint = vec![DEAD; vs.len()];
         for (x, t) in found {
