@@ -97,11 +97,10 @@ fn three_two(p: &[P3], t: &[[u32; 4]], [a, b]: [u32; 2], users: [usize; 3], wors
 fn two_three(p: &[P3], t: &[[u32; 4]], [a, b, c]: [u32; 3], [j1, j2]: [usize; 2], worst: f64, gain: f64, has_edge: impl Fn([u32; 2]) -> bool) -> Option<TwoThree> {
     let apex = |j: usize| t[j].into_iter().find(|v| ![a, b, c].contains(v));
     let (d, e) = (apex(j1)?, apex(j2)?);
-    if has_edge([d.min(e), d.max(e)]) {
-        return None;
-    }
     let made = [positively(p, [a, b, d, e]), positively(p, [b, c, d, e]), positively(p, [c, a, d, e])];
-    (all_above(p, &made, worst + gain) && fills_the_same(p, &[t[j1], t[j2]], &made, 0.0)).then_some(([j1, j2], made))
+    // The new tets' quality first: most faces fail it, and it is cheaper than the search
+    // of the edge list.
+    (all_above(p, &made, worst + gain) && !has_edge([d.min(e), d.max(e)]) && fills_the_same(p, &[t[j1], t[j2]], &made, 0.0)).then_some(([j1, j2], made))
 }
 
 /// The flips worth making over every edge with three tets round it and every interior
