@@ -182,24 +182,15 @@ fn stays_near(p: &[P3], faces: &[[u32; 3]], v: usize, q: P3, rule: &SurfaceRule)
     })
 }
 
-/// Nodes coloured so that no two of a colour share an edge (greedy, in node order).
-fn colours(n: usize, t: &[[u32; 4]], movable: &[bool]) -> Vec<Vec<usize>> {
-    let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for x in t {
-        for a in 0..4 {
-            for b in 0..4 {
-                if a != b && movable[x[a] as usize] {
-                    neighbours[x[a] as usize].push(x[b]);
-                }
-            }
-        }
-    }
+/// Nodes coloured so that no two of a colour share an edge (greedy, in node order); each
+/// node's neighbours are read from its star.
+fn colours(n: usize, t: &[[u32; 4]], stars: &Stars, movable: &[bool]) -> Vec<Vec<usize>> {
     let mut colour = vec![usize::MAX; n];
     let mut classes: Vec<Vec<usize>> = Vec::new();
     let mut taken = Vec::new();
     for v in (0..n).filter(|&v| movable[v]) {
         taken.clear();
-        taken.extend(neighbours[v].iter().map(|&w| colour[w as usize]).filter(|&c| c != usize::MAX));
+        taken.extend(stars.of(v).iter().flat_map(|&j| t[j as usize]).filter(|&w| w as usize != v).map(|w| colour[w as usize]).filter(|&c| c != usize::MAX));
         let c = (0..).find(|c| !taken.contains(c)).unwrap_or(0);
         colour[v] = c;
         if c == classes.len() {
@@ -220,7 +211,7 @@ pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &
     let stars = Stars::new(p.len(), t);
     let faces = surface_faces(p, t, mobility);
     let movable: Vec<bool> = mobility.iter().map(|&m| m != Mobility::Fixed).collect();
-    let classes = colours(p.len(), t, &movable);
+    let classes = colours(p.len(), t, &stars, &movable);
     // A node that stayed put, with no node of its star moved since, would stay put again:
     // only the others are tried (the same moves, fewer trials).
     let mut dirty = vec![true; p.len()];
