@@ -421,8 +421,13 @@ fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &
         .zip(&draws)
         .enumerate()
         .filter(|(m, (x, u))| {
+            // A block wholly outside decides first (without h there).
+            let sure = sure[block_of(*m)];
+            if sure == Some(false) {
+                return false;
+            }
             let h = sizing.at(**x);
-            **u < (h_min / h).powi(3) && sure[block_of(*m)].unwrap_or_else(|| level_set.distance(**x) < -0.2 * h)
+            **u < (h_min / h).powi(3) && sure.unwrap_or_else(|| level_set.distance(**x) < -0.2 * h)
         })
         .map(|(_, (x, _))| *x)
         .collect();
