@@ -141,7 +141,8 @@ impl Sizing {
                 });
             }
         }
-        let values: Vec<f32> = values.into_par_iter().map(|x| f32::from_bits(x.into_inner())).collect();
+        // In place (the same size and alignment): no second table at the peak.
+        let values: Vec<f32> = values.into_iter().map(|x| f32::from_bits(x.into_inner())).collect();
         self.grid = Some(Grid { lo, step, n, values });
         self
     }
