@@ -8,7 +8,9 @@
 //! the least dihedral angle of the new tets is largest, and only if that beats the old.
 //! The boundary faces stay the same; the node is free for the smoothing that follows.
 
-use super::incidence::{keyed, run_of};
+use rayon::prelude::*;
+
+use super::incidence::Stars;
 use super::predicates::orient;
 use super::quality::least_dihedral;
 
@@ -26,12 +28,13 @@ pub fn insert_at_flat_tets(p: &mut Vec<P3>, t: &mut Vec<[u32; 4]>, floor: f64) -
         let [a, b, c, d] = x.map(|i| p[i as usize]);
         least_dihedral(a, b, c, d)
     };
-    let flat: Vec<usize> = (0..t.len()).filter(|&j| angle(p, &t[j]) < floor).collect();
+    let flat: Vec<usize> = (0..t.len()).into_par_iter().filter(|&j| angle(p, &t[j]) < floor).collect();
     if flat.is_empty() {
         return 0;
     }
-    let by_face = keyed(t, super::manifold::sorted_faces);
-    let by_edge = keyed(t, super::manifold::sorted_edges);
+    // The tets round each node: a face's or an edge's tets are those of its first vertex's
+    // star that hold the others (in index order), found only for the few flat tets.
+    let stars = Stars::new(p.len(), t);
     let mut gone = vec![false; t.len()];
     let mut added: Vec<[u32; 4]> = Vec::new();
     let mut nodes = 0;
@@ -43,13 +46,13 @@ pub fn insert_at_flat_tets(p: &mut Vec<P3>, t: &mut Vec<[u32; 4]>, floor: f64) -
         let faces = super::manifold::sorted_faces(&x);
         // Face k is opposite vertex k: the inner faces' shared edge is the two vertices
         // whose opposite faces are the outer ones.
-        let outer: Vec<usize> = (0..4).filter(|&k| run_of(&by_face, &faces[k]).len() == 1).collect();
+        let outer: Vec<usize> = (0..4).filter(|&k| holding(&stars, t, &faces[k]).len() == 1).collect();
         if outer.len() != 2 {
             continue;
         }
         let (a, b) = (x[outer[0]].min(x[outer[1]]), x[outer[0]].max(x[outer[1]]));
-        let ring: Vec<usize> = run_of(&by_edge, &[a, b]).iter().map(|e| e.1 as usize).collect();
-        if ring.iter().any(|&o| gone[o]) || !closed(t, &ring, a, b, &by_face) {
+        let ring = holding(&stars, t, &[a, b]);
+        if ring.iter().any(|&o| gone[o]) || !closed(t, &ring, a, b, &stars) {
             continue;
         }
         let old_worst = ring.iter().map(|&o| angle(p, &t[o])).fold(f64::INFINITY, f64::min);
@@ -82,14 +85,19 @@ pub fn insert_at_flat_tets(p: &mut Vec<P3>, t: &mut Vec<[u32; 4]>, floor: f64) -
 }
 
 /// Whether the tets `ring` round edge ab close up: each face through ab is shared by two of them.
-fn closed(t: &[[u32; 4]], ring: &[usize], a: u32, b: u32, by_face: &[([u32; 3], u32)]) -> bool {
+fn closed(t: &[[u32; 4]], ring: &[usize], a: u32, b: u32, stars: &Stars) -> bool {
     ring.len() >= 3
         && ring.iter().all(|&o| {
             super::manifold::sorted_faces(&t[o]).iter().filter(|f| f.contains(&a) && f.contains(&b)).all(|f| {
-                let users = run_of(by_face, f);
-                users.len() == 2 && users.iter().all(|u| ring.contains(&(u.1 as usize)))
+                let users = holding(stars, t, f);
+                users.len() == 2 && users.iter().all(|u| ring.contains(u))
             })
         })
+}
+
+/// The tets holding every one of the nodes `vs`, in index order.
+fn holding(stars: &Stars, t: &[[u32; 4]], vs: &[u32]) -> Vec<usize> {
+    stars.of(vs[0] as usize).iter().map(|&j| j as usize).filter(|&j| vs[1..].iter().all(|v| t[j].contains(v))).collect()
 }
 
 fn mean(points: impl Iterator<Item = P3>) -> P3 {
