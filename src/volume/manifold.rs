@@ -88,20 +88,18 @@ pub fn snap_boundary(level_set: &LevelSet, p: &mut [P3], t: &[[u32; 4]], fixed: 
     let mut on: Vec<u32> = faces.iter().flatten().copied().filter(|&i| i as usize >= fixed).collect();
     on.sort_unstable();
     on.dedup();
-    let mut star: HashMap<u32, Vec<usize>> = HashMap::default();
-    for (k, tet) in t.iter().enumerate() {
-        for &v in tet {
-            star.entry(v).or_default().push(k);
-        }
+    if on.is_empty() {
+        return 0;
     }
+    let stars = super::incidence::Stars::new(p.len(), t);
     let mut moved = 0;
     for v in on {
         let (d, q) = level_set.query(p[v as usize]);
         if d.abs() <= tolerance {
             continue;
         }
-        let ok = star[&v].iter().all(|&k| {
-            let x = t[k].map(|i| if i == v { q } else { p[i as usize] });
+        let ok = stars.of(v as usize).iter().all(|&k| {
+            let x = t[k as usize].map(|i| if i == v { q } else { p[i as usize] });
             super::quality::volume(x[0], x[1], x[2], x[3]) > 0.0
         });
         if ok {
@@ -118,12 +116,16 @@ pub fn snap_boundary(level_set: &LevelSet, p: &mut [P3], t: &[[u32; 4]], fixed: 
 pub fn carve_bridges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, tolerance: f64) -> usize {
     let faces = keyed(t, sorted_faces);
     let centre = |idx: &[u32]| [0, 1, 2].map(|k| idx.iter().map(|&i| p[i as usize][k]).sum::<f64>() / idx.len() as f64);
-    let mut gone: Vec<usize> = groups(&faces)
-        .filter(|g| g.len() == 1)
-        .filter(|g| level_set.distance(centre(&g[0].0[..])).abs() > tolerance)
-        .map(|g| g[0].1 as usize)
-        .filter(|&k| level_set.distance(centre(&t[k])) > -tolerance)
-        .collect();
+    // The boundary faces' distances, in parallel.
+    let once: Vec<&[([u32; 3], u32)]> = groups(&faces).filter(|g| g.len() == 1).collect();
+    let mut gone: Vec<usize> = {
+        use rayon::prelude::*;
+        once.par_iter()
+            .filter(|g| level_set.distance(centre(&g[0].0[..])).abs() > tolerance)
+            .map(|g| g[0].1 as usize)
+            .filter(|&k| level_set.distance(centre(&t[k])) > -tolerance)
+            .collect()
+    };
     gone.sort_unstable();
     gone.dedup();
     for &k in gone.iter().rev() {
