@@ -211,8 +211,10 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
     let mut total = 0;
     use super::incidence::{groups, keyed, run_of};
     for _ in 0..10 {
-        // Each face's tets, in a sorted list; the boundary's edges and nodes.
-        let faces = keyed(t, super::manifold::sorted_faces);
+        // Each face's tets, in a sorted list; the boundary's edges and nodes. Only faces
+        // with a surface node: the faces looked up below have three, the boundary edges
+        // two and the boundary nodes one.
+        let faces = keyed(t, |x| super::manifold::sorted_faces(x).into_iter().filter(|f| f.iter().any(|&i| surface_node[i as usize])));
         let once = |f: &[u32; 3]| run_of(&faces, f).len() == 1;
         let mut boundary_edges: crate::hash::HashSet<[u32; 2]> = crate::hash::HashSet::default();
         let mut boundary_nodes: crate::hash::HashSet<u32> = crate::hash::HashSet::default();
