@@ -31,7 +31,8 @@ pub enum ValidationError {
 /// have boundary faces; the target length `h(x)` sets the boundary tolerance (0.1 h(x), so
 /// a coarse face far from the electrodes is held to its own size, not the finest).
 pub fn validate(mesh: &TetMesh, level_set: &LevelSet, surface_volume: f64, expected: &[u32], h: &(dyn Fn([f64; 3]) -> f64 + Sync)) -> (Validation, Result<(), ValidationError>) {
-    let negative_tets = mesh.t.iter().filter(|t| {
+    use rayon::prelude::*;
+    let negative_tets = mesh.t.par_iter().filter(|t| {
         let [a, b, c, d] = t.map(|i| mesh.p[i as usize]);
         orient(a, b, c, d) <= 0
     }).count();
@@ -43,10 +44,11 @@ pub fn validate(mesh: &TetMesh, level_set: &LevelSet, surface_volume: f64, expec
         }
     }
     let bad_edges = edge_use.values().filter(|&&n| n != 2).count();
+    // The level set at each face's centroid and first corner, in parallel (in order).
     let measured: Vec<(f64, f64, [f64; 3], [u32; 3])> = mesh
         .faces
-        .iter()
-        .flat_map(|f| {
+        .par_iter()
+        .flat_map_iter(|f| {
             let c = [0, 1, 2].map(|k| f.iter().map(|&i| mesh.p[i as usize][k]).sum::<f64>() / 3.0);
             [(c, *f), (mesh.p[f[0] as usize], *f)]
         })
