@@ -7,7 +7,7 @@
 
 use rayon::prelude::*;
 
-use super::incidence::{groups, keyed, Stars};
+use super::incidence::Stars;
 use super::manifold::{sorted_edges, sorted_faces};
 use super::quality::{fills_the_same, positively, radius_ratio};
 
@@ -104,31 +104,56 @@ fn two_three(p: &[P3], t: &[[u32; 4]], [a, b, c]: [u32; 3], [j1, j2]: [usize; 2]
 }
 
 /// The flips worth making over every edge with three tets round it and every interior
-/// face, in the order of their vertices.
+/// face, in the order of their vertices. Each node finds, from its star, the edges and
+/// faces whose least vertex it is with their tets (in index order): node by node, in
+/// parallel, the same order as a sort of all of them gives.
 fn everywhere(p: &[P3], t: &[[u32; 4]], gain: f64) -> (Vec<ThreeTwo>, Vec<TwoThree>) {
     let rr_of: Vec<f64> = t.par_iter().map(|x| rr(p, x)).collect();
     let worst = |users: &[usize]| users.iter().map(|&j| rr_of[j]).fold(f64::INFINITY, f64::min);
-    let faces = keyed(t, sorted_faces);
-    let edges = keyed(t, sorted_edges);
-    let has_edge = |e: [u32; 2]| edges.binary_search_by(|(k, _)| k.cmp(&e)).is_ok();
-    let flips_32 = groups(&edges)
-        .filter(|g| g.len() == 3)
-        .collect::<Vec<_>>()
-        .par_iter()
-        .filter_map(|g| {
-            let users = [0, 1, 2].map(|k| g[k].1 as usize);
-            three_two(p, t, g[0].0, users, worst(&users), gain)
+    let stars = Stars::new(p.len(), t);
+    let has_edge = |[d, e]: [u32; 2]| stars.of(d as usize).iter().any(|&j| t[j as usize].contains(&e));
+    let per_node: Vec<(Vec<ThreeTwo>, Vec<TwoThree>)> = (0..p.len())
+        .into_par_iter()
+        .with_min_len(256)
+        .map(|a| {
+            let a32 = a as u32;
+            let star = stars.of(a);
+            let mut edges: Vec<(u32, u32)> = star.iter().flat_map(|&j| t[j as usize].into_iter().filter(move |&b| b > a32).map(move |b| (b, j))).collect();
+            edges.sort_unstable();
+            let mut faces: Vec<(u32, u32, u32)> = Vec::new();
+            for &j in star {
+                let o: Vec<u32> = t[j as usize].into_iter().filter(|&v| v != a32).collect();
+                for (u, w) in [(o[0], o[1]), (o[0], o[2]), (o[1], o[2])] {
+                    if u > a32 && w > a32 {
+                        faces.push((u.min(w), u.max(w), j));
+                    }
+                }
+            }
+            faces.sort_unstable();
+            let flips_32 = edges
+                .chunk_by(|x, y| x.0 == y.0)
+                .filter(|g| g.len() == 3)
+                .filter_map(|g| {
+                    let users = [0, 1, 2].map(|k| g[k].1 as usize);
+                    three_two(p, t, [a32, g[0].0], users, worst(&users), gain)
+                })
+                .collect();
+            let flips_23 = faces
+                .chunk_by(|x, y| (x.0, x.1) == (y.0, y.1))
+                .filter(|g| g.len() == 2)
+                .filter_map(|g| {
+                    let users = [g[0].2 as usize, g[1].2 as usize];
+                    two_three(p, t, [a32, g[0].0, g[0].1], users, worst(&users), gain, has_edge)
+                })
+                .collect();
+            (flips_32, flips_23)
         })
         .collect();
-    let flips_23 = groups(&faces)
-        .filter(|g| g.len() == 2)
-        .collect::<Vec<_>>()
-        .par_iter()
-        .filter_map(|g| {
-            let users = [g[0].1 as usize, g[1].1 as usize];
-            two_three(p, t, g[0].0, users, worst(&users), gain, has_edge)
-        })
-        .collect();
+    let (mut flips_32, mut flips_23) = (Vec::new(), Vec::new());
+    for (a, b) in per_node {
+        flips_32.extend(a);
+        flips_23.extend(b);
+    }
     (flips_32, flips_23)
 }
 
@@ -166,6 +191,31 @@ fn round_the(p: &[P3], t: &[[u32; 4]], new: &[usize], gain: f64) -> (Vec<ThreeTw
 mod tests {
     use super::*;
     use crate::volume::quality::volume;
+
+    #[test]
+    fn the_candidates_from_the_stars_are_those_of_sorted_lists_of_all_faces_and_edges() {
+        use super::super::incidence::{groups, keyed};
+        // The Delaunay tets of random points: many poor tets, so many flips worth making.
+        let mut state = 99u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let p: Vec<P3> = (0..600).map(|_| [next(), next(), next()]).collect();
+        let t: Vec<[u32; 4]> = crate::volume::delaunay::Delaunay::new(&p).expect("delaunay").finite_tets().collect();
+        let gain = 1e-3;
+        // As before the stars: sorted lists of every face and edge with their tets.
+        let rr_of: Vec<f64> = t.iter().map(|x| rr(&p, x)).collect();
+        let worst = |users: &[usize]| users.iter().map(|&j| rr_of[j]).fold(f64::INFINITY, f64::min);
+        let (faces, edges) = (keyed(&t, sorted_faces), keyed(&t, sorted_edges));
+        let has_edge = |e: [u32; 2]| edges.binary_search_by(|(k, _)| k.cmp(&e)).is_ok();
+        let want_32: Vec<ThreeTwo> = groups(&edges).filter(|g| g.len() == 3).filter_map(|g| { let u = [0, 1, 2].map(|k| g[k].1 as usize); three_two(&p, &t, g[0].0, u, worst(&u), gain) }).collect();
+        let want_23: Vec<TwoThree> = groups(&faces).filter(|g| g.len() == 2).filter_map(|g| { let u = [g[0].1 as usize, g[1].1 as usize]; two_three(&p, &t, g[0].0, u, worst(&u), gain, has_edge) }).collect();
+        let (got_32, got_23) = everywhere(&p, &t, gain);
+        assert!(!want_32.is_empty() && !want_23.is_empty(), "{} and {} flips worth making", want_32.len(), want_23.len());
+        assert_eq!(got_32, want_32);
+        assert_eq!(got_23, want_23);
+    }
 
     fn total_volume(p: &[P3], t: &[[u32; 4]]) -> f64 {
         t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); volume(a, b, c, d) }).sum()
