@@ -44,7 +44,7 @@ pub fn remove_edges(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usize) -
         let worth: Vec<(Vec<usize>, Vec<[u32; 4]>)> = edges
             .par_iter()
             .filter_map(|&[a, b]| {
-                let users: Vec<usize> = stars.of(a as usize).iter().map(|&j| j as usize).filter(|&j| tets[j].contains(&b)).collect();
+                let users: Vec<usize> = stars.holding(tets, &[a, b]).collect();
                 if users.len() < 4 || users.len() > MAX_RING {
                     return None;
                 }

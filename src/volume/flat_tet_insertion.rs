@@ -32,8 +32,7 @@ pub fn insert_at_flat_tets(p: &mut Vec<P3>, t: &mut Vec<[u32; 4]>, floor: f64) -
     if flat.is_empty() {
         return 0;
     }
-    // The tets round each node: a face's or an edge's tets are those of its first vertex's
-    // star that hold the others (in index order), found only for the few flat tets.
+    // The tets round each node, for the faces' and edges' tets of the few flat tets.
     let stars = Stars::new(p.len(), t);
     let mut gone = vec![false; t.len()];
     let mut added: Vec<[u32; 4]> = Vec::new();
@@ -46,12 +45,12 @@ pub fn insert_at_flat_tets(p: &mut Vec<P3>, t: &mut Vec<[u32; 4]>, floor: f64) -
         let faces = super::manifold::sorted_faces(&x);
         // Face k is opposite vertex k: the inner faces' shared edge is the two vertices
         // whose opposite faces are the outer ones.
-        let outer: Vec<usize> = (0..4).filter(|&k| holding(&stars, t, &faces[k]).len() == 1).collect();
+        let outer: Vec<usize> = (0..4).filter(|&k| stars.holding(t, &faces[k]).count() == 1).collect();
         if outer.len() != 2 {
             continue;
         }
         let (a, b) = (x[outer[0]].min(x[outer[1]]), x[outer[0]].max(x[outer[1]]));
-        let ring = holding(&stars, t, &[a, b]);
+        let ring: Vec<usize> = stars.holding(t, &[a, b]).collect();
         if ring.iter().any(|&o| gone[o]) || !closed(t, &ring, a, b, &stars) {
             continue;
         }
@@ -89,15 +88,10 @@ fn closed(t: &[[u32; 4]], ring: &[usize], a: u32, b: u32, stars: &Stars) -> bool
     ring.len() >= 3
         && ring.iter().all(|&o| {
             super::manifold::sorted_faces(&t[o]).iter().filter(|f| f.contains(&a) && f.contains(&b)).all(|f| {
-                let users = holding(stars, t, f);
+                let users: Vec<usize> = stars.holding(t, f).collect();
                 users.len() == 2 && users.iter().all(|u| ring.contains(u))
             })
         })
-}
-
-/// The tets holding every one of the nodes `vs`, in index order.
-fn holding(stars: &Stars, t: &[[u32; 4]], vs: &[u32]) -> Vec<usize> {
-    stars.of(vs[0] as usize).iter().map(|&j| j as usize).filter(|&j| vs[1..].iter().all(|v| t[j].contains(v))).collect()
 }
 
 fn mean(points: impl Iterator<Item = P3>) -> P3 {

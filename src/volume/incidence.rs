@@ -70,6 +70,12 @@ impl Stars {
     pub fn of(&self, v: usize) -> &[u32] {
         &self.tets[self.start[v]..self.start[v + 1]]
     }
+
+    /// The tets of `t` (those these stars were made of) holding every one of the nodes
+    /// `vs` (at least one), in index order: an edge's or a face's tets.
+    pub fn holding<'a>(&'a self, t: &'a [[u32; 4]], vs: &'a [u32]) -> impl Iterator<Item = usize> + 'a {
+        self.of(vs[0] as usize).iter().map(|&j| j as usize).filter(move |&j| vs[1..].iter().all(|v| t[j].contains(v)))
+    }
 }
 
 #[cfg(test)]

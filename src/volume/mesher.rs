@@ -326,7 +326,7 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
         let apex = |o: usize, f: [u32; 3]| t[o].into_iter().find(|v| !f.contains(v));
         let (Some(q1), Some(q2)) = (apex(nb[0], faces[inner[0]]), apex(nb[1], faces[inner[1]])) else { continue };
         let shared = [x[outer[0]].min(x[outer[1]]), x[outer[0]].max(x[outer[1]])];
-        if q1 != q2 || stars.of(shared[0] as usize).iter().filter(|&&o| t[o as usize].contains(&shared[1])).count() != 3 {
+        if q1 != q2 || stars.holding(t, &shared).count() != 3 {
             continue;
         }
         let made: Vec<[u32; 4]> = outer.iter().map(|&k| { let f = faces[k]; super::quality::positively(p, [f[0], f[1], f[2], q1]) }).collect();

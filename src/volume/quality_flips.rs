@@ -98,8 +98,8 @@ fn two_three(p: &[P3], t: &[[u32; 4]], [a, b, c]: [u32; 3], [j1, j2]: [usize; 2]
     let apex = |j: usize| t[j].into_iter().find(|v| ![a, b, c].contains(v));
     let (d, e) = (apex(j1)?, apex(j2)?);
     let made = [positively(p, [a, b, d, e]), positively(p, [b, c, d, e]), positively(p, [c, a, d, e])];
-    // The new tets' quality first: most faces fail it, and it is cheaper than the search
-    // of the edge list.
+    // The new tets' quality first: most faces fail it, and it is cheaper than looking for
+    // the edge.
     (all_above(p, &made, worst + gain) && !has_edge([d.min(e), d.max(e)]) && fills_the_same(p, &[t[j1], t[j2]], &made, 0.0)).then_some(([j1, j2], made))
 }
 
@@ -111,7 +111,7 @@ fn everywhere(p: &[P3], t: &[[u32; 4]], gain: f64) -> (Vec<ThreeTwo>, Vec<TwoThr
     let rr_of: Vec<f64> = t.par_iter().map(|x| rr(p, x)).collect();
     let worst = |users: &[usize]| users.iter().map(|&j| rr_of[j]).fold(f64::INFINITY, f64::min);
     let stars = Stars::new(p.len(), t);
-    let has_edge = |[d, e]: [u32; 2]| stars.of(d as usize).iter().any(|&j| t[j as usize].contains(&e));
+    let has_edge = |e: [u32; 2]| stars.holding(t, &e).next().is_some();
     let per_node: Vec<(Vec<ThreeTwo>, Vec<TwoThree>)> = (0..p.len())
         .into_par_iter()
         .with_min_len(256)
@@ -161,7 +161,7 @@ fn everywhere(p: &[P3], t: &[[u32; 4]], gain: f64) -> (Vec<ThreeTwo>, Vec<TwoThr
 /// their vertices; their other tets are found round their first vertex.
 fn round_the(p: &[P3], t: &[[u32; 4]], new: &[usize], gain: f64) -> (Vec<ThreeTwo>, Vec<TwoThree>) {
     let stars = Stars::new(p.len(), t);
-    let holding = |v: u32, others: &[u32]| -> Vec<usize> { stars.of(v as usize).iter().map(|&k| k as usize).filter(|&k| others.iter().all(|o| t[k].contains(o))).collect() };
+    let holding = |vs: &[u32]| -> Vec<usize> { stars.holding(t, vs).collect() };
     let worst = |users: &[usize]| users.iter().map(|&j| rr(p, &t[j])).fold(f64::INFINITY, f64::min);
     let mut edges: Vec<[u32; 2]> = new.iter().flat_map(|&j| sorted_edges(&t[j])).collect();
     edges.sort_unstable();
@@ -169,18 +169,18 @@ fn round_the(p: &[P3], t: &[[u32; 4]], new: &[usize], gain: f64) -> (Vec<ThreeTw
     let mut faces: Vec<[u32; 3]> = new.iter().flat_map(|&j| sorted_faces(&t[j])).collect();
     faces.sort_unstable();
     faces.dedup();
-    let has_edge = |[d, e]: [u32; 2]| !holding(d, &[e]).is_empty();
+    let has_edge = |e: [u32; 2]| stars.holding(t, &e).next().is_some();
     let flips_32 = edges
         .par_iter()
         .filter_map(|&e| {
-            let users: [usize; 3] = holding(e[0], &[e[1]]).try_into().ok()?;
+            let users: [usize; 3] = holding(&e).try_into().ok()?;
             three_two(p, t, e, users, worst(&users), gain)
         })
         .collect();
     let flips_23 = faces
         .par_iter()
         .filter_map(|&f| {
-            let users: [usize; 2] = holding(f[0], &[f[1], f[2]]).try_into().ok()?;
+            let users: [usize; 2] = holding(&f).try_into().ok()?;
             two_three(p, t, f, users, worst(&users), gain, has_edge)
         })
         .collect();
