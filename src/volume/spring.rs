@@ -753,9 +753,9 @@ fn edges_of(t: &[[u32; 4]]) -> Vec<[u32; 2]> {
 /// The springs: the edges (each once, sorted) and each node's neighbours along them.
 struct Springs {
     edges: Vec<[u32; 2]>,
-    /// Node i's neighbours are `other[start[i]..start[i + 1]]`.
+    /// Node i's springs are `around[start[i]..start[i + 1]]`: the node at the other end, and the edge.
     start: Vec<u32>,
-    other: Vec<u32>,
+    around: Vec<(u32, u32)>,
 }
 
 impl Springs {
@@ -769,27 +769,31 @@ impl Springs {
             start[i + 1] += start[i];
         }
         let mut fill = start.clone();
-        let mut other = vec![0u32; 2 * edges.len()];
-        for &[a, b] in &edges {
+        let mut around = vec![(0u32, 0u32); 2 * edges.len()];
+        for (e, &[a, b]) in edges.iter().enumerate() {
             for (from, to) in [(a, b), (b, a)] {
-                other[fill[from as usize] as usize] = to;
+                around[fill[from as usize] as usize] = (to, e as u32);
                 fill[from as usize] += 1;
             }
         }
-        Springs { edges, start, other }
+        Springs { edges, start, around }
     }
 
     /// Net spring force on each node: repulsive only, L0 scaled so that the springs' total
     /// volume matches the nodes' (DistMesh's Fscale · (ΣL³/Σh³)^⅓). An edge's h is the mean
-    /// of `node_h` at its ends. Each node sums its own springs (no scattered sums, and the
-    /// same forces whatever the thread count: the scale's sums go by fixed chunks, in order).
+    /// of `node_h` at its ends. Each edge's length is found once; each node sums its own
+    /// springs (no scattered sums, and the same forces whatever the thread count: the
+    /// scale's sums go by fixed chunks, in order).
     fn forces(&self, p: &[P3], node_h: &[f64]) -> Vec<P3> {
+        const CHUNK: usize = 1 << 14;
+        let mut length = vec![0.0f64; self.edges.len()];
         let sums: Vec<(f64, f64)> = self
             .edges
-            .par_chunks(1 << 14)
-            .map(|es| {
-                es.iter().fold((0.0, 0.0), |(sl, sh), &[a, b]| {
-                    let l = sq(sub(p[a as usize], p[b as usize])).sqrt();
+            .par_chunks(CHUNK)
+            .zip(length.par_chunks_mut(CHUNK))
+            .map(|(es, ls)| {
+                es.iter().zip(ls).fold((0.0, 0.0), |(sl, sh), (&[a, b], l)| {
+                    *l = sq(sub(p[a as usize], p[b as usize])).sqrt();
                     let h = 0.5 * (node_h[a as usize] + node_h[b as usize]);
                     (sl + l.powi(3), sh + h.powi(3))
                 })
@@ -802,10 +806,8 @@ impl Springs {
             .with_min_len(1024)
             .map(|i| {
                 let mut f = [0.0; 3];
-                for &j in &self.other[self.start[i] as usize..self.start[i + 1] as usize] {
-                    let d = sub(p[i], p[j as usize]);
-                    let l = sq(d).sqrt();
-                    push(&mut f, d, l, 0.5 * (node_h[i] + node_h[j as usize]) * scale);
+                for &(j, e) in &self.around[self.start[i] as usize..self.start[i + 1] as usize] {
+                    push(&mut f, sub(p[i], p[j as usize]), length[e as usize], 0.5 * (node_h[i] + node_h[j as usize]) * scale);
                 }
                 f
             })
