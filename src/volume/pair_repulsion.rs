@@ -1,7 +1,7 @@
 //! Repulsion between nearby nodes without a triangulation, for the spring's first
 //! iterations: each node is pushed by every node nearer than a rest length L0 =
 //! `rest` · (h_i + h_j)/2, F = L0 − L along the pair (the spring's force law). The nodes
-//! are sorted into a grid of cells (a counting sort), and each node looks through the
+//! are sorted into columns of cells (a counting sort), and each node looks through the
 //! cells within `rest` · h_i of it: a node finer than its neighbour misses it when their
 //! distance lies between that and their mean L0 (the neighbour still feels it).
 
@@ -11,10 +11,15 @@ use crate::vec3::{sq, sub};
 
 type P3 = [f64; 3];
 
-/// The cells' side, as a share of the rest length at the median h: nodes at that h look
-/// through 5³ cells (at the paper's size 25 ms an iteration, against 35-40 ms for cells of
-/// the whole rest length).
-const CELL_SHARE: f64 = 0.7;
+/// The columns' side, as a share of the rest length at the median h, and how many cells
+/// each column's side is split into along z. A node reads the runs of nodes of the columns
+/// within its reach (3 × 3 at the median h), each from the cell of its z − reach to that of
+/// its z + reach: few, long runs. At the paper's size the pairs' 45 iterations took 0.47 s
+/// this way (0.46-0.49 for columns 1.5-3 rest lengths wide, split 4-12 times; 0.60-0.67 for
+/// columns one rest length wide), against 0.86 s with cubic cells of 0.7 rest lengths, 5³
+/// of them read per node.
+const COLUMN_SHARE: f64 = 2.0;
+const Z_SPLIT: f64 = 8.0;
 
 /// The net force on each node from `from` on (the earlier ones get none: they are fixed).
 /// Each node sums its pairs in the grid's order: the same whatever the threads.
@@ -23,9 +28,11 @@ pub fn pair_forces(p: &[P3], node_h: &[f64], rest: f64, from: usize) -> Vec<P3> 
     let n = p.len();
     let mut hs = node_h.to_vec();
     let mid = n / 2;
-    let cell = CELL_SHARE * rest * *hs.select_nth_unstable_by(mid, f64::total_cmp).1;
-    let dims: [usize; 3] = std::array::from_fn(|k| ((hi[k] - lo[k]) / cell).floor() as usize + 1);
-    let cell_of = |x: &P3| -> [usize; 3] { std::array::from_fn(|k| (((x[k] - lo[k]) / cell) as usize).min(dims[k] - 1)) };
+    let wide = COLUMN_SHARE * rest * *hs.select_nth_unstable_by(mid, f64::total_cmp).1;
+    let cell = [wide, wide, wide / Z_SPLIT];
+    let dims: [usize; 3] = std::array::from_fn(|k| ((hi[k] - lo[k]) / cell[k]).floor() as usize + 1);
+    let coordinate = |v: f64, k: usize| (((v - lo[k]) / cell[k]).max(0.0) as usize).min(dims[k] - 1);
+    let cell_of = |x: &P3| -> [usize; 3] { std::array::from_fn(|k| coordinate(x[k], k)) };
     // z runs fastest: a column of cells is one run of the sorted nodes.
     let index = |c: [usize; 3]| (c[0] * dims[1] + c[1]) * dims[2] + c[2];
     let cells: Vec<u32> = p.par_iter().map(|x| index(cell_of(x)) as u32).collect();
@@ -51,19 +58,27 @@ pub fn pair_forces(p: &[P3], node_h: &[f64], rest: f64, from: usize) -> Vec<P3> 
             }
             let (x, h) = (p[i], node_h[i]);
             let reach = rest * h;
-            let r = (reach / cell).ceil() as usize;
-            let c = cell_of(&x);
-            let span = |k: usize| (c[k].saturating_sub(r), (c[k] + r).min(dims[k] - 1));
+            let within = reach * reach;
+            // The cells that x ± reach covers (the map to cells is monotone, so no node
+            // within reach lies outside them).
+            let span = |k: usize| (coordinate(x[k] - reach, k), coordinate(x[k] + reach, k));
             let ((a0, a1), (b0, b1), (z0, z1)) = (span(0), span(1), span(2));
+            // How far x lies across from a column's slab along x or y (0 within it, less a
+            // hair for rounding): a column wholly out of reach is passed over.
+            let gap = |k: usize, c: usize| ((lo[k] + c as f64 * cell[k] - x[k]).max(x[k] - lo[k] - (c + 1) as f64 * cell[k]) * (1.0 - 1e-9)).max(0.0).powi(2);
             let mut f = [0.0; 3];
             for a in a0..=a1 {
+                let ga = gap(0, a);
                 for b in b0..=b1 {
+                    if ga + gap(1, b) > within {
+                        continue;
+                    }
                     let run = start[index([a, b, z0])] as usize..start[index([a, b, z1]) + 1] as usize;
                     for &(y, hy) in &sorted[run] {
                         let d = sub(x, y);
                         let l2 = sq(d);
                         let l0 = 0.5 * (h + hy) * rest;
-                        if l2 < l0 * l0 && l2 <= reach * reach {
+                        if l2 < l0 * l0 && l2 <= within {
                             super::spring::push(&mut f, d, l2.sqrt(), l0);
                         }
                     }
