@@ -46,4 +46,23 @@ impl LevelSet {
     pub fn distance(&self, p: [f64; 3]) -> f64 {
         self.query(p).0
     }
+
+    /// As `query`, for a point known to lie within `bound` of the surface: the search then
+    /// passes over the parts of the surface farther away. The same answer as `query`'s
+    /// (parry's search visits the same triangles in the same order, less those farther than
+    /// the bound); a bound that is too small costs a second, full search.
+    pub fn query_within(&self, p: [f64; 3], bound: f64) -> (f64, [f64; 3]) {
+        let q = Vector::new(p[0], p[1], p[2]);
+        match self.mesh.project_local_point_with_max_dist(q, false, bound * (1.0 + 1e-9) + 1e-12) {
+            Some(proj) => {
+                let d = (proj.point - q).length();
+                (if proj.is_inside { -d } else { d }, [proj.point.x, proj.point.y, proj.point.z])
+            }
+            None => self.query(p),
+        }
+    }
+
+    pub fn distance_within(&self, p: [f64; 3], bound: f64) -> f64 {
+        self.query_within(p, bound).0
+    }
 }

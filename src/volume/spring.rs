@@ -304,7 +304,8 @@ pub fn spring_mesh(
                 need.extend(c.need);
             }
             queries += need.len();
-            let answers: Vec<(f64, P3)> = need.par_iter().map(|&i| level_set.query(p[i])).collect();
+            // A node is within its last |d| and its movement since of the surface.
+            let answers: Vec<(f64, P3)> = need.par_iter().map(|&i| level_set.query_within(p[i], dist[i].abs() + moved_since[i])).collect();
             let mut newly_escaped = 0;
             for (&i, (d, q)) in need.iter().zip(answers) {
                 if d > 0.0 && params.boundary_fixed {
@@ -712,11 +713,48 @@ pub fn depth(dist: &[f64], moved_since: &[f64]) -> Vec<f64> {
     dist.iter().zip(moved_since).map(|(d, m)| (-d - m).max(0.0)).collect()
 }
 
-/// The tets' edges, sorted and each once: bucketed by their smaller node (a counting
-/// sort), each bucket sorted on its own (a global sort of the 6 per tet was most of this).
+/// The tets' edges, sorted and each once: each share of the tets buckets its edges by
+/// their smaller node (a counting sort), then each node's buckets are merged, each end
+/// taken once and sorted on its own (a global sort of the 6 per tet was most of this); the
+/// shares and the nodes go in parallel, and the result is the same however they are shared.
 fn edges_of(t: &[[u32; 4]]) -> Vec<[u32; 2]> {
+    let n = t.par_iter().flat_map_iter(|x| x.iter().copied()).max().map_or(0, |m| m as usize + 1);
+    let share = t.len().div_ceil(rayon::current_num_threads()).max(1);
+    let buckets: Vec<(Vec<usize>, Vec<u32>)> = t.par_chunks(share).map(|ts| bucketed(ts, n)).collect();
+    const BLOCK: usize = 4096;
+    let blocks: Vec<Vec<[u32; 2]>> = (0..n.div_ceil(BLOCK))
+        .into_par_iter()
+        .map_init(
+            || vec![u32::MAX; n],
+            |seen, b| {
+                // Each larger end once (marked with the node it was seen from), then sorted:
+                // a fifth of the entries, most edges being in five or so tets.
+                let mut e = Vec::new();
+                let mut bucket = Vec::new();
+                for a in b * BLOCK..(n.min((b + 1) * BLOCK)) {
+                    bucket.clear();
+                    for (start, other) in &buckets {
+                        for &c in &other[start[a]..start[a + 1]] {
+                            if seen[c as usize] != a as u32 {
+                                seen[c as usize] = a as u32;
+                                bucket.push(c);
+                            }
+                        }
+                    }
+                    bucket.sort_unstable();
+                    e.extend(bucket.iter().map(|&c| [a as u32, c]));
+                }
+                e
+            },
+        )
+        .collect();
+    blocks.concat()
+}
+
+/// The edges of tets `t` (with nodes under `n`) by their smaller node: node a's larger
+/// ends are `other[start[a]..start[a + 1]]`, with repeats.
+fn bucketed(t: &[[u32; 4]], n: usize) -> (Vec<usize>, Vec<u32>) {
     const PAIRS: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
-    let n = t.iter().flat_map(|x| x.iter()).max().map_or(0, |&m| m as usize + 1);
     let mut start = vec![0usize; n + 1];
     for x in t {
         for (a, b) in PAIRS {
@@ -735,22 +773,9 @@ fn edges_of(t: &[[u32; 4]]) -> Vec<[u32; 2]> {
             fill[lo as usize] += 1;
         }
     }
-    let mut e = Vec::with_capacity(start[n] / 4);
-    for a in 0..n {
-        let bucket = &mut other[start[a]..start[a + 1]];
-        bucket.sort_unstable();
-        let mut last = None;
-        for &b in bucket.iter() {
-            if last != Some(b) {
-                e.push([a as u32, b]);
-                last = Some(b);
-            }
-        }
-    }
-    e
+    (start, other)
 }
 
-/// The springs: the edges (each once, sorted) and each node's neighbours along them.
 struct Springs {
     edges: Vec<[u32; 2]>,
     /// Node i's springs are `around[start[i]..start[i + 1]]`: the node at the other end, and the edge.
@@ -838,6 +863,20 @@ mod tests {
         plain.dedup();
         assert_eq!(edges_of(&t), plain);
         assert!(edges_of(&[]).is_empty());
+        // Many tets over more nodes than a block holds, shared out to threads in parts.
+        let mut state = 7u64;
+        let mut next = |m: u64| {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 33) % m) as u32
+        };
+        let many: Vec<[u32; 4]> = (0..40_000).map(|_| { let a = next(9_000); [a, a + 1 + next(40), a + 1 + next(40), 9_100 + next(900)] }).filter(|x| x[1] != x[2]).collect();
+        let mut plain: Vec<[u32; 2]> = many.iter().flat_map(|x| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| [x[a].min(x[b]), x[a].max(x[b])])).collect();
+        plain.sort_unstable();
+        plain.dedup();
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a pool");
+            assert_eq!(pool.install(|| edges_of(&many)), plain, "{threads} threads");
+        }
     }
 
     #[test]
@@ -856,3 +895,4 @@ mod tests {
         assert_eq!(sides.last, vec![(GONE, side(1.0, -0.5)), ([1, 2, 3, 4], side(2.0, -0.25)), (GONE, side(3.0, 0.5))]);
     }
 }
+
