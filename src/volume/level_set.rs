@@ -66,3 +66,30 @@ impl LevelSet {
         self.query_within(p, bound).0
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_bounded_query_answers_as_the_full_one_whatever_the_bound() {
+        let ball = crate::surface::icosphere::icosphere(1.0, 3);
+        let ls = LevelSet::new(&ball.v, &ball.f).expect("a closed ball");
+        let mut state = 99u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 3.0 - 1.5
+        };
+        let mut inside = 0;
+        for _ in 0..2000 {
+            let x = [next(), next(), next()];
+            let full = ls.query(x);
+            inside += usize::from(full.0 < 0.0);
+            // A bound just right, loose, and too small (the full search again).
+            for bound in [full.0.abs(), full.0.abs() + 0.5, 0.5 * full.0.abs()] {
+                assert_eq!(ls.query_within(x, bound), full, "at {x:?} within {bound}");
+            }
+        }
+        assert!(inside > 200 && inside < 1800, "{inside} of the points inside");
+    }
+}
