@@ -65,6 +65,13 @@ impl LevelSet {
     pub fn distance_within(&self, p: [f64; 3], bound: f64) -> f64 {
         self.query_within(p, bound).0
     }
+
+    /// Whether `p` lies within `r` of the surface (`distance(p).abs() <= r`), searching
+    /// only the parts of the surface that near.
+    pub fn is_within(&self, p: [f64; 3], r: f64) -> bool {
+        let q = Vector::new(p[0], p[1], p[2]);
+        self.mesh.project_local_point_with_max_dist(q, false, r * (1.0 + 1e-9) + 1e-12).is_some_and(|proj| (proj.point - q).length() <= r)
+    }
 }
 
 #[cfg(test)]
@@ -88,6 +95,7 @@ mod tests {
             // A bound just right, loose, and too small (the full search again).
             for bound in [full.0.abs(), full.0.abs() + 0.5, 0.5 * full.0.abs()] {
                 assert_eq!(ls.query_within(x, bound), full, "at {x:?} within {bound}");
+                assert_eq!(ls.is_within(x, bound), full.0.abs() <= bound, "at {x:?} within {bound}");
             }
         }
         assert!(inside > 200 && inside < 1800, "{inside} of the points inside");

@@ -575,7 +575,9 @@ impl TetSides {
                         return (then.dist < limit && !then.in_surface, Some(then));
                     }
                 }
-                let (dist, in_surface) = side(level_set, corners, &shape);
+                // The centroid is within its last |d| and its movement since of the surface.
+                let near = then.map(|then| then.dist.abs() + sq(sub(centre, then.centre)).sqrt());
+                let (dist, in_surface) = side(level_set, corners, &shape, near);
                 (dist < limit && !in_surface, Some(Side { centre, dist, in_surface }))
             })
             .collect();
@@ -612,7 +614,7 @@ struct Side {
 /// belong to neither side). Also returns that distance.
 pub fn keeps(level_set: &LevelSet, p: &[P3], t: [u32; 4], limit: f64) -> (bool, f64) {
     let corners = t.map(|i| p[i as usize]);
-    let (dist, in_surface) = side(level_set, corners, &Shape::of(corners));
+    let (dist, in_surface) = side(level_set, corners, &Shape::of(corners), None);
     (dist < limit && !in_surface, dist)
 }
 
@@ -633,12 +635,16 @@ impl Shape {
     }
 }
 
-/// The signed distance of a tet's centroid, and whether it is a flat tet lying in the surface.
-fn side(level_set: &LevelSet, corners: [P3; 4], shape: &Shape) -> (f64, bool) {
-    let dist = level_set.distance(shape.centre);
+/// The signed distance of a tet's centroid, and whether it is a flat tet lying in the
+/// surface; `near`, if known, bounds the centroid's distance from the surface.
+fn side(level_set: &LevelSet, corners: [P3; 4], shape: &Shape, near: Option<f64>) -> (f64, bool) {
+    let dist = match near {
+        Some(bound) => level_set.distance_within(shape.centre, bound),
+        None => level_set.distance(shape.centre),
+    };
     // Only a flat tet whose corners are all on the surface lies in it; a flat one inside
     // stays (removing it would leave a cavity).
-    let in_surface = shape.flat && dist > -0.1 * shape.longest && corners.iter().all(|&x| level_set.distance(x).abs() <= 1e-3 * shape.longest);
+    let in_surface = shape.flat && dist > -0.1 * shape.longest && corners.iter().all(|&x| level_set.is_within(x, 1e-3 * shape.longest));
     (dist, in_surface)
 }
 

@@ -96,8 +96,11 @@ impl Delaunay {
                 old.push(self.points[v]);
             }
         }
-        for t in self.tets.iter_mut().filter(|t| t[0] != DEAD) {
-            *t = t.map(|v| if v == INFINITE { v } else { index[v as usize] });
+        // (The identity when none went.)
+        if report.removed > 0 {
+            for t in self.tets.iter_mut().filter(|t| t[0] != DEAD) {
+                *t = t.map(|v| if v == INFINITE { v } else { index[v as usize] });
+            }
         }
         self.points = points.to_vec();
         // Hold back, of each turned tet or non-convex hull face, the vertex that moved most,
