@@ -583,7 +583,8 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             })
             .collect();
         asked = pp.iter().copied().zip(depth.iter().copied()).collect();
-        sides.inside_tets(&level_set, pp, &depth, -spring_params.keep_outside * params.h)
+        let t = sides.inside_tets(&level_set, pp, &depth, -spring_params.keep_outside * params.h)?;
+        Ok::<_, super::spring::SpringError>((t, sides.boundary_nodes(pp.len())))
     };
     // ODT smoothing takes the spring's equilibrium on: on the phantom it raises the mean
     // radius ratio from 0.836 to 0.861, most of it in the interior and where h grows.
@@ -598,7 +599,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed).collect();
     // Four rounds: on the phantom, twelve (before the star smoothing took the mesh on) end
     // in the same quality and the same tets under 18°, 0.6-1.5 s later.
-    let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, SLIVER_ROUNDS, params.spring.seed, &mut |pp| retriangulate(pp).unwrap_or_default());
+    let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, SLIVER_ROUNDS, params.spring.seed, &mut |pp| retriangulate(pp).map(|r| r.0).unwrap_or_default());
     lap("slivers", &mut clock);
     let all = sides.delaunay_tets(&p)?;
     // The triangulation is not needed past here: its memory goes.

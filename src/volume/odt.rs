@@ -43,7 +43,8 @@ const RETRIANGULATE_EVERY: usize = 2;
 const MARGIN: f64 = 0.3;
 
 /// Moves the free interior nodes of `(p, t)` (`frozen[i]` nodes and nodes on the boundary
-/// stay) `iterations` times. `retriangulate` gives the domain's tets of the moved nodes.
+/// stay) `iterations` times. `retriangulate` gives the domain's tets of the moved nodes,
+/// and which nodes are on their boundary if it knows (else they are found from the tets).
 pub fn odt_smooth<E>(
     level_set: &LevelSet,
     sizing: &Sizing,
@@ -51,7 +52,7 @@ pub fn odt_smooth<E>(
     t: &mut Vec<[u32; 4]>,
     frozen: &[bool],
     iterations: usize,
-    retriangulate: &mut dyn FnMut(&[P3]) -> Result<Vec<[u32; 4]>, E>,
+    retriangulate: &mut dyn FnMut(&[P3]) -> Result<(Vec<[u32; 4]>, Option<Vec<bool>>), E>,
 ) -> Result<OdtReport, E> {
     let mut last_move = 0.0;
     let mut done = 0;
@@ -123,11 +124,12 @@ pub fn odt_smooth<E>(
         // one over: half the triangulations, the same mean radius ratio.
         let turned = || t.par_iter().any(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); super::predicates::orient(a, b, c, d) <= 0 });
         if done % RETRIANGULATE_EVERY == 0 || done == iterations || turned() {
-            *t = retriangulate(p)?;
+            let (tets, on) = retriangulate(p)?;
+            *t = tets;
             triangulations += 1;
             if done < iterations {
                 stars = Stars::new(p.len(), t);
-                boundary = on_boundary(p.len(), t, &stars);
+                boundary = on.unwrap_or_else(|| on_boundary(p.len(), t, &stars));
             }
         }
     }

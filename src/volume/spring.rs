@@ -484,6 +484,8 @@ pub struct TetSides {
     /// The last triangulation, repaired for the next nodes rather than built again, and
     /// which of its vertices have gone since.
     dt: Option<(Delaunay, Vec<bool>)>,
+    /// Which of the last triangulation's slots `inside_tets` kept.
+    kept: Vec<bool>,
 }
 
 impl TetSides {
@@ -527,6 +529,7 @@ impl TetSides {
         let (dt, _) = self.triangulation(p)?;
         let all = dt.finite_tets().collect();
         self.dt = Some((dt, vec![false; p.len()]));
+        self.kept.clear();
         Ok(all)
     }
 
@@ -582,8 +585,10 @@ impl TetSides {
             })
             .collect();
         let mut slot = vec![u32::MAX; dt.slots()];
+        let mut kept = vec![false; dt.slots()];
         let mut next = Vec::new();
-        for ((&id, t), (_, memo)) in ids.iter().zip(&all).zip(&judged) {
+        for ((&id, t), (keep, memo)) in ids.iter().zip(&all).zip(&judged) {
+            kept[id as usize] = *keep;
             if let Some(side) = memo {
                 let mut key = *t;
                 key.sort_unstable();
@@ -591,9 +596,32 @@ impl TetSides {
                 next.push((key, *side));
             }
         }
-        (self.last, self.slot) = (next, slot);
+        (self.last, self.slot, self.kept) = (next, slot, kept);
         self.dt = Some((dt, vec![false; p.len()]));
         Ok(all.into_iter().zip(judged).filter(|(_, (keep, _))| *keep).map(|(t, _)| t).collect())
+    }
+}
+
+impl TetSides {
+    /// Whether each of the `n` nodes is on the boundary of the last `inside_tets` (on a face
+    /// of a kept tet whose neighbour across it was not kept): the same as
+    /// `boundary::on_boundary` of those tets, from the triangulation's own neighbours.
+    /// None if the nodes have been renumbered since.
+    pub fn boundary_nodes(&self, n: usize) -> Option<Vec<bool>> {
+        let Some((dt, gone)) = self.dt.as_ref().filter(|_| !self.kept.is_empty()) else { return None };
+        if gone.len() != n || gone.contains(&true) {
+            return None;
+        }
+        let mut on = vec![false; n];
+        for id in (0..self.kept.len() as u32).filter(|&id| self.kept[id as usize]) {
+            let x = dt.tet(id);
+            for (i, nb) in dt.neighbours(id).into_iter().enumerate() {
+                if nb.is_none_or(|nb| !self.kept[nb as usize]) {
+                    (0..4).filter(|&k| k != i).for_each(|k| on[x[k] as usize] = true);
+                }
+            }
+        }
+        Some(on)
     }
 }
 
@@ -883,6 +911,30 @@ mod tests {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a pool");
             assert_eq!(pool.install(|| edges_of(&many)), plain, "{threads} threads");
         }
+    }
+
+    #[test]
+    fn the_boundary_nodes_from_the_triangulation_are_those_of_the_kept_tets_faces_used_once() {
+        let ball = crate::surface::icosphere::icosphere(1.0, 2);
+        let level_set = LevelSet::new(&ball.v, &ball.f).expect("a closed ball");
+        let mut state = 5u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.4 - 1.2
+        };
+        let mut p: Vec<P3> = (0..3000).map(|_| [next(), next(), next()]).collect();
+        let mut sides = TetSides::default();
+        for round in 0..3 {
+            let depth = vec![0.0; p.len()];
+            let t = sides.inside_tets(&level_set, &p, &depth, 0.0).expect("a triangulation");
+            let want = super::super::boundary::on_boundary(p.len(), &t, &super::super::incidence::Stars::new(p.len(), &t));
+            assert!(want.iter().filter(|b| **b).count() > 100, "round {round}: a boundary");
+            assert_eq!(sides.boundary_nodes(p.len()), Some(want), "round {round}");
+            // The nodes move a little and the triangulation is repaired.
+            p.iter_mut().for_each(|x| x.iter_mut().for_each(|c| *c += 0.01 * next()));
+        }
+        sides.renumber(&(0..p.len()).map(|i| i == 7).collect::<Vec<_>>());
+        assert_eq!(sides.boundary_nodes(p.len() - 1), None, "not after a renumbering");
     }
 
     #[test]
