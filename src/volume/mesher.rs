@@ -568,6 +568,8 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         // The depths are ODT's first (the fixed nodes lie on the surface).
         asked = p.iter().copied().zip(depth).collect();
     }
+    // The tets are the last `inside_tets`' (the spring's cut, or the one after the drop).
+    let on_boundary_now = sides.boundary_nodes(p.len());
     let mut retriangulate = |pp: &[P3]| {
         use rayon::prelude::*;
         let depth: Vec<f64> = pp
@@ -590,7 +592,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // radius ratio from 0.836 to 0.861, most of it in the interior and where h grows.
     let odt = if params.odt_iterations > 0 {
         let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed || on_surface[i]).collect();
-        let r = super::odt::odt_smooth(&level_set, &sizing, &mut p, &mut t, &frozen, params.odt_iterations, &mut retriangulate)?;
+        let r = super::odt::odt_smooth(&level_set, &sizing, &mut p, &mut t, &frozen, params.odt_iterations, on_boundary_now, &mut retriangulate)?;
         lap("odt", &mut clock);
         Some(r)
     } else {

@@ -44,7 +44,8 @@ const MARGIN: f64 = 0.3;
 
 /// Moves the free interior nodes of `(p, t)` (`frozen[i]` nodes and nodes on the boundary
 /// stay) `iterations` times. `retriangulate` gives the domain's tets of the moved nodes,
-/// and which nodes are on their boundary if it knows (else they are found from the tets).
+/// and which nodes are on their boundary if it knows (else they are found from the tets);
+/// `on_boundary_now`, if known, says which are on the boundary of `t` to begin with.
 pub fn odt_smooth<E>(
     level_set: &LevelSet,
     sizing: &Sizing,
@@ -52,6 +53,7 @@ pub fn odt_smooth<E>(
     t: &mut Vec<[u32; 4]>,
     frozen: &[bool],
     iterations: usize,
+    on_boundary_now: Option<Vec<bool>>,
     retriangulate: &mut dyn FnMut(&[P3]) -> Result<(Vec<[u32; 4]>, Option<Vec<bool>>), E>,
 ) -> Result<OdtReport, E> {
     let mut last_move = 0.0;
@@ -62,7 +64,7 @@ pub fn odt_smooth<E>(
     // The tets round each node and the nodes on the boundary of the tets (found again only
     // when the tets change).
     let mut stars = Stars::new(p.len(), t);
-    let mut boundary = on_boundary(p.len(), t, &stars);
+    let mut boundary = on_boundary_now.unwrap_or_else(|| on_boundary(p.len(), t, &stars));
     for _ in 0..iterations {
         done += 1;
         // h at a tet is the mean of its corners' (h grows linearly, within its gradient
