@@ -25,25 +25,42 @@ pub fn sorted_faces(tet: &[u32; 4]) -> [[u32; 3]; 4] {
 }
 
 /// The edges of the boundary of the tets marked `inside` with other than two boundary
-/// faces round them, sorted.
-fn bad_boundary_edges(t: &[[u32; 4]], inside: &[bool]) -> Vec<(u32, u32)> {
-    let kept: Vec<[u32; 4]> = t.iter().zip(inside).filter(|(_, &k)| k).map(|(x, _)| *x).collect();
-    let faces = keyed(&kept, sorted_faces);
-    let mut edges: Vec<(u32, u32)> = groups(&faces).filter(|g| g.len() == 1).flat_map(|g| { let f = g[0].0; [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])] }).collect();
-    edges.sort_unstable();
+/// faces round them, sorted. With `neighbours` (each tet's across the faces opposite its
+/// corners, `u32::MAX` for none; every face shared by two tets or on the hull, as in a
+/// Delaunay triangulation) a boundary face is one whose neighbour is not inside, instead of
+/// one that a sort of all the inside tets' faces finds once.
+fn bad_boundary_edges(t: &[[u32; 4]], inside: &[bool], neighbours: Option<&[[u32; 4]]>) -> Vec<(u32, u32)> {
+    use rayon::prelude::*;
+    let mut edges: Vec<(u32, u32)> = match neighbours {
+        Some(across) => (0..t.len())
+            .into_par_iter()
+            .filter(|&i| inside[i])
+            .flat_map_iter(|i| {
+                let faces = sorted_faces(&t[i]);
+                (0..4).filter(move |&k| across[i][k] == u32::MAX || !inside[across[i][k] as usize]).flat_map(move |k| { let f = faces[k]; [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])] })
+            })
+            .collect(),
+        None => {
+            let kept: Vec<[u32; 4]> = t.iter().zip(inside).filter(|(_, &k)| k).map(|(x, _)| *x).collect();
+            let faces = keyed(&kept, sorted_faces);
+            groups(&faces).filter(|g| g.len() == 1).flat_map(|g| { let f = g[0].0; [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])] }).collect()
+        }
+    };
+    edges.par_sort_unstable();
     edges.chunk_by(|a, b| a == b).filter(|g| g.len() != 2).map(|g| g[0]).collect()
 }
 
-/// The tets of `t`, the Delaunay triangulation of `p`, on the inside (centroid at most
-/// `keep_outside` outside), with the boundary repaired;
-/// returns them and the number of tets that changed side.
-pub fn manifold_inside(level_set: &LevelSet, p: &[P3], t: &[[u32; 4]], keep_outside: f64, rounds: usize) -> (Vec<[u32; 4]>, usize) {
+/// The tets of `t`, the Delaunay triangulation of `p` (with its `neighbours`, as
+/// `TetSides::delaunay_tets` gives them), on the inside (centroid at most `keep_outside`
+/// outside), with the boundary repaired; returns them and the number of tets that changed
+/// side. `depth` is a lower bound of each node's depth inside (0 or less if not known).
+pub fn manifold_inside(level_set: &LevelSet, p: &[P3], t: &[[u32; 4]], neighbours: &[[u32; 4]], depth: &[f64], keep_outside: f64, rounds: usize) -> (Vec<[u32; 4]>, usize) {
     use rayon::prelude::*;
-    // Each node's depth inside (negative outside): a tet whose centroid is nearer a corner than
-    // that corner's depth, less the margins `keeps` judges by, is inside without asking the
-    // level set at its centroid (the distance is 1-Lipschitz: most tets, for a query per
-    // node instead of one per tet). Its exact distance is found if the repair needs it.
-    let depth: Vec<f64> = p.par_iter().map(|&x| -level_set.distance(x)).collect();
+    // A tet whose centroid is nearer a corner than that corner's depth, less the margins
+    // `keeps` judges by, is inside without asking the level set at its centroid (the
+    // distance is 1-Lipschitz: most tets, for a query per node instead of one per tet; such
+    // a tet is one `keeps` keeps, so a weaker bound only asks more). Its exact distance is
+    // found if the repair needs it.
     let (mut inside, d): (Vec<bool>, Vec<Option<f64>>) = t
         .par_iter()
         .map(|tet| {
@@ -64,7 +81,7 @@ pub fn manifold_inside(level_set: &LevelSet, p: &[P3], t: &[[u32; 4]], keep_outs
     let mut toggled: HashSet<usize> = HashSet::default();
     for _ in 0..rounds {
         // Sorted: which tet changes side depends on the edges handled before.
-        let bad = bad_boundary_edges(t, &inside);
+        let bad = bad_boundary_edges(t, &inside, Some(neighbours));
         if bad.is_empty() {
             break;
         }
@@ -141,7 +158,7 @@ pub fn trim_bad_edges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, rou
     let mut gone_total = 0;
     for _ in 0..rounds {
         let all = vec![true; t.len()];
-        let bad: HashSet<(u32, u32)> = bad_boundary_edges(t, &all).into_iter().collect();
+        let bad: HashSet<(u32, u32)> = bad_boundary_edges(t, &all, None).into_iter().collect();
         if bad.is_empty() {
             break;
         }
@@ -182,4 +199,35 @@ pub fn trim_bad_edges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, rou
         gone_total += gone.len();
     }
     gone_total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bad_edges_from_the_neighbours_are_those_a_sort_of_the_faces_finds() {
+        let mut state = 3u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let p: Vec<P3> = (0..2000).map(|_| [next(), next(), next()]).collect();
+        let mut sides = crate::volume::spring::TetSides::default();
+        let (t, neighbours) = sides.delaunay_tets(&p).expect("a triangulation");
+        // A ragged inside (a ball with random tets flipped near its edge) has bad edges.
+        let inside: Vec<bool> = t
+            .iter()
+            .map(|x| {
+                let c = [0, 1, 2].map(|k| x.iter().map(|&i| p[i as usize][k]).sum::<f64>() / 4.0);
+                let r = ((c[0] - 0.5).powi(2) + (c[1] - 0.5).powi(2) + (c[2] - 0.5).powi(2)).sqrt();
+                r < 0.3 + 0.05 * next()
+            })
+            .collect();
+        let want = bad_boundary_edges(&t, &inside, None);
+        assert!(!want.is_empty(), "a ragged boundary has bad edges");
+        assert_eq!(bad_boundary_edges(&t, &inside, Some(&neighbours)), want);
+        let all = vec![true; t.len()];
+        assert!(bad_boundary_edges(&t, &all, Some(&neighbours)).is_empty(), "the hull is a closed manifold");
+    }
 }

@@ -460,7 +460,6 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let mut seconds = Vec::new();
     let mut clock = Instant::now();
     let mut lap = |name: &str, clock: &mut Instant| {
-        log::info!("volume: {name} done ({:.2} s)", clock.elapsed().as_secs_f64());
         if let Some(peak) = log::log_enabled!(log::Level::Debug).then(peak_memory).flatten() {
             log::debug!("volume: peak memory so far {peak}");
         }
@@ -603,10 +602,19 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // in the same quality and the same tets under 18°, 0.6-1.5 s later.
     let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, SLIVER_ROUNDS, params.spring.seed, &mut |pp| retriangulate(pp).map(|r| r.0).unwrap_or_default());
     lap("slivers", &mut clock);
-    let all = sides.delaunay_tets(&p)?;
+    let (all, neighbours) = sides.delaunay_tets(&p)?;
+    // Each node's depth where the last triangulation asked it (exact, or a lower bound
+    // deeper than 2 h(x)), else asked now.
+    let depth: Vec<f64> = {
+        use rayon::prelude::*;
+        p.par_iter().enumerate().map(|(i, &x)| match asked.get(i) {
+            Some(&(then, d)) if then == x => d,
+            _ => -level_set.distance(x),
+        }).collect()
+    };
     // The triangulation is not needed past here: its memory goes.
     drop(sides);
-    let (repaired, changed) = super::manifold::manifold_inside(&level_set, &p, &all, spring_params.keep_outside * params.h, 20);
+    let (repaired, changed) = super::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params.keep_outside * params.h, 20);
     if changed > 0 {
         log::info!("boundary repair: {changed} tets changed side");
         t = repaired;
@@ -620,7 +628,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         let sorted = |x: &[u32; 4]| { let mut y = *x; y.sort_unstable(); y };
         let mut kept: Vec<[u32; 4]> = t.iter().map(sorted).collect();
         rayon::slice::ParallelSliceMut::par_sort_unstable(&mut kept[..]);
-        let (repaired, _) = super::manifold::manifold_inside(&level_set, &p, &all, spring_params.keep_outside * params.h, 20);
+        let (repaired, _) = super::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params.keep_outside * params.h, 20);
         // Keep the carving: a repaired tet comes back only if it was kept before.
         t = repaired.into_iter().filter(|x| kept.binary_search(&sorted(x)).is_ok()).collect();
     }

@@ -524,13 +524,19 @@ impl TetSides {
         })
     }
 
-    /// All the Delaunay tets of `p` (inside and out), from the last triangulation repaired.
-    pub fn delaunay_tets(&mut self, p: &[P3]) -> Result<Vec<[u32; 4]>, SpringError> {
+    /// All the Delaunay tets of `p` (inside and out), from the last triangulation repaired,
+    /// with each one's neighbours across the faces opposite its corners (their places in
+    /// the list; `u32::MAX` for none, outside the hull).
+    pub fn delaunay_tets(&mut self, p: &[P3]) -> Result<(Vec<[u32; 4]>, Vec<[u32; 4]>), SpringError> {
         let (dt, _) = self.triangulation(p)?;
-        let all = dt.finite_tets().collect();
+        let ids: Vec<u32> = dt.finite_tet_ids().collect();
+        let mut place = vec![u32::MAX; dt.slots()];
+        ids.iter().enumerate().for_each(|(k, &id)| place[id as usize] = k as u32);
+        let all = ids.iter().map(|&id| dt.tet(id)).collect();
+        let neighbours = ids.par_iter().map(|&id| dt.neighbours(id).map(|n| n.map_or(u32::MAX, |n| place[n as usize]))).collect();
         self.dt = Some((dt, vec![false; p.len()]));
         self.kept.clear();
-        Ok(all)
+        Ok((all, neighbours))
     }
 
     /// Delaunay tets of `p` whose centroid lies inside by more than `geps`. `depth[i]` is a
