@@ -290,14 +290,13 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
 /// apex q and their shared edge has only these three tets round it, a 3-2 flip puts q on
 /// the two own triangles instead, and the flat tet is gone. Returns the flips made.
 fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::HashSet<[u32; 3]>, min_dihedral: f64) -> usize {
-    use super::incidence::{keyed, run_of, Stars};
+    use super::incidence::Stars;
     use rayon::prelude::*;
     let faces_of = super::manifold::sorted_faces;
-    // Each face's tets, in a sorted list (hash maps of lists took 42 MB here at the paper's
-    // size, the mesher's peak), and each node's.
-    let by_face = keyed(t, faces_of);
+    // Each node's tets, and so each face's (a sorted list of all 1.2M faces took 50 ms at
+    // the paper's size for the thousand flat tets looked at; hash maps of lists, 42 MB).
     let stars = Stars::new(p.len(), t);
-    let users = |f: &[u32; 3]| run_of(&by_face, f);
+    let users = |f: &[u32; 3]| -> Vec<usize> { stars.holding(t, f).collect() };
     let min_angle = |x: [u32; 4]| min_dihedral_of(p, x);
     // The tets under the floor, found in parallel (at the paper's size about 1,000 of 300,000).
     let flat: Vec<usize> = (0..t.len()).into_par_iter().filter(|&j| !(min_angle(t[j]) >= min_dihedral)).collect();
@@ -319,7 +318,7 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
         }
         // The inner faces are opposite vertices inner[0], inner[1]; they share the edge of
         // the other two (the outer faces' vertices opposite are x[outer]).
-        let nb: Vec<usize> = inner.iter().filter_map(|&k| users(&faces[k]).iter().map(|x| x.1 as usize).find(|&o| o != j)).collect();
+        let nb: Vec<usize> = inner.iter().filter_map(|&k| users(&faces[k]).into_iter().find(|&o| o != j)).collect();
         if nb.len() != 2 || nb.iter().any(|&o| gone[o]) {
             continue;
         }
@@ -460,6 +459,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let mut seconds = Vec::new();
     let mut clock = Instant::now();
     let mut lap = |name: &str, clock: &mut Instant| {
+        log::info!("volume: {name} done ({:.2} s)", clock.elapsed().as_secs_f64());
         if let Some(peak) = log::log_enabled!(log::Level::Debug).then(peak_memory).flatten() {
             log::debug!("volume: peak memory so far {peak}");
         }

@@ -816,6 +816,7 @@ fn bucketed(t: &[[u32; 4]], n: usize) -> (Vec<usize>, Vec<u32>) {
     (start, other)
 }
 
+/// The springs: the edges (each once, sorted) and each node's neighbours along them.
 struct Springs {
     edges: Vec<[u32; 2]>,
     /// Node i's springs are `around[start[i]..start[i + 1]]`: the node at the other end, and the edge.
