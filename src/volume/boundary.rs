@@ -16,8 +16,13 @@ const OUTWARD: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]];
 
 /// Faces used by exactly one tet, wound so that their normal points out of that tet, sorted.
 pub fn boundary_faces(p: &[P3], t: &[[u32; 4]]) -> Vec<[u32; 3]> {
+    boundary_faces_and_tets(p, t).into_iter().map(|(f, _)| f).collect()
+}
+
+/// As `boundary_faces`, each with the tet that uses it.
+pub fn boundary_faces_and_tets(p: &[P3], t: &[[u32; 4]]) -> Vec<([u32; 3], u32)> {
     let stars = Stars::new(p.len(), t);
-    let mut out: Vec<[u32; 3]> = (0..p.len())
+    let mut out: Vec<([u32; 3], u32)> = (0..p.len())
         .into_par_iter()
         .with_min_len(1024)
         .fold(
@@ -33,7 +38,7 @@ pub fn boundary_faces(p: &[P3], t: &[[u32; 4]]) -> Vec<[u32; 3]> {
                         if x[k] != v32 && other_two(x, face, v32).is_some_and(|key| scratch.binary_search(&key).is_ok()) {
                             let f = face.map(|c| x[c]);
                             let [a, b, c, d] = x.map(|i| p[i as usize]);
-                            out.push(if volume(a, b, c, d) > 0.0 { f } else { [f[0], f[2], f[1]] });
+                            out.push((if volume(a, b, c, d) > 0.0 { f } else { [f[0], f[2], f[1]] }, j));
                         }
                     }
                 }

@@ -4,7 +4,7 @@
 
 use crate::hash::{HashMap, HashSet};
 
-use super::incidence::{groups, keyed, run_of};
+use super::incidence::{keyed, run_of};
 
 use super::level_set::LevelSet;
 
@@ -28,8 +28,8 @@ pub fn sorted_faces(tet: &[u32; 4]) -> [[u32; 3]; 4] {
 /// faces round them, sorted. With `neighbours` (each tet's across the faces opposite its
 /// corners, `u32::MAX` for none; every face shared by two tets or on the hull, as in a
 /// Delaunay triangulation) a boundary face is one whose neighbour is not inside, instead of
-/// one that a sort of all the inside tets' faces finds once.
-fn bad_boundary_edges(t: &[[u32; 4]], inside: &[bool], neighbours: Option<&[[u32; 4]]>) -> Vec<(u32, u32)> {
+/// one that the inside tets' stars find used once.
+fn bad_boundary_edges(p: &[P3], t: &[[u32; 4]], inside: &[bool], neighbours: Option<&[[u32; 4]]>) -> Vec<(u32, u32)> {
     use rayon::prelude::*;
     let mut edges: Vec<(u32, u32)> = match neighbours {
         Some(across) => (0..t.len())
@@ -42,8 +42,10 @@ fn bad_boundary_edges(t: &[[u32; 4]], inside: &[bool], neighbours: Option<&[[u32
             .collect(),
         None => {
             let kept: Vec<[u32; 4]> = t.iter().zip(inside).filter(|(_, &k)| k).map(|(x, _)| *x).collect();
-            let faces = keyed(&kept, sorted_faces);
-            groups(&faces).filter(|g| g.len() == 1).flat_map(|g| { let f = g[0].0; [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])] }).collect()
+            super::boundary::boundary_faces(p, &kept)
+                .into_iter()
+                .flat_map(|mut f| { f.sort_unstable(); [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])] })
+                .collect()
         }
     };
     edges.par_sort_unstable();
@@ -81,7 +83,7 @@ pub fn manifold_inside(level_set: &LevelSet, p: &[P3], t: &[[u32; 4]], neighbour
     let mut toggled: HashSet<usize> = HashSet::default();
     for _ in 0..rounds {
         // Sorted: which tet changes side depends on the edges handled before.
-        let bad = bad_boundary_edges(t, &inside, Some(neighbours));
+        let bad = bad_boundary_edges(p, t, &inside, Some(neighbours));
         if bad.is_empty() {
             break;
         }
@@ -131,15 +133,14 @@ pub fn snap_boundary(level_set: &LevelSet, p: &mut [P3], t: &[[u32; 4]], fixed: 
 /// more than `tolerance` from the surface while their own centroid is no deeper than that.
 /// Returns how many went.
 pub fn carve_bridges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, tolerance: f64) -> usize {
-    let faces = keyed(t, sorted_faces);
     let centre = |idx: &[u32]| [0, 1, 2].map(|k| idx.iter().map(|&i| p[i as usize][k]).sum::<f64>() / idx.len() as f64);
-    // The boundary faces' distances, in parallel.
-    let once: Vec<&[([u32; 3], u32)]> = groups(&faces).filter(|g| g.len() == 1).collect();
+    // The boundary faces (each's centre from its nodes in sorted order) and their distances, in parallel.
+    let once: Vec<([u32; 3], u32)> = super::boundary::boundary_faces_and_tets(p, t).into_iter().map(|(mut f, j)| { f.sort_unstable(); (f, j) }).collect();
     let mut gone: Vec<usize> = {
         use rayon::prelude::*;
         once.par_iter()
-            .filter(|g| level_set.distance(centre(&g[0].0[..])).abs() > tolerance)
-            .map(|g| g[0].1 as usize)
+            .filter(|(f, _)| level_set.distance(centre(&f[..])).abs() > tolerance)
+            .map(|&(_, j)| j as usize)
             .filter(|&k| level_set.distance(centre(&t[k])) > -tolerance)
             .collect()
     };
@@ -158,7 +159,7 @@ pub fn trim_bad_edges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, rou
     let mut gone_total = 0;
     for _ in 0..rounds {
         let all = vec![true; t.len()];
-        let bad: HashSet<(u32, u32)> = bad_boundary_edges(t, &all, None).into_iter().collect();
+        let bad: HashSet<(u32, u32)> = bad_boundary_edges(p, t, &all, None).into_iter().collect();
         if bad.is_empty() {
             break;
         }
@@ -224,10 +225,16 @@ mod tests {
                 r < 0.3 + 0.05 * next()
             })
             .collect();
-        let want = bad_boundary_edges(&t, &inside, None);
+        // The edges of the faces a sort of all the inside tets' faces finds once.
+        let kept: Vec<[u32; 4]> = t.iter().zip(&inside).filter(|(_, &k)| k).map(|(x, _)| *x).collect();
+        let faces = keyed(&kept, sorted_faces);
+        let mut edges: Vec<(u32, u32)> = super::super::incidence::groups(&faces).filter(|g| g.len() == 1).flat_map(|g| { let f = g[0].0; [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])] }).collect();
+        edges.sort_unstable();
+        let want: Vec<(u32, u32)> = edges.chunk_by(|a, b| a == b).filter(|g| g.len() != 2).map(|g| g[0]).collect();
         assert!(!want.is_empty(), "a ragged boundary has bad edges");
-        assert_eq!(bad_boundary_edges(&t, &inside, Some(&neighbours)), want);
+        assert_eq!(bad_boundary_edges(&p, &t, &inside, Some(&neighbours)), want, "from the neighbours");
+        assert_eq!(bad_boundary_edges(&p, &t, &inside, None), want, "from the stars");
         let all = vec![true; t.len()];
-        assert!(bad_boundary_edges(&t, &all, Some(&neighbours)).is_empty(), "the hull is a closed manifold");
+        assert!(bad_boundary_edges(&p, &t, &all, Some(&neighbours)).is_empty(), "the hull is a closed manifold");
     }
 }
