@@ -254,3 +254,22 @@ fn hull_vertices_pushed_out_or_in_are_repaired_or_rebuilt_to_the_same_triangulat
         pts = moved;
     }
 }
+
+#[test]
+fn a_few_points_moved_among_many_still_are_repaired_to_the_triangulation_a_rebuild_gives() {
+    // As in the sliver rounds: one point in a hundred moves (by up to a fifth of a spacing, so
+    // that tets turn over and faces stop being Delaunay), the others stay; the faces of the
+    // points that stayed are not looked at again.
+    let mut pts = points(20_000, Distribution::Uniform, 41);
+    let mut dt = Delaunay::new(&pts).unwrap();
+    let mut rnd = jitter(41);
+    let none = vec![false; pts.len()];
+    for round in 0..4 {
+        let moved: Vec<[f64; 3]> = pts.iter().enumerate().map(|(i, p)| if (i * 7 + round) % 100 == 0 { p.map(|c| c + 0.015 * rnd()) } else { *p }).collect();
+        let how = dt.move_points(&none, &moved).unwrap();
+        assert!(matches!(how, Moved::Repaired(r) if r.flips > 0), "round {round}: {how:?}");
+        dt.check().unwrap_or_else(|e| panic!("round {round} ({how:?}): {e}"));
+        assert_eq!(sorted_tets(dt.finite_tets()), sorted_tets(Delaunay::new(&moved).unwrap().finite_tets()), "round {round} ({how:?})");
+        pts = moved;
+    }
+}

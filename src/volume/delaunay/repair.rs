@@ -107,7 +107,10 @@ impl Delaunay {
         // until none is left; past a share of the vertices a rebuild is quicker.
         let mut held = vec![false; points.len()];
         let mut holding = 0;
-        let mut wrong = self.wrong_tets();
+        // A tet none of whose points moved is as it was: positive, and its faces Delaunay
+        // with the old neighbours (the sliver rounds move a few nodes in a thousand).
+        let mut moved: Vec<bool> = (0..old.len()).map(|v| points[v] != old[v]).collect();
+        let mut wrong = self.wrong_tets(&moved);
         while !wrong.is_empty() {
             let before = holding;
             let mut near = Vec::new();
@@ -138,7 +141,9 @@ impl Delaunay {
             near.dedup();
             wrong = near.into_iter().filter(|&t| self.is_wrong(t)).collect();
         }
-        report.flips = self.flip_to_delaunay()?;
+        // The held back are where they were.
+        held.iter().zip(&mut moved).for_each(|(&h, m)| *m &= !h);
+        report.flips = self.flip_to_delaunay(&moved)?;
         let holding: Vec<u32> = (0..held.len() as u32).filter(|&v| held[v as usize]).collect();
         let hints = self.tets_holding(&holding);
         for (&v, &hint) in holding.iter().zip(&hints) {
@@ -165,9 +170,17 @@ impl Delaunay {
     }
 
     /// Finite tets not positive, and infinite tets whose hull face a neighbour's far
-    /// vertex lies beyond (the hull is not convex there).
-    fn wrong_tets(&self) -> Vec<TetId> {
-        (0..self.tets.len() as u32).into_par_iter().filter(|&t| self.is_wrong(t)).collect()
+    /// vertex lies beyond (the hull is not convex there). Only finite tets with a vertex
+    /// `moved` (and every infinite one) can be.
+    fn wrong_tets(&self, moved: &[bool]) -> Vec<TetId> {
+        (0..self.tets.len() as u32)
+            .into_par_iter()
+            .filter(|&t| {
+                let v = self.tets[t as usize];
+                v[0] != DEAD && (v.contains(&INFINITE) || v.iter().any(|&x| moved[x as usize]))
+            })
+            .filter(|&t| self.is_wrong(t))
+            .collect()
     }
 
     fn is_wrong(&self, t: TetId) -> bool {
@@ -221,12 +234,20 @@ impl Delaunay {
     }
 
     /// Lawson's flips until every face is locally Delaunay (every tet positive to begin
-    /// with). Returns the number of flips, or `None` if some face cannot be flipped.
-    fn flip_to_delaunay(&mut self) -> Option<usize> {
+    /// with, and locally Delaunay where none of a face's five points `moved`). Returns the
+    /// number of flips, or `None` if some face cannot be flipped.
+    fn flip_to_delaunay(&mut self, moved: &[bool]) -> Option<usize> {
         let this = &*self;
+        let stirred = |v: u32| v != INFINITE && moved[v as usize];
         let mut queue: Vec<(TetId, u8)> = (0..this.tets.len() as u32)
             .into_par_iter()
-            .flat_map_iter(|t| (0..4u8).filter(move |&i| this.adj[t as usize][i as usize] >> 2 > t && this.not_delaunay(t, i as usize)).map(move |i| (t, i)))
+            .filter(|&t| this.tets[t as usize][0] != DEAD)
+            .flat_map_iter(|t| {
+                let near = this.tets[t as usize].iter().any(|&v| stirred(v));
+                (0..4u8)
+                    .filter(move |&i| this.adj[t as usize][i as usize] >> 2 > t && (near || stirred(this.far_vertex(t, i as usize))) && this.not_delaunay(t, i as usize))
+                    .map(move |i| (t, i))
+            })
             .collect();
         if queue.len() * BAD_FACE_SHARE > 2 * this.finite {
             return None;
