@@ -38,9 +38,7 @@ impl LevelSet {
     /// Signed distance (negative inside) and the closest surface point.
     pub fn query(&self, p: [f64; 3]) -> (f64, [f64; 3]) {
         let q = Vector::new(p[0], p[1], p[2]);
-        let proj = self.mesh.project_local_point(q, false);
-        let d = (proj.point - q).length();
-        (if proj.is_inside { -d } else { d }, [proj.point.x, proj.point.y, proj.point.z])
+        signed(self.mesh.project_local_point(q, false), q)
     }
 
     pub fn distance(&self, p: [f64; 3]) -> f64 {
@@ -52,14 +50,7 @@ impl LevelSet {
     /// (parry's search visits the same triangles in the same order, less those farther than
     /// the bound); a bound that is too small costs a second, full search.
     pub fn query_within(&self, p: [f64; 3], bound: f64) -> (f64, [f64; 3]) {
-        let q = Vector::new(p[0], p[1], p[2]);
-        match self.mesh.project_local_point_with_max_dist(q, false, bound * (1.0 + 1e-9) + 1e-12) {
-            Some(proj) => {
-                let d = (proj.point - q).length();
-                (if proj.is_inside { -d } else { d }, [proj.point.x, proj.point.y, proj.point.z])
-            }
-            None => self.query(p),
-        }
+        self.nearest(p, bound).unwrap_or_else(|| self.query(p))
     }
 
     pub fn distance_within(&self, p: [f64; 3], bound: f64) -> f64 {
@@ -69,9 +60,21 @@ impl LevelSet {
     /// Whether `p` lies within `r` of the surface (`distance(p).abs() <= r`), searching
     /// only the parts of the surface that near.
     pub fn is_within(&self, p: [f64; 3], r: f64) -> bool {
-        let q = Vector::new(p[0], p[1], p[2]);
-        self.mesh.project_local_point_with_max_dist(q, false, r * (1.0 + 1e-9) + 1e-12).is_some_and(|proj| (proj.point - q).length() <= r)
+        self.nearest(p, r).is_some_and(|(d, _)| d.abs() <= r)
     }
+
+    /// The signed distance and closest point if the surface comes within `bound` of `p`
+    /// (searched a hair farther, for rounding).
+    fn nearest(&self, p: [f64; 3], bound: f64) -> Option<(f64, [f64; 3])> {
+        let q = Vector::new(p[0], p[1], p[2]);
+        self.mesh.project_local_point_with_max_dist(q, false, bound * (1.0 + 1e-9) + 1e-12).map(|proj| signed(proj, q))
+    }
+}
+
+/// The signed distance from `q` of its projection, and the point projected to.
+fn signed(proj: parry3d_f64::query::PointProjection, q: Vector) -> (f64, [f64; 3]) {
+    let d = (proj.point - q).length();
+    (if proj.is_inside { -d } else { d }, [proj.point.x, proj.point.y, proj.point.z])
 }
 
 #[cfg(test)]
