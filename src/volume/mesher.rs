@@ -603,8 +603,8 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, SLIVER_ROUNDS, params.spring.seed, &mut |pp| retriangulate(pp).map(|r| r.0).unwrap_or_default());
     lap("slivers", &mut clock);
     let (all, neighbours) = sides.delaunay_tets(&p)?;
-    // Each node's depth where the last triangulation asked it (exact, or a lower bound
-    // deeper than 2 h(x)), else asked now.
+    // Each node's depth where the last triangulation asked it (exact but at least 0, or a
+    // lower bound deeper than 2 h(x): `manifold_inside` wants only lower bounds), else asked now.
     let depth: Vec<f64> = {
         use rayon::prelude::*;
         p.par_iter().enumerate().map(|(i, &x)| match asked.get(i) {
