@@ -345,6 +345,24 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
     n
 }
 
+/// Each node's depth inside (at least 0) from where `asked` last found it: the same if the
+/// node has not moved, a lower bound if it is still deeper than 2 h(x) by the 1-Lipschitz
+/// bound, else asked again.
+fn known_depths(level_set: &LevelSet, sizing: &Sizing, asked: &[(P3, f64)], p: &[P3]) -> Vec<f64> {
+    use rayon::prelude::*;
+    p.par_iter()
+        .enumerate()
+        .map(|(i, &x)| {
+            let bound = asked.get(i).map(|&(then, d)| d - crate::vec3::norm(crate::vec3::sub(x, then)));
+            match (asked.get(i), bound) {
+                (Some(&(then, d)), _) if then == x => d,
+                (_, Some(b)) if b > 2.0 * sizing.at(x) => b,
+                _ => (-level_set.distance(x)).max(0.0),
+            }
+        })
+        .collect()
+}
+
 /// Rounds of sliver perturbation, each followed by a triangulation.
 const SLIVER_ROUNDS: usize = 4;
 
@@ -570,19 +588,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // The tets are the last `inside_tets`' (the spring's cut, or the one after the drop).
     let on_boundary_now = sides.boundary_nodes(p.len());
     let mut retriangulate = |pp: &[P3]| {
-        use rayon::prelude::*;
-        let depth: Vec<f64> = pp
-            .par_iter()
-            .enumerate()
-            .map(|(i, &x)| {
-                let bound = asked.get(i).map(|&(then, d)| d - crate::vec3::norm(crate::vec3::sub(x, then)));
-                match (asked.get(i), bound) {
-                    (Some(&(then, d)), _) if then == x => d,
-                    (_, Some(b)) if b > 2.0 * sizing.at(x) => b,
-                    _ => (-level_set.distance(x)).max(0.0),
-                }
-            })
-            .collect();
+        let depth = known_depths(&level_set, &sizing, &asked, pp);
         asked = pp.iter().copied().zip(depth.iter().copied()).collect();
         let t = sides.inside_tets(&level_set, pp, &depth, -spring_params.keep_outside * params.h)?;
         Ok::<_, super::spring::SpringError>((t, sides.boundary_nodes(pp.len())))
@@ -603,15 +609,9 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, SLIVER_ROUNDS, params.spring.seed, &mut |pp| retriangulate(pp).map(|r| r.0).unwrap_or_default());
     lap("slivers", &mut clock);
     let (all, neighbours) = sides.delaunay_tets(&p)?;
-    // Each node's depth where the last triangulation asked it (exact but at least 0, or a
-    // lower bound deeper than 2 h(x): `manifold_inside` wants only lower bounds), else asked now.
-    let depth: Vec<f64> = {
-        use rayon::prelude::*;
-        p.par_iter().enumerate().map(|(i, &x)| match asked.get(i) {
-            Some(&(then, d)) if then == x => d,
-            _ => -level_set.distance(x),
-        }).collect()
-    };
+    // The nodes' depths as the last triangulation found them (`manifold_inside` wants only
+    // lower bounds).
+    let depth = known_depths(&level_set, &sizing, &asked, &p);
     // The triangulation is not needed past here: its memory goes.
     drop(sides);
     let (repaired, changed) = super::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params.keep_outside * params.h, 20);

@@ -606,9 +606,7 @@ impl TetSides {
         self.dt = Some((dt, vec![false; p.len()]));
         Ok(all.into_iter().zip(judged).filter(|(_, (keep, _))| *keep).map(|(t, _)| t).collect())
     }
-}
 
-impl TetSides {
     /// Whether each of the `n` nodes is on the boundary of the last `inside_tets` (on a face
     /// of a kept tet whose neighbour across it was not kept): the same as
     /// `boundary::on_boundary` of those tets, from the triangulation's own neighbours.
@@ -960,4 +958,3 @@ mod tests {
         assert_eq!(sides.last, vec![(GONE, side(1.0, -0.5)), ([1, 2, 3, 4], side(2.0, -0.25)), (GONE, side(3.0, 0.5))]);
     }
 }
-
