@@ -152,7 +152,8 @@ fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, fa
     if gn * len < 1e-6 * star.len() as f64 {
         return None;
     }
-    // The star's angles where v is, found when a trial first raises the sum.
+    // The star's angles where v is, found when a trial first leaves a tet under the floor
+    // (a trial with none under it keeps to the rule whatever they are).
     let mut now_angles: Option<Option<(f64, usize)>> = None;
     let mut step = 0.2 * len * 0.5f64.powi(first as i32);
     for k in first..STEPS {
@@ -161,9 +162,15 @@ fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, fa
             q = (rule.project)(q);
         }
         if star_sum(p, t, star, v, q) > now + 1e-9 {
-            let (worst, under) = (*now_angles.get_or_insert_with(|| star_angles(p, t, star, v, x, floor)))?;
-            let limit = worst.min(floor);
-            if star_angles(p, t, star, v, q, floor).is_some_and(|(m, n)| m >= limit && n <= under) && faces.is_none_or(|f| stays_near(p, f, v, q, rule)) {
+            let kept = match star_angles(p, t, star, v, q, floor) {
+                None => false,
+                Some((m, 0)) if m >= floor => true,
+                Some((m, n)) => {
+                    let (worst, under) = (*now_angles.get_or_insert_with(|| star_angles(p, t, star, v, x, floor)))?;
+                    m >= worst.min(floor) && n <= under
+                }
+            };
+            if kept && faces.is_none_or(|f| stays_near(p, f, v, q, rule)) {
                 return Some((q, k));
             }
         }
