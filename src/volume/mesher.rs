@@ -694,7 +694,11 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let mobility = smoothing_mobility(&p, &t, spring.fixed, params.fixed_surface, &keep_line, &on_surface);
     // A surface node's faces keep within 0.05 h(x) of the surface (the checks allow 0.1):
     // sliding over a rounded ridge would cut it off.
-    let rule = super::star_smoothing::SurfaceRule { project: &|q: P3| level_set.query(q).1, stray: &|x: P3| level_set.distance(x).abs() / sizing.at(x), limit: 0.05 };
+    let rule = super::star_smoothing::SurfaceRule {
+        project: &|q: P3, within: f64| level_set.query_within(q, within).1,
+        stray: &|x: P3| level_set.distance(x).abs() / sizing.at(x),
+        near: &|x: P3| level_set.is_within(x, 0.05 * sizing.at(x)),
+    };
     let smoothing = super::star_smoothing::smooth_stars(&mut p, &t, &mobility, &rule, params.min_dihedral, 8, 2e-4);
     let more = super::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
     let more_removed = super::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);

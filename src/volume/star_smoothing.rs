@@ -32,13 +32,14 @@ pub enum Mobility {
     OnSurface,
 }
 
-/// How nodes on the surface move: `project` puts a point back on it, and a move is kept
-/// only if the centroid of each boundary face round the node stays within `limit` of it by
-/// `stray` (a distance over the local h), or no farther than it was.
+/// How nodes on the surface move: `project` puts a point back on it (a point known to lie
+/// within the given distance of it, which may speed the search), and a move is kept only if
+/// the centroid of each boundary face round the node stays `near` the surface, or no
+/// farther from it than it was by `stray` (a distance over the local h).
 pub struct SurfaceRule<'a> {
-    pub project: &'a (dyn Fn(P3) -> P3 + Sync),
+    pub project: &'a (dyn Fn(P3, f64) -> P3 + Sync),
     pub stray: &'a (dyn Fn(P3) -> f64 + Sync),
-    pub limit: f64,
+    pub near: &'a (dyn Fn(P3) -> bool + Sync),
 }
 
 /// Tet `x` of nodes `p` with node `v` at `q`.
@@ -159,7 +160,8 @@ fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, fa
     for k in first..STEPS {
         let mut q: P3 = std::array::from_fn(|k| x[k] + step * g[k] / gn);
         if faces.is_some() {
-            q = (rule.project)(q);
+            // v is on the surface, and q a step from it.
+            q = (rule.project)(q, step);
         }
         if star_sum(p, t, star, v, q) > now + 1e-9 {
             let kept = match star_angles(p, t, star, v, q, floor) {
@@ -184,8 +186,8 @@ fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, fa
 fn stays_near(p: &[P3], faces: &[[u32; 3]], v: usize, q: P3, rule: &SurfaceRule) -> bool {
     let centroid = |f: &[u32; 3], at: P3| -> P3 { let c = f.map(|i| if i as usize == v { at } else { p[i as usize] }); [0, 1, 2].map(|k| (c[0][k] + c[1][k] + c[2][k]) / 3.0) };
     faces.iter().all(|f| {
-        let now = (rule.stray)(centroid(f, q));
-        now <= rule.limit || now <= (rule.stray)(centroid(f, p[v]))
+        let c = centroid(f, q);
+        (rule.near)(c) || (rule.stray)(c) <= (rule.stray)(centroid(f, p[v]))
     })
 }
 
@@ -320,7 +322,7 @@ fn max_min_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, f
             for d in &directions {
                 let mut q: P3 = std::array::from_fn(|k| at[k] + step * d[k]);
                 if faces.is_some() {
-                    q = (rule.project)(q);
+                    q = (rule.project)(q, step);
                 }
                 if let Some(m) = score(q) {
                     if better(m, best) && faces.is_none_or(|f| stays_near(p, f, v, q, rule)) && found.is_none_or(|(_, b)| better(m, b)) {
@@ -346,7 +348,7 @@ mod tests {
     use super::*;
     use crate::volume::quality::min_dihedral;
 
-    const ANYWHERE: SurfaceRule = SurfaceRule { project: &|q| q, stray: &|_| 0.0, limit: 0.0 };
+    const ANYWHERE: SurfaceRule = SurfaceRule { project: &|q, _| q, stray: &|_| 0.0, near: &|_| true };
 
     /// The Delaunay tets of a jittered 6×6×6 grid, and which nodes are inside (not on the
     /// hull's faces).
@@ -466,7 +468,7 @@ mod tests {
         let t: Vec<[u32; 4]> = crate::volume::delaunay::Delaunay::new(&p).expect("delaunay").finite_tets().map(|x| crate::volume::quality::positively(&p, x)).collect();
         let mobility: Vec<Mobility> = (0..p.len()).map(|i| if inner[i] { Mobility::Inside } else if bottom[i] { Mobility::OnSurface } else { Mobility::Fixed }).collect();
         let start = p.clone();
-        let report = smooth_stars(&mut p, &t, &mobility, &SurfaceRule { project: &|q| [q[0], q[1], 0.0], stray: &|x| x[2].abs(), limit: 0.0 }, 18.0, 8, 1e-5);
+        let report = smooth_stars(&mut p, &t, &mobility, &SurfaceRule { project: &|q, _| [q[0], q[1], 0.0], stray: &|x| x[2].abs(), near: &|x| x[2] == 0.0 }, 18.0, 8, 1e-5);
         assert!(report.mean_after > report.mean_before, "{report:?}");
         assert!((0..p.len()).filter(|&i| bottom[i]).all(|i| p[i][2] == 0.0), "a surface node left the surface");
         assert!((0..p.len()).filter(|&i| bottom[i]).any(|i| p[i] != start[i]), "no surface node moved");
@@ -484,7 +486,7 @@ mod tests {
         let faces: Vec<[u32; 3]> = crate::volume::boundary::boundary_faces(&p, &t).into_iter().filter(|f| f.iter().any(|&i| bottom[i as usize])).collect();
         let centre_x = |p: &[P3], f: &[u32; 3]| f.iter().map(|&i| p[i as usize][0]).sum::<f64>() / 3.0;
         let before: Vec<f64> = faces.iter().map(|f| centre_x(&p, f)).collect();
-        let rule = SurfaceRule { project: &|q| [q[0], q[1], 0.0], stray: &|x| x[0], limit: 0.0 };
+        let rule = SurfaceRule { project: &|q, _| [q[0], q[1], 0.0], stray: &|x| x[0], near: &|x| x[0] <= 0.0 };
         let start = p.clone();
         smooth_stars(&mut p, &t, &mobility, &rule, 18.0, 8, 1e-5);
         assert!((0..p.len()).filter(|&i| bottom[i]).any(|i| p[i] != start[i]), "no surface node moved");
