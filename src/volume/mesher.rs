@@ -347,16 +347,18 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
 
 /// Each node's depth inside (at least 0) from where `asked` last found it: the same if the
 /// node has not moved, a lower bound if it is still deeper than 2 h(x) by the 1-Lipschitz
-/// bound, else asked again.
+/// bound, else asked again (of a surface within its last depth and its move since, where
+/// the bound is from an answer rather than 0 for outside).
 fn known_depths(level_set: &LevelSet, sizing: &Sizing, asked: &[(P3, f64)], p: &[P3]) -> Vec<f64> {
     use rayon::prelude::*;
     p.par_iter()
         .enumerate()
         .map(|(i, &x)| {
-            let bound = asked.get(i).map(|&(then, d)| d - crate::vec3::norm(crate::vec3::sub(x, then)));
-            match (asked.get(i), bound) {
+            let moved = asked.get(i).map(|&(then, _)| crate::vec3::norm(crate::vec3::sub(x, then)));
+            match (asked.get(i), moved) {
                 (Some(&(then, d)), _) if then == x => d,
-                (_, Some(b)) if b > 2.0 * sizing.at(x) => b,
+                (Some(&(_, d)), Some(m)) if d - m > 2.0 * sizing.at(x) => d - m,
+                (Some(&(_, d)), Some(m)) if d > 0.0 => (-level_set.distance_within(x, d + m)).max(0.0),
                 _ => (-level_set.distance(x)).max(0.0),
             }
         })
