@@ -64,29 +64,38 @@ pub fn remove_slivers(
                 new_nodes.extend(insertion_point(level_set, sizing, p, s));
                 continue;
             }
-            let mut best: Option<(f64, usize, P3)> = None;
+            // Each free vertex where it is, then at 12 random steps (drawn in order), scored
+            // in parallel; the best in that order, an interior one only if it keeps clear
+            // of the surface (asked only of a trial that would be the best so far).
+            let mut trials: Vec<(usize, Option<P3>, f64)> = Vec::new();
             for &v in &s {
                 let v = v as usize;
                 if frozen[v] {
                     continue;
                 }
-                let current = star_quality(p, t, stars.of(v), v, p[v]);
-                if best.is_none_or(|b| current > b.0) {
-                    best = Some((current, v, p[v]));
-                }
                 let h = sizing.at(p[v]);
+                trials.push((v, None, h));
                 for _ in 0..12 {
-                    let step: P3 = std::array::from_fn(|_| rng.random_range(-0.2..0.2) * h);
-                    let mut q = [p[v][0] + step[0], p[v][1] + step[1], p[v][2] + step[2]];
-                    if on_surface[v] {
-                        q = level_set.query(q).1;
-                    } else if level_set.distance(q) > -0.05 * h {
-                        continue;
-                    }
-                    let score = star_quality(p, t, stars.of(v), v, q);
-                    if best.is_none_or(|b| score > b.0) {
-                        best = Some((score, v, q));
-                    }
+                    trials.push((v, Some(std::array::from_fn(|_| rng.random_range(-0.2..0.2) * h)), h));
+                }
+            }
+            let scored: Vec<(f64, P3)> = trials
+                .par_iter()
+                .map(|&(v, step, _)| {
+                    let q = match step {
+                        None => p[v],
+                        // A surface node's trial goes back on the surface, a step from it.
+                        Some(d) if on_surface[v] => level_set.query_within([p[v][0] + d[0], p[v][1] + d[1], p[v][2] + d[2]], crate::vec3::norm(d)).1,
+                        Some(d) => [p[v][0] + d[0], p[v][1] + d[1], p[v][2] + d[2]],
+                    };
+                    (star_quality(p, t, stars.of(v), v, q), q)
+                })
+                .collect();
+            let mut best: Option<(f64, usize, P3)> = None;
+            for (&(v, step, h), (score, q)) in trials.iter().zip(scored) {
+                let clear = || step.is_none() || on_surface[v] || level_set.distance(q) <= -0.05 * h;
+                if best.is_none_or(|b| score > b.0) && clear() {
+                    best = Some((score, v, q));
                 }
             }
             if let Some((_, v, q)) = best {
