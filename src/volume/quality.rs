@@ -63,6 +63,49 @@ pub fn radius_ratio(a: P3, b: P3, c: P3, d: P3) -> f64 {
     (6.0 * six_v * six_v / (two_s * norm(n))).min(1.0)
 }
 
+/// Four numbers, one per tet, for `radius_ratios`.
+pub type Lanes = [f64; 4];
+
+/// `radius_ratio` of four tets at once: corner `a[k][l]` is coordinate k of corner a of
+/// tet l. Lane by lane the same operations in the same order, so the same values, laid out
+/// for the compiler to do four (or two) at a time.
+pub fn radius_ratios(a: [Lanes; 3], b: [Lanes; 3], c: [Lanes; 3], d: [Lanes; 3]) -> Lanes {
+    fn lanes(f: impl Fn(usize) -> f64) -> Lanes {
+        [f(0), f(1), f(2), f(3)]
+    }
+    fn diff(x: &[Lanes; 3], y: &[Lanes; 3]) -> [Lanes; 3] {
+        [0, 1, 2].map(|k| lanes(|l| x[k][l] - y[k][l]))
+    }
+    fn cross(x: &[Lanes; 3], y: &[Lanes; 3]) -> [Lanes; 3] {
+        [lanes(|l| x[1][l] * y[2][l] - x[2][l] * y[1][l]), lanes(|l| x[2][l] * y[0][l] - x[0][l] * y[2][l]), lanes(|l| x[0][l] * y[1][l] - x[1][l] * y[0][l])]
+    }
+    fn dot(x: &[Lanes; 3], y: &[Lanes; 3]) -> Lanes {
+        lanes(|l| x[0][l] * y[0][l] + x[1][l] * y[1][l] + x[2][l] * y[2][l])
+    }
+    fn norm(x: &[Lanes; 3]) -> Lanes {
+        let d = dot(x, x);
+        lanes(|l| d[l].sqrt())
+    }
+    let (u, v, w) = (diff(&b, &a), diff(&c, &a), diff(&d, &a));
+    let (vw, wu, uv) = (cross(&v, &w), cross(&w, &u), cross(&u, &v));
+    let six_v = dot(&u, &vw);
+    let (su, sv, sw) = (dot(&u, &u), dot(&v, &v), dot(&w, &w));
+    let n: [Lanes; 3] = [0, 1, 2].map(|k| lanes(|l| su[l] * vw[k][l] + sv[l] * wu[k][l] + sw[l] * uv[k][l]));
+    let bcd: [Lanes; 3] = [0, 1, 2].map(|k| lanes(|l| vw[k][l] + wu[k][l] + uv[k][l]));
+    let (nvw, nwu, nuv, nbcd, nn) = (norm(&vw), norm(&wu), norm(&uv), norm(&bcd), norm(&n));
+    lanes(|l| {
+        let rr = 6.0 * six_v[l] * six_v[l] / ((nvw[l] + nwu[l] + nuv[l] + nbcd[l]) * nn[l]);
+        // As `radius_ratio`: 0 if not positive, and `min(1.0)` (1 for NaN).
+        if six_v[l] <= 0.0 {
+            0.0
+        } else if rr < 1.0 {
+            rr
+        } else {
+            1.0
+        }
+    })
+}
+
 /// The radius ratio of tet (a, b, c, d) and its gradient with respect to corner `a`
 /// ((0, 0) for a degenerate or inverted tet). With f = 6V, 2S the faces' doubled areas and
 /// n the circumcentre numerator, ln(RR) = ln 6 + 2 ln f − ln 2S − ln |n|, and
@@ -214,6 +257,29 @@ mod tests {
             state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (state >> 11) as f64 / (1u64 << 53) as f64
         }
+    }
+
+    #[test]
+    fn four_at_a_time_the_radius_ratios_are_each_tets_own_to_the_bit() {
+        // Random tets of either orientation, flat ones (a corner in the opposite face's
+        // plane), one with two corners the same, and the regular tet.
+        let mut unit = uniform(777);
+        let mut tets: Vec<[P3; 4]> = (0..4000).map(|_| std::array::from_fn(|_| [unit() - 0.5, unit() - 0.5, unit() - 0.5])).collect();
+        for k in 0..400 {
+            let [a, b, c, _] = tets[k];
+            tets[k][3] = [0, 1, 2].map(|m| 0.3 * a[m] + 0.3 * b[m] + 0.4 * c[m]);
+        }
+        tets[400][1] = tets[400][0];
+        tets[401] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 0.75f64.sqrt(), 0.0], [0.5, 0.75f64.sqrt() / 3.0, (2.0f64 / 3.0).sqrt()]];
+        for four in tets.chunks(4) {
+            let lanes = |m: usize| -> [Lanes; 3] { std::array::from_fn(|k| std::array::from_fn(|l| four[l][m][k])) };
+            let got = radius_ratios(lanes(0), lanes(1), lanes(2), lanes(3));
+            for (l, x) in four.iter().enumerate() {
+                let want = radius_ratio(x[0], x[1], x[2], x[3]);
+                assert_eq!(got[l].to_bits(), want.to_bits(), "tet {x:?}: {} against {want}", got[l]);
+            }
+        }
+        assert!((radius_ratio(tets[401][0], tets[401][1], tets[401][2], tets[401][3]) - 1.0).abs() < 1e-12);
     }
 
     #[test]

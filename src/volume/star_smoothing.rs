@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use super::incidence::Stars;
 use super::predicates::orient;
-use super::quality::{dihedral_of_cosine, least_dihedral, least_normals_cosine, radius_ratio, radius_ratio_gradient};
+use super::quality::{dihedral_of_cosine, least_dihedral, least_normals_cosine, radius_ratio, radius_ratio_gradient, radius_ratios};
 
 type P3 = [f64; 3];
 
@@ -47,9 +47,27 @@ fn corners(p: &[P3], x: [u32; 4], v: usize, q: P3) -> [P3; 4] {
     x.map(|k| if k as usize == v { q } else { p[k as usize] })
 }
 
-/// The star's summed radius ratio with node `v` at `q`.
+/// The star's summed radius ratio with node `v` at `q` (four tets at a time; added in
+/// the star's order).
 fn star_sum(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3) -> f64 {
-    star.iter().map(|&j| { let [a, b, c, d] = corners(p, t[j as usize], v, q); radius_ratio(a, b, c, d) }).sum()
+    let mut sum = 0.0;
+    for four in star.chunks(4) {
+        // [corner][coordinate][tet]; lanes past the star's end repeat its first tet.
+        let mut x = [[[0.0; 4]; 3]; 4];
+        for l in 0..4 {
+            let c = corners(p, t[four[if l < four.len() { l } else { 0 }] as usize], v, q);
+            for m in 0..4 {
+                for k in 0..3 {
+                    x[m][k][l] = c[m][k];
+                }
+            }
+        }
+        let rr = radius_ratios(x[0], x[1], x[2], x[3]);
+        for r in &rr[..four.len()] {
+            sum += r;
+        }
+    }
+    sum
 }
 
 /// The star's summed radius ratio and its gradient with respect to node `v`.
