@@ -232,7 +232,12 @@ fn colours(n: usize, t: &[[u32; 4]], stars: &Stars, movable: &[bool]) -> Vec<Vec
 /// `passes` passes: fewer once a pass raises the mean radius ratio by less than `gain`.
 /// `rule` says how nodes on the surface move.
 pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &SurfaceRule, floor: f64, passes: usize, gain: f64) -> SmoothingReport {
-    let mean = |p: &[P3]| t.par_iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); radius_ratio(a, b, c, d) }).sum::<f64>() / t.len().max(1) as f64;
+    // Summed by fixed chunks, in order: the same mean whatever the threads (a parallel sum's
+    // order follows the work stealing, and the report's means changed in the last digits).
+    let mean = |p: &[P3]| {
+        let parts: Vec<f64> = t.par_chunks(1 << 12).map(|c| c.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); radius_ratio(a, b, c, d) }).sum::<f64>()).collect();
+        parts.iter().sum::<f64>() / t.len().max(1) as f64
+    };
     let mut report = SmoothingReport { mean_before: mean(p), ..Default::default() };
     report.mean_after = report.mean_before;
     let stars = Stars::new(p.len(), t);
@@ -371,6 +376,11 @@ mod tests {
     /// The Delaunay tets of a jittered 6×6×6 grid, and which nodes are inside (not on the
     /// hull's faces).
     fn jittered_grid(amount: f64) -> (Vec<P3>, Vec<[u32; 4]>, Vec<bool>) {
+        jittered_grid_of(6, amount)
+    }
+
+    /// As `jittered_grid`, n×n×n.
+    fn jittered_grid_of(n: usize, amount: f64) -> (Vec<P3>, Vec<[u32; 4]>, Vec<bool>) {
         let mut state = 12345u64;
         let mut rand = || {
             state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -378,10 +388,10 @@ mod tests {
         };
         let mut p = Vec::new();
         let mut inner = Vec::new();
-        for i in 0..6 {
-            for j in 0..6 {
-                for k in 0..6 {
-                    let edge = [i, j, k].iter().any(|&c| c == 0 || c == 5);
+        for i in 0..n {
+            for j in 0..n {
+                for k in 0..n {
+                    let edge = [i, j, k].iter().any(|&c| c == 0 || c == n - 1);
                     let jitter = if edge { [0.0; 3] } else { [rand(), rand(), rand()].map(|x| amount * x) };
                     p.push([i as f64 + jitter[0], j as f64 + jitter[1], k as f64 + jitter[2]]);
                     inner.push(!edge);
@@ -450,6 +460,25 @@ mod tests {
         assert!(under(&p) <= u0, "{u0} -> {} tets under 18°", under(&p));
         assert!(t.iter().all(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); orient(a, b, c, d) > 0 }));
         assert_eq!(fixed, (0..p.len()).filter(|&i| !inner[i]).map(|i| p[i]).collect::<Vec<P3>>());
+    }
+
+    #[test]
+    fn the_report_is_the_same_to_the_bit_whatever_the_threads() {
+        // Enough tets for several of the means' chunks.
+        let (p0, t, inner) = jittered_grid_of(14, 0.6);
+        assert!(t.len() > 3 * 4096, "{} tets", t.len());
+        let mobility: Vec<Mobility> = inner.iter().map(|&i| if i { Mobility::Inside } else { Mobility::Fixed }).collect();
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a pool");
+            let mut p = p0.clone();
+            let report = pool.install(|| smooth_stars(&mut p, &t, &mobility, &ANYWHERE, 18.0, 3, 1e-5));
+            (p, report.mean_before.to_bits(), report.mean_after.to_bits(), report.moves)
+        };
+        let one = run(1);
+        assert!(one.3 > 0);
+        for threads in [2, 3] {
+            assert!(run(threads) == one, "{threads} threads");
+        }
     }
 
     #[test]
