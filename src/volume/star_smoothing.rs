@@ -52,7 +52,7 @@ fn corners(p: &[P3], x: [u32; 4], v: usize, q: P3) -> [P3; 4] {
 fn star_sum(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3) -> f64 {
     let mut sum = 0.0;
     for four in star.chunks(4) {
-        // [corner][coordinate][tet]; lanes past the star's end repeat its first tet.
+        // [corner][coordinate][tet]; lanes past the star's end repeat the four's first tet.
         let mut x = [[[0.0; 4]; 3]; 4];
         for l in 0..4 {
             let c = corners(p, t[four[if l < four.len() { l } else { 0 }] as usize], v, q);
