@@ -66,26 +66,38 @@ pub fn radius_ratio(a: P3, b: P3, c: P3, d: P3) -> f64 {
 /// Four numbers, one per tet, for `radius_ratios`.
 pub type Lanes = [f64; 4];
 
+/// Lane helpers for `radius_ratios` and `radius_ratio_gradients`: lane by lane the
+/// operations of `crate::vec3`'s, in their order.
+mod lane {
+    use super::Lanes;
+
+    pub fn lanes(f: impl Fn(usize) -> f64) -> Lanes {
+        [f(0), f(1), f(2), f(3)]
+    }
+
+    pub fn diff(x: &[Lanes; 3], y: &[Lanes; 3]) -> [Lanes; 3] {
+        [0, 1, 2].map(|k| lanes(|l| x[k][l] - y[k][l]))
+    }
+
+    pub fn cross(x: &[Lanes; 3], y: &[Lanes; 3]) -> [Lanes; 3] {
+        [lanes(|l| x[1][l] * y[2][l] - x[2][l] * y[1][l]), lanes(|l| x[2][l] * y[0][l] - x[0][l] * y[2][l]), lanes(|l| x[0][l] * y[1][l] - x[1][l] * y[0][l])]
+    }
+
+    pub fn dot(x: &[Lanes; 3], y: &[Lanes; 3]) -> Lanes {
+        lanes(|l| x[0][l] * y[0][l] + x[1][l] * y[1][l] + x[2][l] * y[2][l])
+    }
+
+    pub fn norm(x: &[Lanes; 3]) -> Lanes {
+        let d = dot(x, x);
+        lanes(|l| d[l].sqrt())
+    }
+}
+
 /// `radius_ratio` of four tets at once: corner `a[k][l]` is coordinate k of corner a of
 /// tet l. Lane by lane the same operations in the same order, so the same values, laid out
 /// for the compiler to do four (or two) at a time.
 pub fn radius_ratios(a: [Lanes; 3], b: [Lanes; 3], c: [Lanes; 3], d: [Lanes; 3]) -> Lanes {
-    fn lanes(f: impl Fn(usize) -> f64) -> Lanes {
-        [f(0), f(1), f(2), f(3)]
-    }
-    fn diff(x: &[Lanes; 3], y: &[Lanes; 3]) -> [Lanes; 3] {
-        [0, 1, 2].map(|k| lanes(|l| x[k][l] - y[k][l]))
-    }
-    fn cross(x: &[Lanes; 3], y: &[Lanes; 3]) -> [Lanes; 3] {
-        [lanes(|l| x[1][l] * y[2][l] - x[2][l] * y[1][l]), lanes(|l| x[2][l] * y[0][l] - x[0][l] * y[2][l]), lanes(|l| x[0][l] * y[1][l] - x[1][l] * y[0][l])]
-    }
-    fn dot(x: &[Lanes; 3], y: &[Lanes; 3]) -> Lanes {
-        lanes(|l| x[0][l] * y[0][l] + x[1][l] * y[1][l] + x[2][l] * y[2][l])
-    }
-    fn norm(x: &[Lanes; 3]) -> Lanes {
-        let d = dot(x, x);
-        lanes(|l| d[l].sqrt())
-    }
+    use lane::{cross, diff, dot, lanes, norm};
     let (u, v, w) = (diff(&b, &a), diff(&c, &a), diff(&d, &a));
     let (vw, wu, uv) = (cross(&v, &w), cross(&w, &u), cross(&u, &v));
     let six_v = dot(&u, &vw);
@@ -104,6 +116,43 @@ pub fn radius_ratios(a: [Lanes; 3], b: [Lanes; 3], c: [Lanes; 3], d: [Lanes; 3])
             1.0
         }
     })
+}
+
+/// `radius_ratio_gradient` of four tets at once (as `radius_ratios`): the same values, lane
+/// by lane.
+pub fn radius_ratio_gradients(a: [Lanes; 3], b: [Lanes; 3], c: [Lanes; 3], d: [Lanes; 3]) -> (Lanes, [Lanes; 3]) {
+    use lane::{cross, diff, dot, lanes, norm};
+    let (u, v, w) = (diff(&b, &a), diff(&c, &a), diff(&d, &a));
+    let (vw, wu, uv) = (cross(&v, &w), cross(&w, &u), cross(&u, &v));
+    let f = dot(&u, &vw);
+    let (su, sv, sw) = (dot(&u, &u), dot(&v, &v), dot(&w, &w));
+    let n: [Lanes; 3] = [0, 1, 2].map(|k| lanes(|l| su[l] * vw[k][l] + sv[l] * wu[k][l] + sw[l] * uv[k][l]));
+    let m: [Lanes; 3] = [0, 1, 2].map(|k| lanes(|l| vw[k][l] + wu[k][l] + uv[k][l]));
+    let (avw, awu, auv, am) = (norm(&vw), norm(&wu), norm(&uv), norm(&m));
+    let two_s = lanes(|l| avw[l] + awu[l] + auv[l] + am[l]);
+    let nn = dot(&n, &n);
+    let rr = lanes(|l| 6.0 * f[l] * f[l] / (two_s[l] * nn[l].sqrt()));
+    let area_grad = |p_q: [Lanes; 3], face: &[Lanes; 3], len: &Lanes| -> [Lanes; 3] {
+        let g = cross(&p_q, face);
+        [0, 1, 2].map(|k| lanes(|l| g[k][l] / len[l]))
+    };
+    let (g1, g2, g3) = (area_grad(diff(&v, &w), &vw, &avw), area_grad(diff(&w, &u), &wu, &awu), area_grad(diff(&u, &v), &uv, &auv));
+    let nm = dot(&n, &m);
+    let eta = lanes(|l| nm[l] / (2.0 * f[l]) - f[l]);
+    let grad: [Lanes; 3] = [0, 1, 2].map(|k| {
+        lanes(|l| {
+            let df = -m[k][l];
+            let ds = g1[k][l] + g2[k][l] + g3[k][l];
+            let dr = 2.0 * eta[l] * n[k][l] / nn[l];
+            if f[l] <= 0.0 {
+                0.0
+            } else {
+                rr[l] * (df / f[l] - ds / two_s[l] - dr)
+            }
+        })
+    });
+    // As `radius_ratio_gradient`: 0 if not positive, and `min(1.0)` (1 for NaN).
+    (lanes(|l| if f[l] <= 0.0 { 0.0 } else if rr[l] < 1.0 { rr[l] } else { 1.0 }), grad)
 }
 
 /// The radius ratio of tet (a, b, c, d) and its gradient with respect to corner `a`
@@ -260,7 +309,7 @@ mod tests {
     }
 
     #[test]
-    fn four_at_a_time_the_radius_ratios_are_each_tets_own_to_the_bit() {
+    fn four_at_a_time_the_radius_ratios_and_gradients_are_each_tets_own_to_the_bit() {
         // Random tets of either orientation, flat ones (a corner in the opposite face's
         // plane), one with two corners the same, and the regular tet.
         let mut unit = uniform(777);
@@ -274,9 +323,13 @@ mod tests {
         for four in tets.chunks(4) {
             let lanes = |m: usize| -> [Lanes; 3] { std::array::from_fn(|k| std::array::from_fn(|l| four[l][m][k])) };
             let got = radius_ratios(lanes(0), lanes(1), lanes(2), lanes(3));
+            let (got_rr, got_grad) = radius_ratio_gradients(lanes(0), lanes(1), lanes(2), lanes(3));
             for (l, x) in four.iter().enumerate() {
                 let want = radius_ratio(x[0], x[1], x[2], x[3]);
                 assert_eq!(got[l].to_bits(), want.to_bits(), "tet {x:?}: {} against {want}", got[l]);
+                let (rr, grad) = radius_ratio_gradient(x[0], x[1], x[2], x[3]);
+                assert_eq!(got_rr[l].to_bits(), rr.to_bits(), "tet {x:?}: gradient's value {} against {rr}", got_rr[l]);
+                assert_eq!([0, 1, 2].map(|k| got_grad[k][l].to_bits()), grad.map(f64::to_bits), "tet {x:?}: gradient");
             }
         }
         assert!((radius_ratio(tets[401][0], tets[401][1], tets[401][2], tets[401][3]) - 1.0).abs() < 1e-12);

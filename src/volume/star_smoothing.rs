@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use super::incidence::Stars;
 use super::predicates::orient;
-use super::quality::{dihedral_of_cosine, least_dihedral, least_normals_cosine, radius_ratio, radius_ratio_gradient, radius_ratios};
+use super::quality::{dihedral_of_cosine, least_dihedral, least_normals_cosine, radius_ratio, radius_ratio_gradients, radius_ratios};
 
 type P3 = [f64; 3];
 
@@ -70,17 +70,29 @@ fn star_sum(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3) -> f64 {
     sum
 }
 
-/// The star's summed radius ratio and its gradient with respect to node `v`.
+/// The star's summed radius ratio and its gradient with respect to node `v` (four tets at a
+/// time; added in the star's order).
 fn star_sum_gradient(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize) -> (f64, P3) {
     let (mut sum, mut g) = (0.0, [0.0; 3]);
-    for &j in star {
-        let x = t[j as usize];
-        // The tet turned (by an even permutation, keeping its orientation) to put v first.
-        let k = x.iter().position(|&i| i as usize == v).expect("a star's tets hold its node");
-        let [a, b, c, d] = [[0, 1, 2, 3], [1, 0, 3, 2], [2, 3, 0, 1], [3, 2, 1, 0]][k].map(|i| p[x[i] as usize]);
-        let (rr, dg) = radius_ratio_gradient(a, b, c, d);
-        sum += rr;
-        (0..3).for_each(|m| g[m] += dg[m]);
+    for four in star.chunks(4) {
+        // Each tet turned (by an even permutation, keeping its orientation) to put v first;
+        // [corner][coordinate][tet], lanes past the star's end repeating the four's first.
+        let mut x = [[[0.0; 4]; 3]; 4];
+        for l in 0..4 {
+            let tet = t[four[if l < four.len() { l } else { 0 }] as usize];
+            let k = tet.iter().position(|&i| i as usize == v).expect("a star's tets hold its node");
+            let turned = [[0, 1, 2, 3], [1, 0, 3, 2], [2, 3, 0, 1], [3, 2, 1, 0]][k].map(|i| p[tet[i] as usize]);
+            for m in 0..4 {
+                for c in 0..3 {
+                    x[m][c][l] = turned[m][c];
+                }
+            }
+        }
+        let (rr, dg) = radius_ratio_gradients(x[0], x[1], x[2], x[3]);
+        for l in 0..four.len() {
+            sum += rr[l];
+            (0..3).for_each(|m| g[m] += dg[m][l]);
+        }
     }
     (sum, g)
 }
