@@ -190,7 +190,7 @@ mod tests {
     /// sources stamp them (`stamped`).
     fn swept_in_turn(stamped: &[f32], n: [usize; 3], cost: f64) -> Vec<f32> {
         let mut v = stamped.to_vec();
-        let idx = |i: i64, j: i64, k: i64| ((k as usize * n[1] + j as usize) * n[0] + i as usize);
+        let idx = |i: i64, j: i64, k: i64| (k as usize * n[1] + j as usize) * n[0] + i as usize;
         let cells: Vec<[i64; 3]> = (0..n[2] as i64).flat_map(|k| (0..n[1] as i64).flat_map(move |j| (0..n[0] as i64).map(move |i| [i, j, k]))).collect();
         for pass in 0..2 {
             let order: Vec<&[i64; 3]> = if pass == 0 { cells.iter().collect() } else { cells.iter().rev().collect() };
