@@ -115,39 +115,46 @@ fn everywhere(p: &[P3], t: &[[u32; 4]], gain: f64) -> (Vec<ThreeTwo>, Vec<TwoThr
     let per_node: Vec<(Vec<ThreeTwo>, Vec<TwoThree>)> = (0..p.len())
         .into_par_iter()
         .with_min_len(256)
-        .map(|a| {
-            let a32 = a as u32;
-            let star = stars.of(a);
-            let mut edges: Vec<(u32, u32)> = star.iter().flat_map(|&j| t[j as usize].into_iter().filter(move |&b| b > a32).map(move |b| (b, j))).collect();
-            edges.sort_unstable();
-            let mut faces: Vec<(u32, u32, u32)> = Vec::new();
-            for &j in star {
-                let o: Vec<u32> = t[j as usize].into_iter().filter(|&v| v != a32).collect();
-                for (u, w) in [(o[0], o[1]), (o[0], o[2]), (o[1], o[2])] {
-                    if u > a32 && w > a32 {
-                        faces.push((u.min(w), u.max(w), j));
+        .map_init(
+            || (Vec::new(), Vec::new()),
+            |(edges, faces): &mut (Vec<(u32, u32)>, Vec<(u32, u32, u32)>), a| {
+                let a32 = a as u32;
+                let star = stars.of(a);
+                edges.clear();
+                edges.extend(star.iter().flat_map(|&j| t[j as usize].into_iter().filter(move |&b| b > a32).map(move |b| (b, j))));
+                edges.sort_unstable();
+                faces.clear();
+                for &j in star {
+                    // The tet's other three vertices, in its order.
+                    let x = t[j as usize];
+                    let at = x.iter().position(|&v| v == a32).expect("a star's tets hold its node");
+                    let o = [0, 1, 2].map(|k| x[if k < at { k } else { k + 1 }]);
+                    for (u, w) in [(o[0], o[1]), (o[0], o[2]), (o[1], o[2])] {
+                        if u > a32 && w > a32 {
+                            faces.push((u.min(w), u.max(w), j));
+                        }
                     }
                 }
-            }
-            faces.sort_unstable();
-            let flips_32 = edges
-                .chunk_by(|x, y| x.0 == y.0)
-                .filter(|g| g.len() == 3)
-                .filter_map(|g| {
-                    let users = [0, 1, 2].map(|k| g[k].1 as usize);
-                    three_two(p, t, [a32, g[0].0], users, worst(&users), gain)
-                })
-                .collect();
-            let flips_23 = faces
-                .chunk_by(|x, y| (x.0, x.1) == (y.0, y.1))
-                .filter(|g| g.len() == 2)
-                .filter_map(|g| {
-                    let users = [g[0].2 as usize, g[1].2 as usize];
-                    two_three(p, t, [a32, g[0].0, g[0].1], users, worst(&users), gain, has_edge)
-                })
-                .collect();
-            (flips_32, flips_23)
-        })
+                faces.sort_unstable();
+                let flips_32 = edges
+                    .chunk_by(|x, y| x.0 == y.0)
+                    .filter(|g| g.len() == 3)
+                    .filter_map(|g| {
+                        let users = [0, 1, 2].map(|k| g[k].1 as usize);
+                        three_two(p, t, [a32, g[0].0], users, worst(&users), gain)
+                    })
+                    .collect();
+                let flips_23 = faces
+                    .chunk_by(|x, y| (x.0, x.1) == (y.0, y.1))
+                    .filter(|g| g.len() == 2)
+                    .filter_map(|g| {
+                        let users = [g[0].2 as usize, g[1].2 as usize];
+                        two_three(p, t, [a32, g[0].0, g[0].1], users, worst(&users), gain, has_edge)
+                    })
+                    .collect();
+                (flips_32, flips_23)
+            },
+        )
         .collect();
     let (mut flips_32, mut flips_23) = (Vec::new(), Vec::new());
     for (a, b) in per_node {
