@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use super::incidence::Stars;
 use super::predicates::orient;
-use super::quality::{dihedral_of_cosine, least_dihedral, least_normals_cosine, radius_ratio, radius_ratio_gradients, radius_ratios};
+use super::quality::{dihedral_of_cosine, least_dihedral, least_normals_cosine, radius_ratio, radius_ratio_gradients, radius_ratios, Lanes};
 
 type P3 = [f64; 3];
 
@@ -47,23 +47,28 @@ fn corners(p: &[P3], x: [u32; 4], v: usize, q: P3) -> [P3; 4] {
     x.map(|k| if k as usize == v { q } else { p[k as usize] })
 }
 
+/// Up to four tets `four` as lanes, [corner][coordinate][tet], each tet's corners from
+/// `tet`; lanes past the end repeat the first tet.
+fn lanes_of(four: &[u32], tet: impl Fn(u32) -> [P3; 4]) -> [[Lanes; 3]; 4] {
+    let mut x = [[[0.0; 4]; 3]; 4];
+    for l in 0..4 {
+        let c = tet(four[if l < four.len() { l } else { 0 }]);
+        for m in 0..4 {
+            for k in 0..3 {
+                x[m][k][l] = c[m][k];
+            }
+        }
+    }
+    x
+}
+
 /// The star's summed radius ratio with node `v` at `q` (four tets at a time; added in
 /// the star's order).
 fn star_sum(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3) -> f64 {
     let mut sum = 0.0;
     for four in star.chunks(4) {
-        // [corner][coordinate][tet]; lanes past the star's end repeat the four's first tet.
-        let mut x = [[[0.0; 4]; 3]; 4];
-        for l in 0..4 {
-            let c = corners(p, t[four[if l < four.len() { l } else { 0 }] as usize], v, q);
-            for m in 0..4 {
-                for k in 0..3 {
-                    x[m][k][l] = c[m][k];
-                }
-            }
-        }
-        let rr = radius_ratios(x[0], x[1], x[2], x[3]);
-        for r in &rr[..four.len()] {
+        let x = lanes_of(four, |j| corners(p, t[j as usize], v, q));
+        for r in &radius_ratios(x[0], x[1], x[2], x[3])[..four.len()] {
             sum += r;
         }
     }
@@ -75,19 +80,12 @@ fn star_sum(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3) -> f64 {
 fn star_sum_gradient(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize) -> (f64, P3) {
     let (mut sum, mut g) = (0.0, [0.0; 3]);
     for four in star.chunks(4) {
-        // Each tet turned (by an even permutation, keeping its orientation) to put v first;
-        // [corner][coordinate][tet], lanes past the star's end repeating the four's first.
-        let mut x = [[[0.0; 4]; 3]; 4];
-        for l in 0..4 {
-            let tet = t[four[if l < four.len() { l } else { 0 }] as usize];
+        // Each tet turned (by an even permutation, keeping its orientation) to put v first.
+        let x = lanes_of(four, |j| {
+            let tet = t[j as usize];
             let k = tet.iter().position(|&i| i as usize == v).expect("a star's tets hold its node");
-            let turned = [[0, 1, 2, 3], [1, 0, 3, 2], [2, 3, 0, 1], [3, 2, 1, 0]][k].map(|i| p[tet[i] as usize]);
-            for m in 0..4 {
-                for c in 0..3 {
-                    x[m][c][l] = turned[m][c];
-                }
-            }
-        }
+            [[0, 1, 2, 3], [1, 0, 3, 2], [2, 3, 0, 1], [3, 2, 1, 0]][k].map(|i| p[tet[i] as usize])
+        });
         let (rr, dg) = radius_ratio_gradients(x[0], x[1], x[2], x[3]);
         for l in 0..four.len() {
             sum += rr[l];
