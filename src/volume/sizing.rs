@@ -31,9 +31,53 @@ struct Grid {
     lo: P3,
     step: f64,
     n: [usize; 3],
+    /// Bricks along each axis.
+    bricks: [usize; 3],
     /// In single precision: 7 digits are more than a target length needs, and at fine h the
     /// table is large (6.5M cells at h = 0.97 on the phantom: 26 MB instead of 52).
+    /// Stored brick by brick (see `BRICK`), each brick's cells in x-fastest order.
     values: Vec<f32>,
+}
+
+/// Cells along a brick's edge. A lookup reads 8 cells; in rows of the whole table they lay
+/// in four cache lines on two pages, and were a twentieth of the mesher's time waiting on
+/// memory. In bricks of 8³ cells (2 KB), lookups near each other (the nodes come along a
+/// Hilbert curve) read the same lines and pages.
+const BRICK: usize = 8;
+
+impl Grid {
+    /// Where cell (i, j, k) is in `values`, as the sum of its three axes' parts.
+    fn parts(&self, m: usize, c: usize) -> usize {
+        let (brick, within) = (c / BRICK, c % BRICK);
+        match m {
+            0 => brick * BRICK.pow(3) + within,
+            1 => (brick * self.bricks[0] * BRICK.pow(2) + within) * BRICK,
+            _ => (brick * self.bricks[0] * self.bricks[1] * BRICK + within) * BRICK.pow(2),
+        }
+    }
+
+    #[cfg(test)]
+    fn cell(&self, c: [usize; 3]) -> f32 {
+        self.values[self.parts(0, c[0]) + self.parts(1, c[1]) + self.parts(2, c[2])]
+    }
+
+    /// The grid of `n` cells whose values come in rows (x fastest, then y, then z).
+    fn from_rows(lo: P3, step: f64, n: [usize; 3], rows: &[f32]) -> Grid {
+        let bricks = n.map(|x| x.div_ceil(BRICK));
+        let mut grid = Grid { lo, step, n, bricks, values: Vec::new() };
+        let mut values = vec![0.0f32; bricks.iter().product::<usize>() * BRICK.pow(3)];
+        values.par_chunks_mut(BRICK.pow(3)).enumerate().for_each(|(b, cells)| {
+            let corner = [b % bricks[0], (b / bricks[0]) % bricks[1], b / (bricks[0] * bricks[1])].map(|x| x * BRICK);
+            for (w, v) in cells.iter_mut().enumerate() {
+                let c = [corner[0] + w % BRICK, corner[1] + (w / BRICK) % BRICK, corner[2] + w / BRICK.pow(2)];
+                if c.iter().zip(&n).all(|(x, n)| x < n) {
+                    *v = rows[(c[2] * n[1] + c[1]) * n[0] + c[0]];
+                }
+            }
+        });
+        grid.values = values;
+        grid
+    }
 }
 
 impl Sizing {
@@ -143,7 +187,7 @@ impl Sizing {
         }
         // In place (the same size and alignment): no second table at the peak.
         let values: Vec<f32> = values.into_iter().map(|x| f32::from_bits(x.into_inner())).collect();
-        self.grid = Some(Grid { lo, step, n, values });
+        self.grid = Some(Grid::from_rows(lo, step, n, &values));
         self
     }
 
@@ -164,7 +208,8 @@ impl Sizing {
         let i: [usize; 3] = f.map(|v| v as usize);
         let i = [i[0].min(g.n[0] - 2), i[1].min(g.n[1] - 2), i[2].min(g.n[2] - 2)];
         let t: [f64; 3] = std::array::from_fn(|k| f[k] - i[k] as f64);
-        let at = |a: usize, b: usize, c: usize| g.values[(i[2] + c) * g.n[0] * g.n[1] + (i[1] + b) * g.n[0] + i[0] + a] as f64;
+        let part: [[usize; 2]; 3] = std::array::from_fn(|m| [g.parts(m, i[m]), g.parts(m, i[m] + 1)]);
+        let at = |a: usize, b: usize, c: usize| g.values[part[0][a] + part[1][b] + part[2][c]] as f64;
         let mut v = 0.0;
         for (a, wa) in [(0, 1.0 - t[0]), (1, t[0])] {
             for (b, wb) in [(0, 1.0 - t[1]), (1, t[1])] {
@@ -219,8 +264,10 @@ mod tests {
         let sizing = Sizing::new(1.0, 3.0, Vec::new()).with_gradient(0.3).with_sources(sources.clone());
         let table = sizing.clone().tabulated(([-10.0; 3], [10.0, 10.0, 6.0]));
         let g = table.grid.as_ref().expect("tabulated");
+        // The table in rows, as `swept_in_turn` takes it.
+        let rows: Vec<f32> = (0..g.n[2]).flat_map(|k| (0..g.n[1]).flat_map(move |j| (0..g.n[0]).map(move |i| g.cell([i, j, k])))).collect();
         // The cells as the sources alone set them.
-        let mut stamped = vec![3.0f32; g.values.len()];
+        let mut stamped = vec![3.0f32; rows.len()];
         for (c, v) in stamped.iter_mut().enumerate() {
             let (i, j, k) = (c % g.n[0], (c / g.n[0]) % g.n[1], c / (g.n[0] * g.n[1]));
             let x = [i, j, k].iter().zip(g.lo).map(|(&m, lo)| lo + m as f64 * g.step).collect::<Vec<_>>();
@@ -234,8 +281,8 @@ mod tests {
             }
         }
         let want = swept_in_turn(&stamped, g.n, 0.3 * g.step);
-        assert!(g.values.iter().zip(&stamped).any(|(a, b)| a < b), "the sweeps spread the sources");
-        let differ = g.values.iter().zip(&want).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
+        assert!(rows.iter().zip(&stamped).any(|(a, b)| a < b), "the sweeps spread the sources");
+        let differ = rows.iter().zip(&want).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
         assert_eq!(differ, 0, "{differ} of {} cells differ", want.len());
     }
 
