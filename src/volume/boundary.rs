@@ -31,8 +31,8 @@ pub fn boundary_faces_and_tets(p: &[P3], t: &[[u32; 4]]) -> Vec<([u32; 3], u32)>
                 let v32 = v as u32;
                 let star = stars.of(v);
                 faces_once(t, star, v32, true, &mut scratch);
-                // The one tet of each such face.
-                for &j in star {
+                // The one tet of each such face (most nodes have none).
+                for &j in star.iter().filter(|_| !scratch.is_empty()) {
                     let x = t[j as usize];
                     for (k, face) in OUTWARD.iter().enumerate() {
                         if x[k] != v32 && other_two(x, face, v32).is_some_and(|key| scratch.binary_search(&key).is_ok()) {
@@ -81,11 +81,12 @@ fn faces_once(t: &[[u32; 4]], star: &[u32], v: u32, least: bool, out: &mut Vec<u
     out.clear();
     for &j in star {
         let x = t[j as usize];
-        for (k, face) in OUTWARD.iter().enumerate() {
-            if x[k] != v {
-                if let Some(key) = other_two(x, face, v).filter(|&key| !least || v < (key >> 32) as u32) {
-                    out.push(key);
-                }
+        // The tet's corners other than v, two by two: its three faces holding v.
+        let Some(at) = x.iter().position(|&c| c == v) else { continue };
+        let o = [x[(at + 1) % 4], x[(at + 2) % 4], x[(at + 3) % 4]];
+        for (a, b) in [(o[1], o[2]), (o[0], o[2]), (o[0], o[1])] {
+            if !least || v < a.min(b) {
+                out.push(edge_key(a, b));
             }
         }
     }
