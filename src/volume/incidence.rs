@@ -2,6 +2,8 @@
 //! then the tet's index (built by a parallel sort; a hash map of lists per face was several
 //! times the size and the mesher's largest transient); and the tets round each node.
 
+use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
+
 use rayon::prelude::*;
 
 /// A face's or an edge's sorted vertices, packed into the top of a number whose order is
@@ -48,23 +50,43 @@ pub struct Stars {
 }
 
 impl Stars {
+    /// Built in parts of `t`, one per thread, counted and filled at once; each part's tets
+    /// go after those of the parts before, so every star is in index order, as in turn.
+    /// (Built in turn it was 5-8 ms of one core, some thirty times a mesh at the paper's size.)
     pub fn new(n: usize, t: &[[u32; 4]]) -> Stars {
+        let parts: Vec<(usize, &[[u32; 4]])> = t.chunks(t.len().div_ceil(rayon::current_num_threads()).max(1)).scan(0, |first, part| {
+            let at = *first;
+            *first += part.len();
+            Some((at, part))
+        }).collect();
+        // Each part's count per node, then where each part's tets of a node begin.
+        let mut at: Vec<Vec<usize>> = parts
+            .par_iter()
+            .map(|(_, part)| {
+                let mut count = vec![0usize; n];
+                part.iter().flatten().for_each(|&v| count[v as usize] += 1);
+                count
+            })
+            .collect();
         let mut start = vec![0usize; n + 1];
-        for x in t {
-            x.iter().for_each(|&v| start[v as usize + 1] += 1);
-        }
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
-        let mut fill = start.clone();
-        let mut tets = vec![0u32; start[n]];
-        for (j, x) in t.iter().enumerate() {
-            for &v in x {
-                tets[fill[v as usize]] = j as u32;
-                fill[v as usize] += 1;
+        for v in 0..n {
+            let mut next = start[v];
+            for part in at.iter_mut() {
+                (part[v], next) = (next, next + part[v]);
             }
+            start[v + 1] = next;
         }
-        Stars { start, tets }
+        let tets: Vec<AtomicU32> = (0..start[n]).into_par_iter().map(|_| AtomicU32::new(0)).collect();
+        parts.par_iter().zip(&mut at).for_each(|(&(first, part), at)| {
+            for (j, x) in part.iter().enumerate() {
+                for &v in x {
+                    tets[at[v as usize]].store((first + j) as u32, Relaxed);
+                    at[v as usize] += 1;
+                }
+            }
+        });
+        // In place (the same size and alignment).
+        Stars { start, tets: tets.into_iter().map(AtomicU32::into_inner).collect() }
     }
 
     pub fn of(&self, v: usize) -> &[u32] {
@@ -92,5 +114,29 @@ mod tests {
         assert_eq!(run_of(&faces, &[0, 1, 2]).len(), 1);
         assert!(run_of(&faces, &[0, 1, 4]).is_empty());
         assert_eq!(groups(&faces).count(), 10);
+    }
+
+    #[test]
+    fn each_star_lists_its_tets_in_index_order_whatever_the_threads() {
+        let mut state = 5u64;
+        let mut next = |n: u64| {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 33) % n) as u32
+        };
+        // Nodes 0..50 in random tets (a node may be in none), and 7 nodes past them in none.
+        let t: Vec<[u32; 4]> = (0..1000).map(|_| [next(50), next(50), next(50), next(50)]).collect();
+        let n = 57;
+        let want: Vec<Vec<u32>> = (0..n).map(|v| (0..t.len() as u32).filter(|&j| t[j as usize].contains(&(v as u32))).collect()).collect();
+        for threads in [1, 2, 3, 8] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a pool");
+            let stars = pool.install(|| Stars::new(n, &t));
+            for v in 0..n {
+                // A tet with the node twice lists it twice.
+                let mut got = stars.of(v).to_vec();
+                got.dedup();
+                assert_eq!(got, want[v], "node {v} on {threads} threads");
+            }
+        }
+        assert!(Stars::new(3, &[]).of(2).is_empty());
     }
 }
