@@ -65,11 +65,12 @@ pub fn odt_smooth<E>(
     // when the tets change).
     let mut stars = Stars::new(p.len(), t);
     let mut boundary = on_boundary_now.unwrap_or_else(|| on_boundary(p.len(), t, &stars));
+    // h at each node: a tet's is the mean of its corners' (h grows linearly, within its
+    // gradient limit), a lookup per node rather than per tet. A moved node's is the one
+    // found at its target.
+    let mut node_h: Vec<f64> = p.par_iter().map(|&x| sizing.at(x)).collect();
     for _ in 0..iterations {
         done += 1;
-        // h at a tet is the mean of its corners' (h grows linearly, within its gradient
-        // limit): a lookup per node rather than per tet.
-        let node_h: Vec<f64> = p.par_iter().map(|&x| sizing.at(x)).collect();
         let parts: Vec<(P3, f64)> = t
             .par_iter()
             .map(|tet| {
@@ -96,7 +97,7 @@ pub fn odt_smooth<E>(
                 s
             })
             .collect();
-        let moves: Vec<Option<(P3, f64, f64)>> = (0..p.len())
+        let moves: Vec<Option<(P3, f64, f64, f64)>> = (0..p.len())
             .into_par_iter()
             .map(|i| {
                 if frozen[i] || boundary[i] || sum[i].1 <= 0.0 {
@@ -111,14 +112,15 @@ pub fn odt_smooth<E>(
                 if inside < MARGIN * h {
                     return None;
                 }
-                Some((target, sq(sub(target, p[i])).sqrt() / h, inside))
+                Some((target, sq(sub(target, p[i])).sqrt() / h, inside, h))
             })
             .collect();
         last_move = 0.0;
         for (i, m) in moves.into_iter().enumerate() {
-            if let Some((q, share, inside)) = m {
+            if let Some((q, share, inside, h)) = m {
                 p[i] = q;
                 depth[i] = inside;
+                node_h[i] = h;
                 last_move = f64::max(last_move, share);
             }
         }
