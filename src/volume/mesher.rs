@@ -3,6 +3,7 @@
 
 use std::time::Instant;
 
+use rayon::prelude::*;
 use serde::Serialize;
 
 use super::boundary::{area, boundary_faces, electrode_tags};
@@ -128,7 +129,6 @@ pub struct VolumeMesh {
 /// the area within a chord distance differs from πr² by a percent or two.
 fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<super::contour_snap::Outline> {
     use crate::vec3::{cross, norm, normalise, sub};
-    use rayon::prelude::*;
     // Each outline on its own (in parallel: 0.05 s for the phantom's 32 at h = 0.97).
     electrodes
         .par_iter()
@@ -291,7 +291,6 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
 /// the two own triangles instead, and the flat tet is gone. Returns the flips made.
 fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::HashSet<[u32; 3]>, min_dihedral: f64) -> usize {
     use super::incidence::Stars;
-    use rayon::prelude::*;
     let faces_of = super::manifold::sorted_faces;
     // Each node's tets, and so each face's (a sorted list of all 1.2M faces took 50 ms at
     // the paper's size for the thousand flat tets looked at; hash maps of lists, 42 MB).
@@ -350,7 +349,6 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
 /// bound, else asked again (of a surface within its last depth and its move since, where
 /// the bound is from an answer rather than 0 for outside).
 fn known_depths(level_set: &LevelSet, sizing: &Sizing, asked: &[(P3, f64)], p: &[P3]) -> Vec<f64> {
-    use rayon::prelude::*;
     p.par_iter()
         .enumerate()
         .map(|(i, &x)| {
@@ -548,7 +546,6 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // with their number (a collapsed ball kept the sliver removal busy for over 17 minutes):
     // refused here, with what was measured.
     let flat = {
-        use rayon::prelude::*;
         spring.t.par_iter().filter(|x| { let [a, b, c, d] = x.map(|i| spring.p[i as usize]); super::quality::radius_ratio(a, b, c, d) < UNSETTLED_RADIUS_RATIO }).count()
     };
     let flat_share = flat as f64 / spring.t.len().max(1) as f64;
@@ -570,7 +567,6 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         // Free nodes that came to rest against the fixed boundary (within a third of h of
         // it: in the plane of a flat cap, no spring pushes them inward) make slivers with
         // it; they go.
-        use rayon::prelude::*;
         // Each free node's depth inside, which also spares the cut most of its queries.
         let mut depth: Vec<f64> = p.par_iter().enumerate().map(|(i, &x)| if i < spring.fixed { 0.0 } else { (-level_set.distance(x)).max(0.0) }).collect();
         let keep: Vec<bool> = p.par_iter().zip(&depth).enumerate().map(|(i, (&x, &d))| i < spring.fixed || d > 0.35 * sizing.at(x)).collect();
@@ -711,7 +707,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // Last, the slivers' own nodes (on the phantom, the one or two slivers the rest leaves).
     let mut lifted = super::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
     // Moved nodes may make a flip worth it where it was not; then the lift again.
-    let under = |p: &[P3], t: &[[u32; 4]]| t.iter().filter(|x| min_dihedral_of(p, **x) < params.min_dihedral).count();
+    let under = |p: &[P3], t: &[[u32; 4]]| t.par_iter().filter(|x| min_dihedral_of(p, **x) < params.min_dihedral).count();
     for _ in 0..2 {
         if under(&p, &t) == 0 {
             break;

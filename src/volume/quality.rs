@@ -231,20 +231,17 @@ pub fn least_normals_cosine(a: P3, b: P3, c: P3, d: P3) -> f64 {
 pub fn dihedral_angles(a: P3, b: P3, c: P3, d: P3) -> [f64; 6] {
     let p = [a, b, c, d];
     // Outward face normals; face i is opposite vertex i.
-    let n: Vec<P3> = (0..4)
-        .map(|i| {
-            let f = OPPOSITE[i];
-            let nn = cross(sub(p[f[1]], p[f[0]]), sub(p[f[2]], p[f[0]]));
-            let s = if dot(nn, sub(p[i], p[f[0]])) > 0.0 { -1.0 } else { 1.0 };
-            let l = norm(nn).max(1e-300);
-            nn.map(|x| s * x / l)
-        })
-        .collect();
-    // The dihedral at edge (i, j) is between the two faces that contain it: those opposite k, l.
-    let edges = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
-    edges.map(|(i, j)| {
-        let others: Vec<usize> = (0..4).filter(|&k| k != i && k != j).collect();
-        let c = dot(n[others[0]], n[others[1]]).clamp(-1.0, 1.0);
+    let n: [P3; 4] = std::array::from_fn(|i| {
+        let f = OPPOSITE[i];
+        let nn = cross(sub(p[f[1]], p[f[0]]), sub(p[f[2]], p[f[0]]));
+        let s = if dot(nn, sub(p[i], p[f[0]])) > 0.0 { -1.0 } else { 1.0 };
+        let l = norm(nn).max(1e-300);
+        nn.map(|x| s * x / l)
+    });
+    // The dihedral at edge (i, j) is between the two faces that contain it: those opposite
+    // the other two corners, (k, l).
+    [(2, 3), (1, 3), (1, 2), (0, 3), (0, 2), (0, 1)].map(|(k, l)| {
+        let c = dot(n[k], n[l]).clamp(-1.0, 1.0);
         180.0 - c.acos().to_degrees()
     })
 }

@@ -304,9 +304,9 @@ pub fn lift_slivers(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &
     let mut moves = 0;
     for _ in 0..rounds {
         let mut nodes: Vec<usize> = t
-            .iter()
+            .par_iter()
             .filter(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); least_dihedral(a, b, c, d) < floor })
-            .flat_map(|x| x.map(|i| i as usize))
+            .flat_map_iter(|x| x.map(|i| i as usize))
             .filter(|&v| mobility[v] != Mobility::Fixed)
             .collect();
         nodes.sort_unstable();
