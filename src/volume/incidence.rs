@@ -43,6 +43,34 @@ pub fn groups<K: PartialEq>(v: &[(K, u32)]) -> impl Iterator<Item = &[(K, u32)]>
     v.chunk_by(|a, b| a.0 == b.0)
 }
 
+/// `items` in one part per thread, each with the index of its first item.
+pub fn parts<T>(items: &[T]) -> Vec<(usize, &[T])> {
+    let mut first = 0;
+    items
+        .chunks(items.len().div_ceil(rayon::current_num_threads()).max(1))
+        .map(|part| {
+            first += part.len();
+            (first - part.len(), part)
+        })
+        .collect()
+}
+
+/// Where the entries of each part (`parts`) go in lists by node, the parts' entries of a
+/// node one part after another (so in item order, as when listed in turn): from each
+/// part's count of entries per node, the lists' starts (n + 1) and each part's first place
+/// for each node.
+pub fn places(n: usize, mut counts: Vec<Vec<usize>>) -> (Vec<usize>, Vec<Vec<usize>>) {
+    let mut start = vec![0usize; n + 1];
+    for v in 0..n {
+        let mut next = start[v];
+        for part in counts.iter_mut() {
+            (part[v], next) = (next, next + part[v]);
+        }
+        start[v + 1] = next;
+    }
+    (start, counts)
+}
+
 /// The tets round each node, as one list with offsets.
 pub struct Stars {
     start: Vec<usize>,
@@ -50,17 +78,12 @@ pub struct Stars {
 }
 
 impl Stars {
-    /// Built in parts of `t`, one per thread, counted and filled at once; each part's tets
-    /// go after those of the parts before, so every star is in index order, as in turn.
-    /// (Built in turn it was 5-8 ms of one core, some thirty times a mesh at the paper's size.)
+    /// Built in parts of `t` (`parts`, `places`), counted and filled at once; each star is
+    /// in index order, as in turn. (Built in turn it was 5-8 ms of one core, some thirty
+    /// times a mesh at the paper's size.)
     pub fn new(n: usize, t: &[[u32; 4]]) -> Stars {
-        let parts: Vec<(usize, &[[u32; 4]])> = t.chunks(t.len().div_ceil(rayon::current_num_threads()).max(1)).scan(0, |first, part| {
-            let at = *first;
-            *first += part.len();
-            Some((at, part))
-        }).collect();
-        // Each part's count per node, then where each part's tets of a node begin.
-        let mut at: Vec<Vec<usize>> = parts
+        let parts = parts(t);
+        let counts = parts
             .par_iter()
             .map(|(_, part)| {
                 let mut count = vec![0usize; n];
@@ -68,14 +91,7 @@ impl Stars {
                 count
             })
             .collect();
-        let mut start = vec![0usize; n + 1];
-        for v in 0..n {
-            let mut next = start[v];
-            for part in at.iter_mut() {
-                (part[v], next) = (next, next + part[v]);
-            }
-            start[v + 1] = next;
-        }
+        let (start, mut at) = places(n, counts);
         let tets: Vec<AtomicU32> = (0..start[n]).into_par_iter().map(|_| AtomicU32::new(0)).collect();
         parts.par_iter().zip(&mut at).for_each(|(&(first, part), at)| {
             for (j, x) in part.iter().enumerate() {

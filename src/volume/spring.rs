@@ -817,30 +817,38 @@ fn bucketed(t: &[[u32; 4]], n: usize) -> (Vec<usize>, Vec<u32>) {
 /// The springs: the edges (each once, sorted) and each node's neighbours along them.
 struct Springs {
     edges: Vec<[u32; 2]>,
-    /// Node i's springs are `around[start[i]..start[i + 1]]`: the node at the other end, and the edge.
+    /// Node i's springs are `around[start[i]..start[i + 1]]`: the node at the other end
+    /// (the high half) and the edge (the low half).
     start: Vec<u32>,
-    around: Vec<(u32, u32)>,
+    around: Vec<u64>,
 }
 
 impl Springs {
+    /// Built in parts of the edges, as `Stars` are: each node's springs in edge order.
     fn of(edges: Vec<[u32; 2]>, nodes: usize) -> Springs {
-        let mut start = vec![0u32; nodes + 1];
-        for &[a, b] in &edges {
-            start[a as usize + 1] += 1;
-            start[b as usize + 1] += 1;
-        }
-        for i in 0..nodes {
-            start[i + 1] += start[i];
-        }
-        let mut fill = start.clone();
-        let mut around = vec![(0u32, 0u32); 2 * edges.len()];
-        for (e, &[a, b]) in edges.iter().enumerate() {
-            for (from, to) in [(a, b), (b, a)] {
-                around[fill[from as usize] as usize] = (to, e as u32);
-                fill[from as usize] += 1;
+        use super::incidence::{parts, places};
+        use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+        let parts = parts(&edges);
+        let counts = parts
+            .par_iter()
+            .map(|(_, part)| {
+                let mut count = vec![0usize; nodes];
+                part.iter().flatten().for_each(|&v| count[v as usize] += 1);
+                count
+            })
+            .collect();
+        let (start, mut at) = places(nodes, counts);
+        let around: Vec<AtomicU64> = (0..start[nodes]).into_par_iter().map(|_| AtomicU64::new(0)).collect();
+        parts.par_iter().zip(&mut at).for_each(|(&(first, part), at)| {
+            for (e, &[a, b]) in part.iter().enumerate() {
+                for (from, to) in [(a, b), (b, a)] {
+                    around[at[from as usize]].store((to as u64) << 32 | (first + e) as u64, Relaxed);
+                    at[from as usize] += 1;
+                }
             }
-        }
-        Springs { edges, start, around }
+        });
+        // In place (the same size and alignment).
+        Springs { edges, start: start.into_iter().map(|x| x as u32).collect(), around: around.into_iter().map(AtomicU64::into_inner).collect() }
     }
 
     /// Net spring force on each node: repulsive only, L0 scaled so that the springs' total
@@ -870,7 +878,7 @@ impl Springs {
             .with_min_len(1024)
             .map(|i| {
                 let mut f = [0.0; 3];
-                for &(j, e) in &self.around[self.start[i] as usize..self.start[i + 1] as usize] {
+                for (j, e) in self.around[self.start[i] as usize..self.start[i + 1] as usize].iter().map(|&x| (x >> 32, x as u32)) {
                     push(&mut f, sub(p[i], p[j as usize]), length[e as usize], 0.5 * (node_h[i] + node_h[j as usize]) * scale);
                 }
                 f
@@ -893,6 +901,36 @@ pub fn push(f: &mut P3, d: P3, l: f64, l0: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_nodes_springs_are_its_edges_in_edge_order_whatever_the_threads() {
+        let mut state = 3u64;
+        let mut next = |n: u64| {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 33) % n) as u32
+        };
+        // Tets of four distinct nodes.
+        let t: Vec<[u32; 4]> = (0..3000).map(|_| [next(300), next(300), next(300), next(300)]).filter(|x| (0..4).all(|i| (0..i).all(|j| x[i] != x[j]))).collect();
+        let edges = edges_of(&t);
+        // Node 300 is in no edge.
+        let n = 301;
+        for threads in [1, 2, 3, 8] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a pool");
+            let springs = pool.install(|| Springs::of(edges.clone(), n));
+            for v in 0..n {
+                let want: Vec<u64> = edges
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(e, &[a, b])| {
+                        let other = if a as usize == v { b } else { a };
+                        (a as usize == v || b as usize == v).then_some((other as u64) << 32 | e as u64)
+                    })
+                    .collect();
+                let got = &springs.around[springs.start[v] as usize..springs.start[v + 1] as usize];
+                assert_eq!(got, want.as_slice(), "node {v} on {threads} threads");
+            }
+        }
+    }
 
     #[test]
     fn edges_are_each_once_and_sorted_as_a_plain_sort_gives_them() {
