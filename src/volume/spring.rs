@@ -529,7 +529,7 @@ impl TetSides {
     /// the list; `u32::MAX` for none, outside the hull).
     pub fn delaunay_tets(&mut self, p: &[P3]) -> Result<(Vec<[u32; 4]>, Vec<[u32; 4]>), SpringError> {
         let (dt, _) = self.triangulation(p)?;
-        let ids: Vec<u32> = dt.finite_tet_ids().collect();
+        let ids = dt.finite_tet_ids();
         let mut place = vec![u32::MAX; dt.slots()];
         ids.iter().enumerate().for_each(|(k, &id)| place[id as usize] = k as u32);
         let all = ids.iter().map(|&id| dt.tet(id)).collect();
@@ -546,8 +546,8 @@ impl TetSides {
     /// Each tet's side is remembered for the next call, and the triangulation is repaired.
     pub fn inside_tets(&mut self, level_set: &LevelSet, p: &[P3], depth: &[f64], geps: f64) -> Result<Vec<[u32; 4]>, SpringError> {
         let (dt, rebuilt) = self.triangulation(p)?;
-        let ids: Vec<u32> = dt.finite_tet_ids().collect();
-        let all: Vec<[u32; 4]> = ids.iter().map(|&id| dt.tet(id)).collect();
+        let ids = dt.finite_tet_ids();
+        let all: Vec<[u32; 4]> = ids.par_iter().map(|&id| dt.tet(id)).collect();
         let limit = -geps;
         let (last, slot) = (&self.last, &self.slot);
         // A rebuilt triangulation's slots are new: the tets are looked up by their vertices.
@@ -590,21 +590,32 @@ impl TetSides {
                 (dist < limit && !in_surface, Some(Side { centre, dist, in_surface }))
             })
             .collect();
+        // The sides to remember, in order, each tet's key sorted; their places by slot.
+        let next: Vec<([u32; 4], Side)> = all
+            .par_iter()
+            .zip(&judged)
+            .filter_map(|(t, (_, memo))| {
+                memo.map(|side| {
+                    let mut key = *t;
+                    key.sort_unstable();
+                    (key, side)
+                })
+            })
+            .collect();
         let mut slot = vec![u32::MAX; dt.slots()];
         let mut kept = vec![false; dt.slots()];
-        let mut next = Vec::new();
-        for ((&id, t), (keep, memo)) in ids.iter().zip(&all).zip(&judged) {
+        let mut remembered = 0;
+        for (&id, (keep, memo)) in ids.iter().zip(&judged) {
             kept[id as usize] = *keep;
-            if let Some(side) = memo {
-                let mut key = *t;
-                key.sort_unstable();
-                slot[id as usize] = next.len() as u32;
-                next.push((key, *side));
+            if memo.is_some() {
+                slot[id as usize] = remembered;
+                remembered += 1;
             }
         }
+        let inside = all.into_par_iter().zip(judged).filter(|(_, (keep, _))| *keep).map(|(t, _)| t).collect();
         (self.last, self.slot, self.kept) = (next, slot, kept);
         self.dt = Some((dt, vec![false; p.len()]));
-        Ok(all.into_iter().zip(judged).filter(|(_, (keep, _))| *keep).map(|(t, _)| t).collect())
+        Ok(inside)
     }
 
     /// Whether each of the `n` nodes is on the boundary of the last `inside_tets` (on a face

@@ -177,8 +177,9 @@ impl Delaunay {
     }
 
     /// Ids of the finite tets, for use with [`Delaunay::tet`] and [`Delaunay::neighbours`].
-    pub fn finite_tet_ids(&self) -> impl Iterator<Item = TetId> + '_ {
-        (0..self.tets.len() as u32).filter(|&t| self.is_finite(t))
+    pub fn finite_tet_ids(&self) -> Vec<TetId> {
+        use rayon::prelude::*;
+        (0..self.tets.len() as u32).into_par_iter().filter(|&t| self.is_finite(t)).collect()
     }
 
     /// The number of tet slots (live, infinite or freed): the ids are below it.
