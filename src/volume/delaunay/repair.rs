@@ -98,9 +98,7 @@ impl Delaunay {
         }
         // (The identity when none went.)
         if report.removed > 0 {
-            for t in self.tets.iter_mut().filter(|t| t[0] != DEAD) {
-                *t = t.map(|v| if v == INFINITE { v } else { index[v as usize] });
-            }
+            self.tets.par_iter_mut().filter(|t| t[0] != DEAD).for_each(|t| *t = t.map(|v| if v == INFINITE { v } else { index[v as usize] }));
         }
         self.points = points.to_vec();
         // Hold back, of each turned tet or non-convex hull face, the vertex that moved most,
@@ -109,7 +107,7 @@ impl Delaunay {
         let mut holding = 0;
         // A tet none of whose points moved is as it was: positive, and its faces Delaunay
         // with the old neighbours (the sliver rounds move a few nodes in a thousand).
-        let mut moved: Vec<bool> = (0..old.len()).map(|v| points[v] != old[v]).collect();
+        let mut moved: Vec<bool> = (0..old.len()).into_par_iter().map(|v| points[v] != old[v]).collect();
         let mut wrong = self.wrong_tets(&moved);
         while !wrong.is_empty() {
             let before = holding;
