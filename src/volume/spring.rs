@@ -627,16 +627,17 @@ impl TetSides {
         if gone.len() != n || gone.contains(&true) {
             return None;
         }
-        let mut on = vec![false; n];
-        for id in (0..self.kept.len() as u32).filter(|&id| self.kept[id as usize]) {
+        use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
+        let on: Vec<AtomicBool> = (0..n).map(|_| AtomicBool::new(false)).collect();
+        (0..self.kept.len() as u32).into_par_iter().filter(|&id| self.kept[id as usize]).for_each(|id| {
             let x = dt.tet(id);
             for (i, nb) in dt.neighbours(id).into_iter().enumerate() {
                 if nb.is_none_or(|nb| !self.kept[nb as usize]) {
-                    (0..4).filter(|&k| k != i).for_each(|k| on[x[k] as usize] = true);
+                    (0..4).filter(|&k| k != i).for_each(|k| on[x[k] as usize].store(true, Relaxed));
                 }
             }
-        }
-        Some(on)
+        });
+        Some(on.into_iter().map(AtomicBool::into_inner).collect())
     }
 }
 
