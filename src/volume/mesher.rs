@@ -567,9 +567,16 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         // Free nodes that came to rest against the fixed boundary (within a third of h of
         // it: in the plane of a flat cap, no spring pushes them inward) make slivers with
         // it; they go.
-        // Each free node's depth inside, which also spares the cut most of its queries.
-        let mut depth: Vec<f64> = p.par_iter().enumerate().map(|(i, &x)| if i < spring.fixed { 0.0 } else { (-level_set.distance(x)).max(0.0) }).collect();
-        let keep: Vec<bool> = p.par_iter().zip(&depth).enumerate().map(|(i, (&x, &d))| i < spring.fixed || d > 0.35 * sizing.at(x)).collect();
+        // Each free node's depth inside (at least), which also spares the cut most of its queries.
+        // (Asked only where the spring's lower bound does not already say it is deeper.)
+        let near = |x: P3| 0.35 * sizing.at(x);
+        let mut depth: Vec<f64> = p
+            .par_iter()
+            .zip(&spring.depth)
+            .enumerate()
+            .map(|(i, (&x, &bound))| if i < spring.fixed { 0.0 } else if bound > near(x) { bound } else { (-level_set.distance(x)).max(0.0) })
+            .collect();
+        let keep: Vec<bool> = p.par_iter().zip(&depth).enumerate().map(|(i, (&x, &d))| i < spring.fixed || d > near(x)).collect();
         let dropped = keep.iter().filter(|k| !**k).count();
         if dropped > 0 {
             let gone: Vec<bool> = keep.iter().map(|k| !k).collect();

@@ -63,6 +63,8 @@ pub struct SpringResult {
     pub distance_queries: usize,
     /// Nodes put back on the surface (the boundary nodes).
     pub on_surface: Vec<bool>,
+    /// A lower bound of each node's distance inside (its last distance less its move since).
+    pub depth: Vec<f64>,
     /// The last triangulation and the tets' sides, for the later stages to repair.
     pub sides: TetSides,
 }
@@ -357,10 +359,11 @@ pub fn spring_mesh(
     // outside: flat tets on a scan's noisy surface then close the boundary instead of leaving
     // cracks, and the boundary follows the surface without the dents a margin would leave
     // (the flat tets let in are slivers, which sliver removal deals with).
-    let t = sides.inside_tets(level_set, &p, &depth(&dist, &moved_since), -params.keep_outside * h_min)?;
+    let depth = depth(&dist, &moved_since);
+    let t = sides.inside_tets(level_set, &p, &depth, -params.keep_outside * h_min)?;
     let first = first.unwrap_or_else(|| (p.clone(), t.clone()));
     let on_surface = (0..p.len()).map(|i| i < nfix || dist[i] == 0.0).collect();
-    Ok(SpringResult { p, t, fixed: nfix, iterations, retriangulations: retriangulations + 1, first, distance_queries: queries, on_surface, sides })
+    Ok(SpringResult { p, t, fixed: nfix, iterations, retriangulations: retriangulations + 1, first, distance_queries: queries, on_surface, depth, sides })
 }
 
 
