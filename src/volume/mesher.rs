@@ -592,6 +592,8 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     }
     // The tets are the last `inside_tets`' (the spring's cut, or the one after the drop).
     let on_boundary_now = sides.boundary_nodes(p.len());
+    // The depths known so far, ODT's to begin with: the spring's, or those after the drop.
+    let depth_now: Vec<f64> = if params.fixed_surface { asked.iter().map(|a| a.1).collect() } else { spring.depth.clone() };
     let mut retriangulate = |pp: &[P3]| {
         let depth = known_depths(&level_set, &sizing, &asked, pp);
         asked = pp.iter().copied().zip(depth.iter().copied()).collect();
@@ -602,7 +604,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // radius ratio from 0.836 to 0.861, most of it in the interior and where h grows.
     let odt = if params.odt_iterations > 0 {
         let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed || on_surface[i]).collect();
-        let r = super::odt::odt_smooth(&level_set, &sizing, &mut p, &mut t, &frozen, params.odt_iterations, on_boundary_now, &mut retriangulate)?;
+        let r = super::odt::odt_smooth(&level_set, &sizing, &mut p, &mut t, &frozen, params.odt_iterations, on_boundary_now, depth_now, &mut retriangulate)?;
         lap("odt", &mut clock);
         Some(r)
     } else {

@@ -45,7 +45,8 @@ const MARGIN: f64 = 0.3;
 /// Moves the free interior nodes of `(p, t)` (`frozen[i]` nodes and nodes on the boundary
 /// stay) `iterations` times. `retriangulate` gives the domain's tets of the moved nodes,
 /// and which nodes are on their boundary if it knows (else they are found from the tets);
-/// `on_boundary_now`, if known, says which are on the boundary of `t` to begin with.
+/// `on_boundary_now`, if known, says which are on the boundary of `t` to begin with, and
+/// `depth` is a lower bound of each node's distance inside to begin with (0: not known).
 pub fn odt_smooth<E>(
     level_set: &LevelSet,
     sizing: &Sizing,
@@ -54,12 +55,12 @@ pub fn odt_smooth<E>(
     frozen: &[bool],
     iterations: usize,
     on_boundary_now: Option<Vec<bool>>,
+    mut depth: Vec<f64>,
     retriangulate: &mut dyn FnMut(&[P3]) -> Result<(Vec<[u32; 4]>, Option<Vec<bool>>), E>,
 ) -> Result<OdtReport, E> {
     let mut last_move = 0.0;
     let mut done = 0;
-    // A lower bound of each node's distance inside (0: not known yet).
-    let mut depth = vec![0.0f64; p.len()];
+    assert_eq!(depth.len(), p.len(), "odt_smooth: one depth per node");
     let mut triangulations = 0;
     // The tets round each node and the nodes on the boundary of the tets (found again only
     // when the tets change).
