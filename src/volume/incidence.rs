@@ -55,11 +55,18 @@ pub fn parts<T>(items: &[T]) -> Vec<(usize, &[T])> {
         .collect()
 }
 
-/// Where the entries of each part (`parts`) go in lists by node, the parts' entries of a
-/// node one part after another (so in item order, as when listed in turn): from each
-/// part's count of entries per node, the lists' starts (n + 1) and each part's first place
-/// for each node.
-pub fn places(n: usize, mut counts: Vec<Vec<usize>>) -> (Vec<usize>, Vec<Vec<usize>>) {
+/// Where the nodes of items split in `parts` go in lists by node (of `n` nodes): each
+/// node's entries part after part, so in item order, as when listed in turn. Returns the
+/// lists' starts (n + 1) and each part's first place for each node.
+pub fn places<const K: usize>(n: usize, parts: &[(usize, &[[u32; K]])]) -> (Vec<usize>, Vec<Vec<usize>>) {
+    let mut counts: Vec<Vec<usize>> = parts
+        .par_iter()
+        .map(|(_, part)| {
+            let mut count = vec![0usize; n];
+            part.iter().flatten().for_each(|&v| count[v as usize] += 1);
+            count
+        })
+        .collect();
     let mut start = vec![0usize; n + 1];
     for v in 0..n {
         let mut next = start[v];
@@ -83,15 +90,7 @@ impl Stars {
     /// times a mesh at the paper's size.)
     pub fn new(n: usize, t: &[[u32; 4]]) -> Stars {
         let parts = parts(t);
-        let counts = parts
-            .par_iter()
-            .map(|(_, part)| {
-                let mut count = vec![0usize; n];
-                part.iter().flatten().for_each(|&v| count[v as usize] += 1);
-                count
-            })
-            .collect();
-        let (start, mut at) = places(n, counts);
+        let (start, mut at) = places(n, &parts);
         let tets: Vec<AtomicU32> = (0..start[n]).into_par_iter().map(|_| AtomicU32::new(0)).collect();
         parts.par_iter().zip(&mut at).for_each(|(&(first, part), at)| {
             for (j, x) in part.iter().enumerate() {

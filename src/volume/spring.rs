@@ -844,15 +844,7 @@ impl Springs {
         use super::incidence::{parts, places};
         use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
         let parts = parts(&edges);
-        let counts = parts
-            .par_iter()
-            .map(|(_, part)| {
-                let mut count = vec![0usize; nodes];
-                part.iter().flatten().for_each(|&v| count[v as usize] += 1);
-                count
-            })
-            .collect();
-        let (start, mut at) = places(nodes, counts);
+        let (start, mut at) = places(nodes, &parts);
         let around: Vec<AtomicU64> = (0..start[nodes]).into_par_iter().map(|_| AtomicU64::new(0)).collect();
         parts.par_iter().zip(&mut at).for_each(|(&(first, part), at)| {
             for (e, &[a, b]) in part.iter().enumerate() {
