@@ -46,7 +46,8 @@ struct Grid {
 const BRICK: usize = 8;
 
 impl Grid {
-    /// Where cell (i, j, k) is in `values`, as the sum of its three axes' parts.
+    /// Axis m's part of a cell's place in `values`, for the cell's index c along that axis
+    /// (the place is the sum of the three axes' parts).
     fn parts(&self, m: usize, c: usize) -> usize {
         let (brick, within) = (c / BRICK, c % BRICK);
         match m {
@@ -64,7 +65,6 @@ impl Grid {
     /// The grid of `n` cells whose values come in rows (x fastest, then y, then z).
     fn from_rows(lo: P3, step: f64, n: [usize; 3], rows: &[f32]) -> Grid {
         let bricks = n.map(|x| x.div_ceil(BRICK));
-        let mut grid = Grid { lo, step, n, bricks, values: Vec::new() };
         let mut values = vec![0.0f32; bricks.iter().product::<usize>() * BRICK.pow(3)];
         values.par_chunks_mut(BRICK.pow(3)).enumerate().for_each(|(b, cells)| {
             let corner = [b % bricks[0], (b / bricks[0]) % bricks[1], b / (bricks[0] * bricks[1])].map(|x| x * BRICK);
@@ -75,8 +75,7 @@ impl Grid {
                 }
             }
         });
-        grid.values = values;
-        grid
+        Grid { lo, step, n, bricks, values }
     }
 }
 

@@ -854,7 +854,7 @@ impl Springs {
                 }
             }
         });
-        // In place (the same size and alignment).
+        // (The springs in place: the same size and alignment.)
         Springs { edges, start: start.into_iter().map(|x| x as u32).collect(), around: around.into_iter().map(AtomicU64::into_inner).collect() }
     }
 
