@@ -77,6 +77,26 @@ fn deterministic_across_threads() {
     for r in runs {
         assert_eq!(r, reference);
     }
+    // And in pools of other sizes (the tets' renumbering in space order runs in parallel).
+    for threads in [1, 3] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let r: Vec<[u32; 4]> = pool.install(|| Delaunay::new(&pts).unwrap().finite_tets().collect());
+        assert_eq!(r, reference, "{threads} threads");
+    }
+}
+
+#[test]
+fn neighbouring_tets_lie_near_each_other_in_memory() {
+    // After a build the tets are in the order of their first vertex along the Hilbert
+    // curve: nine neighbours in ten within 2 % of the slots of each other (in insertion
+    // order a quarter of them are farther apart than a tenth of the slots).
+    for (name, pts) in [("uniform", points(20_000, Distribution::Uniform, 4)), ("clustered", points(20_000, Distribution::Clustered, 6))] {
+        let dt = Delaunay::new(&pts).unwrap();
+        let mut gaps: Vec<u32> = dt.finite_tet_ids().into_iter().flat_map(|t| dt.neighbours(t).into_iter().flatten().map(move |n| t.abs_diff(n))).collect();
+        let at = gaps.len() * 9 / 10;
+        let p90 = *gaps.select_nth_unstable(at).1;
+        assert!((p90 as usize) * 50 < dt.slots(), "{name}: nine in ten neighbours within {p90} of {} slots", dt.slots());
+    }
 }
 
 #[test]

@@ -2,6 +2,7 @@
 //! sorted along a 3D Hilbert curve, so that consecutive points are close and walks short.
 
 use rand::seq::SliceRandom;
+use rayon::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -51,14 +52,18 @@ pub fn hilbert_key(mut x: [u32; 3]) -> u64 {
 /// Indices of `points` along the Hilbert curve (ties in index order): consecutive
 /// points are close, for the cache.
 pub fn hilbert_order(points: &[[f64; 3]]) -> Vec<u32> {
-    let key = hilbert_keys(points);
-    let mut keys: Vec<(u64, u32)> = (0..points.len() as u32).map(|i| (key(i), i)).collect();
-    keys.sort_unstable();
-    keys.into_iter().map(|(_, i)| i).collect()
+    order_by(&hilbert_keys(points))
 }
 
-/// The Hilbert key of each point on a grid of 2^BITS cells over the points' bounding box.
-fn hilbert_keys(points: &[[f64; 3]]) -> impl Fn(u32) -> u64 + '_ {
+/// The indices of `keys` in the order of their keys (ties in index order).
+pub fn order_by(keys: &[u64]) -> Vec<u32> {
+    let mut keyed: Vec<(u64, u32)> = keys.par_iter().enumerate().map(|(i, &k)| (k, i as u32)).collect();
+    keyed.par_sort_unstable();
+    keyed.into_par_iter().map(|(_, i)| i).collect()
+}
+
+/// The Hilbert key of each point, on a grid of 2^BITS cells over the points' bounding box.
+pub fn hilbert_keys(points: &[[f64; 3]]) -> Vec<u64> {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for p in points {
@@ -71,26 +76,23 @@ fn hilbert_keys(points: &[[f64; 3]]) -> impl Fn(u32) -> u64 + '_ {
         let extent = hi[k] - lo[k];
         if extent > 0.0 { ((1u32 << BITS) - 1) as f64 / extent } else { 0.0 }
     });
-    move |i: u32| {
-        let p = points[i as usize];
-        hilbert_key(std::array::from_fn(|k| ((p[k] - lo[k]) * scale[k]) as u32))
-    }
+    points.par_iter().with_min_len(1024).map(|p| hilbert_key(std::array::from_fn(|k| ((p[k] - lo[k]) * scale[k]) as u32))).collect()
 }
 
 /// Indices of `points` in BRIO order: a fixed-seed shuffle, then recursively the first
 /// eighth ordered the same way and the rest along the Hilbert curve. Deterministic.
-pub fn brio_order(points: &[[f64; 3]]) -> Vec<u32> {
-    let key = hilbert_keys(points);
-    let mut order: Vec<u32> = (0..points.len() as u32).collect();
+/// `keys` are the points' Hilbert keys (`hilbert_keys`).
+pub fn brio_order(keys: &[u64]) -> Vec<u32> {
+    let mut order: Vec<u32> = (0..keys.len() as u32).collect();
     order.shuffle(&mut ChaCha8Rng::seed_from_u64(0x5EED));
-    let mut keys: Vec<(u64, u32)> = Vec::with_capacity(order.len());
+    let mut keyed: Vec<(u64, u32)> = Vec::with_capacity(order.len());
     let mut end = order.len();
     while end > 0 {
         let start = if end > 64 { end / 8 } else { 0 };
-        keys.clear();
-        keys.extend(order[start..end].iter().map(|&i| (key(i), i)));
-        keys.sort_unstable();
-        for (slot, (_, i)) in order[start..end].iter_mut().zip(&keys) {
+        keyed.clear();
+        keyed.extend(order[start..end].iter().map(|&i| (keys[i as usize], i)));
+        keyed.sort_unstable();
+        for (slot, (_, i)) in order[start..end].iter_mut().zip(&keyed) {
             *slot = *i;
         }
         end = start;
@@ -139,8 +141,8 @@ mod tests {
     #[test]
     fn brio_is_a_deterministic_permutation() {
         let pts: Vec<[f64; 3]> = (0..1000).map(|i| [(i % 10) as f64, ((i / 10) % 10) as f64, (i / 100) as f64]).collect();
-        let a = brio_order(&pts);
-        assert_eq!(a, brio_order(&pts));
+        let a = brio_order(&hilbert_keys(&pts));
+        assert_eq!(a, brio_order(&hilbert_keys(&pts)));
         let mut sorted = a.clone();
         sorted.sort_unstable();
         assert_eq!(sorted, (0..1000).collect::<Vec<u32>>());

@@ -21,7 +21,7 @@
 //! ```
 
 use super::predicates::{in_circle_coplanar_perturbed, in_sphere, in_sphere_perturbed, orient, projection_axis, P3};
-use super::spatial_sort::brio_order;
+use super::spatial_sort::{brio_order, hilbert_keys, order_by};
 
 mod repair;
 pub use repair::Repair;
@@ -30,6 +30,8 @@ pub use repair::Repair;
 pub const INFINITE: u32 = u32::MAX;
 /// Marks a freed tet slot.
 const DEAD: u32 = u32::MAX - 1;
+/// Triangulations of this many points or more have their tets put in space order.
+const SPACE_ORDER_FROM: usize = 4096;
 
 /// Index of a tet in the triangulation.
 pub type TetId = u32;
@@ -119,7 +121,8 @@ impl Delaunay {
         if let Some(index) = points.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
             return Err(DelaunayError::NonFinite { index, point: points[index] });
         }
-        let order = brio_order(points);
+        let keys = hilbert_keys(points);
+        let order = brio_order(&keys);
         let mut dt = Delaunay {
             points: points.to_vec(),
             tets: Vec::with_capacity(7 * points.len() + 16),
@@ -145,11 +148,60 @@ impl Delaunay {
                 dt.insert_index(i);
             }
         }
+        if points.len() >= SPACE_ORDER_FROM {
+            dt.put_in_space_order(&keys);
+        }
         // The reservation guessed 7 tets a point; hand back what was not used.
         dt.tets.shrink_to_fit();
         dt.adj.shrink_to_fit();
         dt.mark.shrink_to_fit();
         Ok(dt)
+    }
+
+    /// Renumbers the tets (the freed slots dropped) in the order of their first vertex along
+    /// the Hilbert curve, so that neighbours lie near each other in memory: the insertion
+    /// leaves them scattered over the slots, and a scan of the faces (the repair's) waited
+    /// on memory for each neighbour.
+    fn put_in_space_order(&mut self, keys: &[u64]) {
+        let mut rank = vec![0u32; self.points.len()];
+        for (k, &v) in order_by(keys).iter().enumerate() {
+            rank[v as usize] = k as u32;
+        }
+        // A counting sort by that rank, the slots in order within it.
+        use rayon::prelude::*;
+        let key: Vec<u32> = self
+            .tets
+            .par_iter()
+            .with_min_len(4096)
+            .map(|t| if t[0] == DEAD { u32::MAX } else { t.iter().filter(|&&v| v != INFINITE).map(|&v| rank[v as usize]).min().expect("three finite vertices") })
+            .collect();
+        let mut start = vec![0u32; self.points.len() + 1];
+        key.iter().filter(|&&k| k != u32::MAX).for_each(|&k| start[k as usize + 1] += 1);
+        for i in 0..self.points.len() {
+            start[i + 1] += start[i];
+        }
+        let live = start[self.points.len()] as usize;
+        let mut old = vec![0u32; live];
+        let new_id: Vec<u32> = key
+            .iter()
+            .enumerate()
+            .map(|(id, &k)| {
+                if k == u32::MAX {
+                    return DEAD;
+                }
+                let to = start[k as usize];
+                start[k as usize] += 1;
+                old[to as usize] = id as u32;
+                to
+            })
+            .collect();
+        let tets: Vec<[u32; 4]> = old.par_iter().with_min_len(4096).map(|&id| self.tets[id as usize]).collect();
+        let adj: Vec<[u32; 4]> = old.par_iter().with_min_len(4096).map(|&id| self.adj[id as usize].map(|a| new_id[(a >> 2) as usize] << 2 | (a & 3))).collect();
+        self.last = new_id[self.last as usize];
+        self.mark.clear();
+        self.mark.resize(live, 0);
+        (self.tets, self.adj) = (tets, adj);
+        self.free.clear();
     }
 
     /// The input points (vertex `i` is `points()[i]`).
