@@ -9,7 +9,8 @@
 //! whatever the insertion order of equal input.
 //!
 //! Storage is two flat arrays, four vertex indices and four packed neighbour links per tet,
-//! with a free list: 32 bytes and no allocation per tet.
+//! with a free list: 32 bytes and no allocation per tet. After a build the tets are
+//! renumbered along the Hilbert curve, so that neighbours lie near each other in memory.
 //!
 //! ```
 //! use eitmesh::volume::delaunay::Delaunay;
