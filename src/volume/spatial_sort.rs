@@ -2,9 +2,9 @@
 //! sorted along a 3D Hilbert curve, so that consecutive points are close and walks short.
 
 use rand::seq::SliceRandom;
-use rayon::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
 const BITS: u32 = 21;
 
@@ -79,9 +79,9 @@ pub fn hilbert_keys(points: &[[f64; 3]]) -> Vec<u64> {
     points.par_iter().with_min_len(1024).map(|p| hilbert_key(std::array::from_fn(|k| ((p[k] - lo[k]) * scale[k]) as u32))).collect()
 }
 
-/// Indices of `points` in BRIO order: a fixed-seed shuffle, then recursively the first
-/// eighth ordered the same way and the rest along the Hilbert curve. Deterministic.
-/// `keys` are the points' Hilbert keys (`hilbert_keys`).
+/// Indices of the points whose Hilbert keys (`hilbert_keys`) are `keys`, in BRIO order: a
+/// fixed-seed shuffle, then recursively the first eighth ordered the same way and the rest
+/// along the Hilbert curve. Deterministic.
 pub fn brio_order(keys: &[u64]) -> Vec<u32> {
     let mut order: Vec<u32> = (0..keys.len() as u32).collect();
     order.shuffle(&mut ChaCha8Rng::seed_from_u64(0x5EED));

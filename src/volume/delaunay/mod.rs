@@ -164,12 +164,12 @@ impl Delaunay {
     /// leaves them scattered over the slots, and a scan of the faces (the repair's) waited
     /// on memory for each neighbour.
     fn put_in_space_order(&mut self, keys: &[u64]) {
+        use rayon::prelude::*;
         let mut rank = vec![0u32; self.points.len()];
         for (k, &v) in order_by(keys).iter().enumerate() {
             rank[v as usize] = k as u32;
         }
         // A counting sort by that rank, the slots in order within it.
-        use rayon::prelude::*;
         let key: Vec<u32> = self
             .tets
             .par_iter()
