@@ -151,6 +151,8 @@ impl Sizing {
         // Away from the grid's faces every neighbour exists: a fixed offset in the table.
         let offsets: Vec<(i64, f64)> = before.iter().map(|&(d, cost)| ((d[2] * n[1] as i64 + d[1]) * n[0] as i64 + d[0], cost)).collect();
         let inner = |m: usize, x: usize| x >= 1 && x + 1 < n[m];
+        // The last neighbour is the cell before in the same row.
+        assert_eq!(offsets.last().map(|o| o.0), Some(-1), "the chamfer's neighbours end with the row's");
         // Forward in table order, then backward. A row (j, k) reads, besides its own
         // cells before, rows (j ∓ 1, k) and (j − 1..j + 1, k ∓ 1): all on earlier
         // wavefronts j + 2k (counted from the sweep's start), so each wavefront's rows go
@@ -162,14 +164,21 @@ impl Sizing {
                 rows.into_par_iter().for_each(|k| {
                     let j = front - 2 * k;
                     let (j, k) = if pass == 0 { (j, k) } else { (n[1] - 1 - j, n[2] - 1 - k) };
+                    // The cell before in this row, as just written.
+                    let mut last = f64::INFINITY;
                     for i in 0..n[0] {
                         let i = if pass == 0 { i } else { n[0] - 1 - i };
                         let c = idx(i, j, k);
                         let mut v = get(c);
                         if inner(0, i) && inner(1, j) && inner(2, k) {
-                            for &(off, cost) in &offsets {
-                                v = v.min(get((c as i64 + sign * off) as usize) + cost);
-                            }
+                            // The twelve neighbours on earlier rows, the least found by
+                            // pairs (a minimum is exact, so the order leaves the value as
+                            // it is, and the pairs need not wait on each other), then the
+                            // cell before in this row (the last offset).
+                            let earlier: [f64; 12] = std::array::from_fn(|m| get((c as i64 + sign * offsets[m].0) as usize) + offsets[m].1);
+                            let pairs: [f64; 6] = std::array::from_fn(|m| least(earlier[m], earlier[m + 6]));
+                            let fours: [f64; 3] = std::array::from_fn(|m| least(pairs[m], pairs[m + 3]));
+                            v = least(least(v, least(least(fours[0], fours[1]), fours[2])), last + offsets[12].1);
                         } else {
                             let (i, j, k) = (i as i64, j as i64, k as i64);
                             for &(d, cost) in &before {
@@ -180,6 +189,7 @@ impl Sizing {
                             }
                         }
                         values[c].store((v as f32).to_bits(), Relaxed);
+                        last = v as f32 as f64;
                     }
                 });
             }
@@ -224,6 +234,11 @@ impl Sizing {
     pub fn range(&self) -> (f64, f64) {
         if self.sources.is_empty() { (self.h, self.h) } else { (self.h, self.ratio * self.h) }
     }
+}
+
+/// The lesser of two sizes (never NaN: a plain comparison, without `f64::min`'s care for NaN).
+fn least(a: f64, b: f64) -> f64 {
+    if a < b { a } else { b }
 }
 
 #[cfg(test)]
