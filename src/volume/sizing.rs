@@ -151,8 +151,9 @@ impl Sizing {
         // Away from the grid's faces every neighbour exists: a fixed offset in the table.
         let offsets: Vec<(i64, f64)> = before.iter().map(|&(d, cost)| ((d[2] * n[1] as i64 + d[1]) * n[0] as i64 + d[0], cost)).collect();
         let inner = |m: usize, x: usize| x >= 1 && x + 1 < n[m];
-        // The last neighbour is the cell before in the same row.
-        assert_eq!(offsets.last().map(|o| o.0), Some(-1), "the chamfer's neighbours end with the row's");
+        // The last neighbour is the cell before in the same row; the others lie on earlier rows.
+        let (&(row_offset, row_cost), earlier_offsets) = offsets.split_last().expect("13 neighbours");
+        assert_eq!(row_offset, -1, "the chamfer's neighbours end with the row's");
         // Forward in table order, then backward. A row (j, k) reads, besides its own
         // cells before, rows (j ∓ 1, k) and (j − 1..j + 1, k ∓ 1): all on earlier
         // wavefronts j + 2k (counted from the sweep's start), so each wavefront's rows go
@@ -174,11 +175,11 @@ impl Sizing {
                             // The twelve neighbours on earlier rows, the least found by
                             // pairs (a minimum is exact, so the order leaves the value as
                             // it is, and the pairs need not wait on each other), then the
-                            // cell before in this row (the last offset).
-                            let earlier: [f64; 12] = std::array::from_fn(|m| get((c as i64 + sign * offsets[m].0) as usize) + offsets[m].1);
+                            // cell before in this row.
+                            let earlier: [f64; 12] = std::array::from_fn(|m| get((c as i64 + sign * earlier_offsets[m].0) as usize) + earlier_offsets[m].1);
                             let pairs: [f64; 6] = std::array::from_fn(|m| least(earlier[m], earlier[m + 6]));
                             let fours: [f64; 3] = std::array::from_fn(|m| least(pairs[m], pairs[m + 3]));
-                            v = least(least(v, least(least(fours[0], fours[1]), fours[2])), last + offsets[12].1);
+                            v = least(least(v, least(least(fours[0], fours[1]), fours[2])), last + row_cost);
                         } else {
                             let (i, j, k) = (i as i64, j as i64, k as i64);
                             for &(d, cost) in &before {
