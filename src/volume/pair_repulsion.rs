@@ -21,9 +21,10 @@ type P3 = [f64; 3];
 const COLUMN_SHARE: f64 = 2.0;
 const Z_SPLIT: f64 = 8.0;
 
-/// The net force on each node from `from` on (the earlier ones get none: they are fixed).
-/// Each node sums its pairs in the grid's order: the same whatever the threads.
-pub fn pair_forces(p: &[P3], node_h: &[f64], rest: f64, from: usize) -> Vec<P3> {
+/// The net force on each node from `from` on (the earlier ones get none: they are fixed),
+/// from every node not marked `out` (gone from the domain, to be dropped). Each node sums
+/// its pairs in the grid's order: the same whatever the threads.
+pub fn pair_forces(p: &[P3], node_h: &[f64], out: &[bool], rest: f64, from: usize) -> Vec<P3> {
     let Some((lo, hi)) = crate::mesh::bounding_box(p) else { return Vec::new() };
     let n = p.len();
     let mut hs = node_h.to_vec();
@@ -36,16 +37,17 @@ pub fn pair_forces(p: &[P3], node_h: &[f64], rest: f64, from: usize) -> Vec<P3> 
     // z runs fastest: a column of cells is one run of the sorted nodes.
     let index = |c: [usize; 3]| (c[0] * dims[1] + c[1]) * dims[2] + c[2];
     let cells: Vec<u32> = p.par_iter().map(|x| index(cell_of(x)) as u32).collect();
+    // The nodes out of the domain stay out of the grid.
     let mut start = vec![0u32; dims.iter().product::<usize>() + 1];
-    for &c in &cells {
+    for (&c, _) in cells.iter().zip(out).filter(|(_, &o)| !o) {
         start[c as usize + 1] += 1;
     }
     for i in 0..start.len() - 1 {
         start[i + 1] += start[i];
     }
     let mut fill = start.clone();
-    let mut sorted = vec![([0.0; 3], 0.0); n];
-    for (i, &c) in cells.iter().enumerate() {
+    let mut sorted = vec![([0.0; 3], 0.0); *start.last().expect("one cell at least") as usize];
+    for (i, &c) in cells.iter().enumerate().filter(|&(i, _)| !out[i]) {
         sorted[fill[c as usize] as usize] = (p[i], node_h[i]);
         fill[c as usize] += 1;
     }
@@ -109,11 +111,13 @@ mod tests {
     fn the_grid_finds_every_pair_a_search_of_all_pairs_finds() {
         let (p, h) = graded(3000);
         let rest = 1.25;
-        let got = pair_forces(&p, &h, rest, 10);
+        // Every seventh node is out of the domain: it pushes no node.
+        let out: Vec<bool> = (0..p.len()).map(|i| i % 7 == 3).collect();
+        let got = pair_forces(&p, &h, &out, rest, 10);
         for i in 0..p.len() {
             let mut want = [0.0; 3];
             if i >= 10 {
-                for j in 0..p.len() {
+                for j in (0..p.len()).filter(|&j| !out[j]) {
                     let d = sub(p[i], p[j]);
                     let l = sq(d).sqrt();
                     let l0 = 0.5 * (h[i] + h[j]) * rest;
@@ -133,7 +137,7 @@ mod tests {
     #[test]
     fn two_nodes_nearer_than_the_rest_length_push_each_other_apart_equally() {
         let p = vec![[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [5.0, 5.0, 5.0]];
-        let f = pair_forces(&p, &[0.1, 0.1, 0.1], 1.25, 0);
+        let f = pair_forces(&p, &[0.1, 0.1, 0.1], &[false; 3], 1.25, 0);
         assert!((f[0][0] + 0.025).abs() < 1e-12 && (f[1][0] - 0.025).abs() < 1e-12, "{f:?}");
         assert_eq!(f[2], [0.0; 3]);
     }

@@ -25,8 +25,9 @@ pub struct SpringParams {
     /// Stop when no interior node moves more than this share of h in an iteration.
     pub tolerance: f64,
     pub seed: u64,
-    /// The boundary nodes are all fixed (given): a node pushed out of the domain goes back
-    /// inside, half its h deep, instead of onto the surface.
+    /// The boundary nodes are all fixed (given): a node pushed out of the domain is out of
+    /// the mesh at once (it pushes no node) and dropped with the next triangulation,
+    /// instead of put back onto the surface.
     pub boundary_fixed: bool,
     /// Tets whose centroid is at most this share of h outside are kept.
     pub keep_outside: f64,
@@ -108,9 +109,6 @@ const RETRIANGULATE: f64 = 0.25;
 /// spring 15-27 % faster, with the same mean radius ratio (±0.0005). One in 200 let a
 /// sliver of 14.5° through on seed 3.
 const FEW_FAR: usize = 2000;
-/// Iterations an escaped node waits for a triangulation due anyway before one is made to
-/// drop it (dropping each at once made most of the phantom's 65 triangulations).
-const ESCAPED_WAIT: usize = 10;
 /// A node's h is looked up again when it has moved this share of it (h changes by at most
 /// `GRADIENT` times the move, so by 1.25 % of h at most in between).
 const H_FRESH: f64 = 0.05;
@@ -171,10 +169,11 @@ pub fn spring_mesh(
     let mut edges = Springs::of(Vec::new(), p.len());
     let mut retriangulations = 0;
     let mut iterations = 0;
-    // Nodes pushed out of the domain (with every boundary node given), held still until
-    // the next triangulation drops them, and the iteration of the first of them.
+    // Nodes pushed out of the domain (with every boundary node given): out of the mesh at
+    // once (held still, pushing no node and counted in no trigger) and dropped with the
+    // next triangulation, whenever that is due.
     let mut escaped = vec![false; p.len()];
-    let mut escaped_since: Option<usize> = None;
+    let mut any_escaped = false;
     let mut delta_t = params.delta_t;
     let mut calmest = f64::INFINITY;
     // Seconds spent triangulating (in the background), in the forces and waiting for a
@@ -202,21 +201,25 @@ pub fn spring_mesh(
                 reach = done.reach;
                 triangulating += done.seconds;
             }
+            // (An escaped node's move does not count: the triangulation drops it.)
             let (far, very_far) = p
                 .par_iter()
                 .zip(&at_triangulation)
                 .zip(&reach)
-                .map(|((a, b), r)| {
+                .zip(&escaped)
+                .map(|(((a, b), r), &out)| {
+                    if out {
+                        return (0, false);
+                    }
                     let d = sq(sub(*a, *b));
                     ((d > *r) as usize, d > 4.0 * *r)
                 })
                 .reduce(|| (0, false), |x, y| (x.0 + y.0, x.1 || y.1));
             let moved_far = very_far || far * FEW_FAR >= p.len();
-            let drop_due = escaped_since.is_some_and(|since| it >= since + ESCAPED_WAIT);
             // The first triangulation starts so as to be taken up when the pairs' iterations end.
             let first_due = it + TRIANGULATION_LAG == PAIR_ITERATIONS;
-            if pending.is_none() && it + TRIANGULATION_LAG >= PAIR_ITERATIONS && (moved_far || drop_due || first_due) {
-                if escaped_since.take().is_some() {
+            if pending.is_none() && it + TRIANGULATION_LAG >= PAIR_ITERATIONS && (moved_far || first_due) {
+                if std::mem::take(&mut any_escaped) {
                     let gone = escaped.clone();
                     drop_nodes(&mut p, &mut dist, &mut moved_since, &mut escaped, &mut sides);
                     // The edges in use until the new triangulation comes, renumbered.
@@ -256,7 +259,7 @@ pub fn spring_mesh(
                     *h = sizing.at(x);
                 }
             });
-            let force = if it < PAIR_ITERATIONS { super::pair_repulsion::pair_forces(&p, &node_h, PAIR_REST, nfix) } else { edges.forces(&p, &node_h) };
+            let force = if it < PAIR_ITERATIONS { super::pair_repulsion::pair_forces(&p, &node_h, &escaped, PAIR_REST, nfix) } else { edges.forces(&p, &node_h, &escaped) };
             pushing += clock.elapsed().as_secs_f64();
             // Interior moves, kept only for the debug log's percentile.
             let log_moves = it % 10 == 0 && log::log_enabled!(log::Level::Debug);
@@ -316,7 +319,7 @@ pub fn spring_mesh(
                     escaped[i] = true;
                     dist[i] = d;
                     newly_escaped += 1;
-                    escaped_since.get_or_insert(it);
+                    any_escaped = true;
                 } else if d > 0.0 {
                     p[i] = q;
                     dist[i] = 0.0;
@@ -351,7 +354,7 @@ pub fn spring_mesh(
         }
         Ok(())
     })?;
-    if escaped_since.is_some() {
+    if any_escaped {
         drop_nodes(&mut p, &mut dist, &mut moved_since, &mut escaped, &mut sides);
     }
     log::debug!("spring: {triangulating:.2} s triangulating ({retriangulations} times), {pushing:.2} s in the forces, {waiting:.2} s waiting for a triangulation");
@@ -862,8 +865,9 @@ impl Springs {
     /// volume matches the nodes' (DistMesh's Fscale · (ΣL³/Σh³)^⅓). An edge's h is the mean
     /// of `node_h` at its ends. Each edge's length is found once; each node sums its own
     /// springs (no scattered sums, and the same forces whatever the thread count: the
-    /// scale's sums go by fixed chunks, in order).
-    fn forces(&self, p: &[P3], node_h: &[f64]) -> Vec<P3> {
+    /// scale's sums go by fixed chunks, in order). The springs of nodes marked `out` (gone
+    /// from the domain, to be dropped) count for nothing.
+    fn forces(&self, p: &[P3], node_h: &[f64], out: &[bool]) -> Vec<P3> {
         const CHUNK: usize = 1 << 14;
         let mut length = vec![0.0f64; self.edges.len()];
         let sums: Vec<(f64, f64)> = self
@@ -873,6 +877,9 @@ impl Springs {
             .map(|(es, ls)| {
                 es.iter().zip(ls).fold((0.0, 0.0), |(sl, sh), (&[a, b], l)| {
                     *l = sq(sub(p[a as usize], p[b as usize])).sqrt();
+                    if out[a as usize] || out[b as usize] {
+                        return (sl, sh);
+                    }
                     let h = 0.5 * (node_h[a as usize] + node_h[b as usize]);
                     (sl + l.powi(3), sh + h.powi(3))
                 })
@@ -885,7 +892,7 @@ impl Springs {
             .with_min_len(1024)
             .map(|i| {
                 let mut f = [0.0; 3];
-                for (j, e) in self.around[self.start[i] as usize..self.start[i + 1] as usize].iter().map(|&x| (x >> 32, x as u32)) {
+                for (j, e) in self.around[self.start[i] as usize..self.start[i + 1] as usize].iter().map(|&x| (x >> 32, x as u32)).filter(|&(j, _)| !out[j as usize]) {
                     push(&mut f, sub(p[i], p[j as usize]), length[e as usize], 0.5 * (node_h[i] + node_h[j as usize]) * scale);
                 }
                 f
@@ -908,6 +915,25 @@ pub fn push(f: &mut P3, d: P3, l: f64, l0: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_node_out_of_the_domain_pushes_no_node_and_counts_in_no_scale() {
+        // Nodes in a row, each spring a little shorter than its rest length.
+        let p: Vec<P3> = (0..6).map(|i| [0.3 * i as f64 + 0.001 * (i * i) as f64, 0.002 * i as f64, 0.0]).collect();
+        let h = vec![1.0; 6];
+        let row: Vec<[u32; 2]> = (0..5).map(|i| [i, i + 1]).collect();
+        let mut out = vec![false; 6];
+        out[3] = true;
+        let got = Springs::of(row.clone(), 6).forces(&p, &h, &out);
+        // The same as the row without node 3's springs.
+        let without: Vec<[u32; 2]> = row.into_iter().filter(|e| !e.contains(&3)).collect();
+        let want = Springs::of(without, 6).forces(&p, &h, &[false; 6]);
+        for i in [0, 1, 2, 4, 5] {
+            assert_eq!(got[i], want[i], "node {i}");
+        }
+        // Node 2 is pushed away from node 1 alone, node 4 away from node 5 alone.
+        assert!(got[2][0] > 0.0 && got[4][0] < 0.0, "{:?} {:?}", got[2], got[4]);
+    }
 
     #[test]
     fn each_nodes_springs_are_its_edges_in_edge_order_whatever_the_threads() {
