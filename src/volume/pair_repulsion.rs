@@ -39,7 +39,8 @@ pub fn pair_forces(p: &[P3], node_h: &[f64], out: &[bool], rest: f64, from: usiz
     let cells: Vec<u32> = p.par_iter().map(|x| index(cell_of(x)) as u32).collect();
     // The nodes out of the domain stay out of the grid.
     let mut start = vec![0u32; dims.iter().product::<usize>() + 1];
-    for (&c, _) in cells.iter().zip(out).filter(|(_, &o)| !o) {
+    let inside = || cells.iter().enumerate().filter(|&(i, _)| !out[i]);
+    for (_, &c) in inside() {
         start[c as usize + 1] += 1;
     }
     for i in 0..start.len() - 1 {
@@ -47,7 +48,7 @@ pub fn pair_forces(p: &[P3], node_h: &[f64], out: &[bool], rest: f64, from: usiz
     }
     let mut fill = start.clone();
     let mut sorted = vec![([0.0; 3], 0.0); *start.last().expect("one cell at least") as usize];
-    for (i, &c) in cells.iter().enumerate().filter(|&(i, _)| !out[i]) {
+    for (i, &c) in inside() {
         sorted[fill[c as usize] as usize] = (p[i], node_h[i]);
         fill[c as usize] += 1;
     }
