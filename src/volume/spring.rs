@@ -863,24 +863,28 @@ impl Springs {
 
     /// Net spring force on each node: repulsive only, L0 scaled so that the springs' total
     /// volume matches the nodes' (DistMesh's Fscale · (ΣL³/Σh³)^⅓). An edge's h is the mean
-    /// of `node_h` at its ends. Each edge's length is found once; each node sums its own
+    /// of `node_h` at its ends. Each edge's length and h are found once; each node sums its own
     /// springs (no scattered sums, and the same forces whatever the thread count: the
     /// scale's sums go by fixed chunks, in order). The springs of nodes marked `out` (gone
     /// from the domain, to be dropped) count for nothing.
     fn forces(&self, p: &[P3], node_h: &[f64], out: &[bool]) -> Vec<P3> {
         const CHUNK: usize = 1 << 14;
-        let mut length = vec![0.0f64; self.edges.len()];
+        // Each spring's length and mean h (0 for a spring of a node out: no rest length,
+        // no push), read back at both ends.
+        let mut spring = vec![[0.0f64; 2]; self.edges.len()];
         let sums: Vec<(f64, f64)> = self
             .edges
             .par_chunks(CHUNK)
-            .zip(length.par_chunks_mut(CHUNK))
-            .map(|(es, ls)| {
-                es.iter().zip(ls).fold((0.0, 0.0), |(sl, sh), (&[a, b], l)| {
-                    *l = sq(sub(p[a as usize], p[b as usize])).sqrt();
+            .zip(spring.par_chunks_mut(CHUNK))
+            .map(|(es, ss)| {
+                es.iter().zip(ss).fold((0.0, 0.0), |(sl, sh), (&[a, b], s)| {
+                    let l = sq(sub(p[a as usize], p[b as usize])).sqrt();
                     if out[a as usize] || out[b as usize] {
+                        *s = [l, 0.0];
                         return (sl, sh);
                     }
                     let h = 0.5 * (node_h[a as usize] + node_h[b as usize]);
+                    *s = [l, h];
                     (sl + l.powi(3), sh + h.powi(3))
                 })
             })
@@ -892,8 +896,9 @@ impl Springs {
             .with_min_len(1024)
             .map(|i| {
                 let mut f = [0.0; 3];
-                for (j, e) in self.around[self.start[i] as usize..self.start[i + 1] as usize].iter().map(|&x| (x >> 32, x as u32)).filter(|&(j, _)| !out[j as usize]) {
-                    push(&mut f, sub(p[i], p[j as usize]), length[e as usize], 0.5 * (node_h[i] + node_h[j as usize]) * scale);
+                for &x in &self.around[self.start[i] as usize..self.start[i + 1] as usize] {
+                    let [l, h] = spring[x as u32 as usize];
+                    push(&mut f, sub(p[i], p[(x >> 32) as usize]), l, h * scale);
                 }
                 f
             })
