@@ -134,12 +134,13 @@ pub fn snap_boundary(level_set: &LevelSet, p: &mut [P3], t: &[[u32; 4]], fixed: 
 /// Returns how many went.
 pub fn carve_bridges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, tolerance: f64) -> usize {
     let centre = |idx: &[u32]| [0, 1, 2].map(|k| idx.iter().map(|&i| p[i as usize][k]).sum::<f64>() / idx.len() as f64);
-    // The boundary faces (each's centre from its nodes in sorted order) and their distances, in parallel.
+    // The boundary faces (each's centre from its nodes in sorted order) and whether they lie
+    // within the tolerance (a search bounded by it), in parallel.
     let once: Vec<([u32; 3], u32)> = super::boundary::boundary_faces_and_tets(p, t).into_iter().map(|(mut f, j)| { f.sort_unstable(); (f, j) }).collect();
     let mut gone: Vec<usize> = {
         use rayon::prelude::*;
         once.par_iter()
-            .filter(|(f, _)| level_set.distance(centre(&f[..])).abs() > tolerance)
+            .filter(|(f, _)| !level_set.is_within(centre(&f[..]), tolerance))
             .map(|&(_, j)| j as usize)
             .filter(|&k| level_set.distance(centre(&t[k])) > -tolerance)
             .collect()
