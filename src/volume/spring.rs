@@ -162,6 +162,8 @@ pub fn spring_mesh(
     // h at each node, and where the node was when it was looked up.
     let mut node_h: Vec<f64> = p.par_iter().map(|&x| sizing.at(x)).collect();
     let mut h_at = p.clone();
+    // This iteration's h, found beside the moves' check (every entry written each time).
+    let mut fresh_h = node_h.clone();
     let mut reach = reaches(&node_h);
     let mut sides = TetSides::default();
     // The first triangulation (for the report) and its nodes: the first after the pairs' iterations.
@@ -201,17 +203,27 @@ pub fn spring_mesh(
                 reach = done.reach;
                 triangulating += done.seconds;
             }
-            // (An escaped node's move does not count: the triangulation drops it.)
+            // (An escaped node's move does not count: the triangulation drops it.) In the same
+            // pass, h at each node for this iteration's forces (a triangulation started below
+            // still takes its reach from the last): looked up again only where the node has
+            // moved H_FRESH of it since (a dropped node's goes with it).
             let (far, very_far) = p
                 .par_iter()
                 .zip(&at_triangulation)
                 .zip(&reach)
                 .zip(&escaped)
-                .map(|(((a, b), r), &out)| {
+                .zip(fresh_h.par_iter_mut().zip(&node_h).zip(&mut h_at))
+                .map(|((((&x, b), r), &out), ((fresh, &h), at))| {
+                    *fresh = if sq(sub(x, *at)) > (H_FRESH * h).powi(2) {
+                        *at = x;
+                        sizing.at(x)
+                    } else {
+                        h
+                    };
                     if out {
                         return (0, false);
                     }
-                    let d = sq(sub(*a, *b));
+                    let d = sq(sub(x, *b));
                     ((d > *r) as usize, d > 4.0 * *r)
                 })
                 .reduce(|| (0, false), |x, y| (x.0 + y.0, x.1 || y.1));
@@ -226,6 +238,7 @@ pub fn spring_mesh(
                     retain_unless(&mut at_triangulation, &gone);
                     retain_unless(&mut reach, &gone);
                     retain_unless(&mut node_h, &gone);
+                    retain_unless(&mut fresh_h, &gone);
                     retain_unless(&mut h_at, &gone);
                     edges = Springs::of(renumber_edges(&edges.edges, &gone), p.len());
                 }
@@ -250,15 +263,9 @@ pub fn spring_mesh(
                 retriangulations += 1;
             }
             let clock = std::time::Instant::now();
-            // h at each node; an edge's is the mean of its ends' (a sixth of the lookups of
-            // h at the edges' midpoints, which were a tenth of the mesher's time). Looked up
-            // again only where the node has moved H_FRESH of it since (a dropped node's goes with it).
-            node_h.par_iter_mut().zip(&mut h_at).zip(&p).for_each(|((h, at), &x)| {
-                if sq(sub(x, *at)) > (H_FRESH * *h).powi(2) {
-                    *at = x;
-                    *h = sizing.at(x);
-                }
-            });
+            // h at each node, as found above; an edge's is the mean of its ends' (a sixth of
+            // the lookups of h at the edges' midpoints, which were a tenth of the mesher's time).
+            std::mem::swap(&mut node_h, &mut fresh_h);
             let force = if it < PAIR_ITERATIONS { super::pair_repulsion::pair_forces(&p, &node_h, &escaped, PAIR_REST, nfix) } else { edges.forces(&p, &node_h, &escaped) };
             pushing += clock.elapsed().as_secs_f64();
             // Interior moves, kept only for the debug log's percentile.
