@@ -853,7 +853,8 @@ mod tests {
 
     #[test]
     fn known_depths_are_lower_bounds_exact_where_they_matter() {
-        // A ball of radius 1 at h = 0.1: nodes asked where they were, then moved by up to 0.3.
+        // A ball of radius 1 at h = 0.1: nodes asked where they were, then three in four moved
+        // by up to 0.15 along each axis.
         let ball = crate::surface::icosphere::icosphere(1.0, 4);
         let level_set = LevelSet::new(&ball.v, &ball.f).expect("a closed ball");
         let sizing = Sizing::new(0.1, 1.0, Vec::new());
@@ -864,7 +865,7 @@ mod tests {
         };
         let then: Vec<P3> = (0..3000).map(|_| [next(), next(), next()].map(|c| 1.6 * c)).collect();
         let asked: Vec<(P3, f64)> = then.iter().map(|&x| (x, (-level_set.distance(x)).max(0.0))).collect();
-        let now: Vec<P3> = then.iter().enumerate().map(|(i, x)| if i % 4 == 0 { *x } else { [0, 1, 2].map(|k| x[k] + 0.6 * next() * 0.5) }).collect();
+        let now: Vec<P3> = then.iter().enumerate().map(|(i, x)| if i % 4 == 0 { *x } else { [0, 1, 2].map(|k| x[k] + 0.3 * next()) }).collect();
         let got = known_depths(&level_set, &sizing, &asked, &now);
         let (mut bounded, mut exact) = (0, 0);
         for (i, (&x, &d)) in now.iter().zip(&got).enumerate() {
