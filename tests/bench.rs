@@ -58,3 +58,15 @@ fn the_bunny_suite_is_fixed_at_a_fine_h_with_the_holes_its_default_fix_fills() {
     let t = eitmesh::surface::topology::topology(case.surface.v.len(), &case.surface.f);
     assert_eq!((t.boundary_edges, t.non_manifold_edges, t.components), (0, 0, 1), "{t:?}");
 }
+
+#[test]
+fn the_phantom_suite_is_fixed_at_a_fine_h_with_the_holes_its_default_fix_fills() {
+    // At 200k nodes h is about 0.6 mm, whose own hole limit (6 h) is under the phantom
+    // scan's largest hole (4.8 mm across for seed 1): as for the bunny, the suite keeps the
+    // limit its default fix used.
+    let case = suite("phantom", 200_000, &common::data("")).unwrap_or_else(|e| panic!("{e}"));
+    assert!(case.h < 0.8, "h = {} (the test wants the finer h)", case.h);
+    let t = eitmesh::surface::topology::topology(case.surface.v.len(), &case.surface.f);
+    assert_eq!((t.boundary_edges, t.non_manifold_edges, t.components), (0, 0, 1), "{t:?}");
+    assert!(case.electrodes.len() >= 30, "{} electrodes on the fixed phantom", case.electrodes.len());
+}

@@ -113,7 +113,7 @@ pub fn suite(name: &str, nodes: usize, data: &std::path::Path) -> Result<Case, S
         "phantom" => {
             let ph = crate::phantom::generate(&crate::phantom::Params::default()).map_err(|e| e.to_string())?;
             let electrodes = truth_electrodes(&ph.truth);
-            let (closed, _) = crate::surface::fix::fix(&ph.scan, &Default::default(), None).map_err(|e| e.to_string())?;
+            let (closed, report) = crate::surface::fix::fix(&ph.scan, &Default::default(), None).map_err(|e| e.to_string())?;
             let ls = LevelSet::new(&closed.v, &closed.f).map_err(|e| e.to_string())?;
             let bbox = closed.bounding_box().ok_or("empty phantom")?;
             let sources: Vec<([f64; 3], f64)> = electrodes.iter().map(|e| (e.centre, e.radius)).collect();
@@ -122,7 +122,9 @@ pub fn suite(name: &str, nodes: usize, data: &std::path::Path) -> Result<Case, S
                 Box::new(move |x| s.at(x))
             };
             let h = h_for_nodes(&ls, bbox, nodes, 2.0, &sized);
-            let (f, h) = fixed(&ph.scan, electrodes, h, 3.0, None)?;
+            // The scan's holes are filled at every h, as the other scans' (at 200k nodes the
+            // default allowance, 6 h, was under its 4.8 mm hole).
+            let (f, h) = fixed(&ph.scan, electrodes, h, 3.0, Some(report.max_hole))?;
             Ok(Case { name: format!("phantom seed 1, {} electrodes, h = {h:.2} (ratio 3)", f.electrodes.len()), surface: f.surface, electrodes: f.electrodes, h, ratio: 3.0, fixed_surface: true })
         }
         "scalp" | "bunny" => {
