@@ -3,7 +3,13 @@
 
 mod common;
 
-use eitmesh::bench::mesh::{run, suite, table};
+use eitmesh::bench::mesh::{run, suite, table, Case};
+
+/// The case's surface is closed, manifold and in one piece.
+fn assert_closed_in_one_piece(case: &Case) {
+    let t = eitmesh::surface::topology::topology(case.surface.v.len(), &case.surface.f);
+    assert_eq!((t.boundary_edges, t.non_manifold_edges, t.components), (0, 0, 1), "{t:?}");
+}
 
 #[test]
 fn the_ball_suite_meets_its_node_target_and_the_peers_are_matched_to_our_tet_count() {
@@ -55,8 +61,7 @@ fn the_bunny_suite_is_fixed_at_a_fine_h_with_the_holes_its_default_fix_fills() {
     // holes: the suite keeps the limit its default fix used, so the surface still closes.
     let case = suite("bunny", 200_000, &common::data("")).unwrap_or_else(|e| panic!("{e}"));
     assert!(case.h < 2.0, "h = {} (the test wants the finer h)", case.h);
-    let t = eitmesh::surface::topology::topology(case.surface.v.len(), &case.surface.f);
-    assert_eq!((t.boundary_edges, t.non_manifold_edges, t.components), (0, 0, 1), "{t:?}");
+    assert_closed_in_one_piece(&case);
 }
 
 #[test]
@@ -66,7 +71,6 @@ fn the_phantom_suite_is_fixed_at_a_fine_h_with_the_holes_its_default_fix_fills()
     // limit its default fix used.
     let case = suite("phantom", 200_000, &common::data("")).unwrap_or_else(|e| panic!("{e}"));
     assert!(case.h < 0.8, "h = {} (the test wants the finer h)", case.h);
-    let t = eitmesh::surface::topology::topology(case.surface.v.len(), &case.surface.f);
-    assert_eq!((t.boundary_edges, t.non_manifold_edges, t.components), (0, 0, 1), "{t:?}");
+    assert_closed_in_one_piece(&case);
     assert!(case.electrodes.len() >= 30, "{} electrodes on the fixed phantom", case.electrodes.len());
 }
