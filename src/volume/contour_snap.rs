@@ -61,10 +61,18 @@ struct Work {
     f: Vec<[u32; 3]>,
     faces_of: Vec<Vec<u32>>,
     edge_faces: HashMap<(u32, u32), Vec<u32>>,
+    /// A walk splits no side nearer than this to either end of the line it draws.
+    close: f64,
 }
 
+/// The share of the reach (`draw_contours`) within which a walk flips the side it crosses
+/// rather than split it next to an end of its line. At h = 2.19 on phantom seed 1 (truth
+/// electrodes) a split 0.07 h from an outline vertex, across a thin triangle, left an edge
+/// four tets of 5.6-9.6° stood on; phantom seeds 1-5 at their own h draw none under 0.15 h.
+const CLOSE_SHARE: f64 = 0.2;
+
 impl Work {
-    fn new(surface: &SurfaceMesh) -> Work {
+    fn new(surface: &SurfaceMesh, close: f64) -> Work {
         let mut faces_of: Vec<Vec<u32>> = vec![Vec::new(); surface.v.len()];
         let mut edge_faces: HashMap<(u32, u32), Vec<u32>> = HashMap::default();
         for (k, t) in surface.f.iter().enumerate() {
@@ -73,7 +81,7 @@ impl Work {
                 edge_faces.entry(key(t[j], t[(j + 1) % 3])).or_default().push(k as u32);
             }
         }
-        Work { v: surface.v.clone(), f: surface.f.clone(), faces_of, edge_faces }
+        Work { v: surface.v.clone(), f: surface.f.clone(), faces_of, edge_faces, close }
     }
 
     /// Moves vertex i to p if none of its triangles turns by more than 60°.
@@ -228,6 +236,11 @@ impl Work {
                 y
             } else if (0.2..=0.8).contains(&u) {
                 let at = [0, 1, 2].map(|m| self.v[x as usize][m] + u * (self.v[y as usize][m] - self.v[x as usize][m]));
+                // A split this near cur or b would leave a very short edge: the side is
+                // flipped instead, if it can be, and the walk goes on from cur.
+                if norm(sub(at, p)).min(norm(sub(at, q))) < self.close && self.flip(k, j, locked) {
+                    continue;
+                }
                 let i = self.v.len() as u32;
                 self.v.push(at);
                 self.faces_of.push(Vec::new());
@@ -258,33 +271,50 @@ impl Work {
                 continue;
             }
             let Some(other) = self.edge_faces.get(&key(x, y)).and_then(|fs| fs.iter().copied().find(|&o| o != k)) else { continue };
-            let u = self.f[other as usize];
-            if !u.contains(&b) {
+            if !self.f[other as usize].contains(&b) {
                 continue;
             }
-            // (a, x, y) and (y, x, b) become (a, x, b) and (a, b, y).
-            let (t1, t2) = ([a, x, b], [a, b, y]);
-            let (n1, n2) = (unit_normal(&self.v, t), unit_normal(&self.v, u));
-            let (m1, m2) = (unit_normal(&self.v, t1), unit_normal(&self.v, t2));
-            if [m1, m2].iter().any(|m| dot(*m, n1) < 0.5 || dot(*m, n2) < 0.5) {
-                return false;
-            }
-            self.f[k as usize] = t1;
-            self.f[other as usize] = t2;
-            self.edge_faces.remove(&key(x, y));
-            self.edge_faces.insert(key(a, b), vec![k, other]);
-            for (e, from, to) in [(key(x, b), other, k), (key(a, y), k, other)] {
-                if let Some(fs) = self.edge_faces.get_mut(&e) {
-                    fs.iter_mut().filter(|f| **f == from).for_each(|f| *f = to);
-                }
-            }
-            self.faces_of[x as usize].retain(|&f| f != other);
-            self.faces_of[y as usize].retain(|&f| f != k);
-            self.faces_of[a as usize].push(other);
-            self.faces_of[b as usize].push(k);
-            return true;
+            return self.flip(k, j, locked);
         }
         false
+    }
+
+    /// Flips the side of triangle k opposite its corner j (a): (a, x, y) and (y, x, b), b
+    /// the corner across, become (a, x, b) and (a, b, y), if the side is not locked and both
+    /// new triangles' normals stay within 60° of the old ones'.
+    fn flip(&mut self, k: u32, j: usize, locked: &crate::hash::HashSet<(u32, u32)>) -> bool {
+        let t = self.f[k as usize];
+        let (a, x, y) = (t[j], t[(j + 1) % 3], t[(j + 2) % 3]);
+        if locked.contains(&key(x, y)) {
+            return false;
+        }
+        let Some(other) = self.edge_faces.get(&key(x, y)).and_then(|fs| fs.iter().copied().find(|&o| o != k)) else { return false };
+        let u = self.f[other as usize];
+        let Some(&b) = u.iter().find(|&&z| z != x && z != y) else { return false };
+        // (An edge a-b already there would be doubled.)
+        if self.edge_faces.contains_key(&key(a, b)) {
+            return false;
+        }
+        let (t1, t2) = ([a, x, b], [a, b, y]);
+        let (n1, n2) = (unit_normal(&self.v, t), unit_normal(&self.v, u));
+        let (m1, m2) = (unit_normal(&self.v, t1), unit_normal(&self.v, t2));
+        if [m1, m2].iter().any(|m| dot(*m, n1) < 0.5 || dot(*m, n2) < 0.5) {
+            return false;
+        }
+        self.f[k as usize] = t1;
+        self.f[other as usize] = t2;
+        self.edge_faces.remove(&key(x, y));
+        self.edge_faces.insert(key(a, b), vec![k, other]);
+        for (e, from, to) in [(key(x, b), other, k), (key(a, y), k, other)] {
+            if let Some(fs) = self.edge_faces.get_mut(&e) {
+                fs.iter_mut().filter(|f| **f == from).for_each(|f| *f = to);
+            }
+        }
+        self.faces_of[x as usize].retain(|&f| f != other);
+        self.faces_of[y as usize].retain(|&f| f != k);
+        self.faces_of[a as usize].push(other);
+        self.faces_of[b as usize].push(k);
+        true
     }
 }
 
@@ -321,7 +351,7 @@ fn draw_side(w: &mut Work, a: u32, b: u32, locked: &crate::hash::HashSet<(u32, u
 
 /// Draws `outlines` on `surface` (contour points within `reach` of a vertex).
 pub fn draw_contours(surface: &SurfaceMesh, outlines: &[Outline], reach: f64) -> Drawn {
-    let mut w = Work::new(surface);
+    let mut w = Work::new(surface, CLOSE_SHARE * reach);
     let cell = |x: &P3| x.map(|c| (c / reach).floor() as i64);
     let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::default();
     for (i, x) in surface.v.iter().enumerate() {
@@ -442,6 +472,32 @@ mod tests {
         let id = |i: usize, j: usize| (j * (n + 1) + i) as u32;
         let f = (0..n).flat_map(|j| (0..n).flat_map(move |i| [[id(i, j), id(i + 1, j), id(i + 1, j + 1)], [id(i, j), id(i + 1, j + 1), id(i, j + 1)]])).collect();
         SurfaceMesh::new(v, f)
+    }
+
+    #[test]
+    fn a_walk_past_a_thin_triangle_flips_its_far_side_instead_of_splitting_it_next_to_the_start() {
+        let mut s = grid(12);
+        // Vertex (5, 5) moved to 0.05 from the side (6, 5)-(6, 6) of its triangle there.
+        let (c, b) = (5 * 13 + 5, 5 * 13 + 9);
+        s.v[c] = [5.95, 5.5, 0.0];
+        s.v[b] = [9.0, 5.5, 0.0];
+        let mut w = Work::new(&s, 0.15);
+        let path = w.walk(c as u32, b as u32, &Default::default(), &[]).expect("a path");
+        let line: Vec<u32> = std::iter::once(c as u32).chain(path).chain([b as u32]).collect();
+        for pair in line.windows(2) {
+            let (p, q) = (w.v[pair[0] as usize], w.v[pair[1] as usize]);
+            assert!(w.edge_faces.contains_key(&key(pair[0], pair[1])), "{pair:?} joined");
+            assert!(norm(sub(p, q)) >= 0.15, "edge {pair:?} of length {} (path {line:?})", norm(sub(p, q)));
+        }
+        // The surface is still a grid's: every triangle facing up, the area the same.
+        let area: f64 = w.f.iter().map(|t| {
+            let [a, b, c] = t.map(|i| w.v[i as usize]);
+            let n = cross(sub(b, a), sub(c, a));
+            assert!(n[2] > 0.0, "{t:?} turned over");
+            0.5 * n[2]
+        }).sum();
+        let before: f64 = s.f.iter().map(|t| { let [a, b, c] = t.map(|i| s.v[i as usize]); 0.5 * cross(sub(b, a), sub(c, a))[2] }).sum();
+        assert!((area - before).abs() < 1e-9, "{area} against {before}");
     }
 
     #[test]
