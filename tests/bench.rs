@@ -50,6 +50,18 @@ fn the_phantom_suite_measures_electrode_areas_for_every_mesher() {
 }
 
 #[test]
+fn the_phantom_suite_meets_its_node_target_with_no_tet_under_18_degrees() {
+    // h from the volume alone gave 12.4k nodes for 10k; set again from the spring's first
+    // node count it comes within a few per cent. At that h (2.19) an outline once drew an
+    // edge 0.07 h long, and four tets under 10° stood on it.
+    let case = suite("phantom", 10_000, &common::data("")).unwrap_or_else(|e| panic!("{e}"));
+    let rows = run(&case).unwrap();
+    let ours = &rows[0];
+    assert!((ours.nodes as f64 / 10_000.0 - 1.0).abs() < 0.08, "{} nodes for a target of 10,000 (h = {})", ours.nodes, case.h);
+    assert!(ours.dihedral_min >= 18.0 && ours.under_10 == 0, "{ours:?}");
+}
+
+#[test]
 fn an_unknown_suite_is_an_error_naming_the_suites() {
     let e = suite("teapot", 1000, &common::data("")).unwrap_err();
     assert!(e.contains("ball") && e.contains("phantom") && e.contains("scalp") && e.contains("bunny"), "{e}");

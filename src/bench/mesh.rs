@@ -10,7 +10,7 @@ use crate::electrodes::detect::Electrode;
 use crate::mesh::SurfaceMesh;
 use crate::volume::boundary::{boundary_faces, electrode_tags};
 use crate::volume::level_set::LevelSet;
-use crate::volume::mesher::{electrode_areas, mesh_volume_retrying, MeshParams};
+use crate::volume::mesher::{electrode_areas, first_node_count, mesh_volume_retrying, MeshParams};
 use crate::volume::quality::quality;
 
 #[derive(Debug, Clone, serde::Serialize)]
@@ -74,6 +74,39 @@ fn h_for_nodes(ls: &LevelSet, bbox: ([f64; 3], [f64; 3]), nodes: usize, first: f
     h
 }
 
+/// A case's mesh may be off its node target by this share before h is set again.
+const NODE_SLACK: f64 = 0.05;
+/// Times h is set again from the spring's first node count.
+const RECOUNTS: usize = 2;
+
+/// The case `make` gives at h (and whether it kept that h), with h set again until the
+/// spring's first node count on its surface (nearly the mesh's: `first_node_count`) is
+/// within `NODE_SLACK` of `nodes`, each time scaled by the cube root of count over target,
+/// up to `RECOUNTS` times. The estimate from the volume alone is off by up to a quarter on
+/// the phantom (its fixed surface's nodes, its graded sizes). A case that had to shorten h
+/// to keep to its scan keeps that h: its count is the scan's to set.
+fn counted(nodes: usize, mut h: f64, make: &dyn Fn(f64) -> Result<(Case, bool), String>) -> Result<Case, String> {
+    for recount in 0.. {
+        let (case, kept) = make(h)?;
+        if !kept || recount == RECOUNTS {
+            return Ok(case);
+        }
+        let first = first_node_count(&case.surface, &case.electrodes, &params(&case)).map_err(|e| e.to_string())?;
+        let off = first as f64 / nodes as f64;
+        if (off - 1.0).abs() <= NODE_SLACK {
+            return Ok(case);
+        }
+        log::info!("bench: {first} first nodes at h = {h:.3} for a target of {nodes}: h scaled by {:.3}", off.cbrt());
+        h *= off.cbrt();
+    }
+    unreachable!("the loop returns")
+}
+
+/// What our mesher is asked for on a case.
+fn params(case: &Case) -> MeshParams {
+    MeshParams { fixed_surface: case.fixed_surface, ..MeshParams::new(case.h, case.ratio) }
+}
+
 /// The phantom's truth electrodes as detected ones.
 fn truth_electrodes(truth: &crate::phantom::Truth) -> Vec<Electrode> {
     truth.electrodes.iter().map(|e| Electrode { id: e.id, code: e.code.clone(), centre: e.centre, normal: e.normal, radius: e.radius, confidence: 1.0 }).collect()
@@ -106,9 +139,11 @@ pub fn suite(name: &str, nodes: usize, data: &std::path::Path) -> Result<Case, S
             let coarse = crate::surface::icosphere::icosphere(50.0, 4);
             let ls = LevelSet::new(&coarse.v, &coarse.f).map_err(|e| e.to_string())?;
             let h = h_for_nodes(&ls, ([-50.0; 3], [50.0; 3]), nodes, 4.0, &uniform);
-            // Level 5 has edges of about 2.3 mm, level 6 about 1.2 mm: a level finer than h.
-            let surface = crate::surface::icosphere::icosphere(50.0, if h >= 2.5 { 5 } else { 6 });
-            Ok(Case { name: format!("ball r = 50 mm, h = {h:.2}"), surface, electrodes: Vec::new(), h, ratio: 1.0, fixed_surface: false })
+            counted(nodes, h, &|h| {
+                // Level 5 has edges of about 2.3 mm, level 6 about 1.2 mm: a level finer than h.
+                let surface = crate::surface::icosphere::icosphere(50.0, if h >= 2.5 { 5 } else { 6 });
+                Ok((Case { name: format!("ball r = 50 mm, h = {h:.2}"), surface, electrodes: Vec::new(), h, ratio: 1.0, fixed_surface: false }, true))
+            })
         }
         "phantom" => {
             let ph = crate::phantom::generate(&crate::phantom::Params::default()).map_err(|e| e.to_string())?;
@@ -122,10 +157,13 @@ pub fn suite(name: &str, nodes: usize, data: &std::path::Path) -> Result<Case, S
                 Box::new(move |x| s.at(x))
             };
             let h = h_for_nodes(&ls, bbox, nodes, 2.0, &sized);
-            // The scan's holes are filled at every h, as the other scans' (at 200k nodes the
-            // default allowance, 6 h, was under its 4.8 mm hole).
-            let (f, h) = fixed(&ph.scan, electrodes, h, 3.0, Some(report.max_hole))?;
-            Ok(Case { name: format!("phantom seed 1, {} electrodes, h = {h:.2} (ratio 3)", f.electrodes.len()), surface: f.surface, electrodes: f.electrodes, h, ratio: 3.0, fixed_surface: true })
+            counted(nodes, h, &|h| {
+                // The scan's holes are filled at every h, as the other scans' (at 200k nodes
+                // the default allowance, 6 h, was under its 4.8 mm hole).
+                let (f, got) = fixed(&ph.scan, electrodes.clone(), h, 3.0, Some(report.max_hole))?;
+                let case = Case { name: format!("phantom seed 1, {} electrodes, h = {got:.2} (ratio 3)", f.electrodes.len()), surface: f.surface, electrodes: f.electrodes, h: got, ratio: 3.0, fixed_surface: true };
+                Ok((case, got == h))
+            })
         }
         "scalp" | "bunny" => {
             let (file, scale) = if name == "scalp" { ("NNscalp.stl", 1.0) } else { ("bun_zipper.ply", 1000.0) };
@@ -136,10 +174,12 @@ pub fn suite(name: &str, nodes: usize, data: &std::path::Path) -> Result<Case, S
             let ls = LevelSet::new(&closed.v, &closed.f).map_err(|e| e.to_string())?;
             let bbox = closed.bounding_box().ok_or("empty surface")?;
             let h = h_for_nodes(&ls, bbox, nodes, 3.0, &uniform);
-            // The holes the default fix filled are filled at every h (by default a finer h
-            // allows only smaller holes: the bunny's 12 mm ones fail under h = 2).
-            let (f, h) = fixed(&scan, Vec::new(), h, 1.0, Some(report.max_hole))?;
-            Ok(Case { name: format!("{file} fixed, h = {h:.2}"), surface: f.surface, electrodes: Vec::new(), h, ratio: 1.0, fixed_surface: true })
+            counted(nodes, h, &|h| {
+                // The holes the default fix filled are filled at every h (by default a finer
+                // h allows only smaller holes: the bunny's 12 mm ones fail under h = 2).
+                let (f, got) = fixed(&scan, Vec::new(), h, 1.0, Some(report.max_hole))?;
+                Ok((Case { name: format!("{file} fixed, h = {got:.2}"), surface: f.surface, electrodes: Vec::new(), h: got, ratio: 1.0, fixed_surface: true }, got == h))
+            })
         }
         other => Err(format!("no suite {other:?}: the suites are {}", SUITES.join(", "))),
     }
@@ -174,11 +214,11 @@ fn row(name: &str, seconds: f64, p: &[[f64; 3]], t: &[[u32; 4]], ls: &LevelSet, 
 
 /// Meshes the case's surface with each mesher.
 pub fn run(case: &Case) -> Result<Vec<Row>, String> {
-    let (surface, h, electrodes) = (&case.surface, case.h, &case.electrodes[..]);
+    let (surface, electrodes) = (&case.surface, &case.electrodes[..]);
     let ls = LevelSet::new(&surface.v, &surface.f).map_err(|e| e.to_string())?;
     let mut rows = Vec::new();
     let start = Instant::now();
-    let params = MeshParams { fixed_surface: case.fixed_surface, ..MeshParams::new(h, case.ratio) };
+    let params = params(case);
     // As `run` does: a mesh that fails its checks is tried from the next seeds (timed too).
     let vm = mesh_volume_retrying(surface, electrodes, &params, 3, &|_, _| {}).map_err(|e| format!("eitmesh: {e}"))?;
     rows.push(row("eitmesh", start.elapsed().as_secs_f64(), &vm.mesh.p, &vm.mesh.t, &ls, electrodes));

@@ -474,9 +474,6 @@ pub fn mesh_volume_retrying(surface: &SurfaceMesh, electrodes: &[Electrode], par
 
 /// Meshes the inside of the closed `surface`, finer under `electrodes`.
 pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams, progress: &(dyn Fn(&str, usize) + Sync)) -> Result<VolumeMesh, MeshError> {
-    if !(params.h > 0.0 && params.h.is_finite()) || params.ratio < 1.0 || !(params.gradient > 0.0 && params.gradient.is_finite()) {
-        return Err(MeshError::Params(format!("h = {} must be positive, ratio = {} at least 1 and gradient = {} positive", params.h, params.ratio, params.gradient)));
-    }
     let mut seconds = Vec::new();
     let mut clock = Instant::now();
     let mut lap = |name: &str, clock: &mut Instant| {
@@ -490,52 +487,11 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         crate::memory::give_back_freed();
         *clock = Instant::now();
     };
-    let mut level_set = LevelSet::new(&surface.v, &surface.f)?;
-    // On a fixed surface the electrode contours are drawn with the surface's own vertices.
-    let drawn = (params.fixed_surface && !electrodes.is_empty()).then(|| {
-        let mut d = super::contour_snap::draw_contours(surface, &contours(&level_set, electrodes, params.h), 0.7 * params.h);
-        log::info!("volume: {} of {} electrode outlines drawn with the surface's vertices and edges (the others tagged by distance from the centre)", d.exact.iter().filter(|x| **x).count(), d.exact.len());
-        // Drawing leaves thin triangles along the outlines, each the foot of a poor tet.
-        let creases = crate::surface::features::sharp_edges(&d.surface.v, &d.surface.f, 60.0);
-        let mended = super::outline_smoothing::mend_round_outlines(&mut d.surface, &d.face_electrode, &creases, &|q: P3| level_set.query(q).1);
-        log::info!("volume: triangles round the outlines mended: {} flips, {} vertex moves", mended.flips, mended.moves);
-        if log::log_enabled!(log::Level::Debug) {
-            let tags: Vec<i32> = d.face_electrode.iter().map(|&x| x as i32).collect();
-            let areas = electrode_areas(&d.surface.v, &d.surface.f, &tags, electrodes);
-            log::debug!("electrode areas on the drawn surface, error %: {:?}", areas.iter().map(|a| (a.id, (a.error_percent * 100.0).round() / 100.0)).collect::<Vec<_>>());
-        }
-        d
-    });
-    let surface = match &drawn {
-        Some(d) => {
-            level_set = LevelSet::new(&d.surface.v, &d.surface.f)?;
-            &d.surface
-        }
-        None => surface,
-    };
+    let Domain { drawn, level_set, bbox, creases, sizing, fixed } = domain(surface, electrodes, params)?;
+    let surface = drawn.as_ref().map_or(surface, |d| &d.surface);
     let surface_volume = signed_volume(&surface.v, &surface.f).abs();
-    let bbox = bounding_box(&surface.v).ok_or_else(|| MeshError::Params("empty surface".into()))?;
-    // Sharp creases (the base's rim) are kept by nodes fixed along them, at the fine size.
-    let creases = crate::surface::features::sharp_edges(&surface.v, &surface.f, 60.0);
-    let along = crate::surface::features::feature_points(&surface.v, &creases, &|_| params.h);
-    let mut sources: Vec<(P3, f64)> = electrodes.iter().map(|e| (e.centre, e.radius)).collect();
-    // A surface remeshed to h(x) already has its rim at the size the sizing gives it there;
-    // refining the volume round the rim alone would leave slivers against it.
-    if !params.fixed_surface {
-        sources.extend(along.iter().map(|&x| (x, 0.0)));
-    }
-    // Curved places (the nipple, the rim) want edges short enough to follow the surface
-    // within the 0.1 h that the checks allow (with a margin).
-    let want = crate::surface::features::curvature_sizes(&surface.v, &surface.f, 1.5 * params.h, 0.05 * params.h);
-    let curved = surface.v.iter().zip(&want).filter(|(_, w)| **w < params.ratio * params.h).map(|(x, w)| (*x, 0.0, *w));
-    // A fixed surface brings its own sizes: each vertex wants OWN_SIZE of the mean length of
-    // its edges.
-    let own: Vec<(P3, f64, f64)> = if params.fixed_surface { surface_edge_sizes(surface).into_iter().map(|(x, d, l)| (x, d, OWN_SIZE * l)).collect() } else { Vec::new() };
-    let sizing = Sizing::new(params.h, params.ratio, sources).with_gradient(params.gradient).with_sources(curved).with_sources(own).tabulated(bbox);
-    let mut fixed: Vec<P3> = if params.fixed_surface { Vec::new() } else { contours(&level_set, electrodes, params.h).into_iter().flat_map(|o| o.points).collect() };
-    let grid = PointGrid::new(&fixed, 0.5 * params.h);
-    let (extra, seeds): (Vec<P3>, &[P3]) = if params.fixed_surface { (surface.v.clone(), &[]) } else { (along, &surface.v) };
-    fixed.extend(extra.into_iter().filter(|x| grid.clear(*x)));
+    // A surface not fixed seeds the boundary nodes from its vertices.
+    let seeds: &[P3] = if params.fixed_surface { &[] } else { &surface.v };
     lap("level set", &mut clock);
 
     // A fixed surface is the level set's own surface: a tet of its nodes whose centroid is
@@ -845,6 +801,81 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         seconds,
     };
     Ok(VolumeMesh { mesh, radius_ratio: rr, min_dihedral: dmin, first_radius_ratio: first_rr, report })
+}
+
+/// What the spring starts from: the surface's level set (on a fixed surface, with the
+/// electrode outlines drawn into the surface first), its bounding box and sharp creases,
+/// the sizing h(x), and the nodes that never move.
+struct Domain {
+    drawn: Option<super::contour_snap::Drawn>,
+    level_set: LevelSet,
+    bbox: (P3, P3),
+    creases: Vec<(u32, u32)>,
+    sizing: Sizing,
+    fixed: Vec<P3>,
+}
+
+/// The volume stage's first step (its "level set" lap): `Domain` for `surface`.
+fn domain(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams) -> Result<Domain, MeshError> {
+    if !(params.h > 0.0 && params.h.is_finite()) || params.ratio < 1.0 || !(params.gradient > 0.0 && params.gradient.is_finite()) {
+        return Err(MeshError::Params(format!("h = {} must be positive, ratio = {} at least 1 and gradient = {} positive", params.h, params.ratio, params.gradient)));
+    }
+    let mut level_set = LevelSet::new(&surface.v, &surface.f)?;
+    // On a fixed surface the electrode contours are drawn with the surface's own vertices.
+    let drawn = (params.fixed_surface && !electrodes.is_empty()).then(|| {
+        let mut d = super::contour_snap::draw_contours(surface, &contours(&level_set, electrodes, params.h), 0.7 * params.h);
+        log::info!("volume: {} of {} electrode outlines drawn with the surface's vertices and edges (the others tagged by distance from the centre)", d.exact.iter().filter(|x| **x).count(), d.exact.len());
+        // Drawing leaves thin triangles along the outlines, each the foot of a poor tet.
+        let creases = crate::surface::features::sharp_edges(&d.surface.v, &d.surface.f, 60.0);
+        let mended = super::outline_smoothing::mend_round_outlines(&mut d.surface, &d.face_electrode, &creases, &|q: P3| level_set.query(q).1);
+        log::info!("volume: triangles round the outlines mended: {} flips, {} vertex moves", mended.flips, mended.moves);
+        if log::log_enabled!(log::Level::Debug) {
+            let tags: Vec<i32> = d.face_electrode.iter().map(|&x| x as i32).collect();
+            let areas = electrode_areas(&d.surface.v, &d.surface.f, &tags, electrodes);
+            log::debug!("electrode areas on the drawn surface, error %: {:?}", areas.iter().map(|a| (a.id, (a.error_percent * 100.0).round() / 100.0)).collect::<Vec<_>>());
+        }
+        d
+    });
+    let surface = match &drawn {
+        Some(d) => {
+            level_set = LevelSet::new(&d.surface.v, &d.surface.f)?;
+            &d.surface
+        }
+        None => surface,
+    };
+    let bbox = bounding_box(&surface.v).ok_or_else(|| MeshError::Params("empty surface".into()))?;
+    // Sharp creases (the base's rim) are kept by nodes fixed along them, at the fine size.
+    let creases = crate::surface::features::sharp_edges(&surface.v, &surface.f, 60.0);
+    let along = crate::surface::features::feature_points(&surface.v, &creases, &|_| params.h);
+    let mut sources: Vec<(P3, f64)> = electrodes.iter().map(|e| (e.centre, e.radius)).collect();
+    // A surface remeshed to h(x) already has its rim at the size the sizing gives it there;
+    // refining the volume round the rim alone would leave slivers against it.
+    if !params.fixed_surface {
+        sources.extend(along.iter().map(|&x| (x, 0.0)));
+    }
+    // Curved places (the nipple, the rim) want edges short enough to follow the surface
+    // within the 0.1 h that the checks allow (with a margin).
+    let want = crate::surface::features::curvature_sizes(&surface.v, &surface.f, 1.5 * params.h, 0.05 * params.h);
+    let curved = surface.v.iter().zip(&want).filter(|(_, w)| **w < params.ratio * params.h).map(|(x, w)| (*x, 0.0, *w));
+    // A fixed surface brings its own sizes: each vertex wants OWN_SIZE of the mean length of
+    // its edges.
+    let own: Vec<(P3, f64, f64)> = if params.fixed_surface { surface_edge_sizes(surface).into_iter().map(|(x, d, l)| (x, d, OWN_SIZE * l)).collect() } else { Vec::new() };
+    let sizing = Sizing::new(params.h, params.ratio, sources).with_gradient(params.gradient).with_sources(curved).with_sources(own).tabulated(bbox);
+    let mut fixed: Vec<P3> = if params.fixed_surface { Vec::new() } else { contours(&level_set, electrodes, params.h).into_iter().flat_map(|o| o.points).collect() };
+    let grid = PointGrid::new(&fixed, 0.5 * params.h);
+    let extra = if params.fixed_surface { surface.v.clone() } else { along };
+    fixed.extend(extra.into_iter().filter(|x| grid.clear(*x)));
+    Ok(Domain { drawn, level_set, bbox, creases, sizing, fixed })
+}
+
+/// How many nodes the spring starts from for `surface` at `params` (the finished mesh keeps
+/// nearly all of them: the spring and the later stages drop a few hundred at the paper's
+/// size), without meshing: for choosing h for a node count.
+pub fn first_node_count(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams) -> Result<usize, MeshError> {
+    let d = domain(surface, electrodes, params)?;
+    let surface = d.drawn.as_ref().map_or(surface, |x| &x.surface);
+    let seeds: &[P3] = if params.fixed_surface { &[] } else { &surface.v };
+    Ok(super::spring::initial_nodes(&d.level_set, d.bbox, &d.sizing, &d.fixed, seeds, params.spring.seed).len())
 }
 
 #[cfg(test)]

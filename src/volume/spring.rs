@@ -381,7 +381,7 @@ pub fn spring_mesh(
 /// nipple have boundary nodes from the start); then a body-centred cubic lattice at the
 /// smallest h, thinned to the local h(x) (kept with probability (h_min / h)³), inside the
 /// surface and clear of the nodes before it.
-fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &[P3], surface: &[P3], seed: u64) -> Vec<P3> {
+pub fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &[P3], surface: &[P3], seed: u64) -> Vec<P3> {
     let (h_min, _) = sizing.range();
     let a = 1.1 * h_min;
     let (lo, hi) = bbox;
