@@ -265,6 +265,23 @@ fn run_takes_the_phantom_scan_to_a_tagged_volume_mesh() {
     assert!(std::fs::read(out.join("mesh.vtu")).unwrap() == std::fs::read(again.join("mesh.vtu")).unwrap(), "two runs gave different meshes");
 }
 
+/// Phantom seed 5 at h = 2.1: the first seed's mesh keeps three tets under 18° (the least
+/// 13.9°) by the base's rim; the next seeds are tried and the best mesh given (seed 3's,
+/// 17.7°), with the seed in report.json.
+#[test]
+fn a_mesh_keeping_slivers_is_tried_again_from_the_next_seeds_and_the_best_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params { seed: 5, ..Default::default() }).unwrap();
+    eitmesh::phantom::write(&ph, dir.path(), eitmesh::io::texture::ImageFormat::Png, false).unwrap();
+    let out = dir.path().join("out");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).arg("run").arg(dir.path().join("scan.obj")).args(["--h", "2.1", "--out"]).arg(&out).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let least = report["quality"]["dihedral_min"].as_f64().unwrap();
+    assert!(least >= 17.0, "least dihedral {least:.1}°");
+    assert!(report["seed"].as_u64().unwrap() > 1, "seed {}", report["seed"]);
+}
+
 /// A sphere cut flat and capped by `fix`, meshed with its surface nodes fixed (as `run`
 /// does): the flat cap's coplanar nodes must not leave flat tets, and the quality goals hold.
 #[test]

@@ -78,6 +78,9 @@ pub struct MeshReport {
     pub odt: Option<OdtReport>,
     pub smoothing: SmoothingReport,
     pub slivers: SliverReport,
+    /// The random seed of the spring's first nodes (the next ones are tried when a mesh
+    /// fails its checks or keeps tets under the floor angle).
+    pub seed: u64,
     pub iterations: usize,
     pub retriangulations: usize,
     pub distance_queries: usize,
@@ -455,20 +458,32 @@ impl PointGrid {
     }
 }
 
-/// `mesh_volume`, and a mesh that fails its checks tried again from the next random seeds,
-/// up to `retries` times (the same sequence each time, so the same input still gives the
-/// same mesh).
+/// `mesh_volume`, and a mesh that fails its checks, or keeps tets under the floor angle,
+/// tried again from the next random seeds, up to `retries` times (the same sequence each
+/// time, so the same input still gives the same mesh). Of meshes that all keep such tets,
+/// the one with the largest least angle is given. (The sliver stages leave a few on about
+/// one input in 40: phantom seed 5 at h = 2.1 kept three, the least 13.9°, by the base's rim.)
 pub fn mesh_volume_retrying(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams, retries: u64, progress: &(dyn Fn(&str, usize) + Sync)) -> Result<VolumeMesh, MeshError> {
     let mut attempt = 0;
+    let mut best: Option<VolumeMesh> = None;
+    let least = |vm: &VolumeMesh| vm.report.quality.dihedral_min;
     loop {
         let seeded = MeshParams { spring: SpringParams { seed: params.spring.seed + attempt, ..params.spring.clone() }, ..params.clone() };
         match mesh_volume(surface, electrodes, &seeded, progress) {
             Err(MeshError::Invalid(e)) if attempt < retries => {
                 log::warn!("mesh with seed {} failed its checks ({e}); trying seed {}", seeded.spring.seed, seeded.spring.seed + 1);
-                attempt += 1;
             }
-            other => return other,
+            Ok(vm) if least(&vm) < params.min_dihedral && attempt < retries => {
+                let under = vm.min_dihedral.iter().filter(|d| **d < params.min_dihedral).count();
+                log::info!("mesh with seed {} keeps {under} tets under {}° (least {:.1}°); trying seed {}", seeded.spring.seed, params.min_dihedral, least(&vm), seeded.spring.seed + 1);
+                if best.as_ref().is_none_or(|b| least(&vm) > least(b)) {
+                    best = Some(vm);
+                }
+            }
+            Ok(vm) => return Ok(best.filter(|b| least(b) > least(&vm)).unwrap_or(vm)),
+            Err(e) => return best.ok_or(e),
         }
+        attempt += 1;
     }
 }
 
@@ -790,6 +805,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         odt,
         smoothing,
         slivers,
+        seed: params.spring.seed,
         iterations: spring.iterations,
         retriangulations: spring.retriangulations,
         distance_queries: spring.distance_queries,
