@@ -219,7 +219,8 @@ pub fn run(case: &Case) -> Result<Vec<Row>, String> {
     let mut rows = Vec::new();
     let start = Instant::now();
     let params = params(case);
-    // As `run` does: a mesh that fails its checks is tried from the next seeds (timed too).
+    // As `run` does: a mesh that fails its checks or keeps slivers is tried from the next
+    // seeds (timed too).
     let vm = mesh_volume_retrying(surface, electrodes, &params, 3, &|_, _| {}).map_err(|e| format!("eitmesh: {e}"))?;
     rows.push(row("eitmesh", start.elapsed().as_secs_f64(), &vm.mesh.p, &vm.mesh.t, &ls, electrodes));
     #[cfg(feature = "reference")]
