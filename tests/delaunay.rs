@@ -293,3 +293,35 @@ fn a_few_points_moved_among_many_still_are_repaired_to_the_triangulation_a_rebui
         pts = moved;
     }
 }
+
+#[test]
+fn a_hull_face_moved_onto_a_line_is_repaired_or_rebuilt_not_a_panic() {
+    // A hull vertex moved to the midpoint of the opposite edge of one of its hull faces
+    // leaves that face collinear (its infinite tet flat): the repair must see the hull
+    // is no longer as it was, not ask which side of a collinear face a point lies.
+    let pts = points(125, Distribution::Grid, 0);
+    let dt0 = Delaunay::new(&pts).unwrap();
+    let hull: Vec<[u32; 3]> = dt0
+        .finite_tet_ids()
+        .into_iter()
+        .flat_map(|t| {
+            let v = dt0.tet(t);
+            let n = dt0.neighbours(t);
+            (0..4).filter(move |&i| n[i].is_none()).map(move |i| [v[(i + 1) % 4], v[(i + 2) % 4], v[(i + 3) % 4]])
+        })
+        .collect();
+    assert!(hull.len() > 50, "{} hull faces", hull.len());
+    let mut tried = 0;
+    for f in hull.iter().step_by(7) {
+        let [a, b, c] = f.map(|i| pts[i as usize]);
+        let mut moved = pts.clone();
+        moved[f[2] as usize] = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])];
+        assert_ne!(moved[f[2] as usize], c);
+        let mut dt = Delaunay::new(&pts).unwrap();
+        let how = dt.move_points(&vec![false; pts.len()], &moved).unwrap();
+        dt.check().unwrap_or_else(|e| panic!("face {f:?} ({how:?}): {e}"));
+        assert_eq!(sorted_tets(dt.finite_tets()), sorted_tets(Delaunay::new(&moved).unwrap().finite_tets()), "face {f:?} ({how:?})");
+        tried += 1;
+    }
+    assert!(tried > 5);
+}

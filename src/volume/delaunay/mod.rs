@@ -293,9 +293,15 @@ impl Delaunay {
         self.tets[(a >> 2) as usize][(a & 3) as usize]
     }
 
-    /// For an infinite tet: whether some neighbour's far vertex lies beyond its hull face
-    /// (the hull is not convex there).
+    /// For an infinite tet: whether its hull face is collinear (moved points can leave it
+    /// so) or some neighbour's far vertex lies beyond it (the hull is not convex there).
     fn hull_dented(&self, t: TetId) -> bool {
+        let v = self.tets[t as usize];
+        let inf = v.iter().position(|&x| x == INFINITE).expect("an infinite tet");
+        let [a, b, c] = face(inf).map(|i| self.p(v[i]));
+        if projection_axis(a, b, c).is_none() {
+            return true;
+        }
         (0..4).any(|i| {
             let w = self.far_vertex(t, i);
             w != INFINITE && self.in_conflict(t, self.p(w))
