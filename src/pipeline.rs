@@ -28,8 +28,10 @@ pub enum PipelineError {
     Fix { scan: PathBuf, source: crate::surface::fix::FixError },
     #[error("{}: electrodes incomplete: {why} (electrodes.json lists what was found, marked incomplete)", scan.display())]
     Incomplete { scan: PathBuf, why: String },
-    #[error("{}: {source}. The surface's nodes were sliding (the `mesh` default); if the surface is remeshed already (as `eitmesh fix` writes it), add --fixed-surface to keep its vertices as the boundary, as `run` does", surface.display())]
+    #[error("{}: {source}. The surface's nodes were sliding (the `mesh` default); if the surface is remeshed already (as `eitmesh fix` writes it), add --fixed-surface to keep its vertices as the boundary, as `run` does; if not, fix it first (`eitmesh fix SURFACE --out fixed.vtp`) and mesh that with --fixed-surface", surface.display())]
     Sliding { surface: PathBuf, source: crate::volume::validate::ValidationError },
+    #[error("{}: {source}", surface.display())]
+    MeshOf { surface: PathBuf, source: crate::volume::mesher::MeshError },
 }
 
 /// What `eitmesh electrodes` is asked for.
@@ -196,6 +198,7 @@ pub fn mesh(job: &MeshJob) -> Result<(crate::volume::mesher::MeshReport, Vec<Pat
     };
     mesh_surface(&surface, &electrodes, job.h, (job.ratio, job.gradient), job.fixed_surface, &job.out).map_err(|e| match e {
         PipelineError::Mesh(crate::volume::mesher::MeshError::Invalid(source)) if !job.fixed_surface => PipelineError::Sliding { surface: job.surface.clone(), source },
+        PipelineError::Mesh(source) => PipelineError::MeshOf { surface: job.surface.clone(), source },
         other => other,
     })
 }

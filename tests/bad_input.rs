@@ -156,3 +156,16 @@ fn cli_reports_errors_with_nonzero_exit_and_no_panic() {
         assert!(!out_dir.exists());
     }
 }
+
+#[test]
+fn an_open_surface_is_refused_by_mesh_with_the_way_to_close_it() {
+    // fran_cut is a face mask: one open boundary of 184 edges round its rim.
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("m");
+    let out = eitmesh(&["mesh", data("fran_cut.obj").to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("fran_cut.obj: the surface is not closed (184 edges on 1 open boundary loop)") && stderr.contains("eitmesh fix"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(!out_dir.exists(), "nothing written");
+}

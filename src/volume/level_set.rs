@@ -13,6 +13,21 @@ use crate::surface::orient::signed_volume;
 pub enum LevelSetError {
     #[error("the surface cannot serve as a level set: {0}")]
     Surface(String),
+    #[error("the surface is not closed ({}), so it has no inside to mesh. Fix it first (`eitmesh fix SURFACE --out fixed.vtp` clips the base, caps it and fills the holes), then mesh the fixed surface with --fixed-surface, or use `eitmesh run`", what_is_open(*boundary_edges, *loops, *non_manifold))]
+    Open { boundary_edges: usize, loops: usize, non_manifold: usize },
+}
+
+/// "184 edges on 1 open boundary loop", and the edges of more than two triangles if any.
+fn what_is_open(boundary_edges: usize, loops: usize, non_manifold: usize) -> String {
+    let plural = |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+    let mut parts = Vec::new();
+    if boundary_edges > 0 {
+        parts.push(format!("{} on {}", plural(boundary_edges, "edge", "edges"), plural(loops, "open boundary loop", "open boundary loops")));
+    }
+    if non_manifold > 0 {
+        parts.push(format!("{} shared by more than two triangles", plural(non_manifold, "edge", "edges")));
+    }
+    parts.join(", ")
 }
 
 pub struct LevelSet {
@@ -28,6 +43,10 @@ impl std::fmt::Debug for LevelSet {
 impl LevelSet {
     /// The level set of the closed surface `(v, f)`; inward-facing surfaces are turned round.
     pub fn new(v: &[[f64; 3]], f: &[[u32; 3]]) -> Result<LevelSet, LevelSetError> {
+        let edges = crate::surface::topology::topology(v.len(), f);
+        if edges.boundary_edges > 0 || edges.non_manifold_edges > 0 {
+            return Err(LevelSetError::Open { boundary_edges: edges.boundary_edges, loops: edges.boundary_loops, non_manifold: edges.non_manifold_edges });
+        }
         let inward = signed_volume(v, f) < 0.0;
         let verts: Vec<Vector> = v.iter().map(|p| Vector::new(p[0], p[1], p[2])).collect();
         let tris: Vec<[u32; 3]> = f.iter().map(|t| if inward { [t[0], t[2], t[1]] } else { *t }).collect();
@@ -80,6 +99,24 @@ fn signed(proj: parry3d_f64::query::PointProjection, q: Vector) -> (f64, [f64; 3
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_open_or_non_manifold_surface_is_refused() {
+        let ball = crate::surface::icosphere::icosphere(1.0, 2);
+        let mut open = ball.f.clone();
+        open.swap_remove(7);
+        assert_eq!(LevelSet::new(&ball.v, &open).unwrap_err(), LevelSetError::Open { boundary_edges: 3, loops: 1, non_manifold: 0 });
+        // A fin: a third triangle on one of the ball's edges.
+        let mut v = ball.v.clone();
+        v.push([3.0, 3.0, 3.0]);
+        let [a, b, _] = ball.f[0];
+        let mut fin = ball.f.clone();
+        fin.push([a, b, v.len() as u32 - 1]);
+        let err = LevelSet::new(&v, &fin).unwrap_err();
+        assert_eq!(err, LevelSetError::Open { boundary_edges: 2, loops: 1, non_manifold: 1 });
+        assert!(err.to_string().contains("2 edges on 1 open boundary loop, 1 edge shared by more than two triangles"), "{err}");
+        assert!(LevelSet::new(&ball.v, &ball.f).is_ok());
+    }
 
     #[test]
     fn a_bounded_query_answers_as_the_full_one_whatever_the_bound() {
