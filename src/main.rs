@@ -43,7 +43,8 @@ struct MarkerArgs {
 /// The mesh's sizes, for `run` and `mesh`.
 #[derive(clap::Args)]
 struct SizeArgs {
-    /// Edge length under the electrodes (mm); default a fifth of the electrode diameter.
+    /// Edge length under the electrodes (mm); default a fifth of the electrode diameter
+    /// (without electrodes: the mean edge of a --fixed-surface, else a thirtieth of its extent).
     #[arg(long)]
     h: Option<f64>,
     /// Edge length away from the electrodes, as a multiple of h.

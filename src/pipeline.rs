@@ -30,6 +30,8 @@ pub enum PipelineError {
     Incomplete { scan: PathBuf, why: String },
     #[error("{}: {source}. The surface's nodes were sliding (the `mesh` default); if the surface is remeshed already (as `eitmesh fix` writes it), add --fixed-surface to keep its vertices as the boundary, as `run` does; if not, fix it first (`eitmesh fix SURFACE --out fixed.vtp`) and mesh that with --fixed-surface", surface.display())]
     Sliding { surface: PathBuf, source: crate::volume::validate::ValidationError },
+    #[error("{}: {source}. The surface's own vertices and triangles were the boundary (--fixed-surface), which wants a surface remeshed evenly, as `eitmesh fix` writes it: fix it first (`eitmesh fix SURFACE --out fixed.vtp`) and mesh that, or leave out --fixed-surface to let the boundary nodes slide on it", surface.display())]
+    Fixed { surface: PathBuf, source: crate::volume::validate::ValidationError },
     #[error("{}: {source}", surface.display())]
     MeshOf { surface: PathBuf, source: crate::volume::mesher::MeshError },
 }
@@ -175,11 +177,14 @@ pub struct MeshJob {
     pub fixed_surface: bool,
 }
 
-/// Default h: a fifth of the electrode diameter (16 nodes round a contour), or a thirtieth
-/// of the surface's extent without electrodes.
-pub fn default_h(surface: &crate::mesh::SurfaceMesh, electrodes: &ElectrodeSet) -> f64 {
+/// Default h: a fifth of the electrode diameter (16 nodes round a contour); without
+/// electrodes, the mean edge of a surface kept as the boundary (`fixed`: its triangles set
+/// the sizes next to it, and an h far above them leaves poor tets between the two), or a
+/// thirtieth of the surface's extent.
+pub fn default_h(surface: &crate::mesh::SurfaceMesh, electrodes: &ElectrodeSet, fixed: bool) -> f64 {
     match electrodes.electrodes.iter().map(|e| e.radius).fold(None, |a: Option<f64>, r| Some(a.map_or(r, |a| a.min(r)))) {
         Some(r) => 2.0 * r / 5.0,
+        None if fixed && !surface.f.is_empty() => crate::surface::clean::mean_edge(&surface.v, &surface.f),
         None => {
             let (lo, hi) = surface.bounding_box().unwrap_or_default();
             (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max) / 30.0
@@ -198,6 +203,7 @@ pub fn mesh(job: &MeshJob) -> Result<(crate::volume::mesher::MeshReport, Vec<Pat
     };
     mesh_surface(&surface, &electrodes, job.h, (job.ratio, job.gradient), job.fixed_surface, &job.out).map_err(|e| match e {
         PipelineError::Mesh(crate::volume::mesher::MeshError::Invalid(source)) if !job.fixed_surface => PipelineError::Sliding { surface: job.surface.clone(), source },
+        PipelineError::Mesh(crate::volume::mesher::MeshError::Invalid(source)) => PipelineError::Fixed { surface: job.surface.clone(), source },
         PipelineError::Mesh(source) => PipelineError::MeshOf { surface: job.surface.clone(), source },
         other => other,
     })
@@ -212,7 +218,7 @@ pub fn mesh_surface(
     fixed_surface: bool,
     out: &Path,
 ) -> Result<(crate::volume::mesher::MeshReport, Vec<PathBuf>), PipelineError> {
-    let h = h.unwrap_or_else(|| default_h(surface, electrodes));
+    let h = h.unwrap_or_else(|| default_h(surface, electrodes, fixed_surface));
     let params = crate::volume::mesher::MeshParams { fixed_surface, gradient, ..crate::volume::mesher::MeshParams::new(h, ratio) };
     let bar = indicatif::ProgressBar::new(params.spring.max_iterations as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} iterations {elapsed}").expect("template"));

@@ -204,6 +204,27 @@ fn the_cli_writes_a_surface_vtk_reads_and_the_report() {
 }
 
 #[test]
+fn a_fixed_scan_meshes_to_the_goals_at_the_default_h_of_its_own_edges() {
+    // `fix` at its default h, then `mesh --fixed-surface` with no h and no electrodes: h is
+    // the fixed surface's mean edge. (A thirtieth of the owl's extent, 2.3 times that, gave
+    // a mean radius ratio of 0.887 between the fine boundary and the coarse inside.)
+    let dir = tempfile::tempdir().unwrap();
+    let (fixed, out) = (dir.path().join("fixed.vtp"), dir.path().join("m"));
+    let eitmesh = |args: &[&std::ffi::OsStr]| std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).args(args).output().unwrap();
+    let run = eitmesh(&["fix".as_ref(), data("owl_decimated.ply").as_os_str(), "--out".as_ref(), fixed.as_os_str()]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let run = eitmesh(&["mesh".as_ref(), fixed.as_os_str(), "--fixed-surface".as_ref(), "--out".as_ref(), out.as_os_str()]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let surface = eitmesh::io::read_surface(&fixed, None).unwrap();
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let h = r["h"].as_f64().unwrap();
+    assert!((h - eitmesh::surface::clean::mean_edge(&surface.v, &surface.f)).abs() < 1e-9 * h, "h {h}");
+    assert!(r["fixed_surface"].as_bool().unwrap());
+    let (mean, least) = (r["quality"]["radius_ratio_mean"].as_f64().unwrap(), r["quality"]["dihedral_min"].as_f64().unwrap());
+    assert!(mean >= 0.90 && least >= 18.0, "radius ratio mean {mean:.3}, least dihedral {least:.1}°");
+}
+
+#[test]
 fn a_given_plane_is_used_and_a_plane_missing_the_scan_is_an_error() {
     let (_, r) = fixed("owl_decimated.ply", &FixParams::default());
     let auto = r.plane.unwrap();

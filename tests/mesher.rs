@@ -187,8 +187,8 @@ fn an_open_surface_is_refused_without_output() {
     let s = icosphere(50.0, 3);
     let mut open = s.clone();
     open.f.truncate(open.f.len() - 10);
-    let err = mesh_volume(&open, &[], &MeshParams::new(8.0, 1.0), &|_, _| {});
-    assert!(err.is_err(), "an open surface gives no mesh");
+    let err = mesh_volume(&open, &[], &MeshParams::new(8.0, 1.0), &|_, _| {}).map(|_| ()).unwrap_err();
+    assert!(matches!(err, eitmesh::volume::mesher::MeshError::LevelSet(eitmesh::volume::level_set::LevelSetError::Open { loops: 1, non_manifold: 0, .. })), "{err}");
 }
 
 #[cfg(feature = "reference")]

@@ -73,6 +73,12 @@ pub struct MeshReport {
     pub nodes: usize,
     pub tets: usize,
     pub boundary_faces: usize,
+    /// The sizes asked for: h under the electrodes, ratio·h away from them, the growth of h
+    /// per unit length, and whether the surface's own vertices were the boundary.
+    pub h: f64,
+    pub ratio: f64,
+    pub gradient: f64,
+    pub fixed_surface: bool,
     pub first: QualityReport,
     pub quality: QualityReport,
     pub odt: Option<OdtReport>,
@@ -800,6 +806,10 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         nodes: mesh.p.len(),
         tets: mesh.t.len(),
         boundary_faces: mesh.faces.len(),
+        h: params.h,
+        ratio: params.ratio,
+        gradient: params.gradient,
+        fixed_surface: params.fixed_surface,
         first: q0,
         quality: q,
         odt,
