@@ -32,6 +32,8 @@ pub enum PipelineError {
     Sliding { surface: PathBuf, source: crate::volume::validate::ValidationError },
     #[error("{}: {source}. The surface's own vertices and triangles were the boundary (--fixed-surface), which wants a surface remeshed evenly, as `eitmesh fix` writes it: fix it first (`eitmesh fix SURFACE --out fixed.vtp`) and mesh that, or leave out --fixed-surface to let the boundary nodes slide on it", surface.display())]
     Fixed { surface: PathBuf, source: crate::volume::validate::ValidationError },
+    #[error("{}: no electrode marker identified ({rejected} rejected; overlay.png shows what was seen): an EIT mesh wants its electrodes. Check the texture and --diameter, or give the electrode centres (`eitmesh electrodes SCAN --from positions.csv`) and mesh the fixed surface with `eitmesh mesh --electrodes`", scan.display())]
+    NoElectrodes { scan: PathBuf, rejected: usize },
     #[error("{}: {source}", surface.display())]
     MeshOf { surface: PathBuf, source: crate::volume::mesher::MeshError },
 }
@@ -330,6 +332,9 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
         let det = det;
         (det.electrodes, det.rejected)
     };
+    if found.is_empty() {
+        return Err(PipelineError::NoElectrodes { scan: job.scan.clone(), rejected: det_rejected.len() });
+    }
 
     let h = job.h.unwrap_or(job.diameter / 5.0);
     let stage = Stage::start("fix surface");

@@ -169,3 +169,18 @@ fn an_open_surface_is_refused_by_mesh_with_the_way_to_close_it() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(!out_dir.exists(), "nothing written");
 }
+
+#[test]
+fn run_on_a_scan_with_no_markers_stops_before_fixing_and_meshing() {
+    // fran_cut has a texture (a face) and no marker on it.
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("r");
+    let out = eitmesh(&["run", data("fran_cut.obj").to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("fran_cut.obj: no electrode marker identified") && stderr.contains("--from"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    for file in ["fixed.vtp", "mesh.vtu", "mesh.msh", "electrodes.json"] {
+        assert!(!out_dir.join(file).exists(), "{file} written");
+    }
+}
