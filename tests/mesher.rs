@@ -191,6 +191,19 @@ fn an_open_surface_is_refused_without_output() {
     assert!(matches!(err, eitmesh::volume::mesher::MeshError::LevelSet(eitmesh::volume::level_set::LevelSetError::Open { loops: 1, non_manifold: 0, .. })), "{err}");
 }
 
+#[test]
+fn electrodes_off_the_surface_are_refused_before_meshing() {
+    // Electrode 3 of the ball's four put 20 mm out (its radius is 5): another surface's.
+    let s = icosphere(50.0, 3);
+    let mut electrodes = ball_electrodes();
+    electrodes[2].centre = [0.0, 0.0, 70.0];
+    let err = mesh_volume(&s, &electrodes, &MeshParams::new(4.0, 3.0), &|_, _| {}).map(|_| ()).unwrap_err();
+    match err {
+        eitmesh::volume::mesher::MeshError::ElectrodeOff { id, distance, .. } => assert!(id == 3 && (distance - 20.0).abs() < 0.5, "{err}"),
+        other => panic!("{other}"),
+    }
+}
+
 #[cfg(feature = "reference")]
 #[test]
 fn same_volume_as_tetgen() {

@@ -110,6 +110,8 @@ pub enum MeshError {
     Invalid(#[from] ValidationError),
     #[error("invalid mesh parameters: {0}")]
     Params(String),
+    #[error("electrode {id}'s centre lies {distance:.3} from the surface, more than its radius ({radius}): the electrodes are not on this surface (another scan's, or in other units?); nothing was written")]
+    ElectrodeOff { id: u32, distance: f64, radius: f64 },
     #[error("the spring mesher did not settle: after {iterations} iterations {:.0} % of its {tets} tets are flat (radius ratio under {UNSETTLED_RADIUS_RATIO}); nothing was written. Check that the surface is closed and smooth at this h (try a larger --h), and report the input if it is", 100.0 * share)]
     Unsettled { share: f64, tets: usize, iterations: usize },
 }
@@ -847,6 +849,9 @@ fn domain(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams) 
         return Err(MeshError::Params(format!("h = {} must be positive, ratio = {} at least 1 and gradient = {} positive", params.h, params.ratio, params.gradient)));
     }
     let mut level_set = LevelSet::new(&surface.v, &surface.f)?;
+    if let Some((e, distance)) = electrodes.iter().map(|e| (e, level_set.distance(e.centre).abs())).find(|(e, d)| *d > e.radius) {
+        return Err(MeshError::ElectrodeOff { id: e.id, distance, radius: e.radius });
+    }
     // On a fixed surface the electrode contours are drawn with the surface's own vertices.
     let drawn = (params.fixed_surface && !electrodes.is_empty()).then(|| {
         let mut d = super::contour_snap::draw_contours(surface, &contours(&level_set, electrodes, params.h), 0.7 * params.h);
