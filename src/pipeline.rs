@@ -396,6 +396,10 @@ pub fn fix_for_volume(
 ) -> Result<FixedForVolume, crate::surface::fix::FixError> {
     use crate::surface::fix::FixError;
     let bbox = scan.bounding_box().ok_or(FixError::Empty)?;
+    let table = crate::volume::sizing::Sizing::table_bytes(h, bbox);
+    if let Some(total_gib) = crate::memory::over_memory(table) {
+        return Err(crate::surface::fix::too_fine(h, "a table of sizes too large", table, total_gib));
+    }
     let sizing = crate::volume::sizing::Sizing::new(h, ratio, electrodes.iter().map(|e| (e.centre, e.radius)).collect()).with_gradient(gradient).tabulated(bbox);
     let size = |x: [f64; 3]| sizing.at(x);
     let (surface, report) = crate::surface::fix::fix(scan, params, Some(&size))?;

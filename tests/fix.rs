@@ -322,3 +322,15 @@ fn a_capped_sphere_meshes_to_the_quality_goals_with_its_surface_fixed() {
     }).sum();
     assert!((mesh_volume - v).abs() < 0.005 * v, "{mesh_volume} vs {v}");
 }
+
+#[test]
+fn an_h_needing_more_memory_than_the_machine_has_is_refused_at_once() {
+    // The owl (about 200 mm across) at h = 0.001: some 1e11 triangles.
+    let scan = eitmesh::io::read_surface(&data("owl_decimated.ply"), None).unwrap();
+    let err = fix(&scan, &FixParams { h: Some(0.001), ..FixParams::default() }, None).map(|_| ()).unwrap_err();
+    assert!(matches!(err, FixError::Params(_)), "{err}");
+    assert!(err.to_string().contains("triangles") && err.to_string().contains("larger --h"), "{err}");
+    // As `run` fixes it, to the volume's sizes: their table is refused first.
+    let err = eitmesh::pipeline::fix_for_volume(&scan, Vec::new(), 0.001, (3.0, 0.25), &FixParams { h: Some(0.001), ..FixParams::default() }).map(|_| ()).unwrap_err();
+    assert!(err.to_string().contains("table of sizes") && err.to_string().contains("larger --h"), "{err}");
+}

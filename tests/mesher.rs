@@ -192,6 +192,14 @@ fn an_open_surface_is_refused_without_output() {
 }
 
 #[test]
+fn an_h_needing_more_memory_than_the_machine_has_is_refused_at_once() {
+    // A ball of radius 50 at h = 0.01: at least 7e11 nodes.
+    let err = mesh_volume(&icosphere(50.0, 3), &[], &MeshParams::new(0.01, 1.0), &|_, _| {}).map(|_| ()).unwrap_err();
+    assert!(matches!(err, eitmesh::volume::mesher::MeshError::TooLarge { nodes, .. } if nodes > 5e11), "{err}");
+    assert!(err.to_string().contains("larger --h"), "{err}");
+}
+
+#[test]
 fn electrodes_off_the_surface_are_refused_before_meshing() {
     // Electrode 3 of the ball's four put 20 mm out (its radius is 5): another surface's.
     let s = icosphere(50.0, 3);

@@ -23,6 +23,10 @@ use crate::bridge::vtk::{self, VtkError};
 use crate::mesh::SurfaceMesh;
 use crate::vec3::{norm, sub, P3};
 
+/// Peak bytes per output triangle of a fix (0.79 KB measured: the phantom at h = 0.3,
+/// 642k triangles, 506 MB).
+const FIX_BYTES_PER_TRIANGLE: f64 = 1000.0;
+
 /// Where the base plane comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum PlaneChoice {
@@ -161,6 +165,15 @@ pub struct LoopInfo {
 /// The least angle (degrees) at which the kept skin should rise from an automatic base plane.
 pub const STEEP_ANGLE: f64 = 60.0;
 
+/// The error for an h that would need more memory than the machine has.
+pub fn too_fine(h: f64, what: &str, bytes: f64, total_gib: f64) -> FixError {
+    FixError::Params(format!(
+        "--h {} would make {what} (about {:.0} GiB), more than this machine's {total_gib:.0} GiB: give a larger --h (lengths are in the file's units)",
+        g(h),
+        crate::memory::gib(bytes)
+    ))
+}
+
 /// A closed, manifold, outward surface made from `scan`, remeshed to `size` (or to the
 /// uniform h when `size` is `None`), with the scan's colour carried to its vertices.
 /// Without a given h, the default is shortened (up to three times, by a quarter each)
@@ -226,6 +239,12 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     let extent = cleaned.bounding_box().map_or(0.0, |(lo, hi)| (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max));
     if h > 0.2 * extent {
         return Err(FixError::Params(format!("--h {} is more than a fifth of the scan's size ({} across; lengths are in the file's units)", g(h), g(extent))));
+    }
+    // A mistyped --h would run for long and then be killed: refused if the remeshed scan
+    // would not fit in memory (the scan's area in triangles of edge h).
+    let triangles = area / (0.433 * h * h);
+    if let Some(total_gib) = crate::memory::over_memory(triangles * FIX_BYTES_PER_TRIANGLE) {
+        return Err(too_fine(h, &format!("about {triangles:.1e} triangles"), triangles * FIX_BYTES_PER_TRIANGLE, total_gib));
     }
     let max_hole = params.max_hole.unwrap_or(6.0 * h);
     let scan_noise = super::noise::noise_level(&cleaned.v, &cleaned.f);

@@ -110,6 +110,8 @@ pub enum MeshError {
     Invalid(#[from] ValidationError),
     #[error("invalid mesh parameters: {0}")]
     Params(String),
+    #[error("h = {h} gives at least {nodes:.1e} nodes (about {gib:.0} GiB at {BYTES_PER_TET} bytes a tet, with the sizes' table), more than this machine's {total_gib:.0} GiB: give a larger --h (lengths are in the surface's units); nothing was written")]
+    TooLarge { h: f64, nodes: f64, gib: f64, total_gib: f64 },
     #[error("electrode {id}'s centre lies {distance:.3} from the surface, more than its radius ({radius}): the electrodes are not on this surface (another scan's, or in other units?); nothing was written")]
     ElectrodeOff { id: u32, distance: f64, radius: f64 },
     #[error("the spring mesher did not settle: after {iterations} iterations {:.0} % of its {tets} tets are flat (radius ratio under {UNSETTLED_RADIUS_RATIO}); nothing was written. Check that the surface is closed and smooth at this h (try a larger --h), and report the input if it is", 100.0 * share)]
@@ -831,6 +833,26 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     Ok(VolumeMesh { mesh, radius_ratio: rr, min_dihedral: dmin, first_radius_ratio: first_rr, report })
 }
 
+/// Peak bytes per tet of the whole run (0.78 KiB at most measured, session 22).
+const BYTES_PER_TET: f64 = 800.0;
+/// Tets per node in the meshes (5.2 at the paper's size).
+const TETS_PER_NODE: f64 = 5.0;
+
+/// Refuses an h that would need more memory than the machine has (a mistyped --h would
+/// otherwise run for hours and then be killed): the fewest nodes it can give are the
+/// volume's at ratio·h everywhere (√2/s³ a unit volume at spacing s, as the face-centred
+/// lattice), or the surface's own vertices if they are kept; the sizes' table comes on top.
+fn too_large(surface: &SurfaceMesh, params: &MeshParams, bbox: (P3, P3)) -> Result<(), MeshError> {
+    let spacing = params.ratio * params.h;
+    let inside = std::f64::consts::SQRT_2 * signed_volume(&surface.v, &surface.f).abs() / (spacing * spacing * spacing);
+    let nodes = if params.fixed_surface { inside.max(surface.v.len() as f64) } else { inside };
+    let bytes = nodes * TETS_PER_NODE * BYTES_PER_TET + Sizing::table_bytes(params.h, bbox);
+    match crate::memory::over_memory(bytes) {
+        Some(total_gib) => Err(MeshError::TooLarge { h: params.h, nodes, gib: crate::memory::gib(bytes), total_gib }),
+        None => Ok(()),
+    }
+}
+
 /// What the spring starts from: the surface's level set (on a fixed surface, with the
 /// electrode outlines drawn into the surface first), its bounding box and sharp creases,
 /// the sizing h(x), and the nodes that never move.
@@ -849,6 +871,7 @@ fn domain(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams) 
         return Err(MeshError::Params(format!("h = {} must be positive, ratio = {} at least 1 and gradient = {} positive", params.h, params.ratio, params.gradient)));
     }
     let mut level_set = LevelSet::new(&surface.v, &surface.f)?;
+    too_large(surface, params, bounding_box(&surface.v).ok_or_else(|| MeshError::Params("empty surface".into()))?)?;
     if let Some((e, distance)) = electrodes.iter().map(|e| (e, level_set.distance(e.centre).abs())).find(|(e, d)| *d > e.radius) {
         return Err(MeshError::ElectrodeOff { id: e.id, distance, radius: e.radius });
     }

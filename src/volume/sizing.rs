@@ -79,6 +79,11 @@ impl Grid {
     }
 }
 
+/// The table's cells along each axis for h over `bbox` (spacing h/2, two cells of margin).
+fn table_cells(h: f64, bbox: (P3, P3)) -> [usize; 3] {
+    std::array::from_fn(|k| ((bbox.1[k] - bbox.0[k]) / (0.5 * h)).ceil() as usize + 5)
+}
+
 impl Sizing {
     /// Sizing refined to h round `sources` (centre, radius), growing by `GRADIENT`.
     pub fn new(h: f64, ratio: f64, sources: Vec<(P3, f64)>) -> Sizing {
@@ -99,6 +104,11 @@ impl Sizing {
         self
     }
 
+    /// The bytes that `tabulated` takes for this h over `bbox` (at most: none without sources).
+    pub fn table_bytes(h: f64, bbox: (P3, P3)) -> f64 {
+        4.0 * table_cells(h, bbox).iter().map(|&n| n as f64).product::<f64>()
+    }
+
     /// Tabulates h over `bbox` on a grid of spacing h/2 (exact lookups remain available via
     /// `direct`): each source sets the cells it covers, then forward and backward chamfer
     /// sweeps spread the limited growth, so the cost is the grid's size whatever the number
@@ -109,7 +119,7 @@ impl Sizing {
         }
         let step = 0.5 * self.h;
         let lo = bbox.0.map(|x| x - 2.0 * step);
-        let n: [usize; 3] = std::array::from_fn(|k| ((bbox.1[k] - bbox.0[k]) / step).ceil() as usize + 5);
+        let n = table_cells(self.h, bbox);
         let idx = |i: usize, j: usize, k: usize| (k * n[1] + j) * n[0] + i;
         // The cells as bits of non-negative f32s, whose order is the numbers' order: the
         // sources are stamped in parallel (a minimum, whatever the order) and the sweeps'
