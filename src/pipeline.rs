@@ -286,6 +286,10 @@ pub fn fix(job: &FixJob) -> Result<(crate::mesh::SurfaceMesh, crate::surface::fi
     Ok((fixed, report))
 }
 
+/// How many times `run` shortens its default h (by 0.85 each) for a fixed surface that strays
+/// from the scan.
+const SHORTENINGS: usize = 3;
+
 /// What `eitmesh run` is asked for.
 #[derive(Debug, Clone)]
 pub struct RunJob {
@@ -336,10 +340,13 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
         return Err(PipelineError::NoElectrodes { scan: job.scan.clone(), rejected: det_rejected.len() });
     }
 
-    let h = job.h.unwrap_or(job.diameter / 5.0);
+    // Without a given h, one that leaves the fixed surface too far from the scan is
+    // shortened (as `fix` does its own default).
     let stage = Stage::start("fix surface");
-    let params = crate::surface::fix::FixParams { h: Some(h), plane: job.plane, max_hole: job.max_hole, ..Default::default() };
-    let fv = fix_for_volume(&scan, found, h, (job.ratio, job.gradient), &params).map_err(|source| PipelineError::Fix { scan: job.scan.clone(), source })?;
+    let params = crate::surface::fix::FixParams { plane: job.plane, max_hole: job.max_hole, ..Default::default() };
+    let shortenings = if job.h.is_some() { 0 } else { SHORTENINGS };
+    let (fv, h) = fix_for_volume_shortening(&scan, found, job.h.unwrap_or(job.diameter / 5.0), (job.ratio, job.gradient), &params, shortenings)
+        .map_err(|source| PipelineError::Fix { scan: job.scan.clone(), source })?;
     // So is the scan, with its texture; and the fixing's freed memory goes back before
     // the meshing (on the paper-size phantom the run's peak was 50 MB over the mesher's own).
     drop(scan);
@@ -371,6 +378,30 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
     let (mesh_report, mut files) = mesh_surface(&fixed, &set, Some(h), (job.ratio, job.gradient), true, &job.out)?;
     files.extend([fixed_path, fix_path, job.out.join("overlay.png")]);
     Ok(RunSummary { fix: fix_report, electrodes: set, mesh: mesh_report, files })
+}
+
+/// [`fix_for_volume`], shortening h by 0.85 (up to `tries` times) while the fixed surface
+/// strays from the scan; returns the h it was fixed at.
+pub fn fix_for_volume_shortening(
+    scan: &crate::mesh::SurfaceMesh,
+    electrodes: Vec<crate::electrodes::detect::Electrode>,
+    mut h: f64,
+    (ratio, gradient): (f64, f64),
+    params: &crate::surface::fix::FixParams,
+    tries: usize,
+) -> Result<(FixedForVolume, f64), crate::surface::fix::FixError> {
+    use crate::surface::fix::{FixError, FixParams};
+    for tried in 0.. {
+        let at = FixParams { h: Some(h), ..params.clone() };
+        match fix_for_volume(scan, electrodes.clone(), h, (ratio, gradient), &at) {
+            Err(e @ (FixError::Strays { .. } | FixError::Misses { .. })) if tried < tries => {
+                log::info!("fix: at h = {h:.3} {e}; trying h = {:.3}", 0.85 * h);
+                h *= 0.85;
+            }
+            other => return other.map(|f| (f, h)),
+        }
+    }
+    unreachable!("the loop returns")
 }
 
 /// A scan fixed for the volume mesher, with its electrodes on the fixed surface.

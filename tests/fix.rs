@@ -290,6 +290,25 @@ fn run_takes_the_phantom_scan_to_a_tagged_volume_mesh() {
 /// 13.9°) by the base's rim; the next seeds are tried and the best mesh given (seed 3's,
 /// 17.7°), with the seed in report.json.
 #[test]
+fn run_shortens_its_default_h_when_the_fixed_surface_strays_from_the_scan() {
+    // 14 mm markers: h = 2.8 (a fifth of them) leaves the remeshed skin 0.91 mm from the
+    // scan, over the 0.68 allowed; the run goes on at 2.38, then 2.02 (before: an error).
+    let dir = tempfile::tempdir().unwrap();
+    let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params { diameter: 14.0, ..Default::default() }).unwrap();
+    eitmesh::phantom::write(&ph, dir.path(), eitmesh::io::texture::ImageFormat::Png, false).unwrap();
+    let out = dir.path().join("out");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).arg("run").arg(dir.path().join("scan.obj")).args(["--diameter", "14", "--out"]).arg(&out).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let h = report["h"].as_f64().unwrap();
+    assert!(h < 2.8 && h > 1.5, "h {h}");
+    assert_eq!(report["electrodes"].as_array().unwrap().len(), 32);
+    // A given h is kept: the same scan at --h 2.8 is refused.
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).arg("run").arg(dir.path().join("scan.obj")).args(["--diameter", "14", "--h", "2.8", "--out"]).arg(dir.path().join("given")).output().unwrap();
+    assert!(!run.status.success() && String::from_utf8_lossy(&run.stderr).contains("strays"), "{}", String::from_utf8_lossy(&run.stderr));
+}
+
+#[test]
 fn a_mesh_keeping_slivers_is_tried_again_from_the_next_seeds_and_the_best_given() {
     let dir = tempfile::tempdir().unwrap();
     let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params { seed: 5, ..Default::default() }).unwrap();

@@ -114,20 +114,9 @@ fn truth_electrodes(truth: &crate::phantom::Truth) -> Vec<Electrode> {
 
 /// Fixes `scan` at h (with sizing from `electrodes`), shortening h by 0.85 up to six
 /// times if the fixed surface strays from the scan.
-fn fixed(scan: &SurfaceMesh, electrodes: Vec<Electrode>, mut h: f64, ratio: f64, max_hole: Option<f64>) -> Result<(crate::pipeline::FixedForVolume, f64), String> {
-    use crate::surface::fix::{FixError, FixParams};
-    for tries in 0.. {
-        let params = FixParams { h: Some(h), max_hole, ..Default::default() };
-        match crate::pipeline::fix_for_volume(scan, electrodes.clone(), h, (ratio, crate::volume::sizing::GRADIENT), &params) {
-            Err(e @ (FixError::Strays { .. } | FixError::Misses { .. })) if tries < 6 => {
-                log::info!("bench: at h = {h:.3} {e}; trying h = {:.3}", 0.85 * h);
-                h *= 0.85;
-            }
-            Err(e) => return Err(format!("fixing the surface at h = {h:.3}: {e}")),
-            Ok(f) => return Ok((f, h)),
-        }
-    }
-    unreachable!("the loop returns")
+fn fixed(scan: &SurfaceMesh, electrodes: Vec<Electrode>, h: f64, ratio: f64, max_hole: Option<f64>) -> Result<(crate::pipeline::FixedForVolume, f64), String> {
+    let params = crate::surface::fix::FixParams { max_hole, ..Default::default() };
+    crate::pipeline::fix_for_volume_shortening(scan, electrodes, h, (ratio, crate::volume::sizing::GRADIENT), &params, 6).map_err(|e| format!("fixing the surface from h = {h:.3}: {e}"))
 }
 
 /// A suite's surface at about `nodes` nodes. `data` is the folder with NNscalp.stl and
