@@ -309,6 +309,22 @@ fn run_shortens_its_default_h_when_the_fixed_surface_strays_from_the_scan() {
 }
 
 #[test]
+fn every_electrode_outline_is_kept_in_the_boundary_on_phantom_seed_10() {
+    // Electrode 21's outline had one edge the boundary lacked (its flip left a tet of 9.4°,
+    // under the floor of 10° then): a triangle crossed the outline, 1.38 % of the area lost.
+    let dir = tempfile::tempdir().unwrap();
+    let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params { seed: 10, ..Default::default() }).unwrap();
+    eitmesh::phantom::write(&ph, dir.path(), eitmesh::io::texture::ImageFormat::Png, false).unwrap();
+    let out = dir.path().join("out");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).arg("run").arg(dir.path().join("scan.obj")).arg("--out").arg(&out).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let worst = report["electrodes"].as_array().unwrap().iter().map(|e| e["error_percent"].as_f64().unwrap().abs()).fold(0.0, f64::max);
+    assert!(worst <= 1.0, "electrode area error {worst:.2} %");
+    assert!(report["quality"]["dihedral_min"].as_f64().unwrap() >= 18.0);
+}
+
+#[test]
 fn a_mesh_keeping_slivers_is_tried_again_from_the_next_seeds_and_the_best_given() {
     let dir = tempfile::tempdir().unwrap();
     let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params { seed: 5, ..Default::default() }).unwrap();

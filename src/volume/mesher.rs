@@ -384,7 +384,7 @@ const SLIVER_ROUNDS: usize = 4;
 
 /// The least dihedral angle a boundary flip may leave to bring back an electrode's outline
 /// edge (other flips keep to `MeshParams::min_dihedral`).
-const OUTLINE_MIN_DIHEDRAL: f64 = 10.0;
+const OUTLINE_MIN_DIHEDRAL: f64 = 8.0;
 
 /// The process's peak resident memory as the kernel reports it (Linux), for the log.
 fn peak_memory() -> Option<String> {
@@ -651,7 +651,8 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         log::info!("boundary: {trimmed} tets at non-manifold edges removed");
     }
     // Where the boundary holds the other diagonal of two of the surface's triangles, a flip
-    // brings them back. An electrode's outline edge is worth a tet down to 10°: without it
+    // brings them back. An electrode's outline edge is worth a tet down to 8° (phantom seed
+    // 10 needed 9.4°, and the later stages lifted it past 18°): without it
     // a triangle's area (about 0.5 % of an electrode's) crosses the outline.
     let outline = match (&drawn, params.fixed_surface) {
         (Some(d), true) => super::contour_snap::outline_edges(&d.surface.f, &d.face_electrode),
