@@ -286,25 +286,33 @@ fn run_takes_the_phantom_scan_to_a_tagged_volume_mesh() {
     assert!(std::fs::read(out.join("mesh.vtu")).unwrap() == std::fs::read(again.join("mesh.vtu")).unwrap(), "two runs gave different meshes");
 }
 
-/// Phantom seed 5 at h = 2.1: the first seed's mesh keeps three tets under 18° (the least
-/// 13.9°) by the base's rim; the next seeds are tried and the best mesh given (seed 3's,
-/// 17.7°), with the seed in report.json.
+/// `eitmesh run` with `args` on a phantom written to a new folder (its output in `out`
+/// there): the folder and the run.
+fn run_on_phantom(params: eitmesh::phantom::Params, args: &[&str]) -> (tempfile::TempDir, std::process::Output) {
+    let dir = tempfile::tempdir().unwrap();
+    let ph = eitmesh::phantom::generate(&params).unwrap();
+    eitmesh::phantom::write(&ph, dir.path(), eitmesh::io::texture::ImageFormat::Png, false).unwrap();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).arg("run").arg(dir.path().join("scan.obj")).arg("--out").arg(dir.path().join("out")).args(args).output().unwrap();
+    (dir, run)
+}
+
+/// The report.json of a run that must have succeeded.
+fn report_of((dir, run): &(tempfile::TempDir, std::process::Output)) -> serde_json::Value {
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    serde_json::from_str(&std::fs::read_to_string(dir.path().join("out").join("report.json")).unwrap()).unwrap()
+}
+
 #[test]
 fn run_shortens_its_default_h_when_the_fixed_surface_strays_from_the_scan() {
     // 14 mm markers: h = 2.8 (a fifth of them) leaves the remeshed skin 0.91 mm from the
     // scan, over the 0.68 allowed; the run goes on at 2.38, then 2.02 (before: an error).
-    let dir = tempfile::tempdir().unwrap();
-    let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params { diameter: 14.0, ..Default::default() }).unwrap();
-    eitmesh::phantom::write(&ph, dir.path(), eitmesh::io::texture::ImageFormat::Png, false).unwrap();
-    let out = dir.path().join("out");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).arg("run").arg(dir.path().join("scan.obj")).args(["--diameter", "14", "--out"]).arg(&out).output().unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let params = eitmesh::phantom::Params { diameter: 14.0, ..Default::default() };
+    let report = report_of(&run_on_phantom(params.clone(), &["--diameter", "14"]));
     let h = report["h"].as_f64().unwrap();
     assert!(h < 2.8 && h > 1.5, "h {h}");
     assert_eq!(report["electrodes"].as_array().unwrap().len(), 32);
     // A given h is kept: the same scan at --h 2.8 is refused.
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).arg("run").arg(dir.path().join("scan.obj")).args(["--diameter", "14", "--h", "2.8", "--out"]).arg(dir.path().join("given")).output().unwrap();
+    let (_, run) = run_on_phantom(params, &["--diameter", "14", "--h", "2.8"]);
     assert!(!run.status.success() && String::from_utf8_lossy(&run.stderr).contains("strays"), "{}", String::from_utf8_lossy(&run.stderr));
 }
 
@@ -312,27 +320,18 @@ fn run_shortens_its_default_h_when_the_fixed_surface_strays_from_the_scan() {
 fn every_electrode_outline_is_kept_in_the_boundary_on_phantom_seed_10() {
     // Electrode 21's outline had one edge the boundary lacked (its flip left a tet of 9.4°,
     // under the floor of 10° then): a triangle crossed the outline, 1.38 % of the area lost.
-    let dir = tempfile::tempdir().unwrap();
-    let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params { seed: 10, ..Default::default() }).unwrap();
-    eitmesh::phantom::write(&ph, dir.path(), eitmesh::io::texture::ImageFormat::Png, false).unwrap();
-    let out = dir.path().join("out");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).arg("run").arg(dir.path().join("scan.obj")).arg("--out").arg(&out).output().unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let report = report_of(&run_on_phantom(eitmesh::phantom::Params { seed: 10, ..Default::default() }, &[]));
     let worst = report["electrodes"].as_array().unwrap().iter().map(|e| e["error_percent"].as_f64().unwrap().abs()).fold(0.0, f64::max);
     assert!(worst <= 1.0, "electrode area error {worst:.2} %");
     assert!(report["quality"]["dihedral_min"].as_f64().unwrap() >= 18.0);
 }
 
+/// Phantom seed 5 at h = 2.1: the first seed's mesh keeps three tets under 18° (the least
+/// 13.9°) by the base's rim; the next seeds are tried and the best mesh given (seed 3's,
+/// 17.7°), with the seed in report.json.
 #[test]
 fn a_mesh_keeping_slivers_is_tried_again_from_the_next_seeds_and_the_best_given() {
-    let dir = tempfile::tempdir().unwrap();
-    let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params { seed: 5, ..Default::default() }).unwrap();
-    eitmesh::phantom::write(&ph, dir.path(), eitmesh::io::texture::ImageFormat::Png, false).unwrap();
-    let out = dir.path().join("out");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).arg("run").arg(dir.path().join("scan.obj")).args(["--h", "2.1", "--out"]).arg(&out).output().unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let report = report_of(&run_on_phantom(eitmesh::phantom::Params { seed: 5, ..Default::default() }, &["--h", "2.1"]));
     let least = report["quality"]["dihedral_min"].as_f64().unwrap();
     assert!(least >= 17.0, "least dihedral {least:.1}°");
     assert!(report["seed"].as_u64().unwrap() > 1, "seed {}", report["seed"]);
