@@ -326,6 +326,18 @@ fn every_electrode_outline_is_kept_in_the_boundary_on_phantom_seed_10() {
     assert!(report["quality"]["dihedral_min"].as_f64().unwrap() >= 18.0);
 }
 
+#[test]
+fn no_node_is_left_wedged_against_the_boundary_on_phantom_seed_8() {
+    // Seed 8 had interior nodes just over boundary triangles (a fifth of their edges): caps
+    // of radius ratio 0.087 and 0.128 with dihedrals of 18-149°, which no flip or move
+    // mended. Collapsed into a neighbour, the least radius ratio is 0.30.
+    let report = report_of(&run_on_phantom(eitmesh::phantom::Params { seed: 8, ..Default::default() }, &[]));
+    let least = report["quality"]["radius_ratio_min"].as_f64().unwrap();
+    assert!(least >= 0.25, "least radius ratio {least:.3}");
+    assert!(report["quality"]["dihedral_min"].as_f64().unwrap() >= 18.0);
+    assert!(report["quality"]["dihedral_max"].as_f64().unwrap() <= 150.0);
+}
+
 /// Phantom seed 5 at h = 2.1: the first seed's mesh keeps three tets under 18° (the least
 /// 13.9°) by the base's rim; the next seeds are tried and the best mesh given (seed 3's,
 /// 17.7°), with the seed in report.json.

@@ -674,7 +674,10 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     }
     let flips = super::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
     let removed = super::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
-    log::info!("volume: {} 2-3 and {} 3-2 flips and {removed} edge removals raised the worst tet where they acted", flips.two_three, flips.three_two);
+    // A node wedged against the boundary (a cap over a boundary triangle: radius ratio 0.09
+    // on phantom seed 8) goes into a neighbour; the smoothing then mends round it.
+    let collapsed = super::vertex_collapse::collapse_vertices(&p, &mut t, spring.fixed, params.min_dihedral, 1e-3, 3);
+    log::info!("volume: {} 2-3 and {} 3-2 flips, {removed} edge removals and {collapsed} node collapses raised the worst tet where they acted", flips.two_three, flips.three_two);
     lap("boundary and flips", &mut clock);
     // The tets are final; the nodes move once more, each to raise its star's radius ratios
     // (on the phantom, mean 0.869 to 0.881 for the interior nodes, 0.888 with the surface's
@@ -694,8 +697,10 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let smoothing = super::star_smoothing::smooth_stars(&mut p, &t, &mobility, &rule, params.min_dihedral, 8, 2e-4);
     let more = super::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
     let more_removed = super::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
+    // And the caps the smoothing leaves (phantom seed 1: one of radius ratio 0.11).
+    let more_collapsed = super::vertex_collapse::collapse_vertices(&p, &mut t, spring.fixed, params.min_dihedral, 1e-3, 3);
     log::info!(
-        "volume: {} smoothing passes moved nodes {} times, mean radius ratio {:.4} → {:.4}; then {} 2-3 and {} 3-2 flips and {more_removed} edge removals",
+        "volume: {} smoothing passes moved nodes {} times, mean radius ratio {:.4} → {:.4}; then {} 2-3 and {} 3-2 flips, {more_removed} edge removals and {more_collapsed} node collapses",
         smoothing.passes, smoothing.moves, smoothing.mean_before, smoothing.mean_after, more.two_three, more.three_two
     );
     // Last, the slivers' own nodes (on the phantom, the one or two slivers the rest leaves).

@@ -23,3 +23,4 @@ pub mod spatial_sort;
 pub mod spring;
 pub mod star_smoothing;
 pub mod validate;
+pub mod vertex_collapse;
