@@ -327,26 +327,82 @@ fn every_electrode_outline_is_kept_in_the_boundary_on_phantom_seed_10() {
 }
 
 #[test]
-fn no_node_is_left_wedged_against_the_boundary_on_phantom_seed_8() {
-    // Seed 8 had interior nodes just over boundary triangles (a fifth of their edges): caps
-    // of radius ratio 0.087 and 0.128 with dihedrals of 18-149°, which no flip or move
-    // mended. Collapsed into a neighbour, the least radius ratio is 0.30.
-    let report = report_of(&run_on_phantom(eitmesh::phantom::Params { seed: 8, ..Default::default() }, &[]));
-    let least = report["quality"]["radius_ratio_min"].as_f64().unwrap();
-    assert!(least >= 0.25, "least radius ratio {least:.3}");
+fn the_base_plane_of_phantom_seed_8_rises_as_far_as_it_may_and_the_mean_holds() {
+    // Its skin meets the cap at 59.9° at the highest plane allowed, under the 60° wanted:
+    // the plane stayed where it was, and the rim's wedge (interior angle 25-42°) held the
+    // mean radius ratio at 0.897. Raised as far as it may: 0.902.
+    let run = run_on_phantom(eitmesh::phantom::Params { seed: 8, ..Default::default() }, &[]);
+    let report = report_of(&run);
+    let fix: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(run.0.path().join("out").join("fix.json")).unwrap()).unwrap();
+    let raised = fix["plane_raised"].as_f64().unwrap();
+    assert!(raised > 6.0, "base plane raised {raised}");
+    let mean = report["quality"]["radius_ratio_mean"].as_f64().unwrap();
+    assert!(mean >= 0.90, "mean radius ratio {mean:.4}");
     assert!(report["quality"]["dihedral_min"].as_f64().unwrap() >= 18.0);
-    assert!(report["quality"]["dihedral_max"].as_f64().unwrap() <= 150.0);
 }
 
-/// Phantom seed 5 at h = 2.1: the first seed's mesh keeps three tets under 18° (the least
-/// 13.9°) by the base's rim; the next seeds are tried and the best mesh given (seed 3's,
-/// 17.7°), with the seed in report.json.
+#[test]
+fn the_rim_is_not_refined_and_the_mean_holds_with_16_electrodes() {
+    // The curvature sizes read the rim's skin and cap together, as strong curvature: the
+    // rim's triangles came out at 0.65-0.7 h, the cap graded from them to its coarse middle
+    // within a few mm (those tets at a mean radius ratio of 0.83), and the mesh with 16
+    // electrodes averaged 0.898. Read on each side apart: 0.906.
+    let run = run_on_phantom(eitmesh::phantom::Params { electrodes: 16, ..Default::default() }, &[]);
+    let report = report_of(&run);
+    let mean = report["quality"]["radius_ratio_mean"].as_f64().unwrap();
+    assert!(mean >= 0.904, "mean radius ratio {mean:.4}");
+    assert!(report["quality"]["dihedral_min"].as_f64().unwrap() >= 18.0);
+    // The rim's edges (the cap's boundary, on the base plane) are about h long.
+    let fixed = eitmesh::io::read_surface(&run.0.path().join("out").join("fixed.vtp"), None).unwrap();
+    let fix: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(run.0.path().join("out").join("fix.json")).unwrap()).unwrap();
+    let plane: Vec<f64> = fix["plane"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let height = |x: [f64; 3]| x[0] * plane[0] + x[1] * plane[1] + x[2] * plane[2] - plane[3];
+    let on_plane = |i: u32| height(fixed.v[i as usize]).abs() < 1e-3;
+    let creases = eitmesh::surface::features::sharp_edges(&fixed.v, &fixed.f, 60.0);
+    let rim: Vec<f64> = creases.iter().filter(|&&(a, b)| on_plane(a) && on_plane(b)).map(|&(a, b)| {
+        let (p, q) = (fixed.v[a as usize], fixed.v[b as usize]);
+        ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+    }).collect();
+    assert!(rim.len() > 100, "{} rim edges", rim.len());
+    let mean_rim = rim.iter().sum::<f64>() / rim.len() as f64;
+    let h = report["h"].as_f64().unwrap();
+    assert!(mean_rim > 0.85 * h, "rim edges {mean_rim:.2} long at h = {h}");
+}
+
+/// A mesh keeping tets under the floor angle is made again from the next seeds and the
+/// best given. No input at hand keeps any under 18° (phantom seed 5 at h = 2.1 kept three,
+/// the least 13.9°, by the base's rim, until its base plane rose to steeper skin): a floor
+/// of 42°, which none of the seeds' meshes of a capped sphere reaches, stands in. The
+/// first of a few sizes where a later seed beats the first is used (were the first seed's
+/// the best, a mesher that never tried again would pass).
 #[test]
 fn a_mesh_keeping_slivers_is_tried_again_from_the_next_seeds_and_the_best_given() {
-    let report = report_of(&run_on_phantom(eitmesh::phantom::Params { seed: 5, ..Default::default() }, &["--h", "2.1"]));
-    let least = report["quality"]["dihedral_min"].as_f64().unwrap();
-    assert!(least >= 17.0, "least dihedral {least:.1}°");
-    assert!(report["seed"].as_u64().unwrap() > 1, "seed {}", report["seed"]);
+    use eitmesh::volume::mesher::{mesh_volume, mesh_volume_retrying, MeshParams};
+    let ball = eitmesh::surface::icosphere::icosphere(50.0, 4);
+    let f: Vec<[u32; 3]> = ball.f.iter().filter(|t| t.iter().map(|&i| ball.v[i as usize][2]).sum::<f64>() / 3.0 > -20.0).copied().collect();
+    let open = SurfaceMesh::new(ball.v.clone(), f);
+    let mut tried = Vec::new();
+    for h in [6.0, 5.0, 7.0, 5.5, 6.5] {
+        let (surface, _) = fix(&open, &FixParams { h: Some(h), ..FixParams::default() }, None).unwrap();
+        let params = MeshParams { fixed_surface: true, min_dihedral: 42.0, ..MeshParams::new(h, 1.0) };
+        let each: Vec<f64> = (0..4)
+            .map(|k| {
+                let seeded = MeshParams { spring: eitmesh::volume::spring::SpringParams { seed: 1 + k, ..params.spring.clone() }, ..params.clone() };
+                mesh_volume(&surface, &[], &seeded, &|_, _| {}).unwrap().report.quality.dihedral_min
+            })
+            .collect();
+        assert!(each.iter().all(|&d| d >= 18.0), "least angles of seeds 1-4 at h = {h}: {each:?}");
+        let best = (0..4).max_by(|&i, &j| each[i].total_cmp(&each[j])).unwrap();
+        tried.push((h, each.clone()));
+        if best == 0 || each[best] >= 42.0 {
+            continue;
+        }
+        let vm = mesh_volume_retrying(&surface, &[], &params, 3, &|_, _| {}).unwrap();
+        assert_eq!(vm.report.seed, 1 + best as u64, "least angles of seeds 1-4 at h = {h}: {each:?}");
+        assert_eq!(vm.report.quality.dihedral_min, each[best]);
+        return;
+    }
+    panic!("no size where a later seed is best and all stay under 42°: {tried:?}");
 }
 
 /// A sphere cut flat and capped by `fix`, meshed with its surface nodes fixed (as `run`

@@ -75,9 +75,13 @@ pub fn base_plane(v: &[P3], rim: &[u32], margin: f64) -> Plane {
 /// its dihedral angles large. This raises `plane` (in steps of `step`, at most `max_rise`)
 /// to the first height where, along the cut, the skin rises from the cap at `min_angle`
 /// degrees or more (for 95 % of the cut's length, weighted by triangle area: a scan is
-/// noisy). Returns the plane and how far it rose; the plane stays where it is if no height
-/// up to `max_rise` is steep enough.
-pub fn steep_plane(v: &[P3], f: &[[u32; 3]], plane: Plane, step: f64, max_rise: f64, min_angle: f64) -> (Plane, f64) {
+/// noisy). Returns the plane, how far it rose and the skin's angle there (degrees, the
+/// 95 % one; 90 if the plane cuts nothing). If no height up to `max_rise` is steep
+/// enough, the plane goes to the steepest one it passed if that is within `NEARLY` of
+/// `min_angle` (phantom seed 8 reached 59.9° at its last height, seed 5 at h = 2.1 59.3°;
+/// staying, they kept rims of 25-42° whose tets averaged 0.81-0.86, and seed 5's slivers),
+/// and stays otherwise (fran_cut's face: 53° at most, and a plane there keeps 8 % of it).
+pub fn steep_plane(v: &[P3], f: &[[u32; 3]], plane: Plane, step: f64, max_rise: f64, min_angle: f64) -> (Plane, f64, f64) {
     use crate::vec3::{cross, norm, sub};
     // The surface's own orientation may be either way: outward is the sign that makes the
     // whole open surface face away from the kept side's base (a dome over its opening).
@@ -94,6 +98,8 @@ pub fn steep_plane(v: &[P3], f: &[[u32; 3]], plane: Plane, step: f64, max_rise: 
     let sign = if normals.iter().map(|(n, a, h)| a * dot(*n, plane.normal) * f64::from(h.iter().all(|&x| x > 0.0))).sum::<f64>() < 0.0 { -1.0 } else { 1.0 };
     let limit = min_angle.to_radians().cos();
     let mut rise = 0.0;
+    // The cut's angle where the plane is, and the steepest height so far: (cos, rise).
+    let (mut start, mut steepest): (Option<f64>, Option<(f64, f64)>) = (None, None);
     while rise <= max_rise {
         // Triangles the plane at this height passes through: (cos of the skin's angle to
         // the cap, area).
@@ -109,13 +115,35 @@ pub fn steep_plane(v: &[P3], f: &[[u32; 3]], plane: Plane, step: f64, max_rise: 
             acc += c.1;
             acc >= 0.95 * total
         });
-        if p95.is_some_and(|c| c.0 <= limit) {
-            let origin = [0, 1, 2].map(|k| plane.origin[k] + rise * plane.normal[k]);
-            return (Plane { origin, normal: plane.normal }, rise);
+        if let Some(&(cos, _)) = p95 {
+            if cos <= limit {
+                return (raised(plane, rise), rise, degrees(cos));
+            }
+            if rise == 0.0 {
+                start = Some(cos);
+            }
+            if steepest.is_none_or(|(least, _)| cos < least) {
+                steepest = Some((cos, rise));
+            }
         }
         rise += step;
     }
-    (plane, 0.0)
+    match (start, steepest) {
+        (Some(here), Some((cos, best))) if degrees(cos) >= (min_angle - NEARLY).max(degrees(here) + 1.0) => (raised(plane, best), best, degrees(cos)),
+        (Some(here), _) => (plane, 0.0, degrees(here)),
+        (None, _) => (plane, 0.0, 90.0),
+    }
+}
+
+/// How far short of the wanted angle (degrees) a height may fall and still be taken.
+const NEARLY: f64 = 3.0;
+
+fn degrees(cos: f64) -> f64 {
+    cos.clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+fn raised(plane: Plane, rise: f64) -> Plane {
+    Plane { origin: [0, 1, 2].map(|k| plane.origin[k] + rise * plane.normal[k]), normal: plane.normal }
 }
 
 #[cfg(test)]
@@ -168,12 +196,52 @@ mod tests {
     fn a_plane_through_a_gentle_brim_rises_to_the_steep_wall() {
         let (v, f) = hat();
         let plane = Plane { origin: [0.0, 0.0, 0.3], normal: [0.0, 0.0, 1.0] };
-        let (raised, rise) = steep_plane(&v, &f, plane, 0.1, 5.0, 60.0);
+        let (raised, rise, _) = steep_plane(&v, &f, plane, 0.1, 5.0, 60.0);
         // The brim (6° steep) ends at z = 1, where the wall (90°) begins.
         assert!(rise > 0.6 && rise <= 0.8 + 1e-9, "raised by {rise}");
         assert!((raised.origin[2] - (0.3 + rise)).abs() < 1e-12);
         // Already on the wall: no rise. Too far to reach the wall: left where it was.
         assert_eq!(steep_plane(&v, &f, Plane { origin: [0.0, 0.0, 3.0], ..plane }, 0.1, 5.0, 60.0).1, 0.0);
         assert_eq!(steep_plane(&v, &f, plane, 0.1, 0.3, 60.0).1, 0.0);
+    }
+
+    /// A bell: z = 0.1 (20 − r)² for r from 20 down to 10, a brim that steepens from 0° at
+    /// z = 0 to 63° at z = 10 (the skin's angle at height z is atan(0.2 √(10 z))).
+    fn bell() -> (Vec<P3>, Vec<[u32; 3]>) {
+        let (rings, n) = (80, 64);
+        let mut v: Vec<P3> = Vec::new();
+        for i in 0..=rings {
+            let r = 20.0 - 10.0 * i as f64 / rings as f64;
+            for j in 0..n {
+                let a = std::f64::consts::TAU * j as f64 / n as f64;
+                v.push([r * a.cos(), r * a.sin(), 0.1 * (20.0 - r) * (20.0 - r)]);
+            }
+        }
+        let mut f = Vec::new();
+        for i in 0..rings {
+            for j in 0..n {
+                let (a, b, c, d) = (i * n + j, i * n + (j + 1) % n, (i + 1) * n + j, (i + 1) * n + (j + 1) % n);
+                f.push([a as u32, b as u32, d as u32]);
+                f.push([a as u32, d as u32, c as u32]);
+            }
+        }
+        (v, f)
+    }
+
+    #[test]
+    fn a_plane_that_nearly_reaches_steep_skin_goes_as_far_as_it_can() {
+        let (v, f) = bell();
+        let plane = Plane { origin: [0.0, 0.0, 0.5], normal: [0.0, 0.0, 1.0] };
+        // 60° is at z = 7.5: reached within a rise of 8.
+        let (_, rise, angle) = steep_plane(&v, &f, plane, 0.1, 8.0, 60.0);
+        assert!((rise - 7.0).abs() < 0.35 && angle >= 60.0, "raised by {rise} to {angle}°");
+        // Within a rise of 6.2 (z = 6.7: 58.5°) it goes as far as it can; within 3 (z = 3.5:
+        // 50°) it stays.
+        let (raised, rise, angle) = steep_plane(&v, &f, plane, 0.1, 6.2, 60.0);
+        assert!(rise > 6.05 && rise <= 6.2 + 1e-9, "raised by {rise}");
+        assert!((angle - 58.5).abs() < 1.0, "{angle}°");
+        assert!((raised.origin[2] - (0.5 + rise)).abs() < 1e-12);
+        let (_, rise, angle) = steep_plane(&v, &f, plane, 0.1, 3.0, 60.0);
+        assert!(rise == 0.0 && (angle - 24.0).abs() < 2.0, "raised by {rise}, {angle}°");
     }
 }

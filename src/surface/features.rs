@@ -172,3 +172,113 @@ pub fn curvature_sizes(v: &[P3], f: &[[u32; 3]], scale: f64, tolerance: f64) -> 
     }
     rep.iter().map(|&r| value[r as usize]).collect()
 }
+
+/// `curvature_sizes` on each side of the feature `lines` (edges as vertex pairs: the cap's
+/// rim, sharp creases) apart, a vertex on a line taking the least of its sides'. A
+/// neighbourhood reaching across a crease is far from any plane and read as strong
+/// curvature, though the crease is kept as a line and the triangles on each side lie on
+/// their own side's surface: on the phantom the rim's skin and cap asked for edges of
+/// 0.65-0.7 h, and the cap graded from them to its coarse middle in a few mm.
+pub fn curvature_sizes_apart(v: &[P3], f: &[[u32; 3]], lines: &[[u32; 2]], scale: f64, tolerance: f64) -> Vec<f64> {
+    let line: std::collections::HashSet<[u32; 2], foldhash::fast::FixedState> = lines.iter().map(|&[a, b]| [a.min(b), a.max(b)]).collect();
+    // Faces joined across the edges that are not on a line (union-find).
+    let mut parent: Vec<usize> = (0..f.len()).collect();
+    fn root(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    let mut by_edge: HashMap<[u32; 2], usize> = crate::hash::map_with_capacity(f.len() * 3 / 2);
+    for (i, t) in f.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let e = [a.min(b), a.max(b)];
+            if line.contains(&e) {
+                continue;
+            }
+            match by_edge.get(&e) {
+                Some(&j) => {
+                    let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
+                    parent[ri.max(rj)] = ri.min(rj);
+                }
+                None => {
+                    by_edge.insert(e, i);
+                }
+            }
+        }
+    }
+    let mut sides: HashMap<usize, Vec<[u32; 3]>> = crate::hash::map_with_capacity(4);
+    for (i, t) in f.iter().enumerate() {
+        sides.entry(root(&mut parent, i)).or_default().push(*t);
+    }
+    if sides.len() == 1 {
+        return curvature_sizes(v, f, scale, tolerance);
+    }
+    let mut keys: Vec<usize> = sides.keys().copied().collect();
+    keys.sort_unstable();
+    let mut least = vec![f64::INFINITY; v.len()];
+    for k in keys {
+        for (l, s) in least.iter_mut().zip(curvature_sizes(v, &sides[&k], scale, tolerance)) {
+            *l = l.min(s);
+        }
+    }
+    least
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A cube of side 40 in 10 × 10 squares a face, two triangles each, outward.
+    fn cube() -> (Vec<P3>, Vec<[u32; 3]>) {
+        let n = 10;
+        let mut index: HashMap<[i64; 3], u32> = HashMap::default();
+        let (mut v, mut f) = (Vec::new(), Vec::new());
+        let mut at = |g: [i64; 3], v: &mut Vec<P3>| *index.entry(g).or_insert_with(|| {
+            v.push(g.map(|c| 4.0 * c as f64));
+            (v.len() - 1) as u32
+        });
+        for axis in 0..3 {
+            for side in [0, n] {
+                let (u, w) = ((axis + 1) % 3, (axis + 2) % 3);
+                for i in 0..n {
+                    for j in 0..n {
+                        let corner = |a: i64, b: i64| {
+                            let mut g = [0; 3];
+                            (g[axis], g[u], g[w]) = (side, a, b);
+                            g
+                        };
+                        let q = [corner(i, j), corner(i + 1, j), corner(i + 1, j + 1), corner(i, j + 1)].map(|g| at(g, &mut v));
+                        // (u, w, axis) is right-handed: counter-clockwise seen from +axis.
+                        let (t1, t2) = ([q[0], q[1], q[2]], [q[0], q[2], q[3]]);
+                        if side == n {
+                            f.extend([t1, t2]);
+                        } else {
+                            f.extend([[t1[0], t1[2], t1[1]], [t2[0], t2[2], t2[1]]]);
+                        }
+                    }
+                }
+            }
+        }
+        (v, f)
+    }
+
+    #[test]
+    fn a_cube_asks_for_short_edges_at_its_creases_only_when_read_across_them() {
+        let (v, f) = cube();
+        assert_eq!(v.len(), 6 * 10 * 10 + 2);
+        let lines: Vec<[u32; 2]> = sharp_edges(&v, &f, 60.0).into_iter().map(|(a, b)| [a, b]).collect();
+        assert_eq!(lines.len(), 12 * 10);
+        // Read across the creases, the vertices next to them look curved.
+        let across = curvature_sizes(&v, &f, 6.0, 0.2);
+        let short = across.iter().filter(|s| s.is_finite()).count();
+        assert!(short > 100, "{short} vertices ask for shorter edges");
+        // Each face apart is flat: no vertex asks for anything.
+        let apart = curvature_sizes_apart(&v, &f, &lines, 6.0, 0.2);
+        assert!(apart.iter().all(|s| s.is_infinite()), "{:?}", apart.iter().filter(|s| s.is_finite()).take(5).collect::<Vec<_>>());
+        // Without lines, the same as read across.
+        assert_eq!(curvature_sizes_apart(&v, &f, &[], 6.0, 0.2), across);
+    }
+}

@@ -294,9 +294,11 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     // at most 4 h or 6 % of the scan (whichever is more: the wedge is the skin's, not h's).
     let (plane, plane_raised) = match plane {
         Some(p) if auto_base => {
-            let (p, rise) = super::base_plane::steep_plane(&v, &f, p, 0.25 * h, (4.0 * h).max(0.06 * extent), STEEP_ANGLE);
-            if rise > 0.0 {
+            let (p, rise, angle) = super::base_plane::steep_plane(&v, &f, p, 0.25 * h, (4.0 * h).max(0.06 * extent), STEEP_ANGLE);
+            if rise > 0.0 && angle >= STEEP_ANGLE {
                 log::info!("fix: base plane raised {} to where the skin meets it at {STEEP_ANGLE}° or more", g(rise));
+            } else if rise > 0.0 {
+                log::info!("fix: base plane raised {} (as far as it goes) to where the skin meets it at {angle:.1}° (wanted: {STEEP_ANGLE}°)", g(rise));
             }
             (Some(Plane { origin: [0, 1, 2].map(|k| p.origin[k] + params.lift * p.normal[k]), ..p }), rise + params.lift)
         }
@@ -377,7 +379,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     // Curved places (the nipple) get shorter edges, so that chords stay within 0.05 h of
     // the surface; the curvature is read at scale 1.5 h, above the scan's noise. (Found
     // while the closest-point index is built, which holds one core.)
-    let (on_surface, curvature) = rayon::join(|| Projector::new(&v, &f), || super::features::curvature_sizes(&v, &f, 1.5 * h, 0.05 * h));
+    let (on_surface, curvature) = rayon::join(|| Projector::new(&v, &f), || super::features::curvature_sizes_apart(&v, &f, &rim, 1.5 * h, 0.05 * h));
     let on_surface = on_surface.ok_or(FixError::Empty)?;
     log::debug!("fix: closest-point index of {} triangles and curvature sizes ({:.2} s)", f.len(), clock2.elapsed().as_secs_f64());
     let on_rim = LineProjector::new(&v, &rim);

@@ -357,7 +357,15 @@ pub fn draw_contours(surface: &SurfaceMesh, outlines: &[Outline], reach: f64) ->
     for (i, x) in surface.v.iter().enumerate() {
         grid.entry(cell(x)).or_default().push(i as u32);
     }
+    // The vertices of sharp creases (the cap's rim) are neither moved onto an outline nor
+    // passed through: phantom seed 10's electrode 22, 1.8 mm from the rim at its own size,
+    // took a rim vertex, leaving a tet of 5.4° on every seed and the electrode 8.9 % too
+    // large, both when the vertex moved and when the outline ran through it.
     let mut taken = vec![false; surface.v.len()];
+    for (a, b) in crate::surface::features::sharp_edges(&surface.v, &surface.f, 60.0) {
+        taken[a as usize] = true;
+        taken[b as usize] = true;
+    }
     let mut locked = crate::hash::HashSet::default();
     let mut loops: Vec<Option<Vec<u32>>> = Vec::new();
     for o in outlines {

@@ -915,7 +915,8 @@ fn domain(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams) 
     }
     // Curved places (the nipple, the rim) want edges short enough to follow the surface
     // within the 0.1 h that the checks allow (with a margin).
-    let want = crate::surface::features::curvature_sizes(&surface.v, &surface.f, 1.5 * params.h, 0.05 * params.h);
+    let lines: Vec<[u32; 2]> = creases.iter().map(|&(a, b)| [a, b]).collect();
+    let want = crate::surface::features::curvature_sizes_apart(&surface.v, &surface.f, &lines, 1.5 * params.h, 0.05 * params.h);
     let curved = surface.v.iter().zip(&want).filter(|(_, w)| **w < params.ratio * params.h).map(|(x, w)| (*x, 0.0, *w));
     // A fixed surface brings its own sizes: each vertex wants OWN_SIZE of the mean length of
     // its edges.
