@@ -327,6 +327,18 @@ fn every_electrode_outline_is_kept_in_the_boundary_on_phantom_seed_10() {
 }
 
 #[test]
+fn no_tet_is_left_under_radius_ratio_0_4_on_phantom_seeds_1_and_6() {
+    // Seed 1 kept a cap of 0.24 by the rim that no collapse mended, seed 6 one of 0.22 that
+    // the sliver lift made; their nodes move to raise their star's least (then 0.41, 0.42).
+    for seed in [1, 6] {
+        let report = report_of(&run_on_phantom(eitmesh::phantom::Params { seed, ..Default::default() }, &[]));
+        let least = report["quality"]["radius_ratio_min"].as_f64().unwrap();
+        assert!(least >= 0.4, "seed {seed}: least radius ratio {least:.3}");
+        assert!(report["quality"]["dihedral_min"].as_f64().unwrap() >= 18.0);
+    }
+}
+
+#[test]
 fn the_base_plane_of_phantom_seed_8_rises_as_far_as_it_may_and_the_mean_holds() {
     // Its skin meets the cap at 59.9° at the highest plane allowed, under the 60° wanted:
     // the plane stayed where it was, and the rim's wedge (interior angle 25-42°) held the

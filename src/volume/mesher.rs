@@ -386,6 +386,12 @@ const SLIVER_ROUNDS: usize = 4;
 /// edge (other flips keep to `MeshParams::min_dihedral`).
 const OUTLINE_MIN_DIHEDRAL: f64 = 8.0;
 
+/// Tets under this radius ratio at the end have their nodes moved to raise their star's
+/// least radius ratio (the caps left: at paper size, two of 0.11 by the rim). At 0.4 the
+/// least on phantom seeds 1-13 went from 0.22-0.41 to 0.41-0.44, the mean down by at most
+/// 0.00013; at 0.5, to 0.46-0.51, the mean down by up to 0.0006.
+const CAP_UNDER: f64 = 0.4;
+
 /// The process's peak resident memory as the kernel reports it (Linux), for the log.
 fn peak_memory() -> Option<String> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -719,6 +725,10 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         lifted += super::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
     }
     log::info!("volume: {lifted} moves of the slivers' nodes (fewer tets under the floor round them, then a larger least angle)");
+    // Then the caps and needles the rest leaves (the sliver lift's max-min of angles may
+    // make one: phantom seed 6, of radius ratio 0.22); this makes no tet under the floor.
+    let capped = super::star_smoothing::lift_caps(&mut p, &t, &mobility, &rule, params.min_dihedral, CAP_UNDER, 3);
+    log::info!("volume: {capped} moves of the nodes of tets under radius ratio {CAP_UNDER} (to raise their star's least)");
     lap("smoothing", &mut clock);
     if log::log_enabled!(log::Level::Debug) {
         // Where the slivers left are: how many of their nodes are fixed, how many faces on

@@ -299,13 +299,34 @@ pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &
 /// (exact), the star's least angle does not fall and, on the surface, `rule` allows it.
 /// Returns the moves made.
 pub fn lift_slivers(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &SurfaceRule, floor: f64, rounds: usize) -> usize {
+    let poor = |[a, b, c, d]: [P3; 4]| least_dihedral(a, b, c, d) < floor;
+    lift(p, t, mobility, rounds, &poor, &|p, star, v, faces| max_min_place(p, t, star, v, floor, faces, rule))
+}
+
+/// The caps and needles the rest leaves (tets under radius ratio `under` whose angles are
+/// not under `floor`), last: each free node of such a tet moves to raise its star's least
+/// radius ratio, by the compass search of `lift_slivers`. A move is kept only if every tet
+/// stays positive (exact), no more of the star's tets fall under `floor`, its least angle
+/// stays at or above the lesser of what it was and `floor` and, on the surface, `rule`
+/// allows it. Returns the moves made.
+pub fn lift_caps(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &SurfaceRule, floor: f64, under: f64, rounds: usize) -> usize {
+    let poor = |[a, b, c, d]: [P3; 4]| radius_ratio(a, b, c, d) < under;
+    lift(p, t, mobility, rounds, &poor, &|p, star, v, faces| max_min_radius_ratio_place(p, t, star, v, floor, faces, rule))
+}
+
+/// A place for node `v` (its star, its boundary faces if on the surface), or none.
+type Place<'a> = dyn Fn(&[P3], &[u32], usize, Option<&[[u32; 3]]>) -> Option<P3> + 'a;
+
+/// Moves each free node of a `poor` tet to its `place`, one node after the other, in rounds
+/// until a round moves none. Returns the moves made.
+fn lift(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rounds: usize, poor: &(dyn Fn([P3; 4]) -> bool + Sync), place: &Place) -> usize {
     let stars = Stars::new(p.len(), t);
     let faces = surface_faces(p, t, mobility);
     let mut moves = 0;
     for _ in 0..rounds {
         let mut nodes: Vec<usize> = t
             .par_iter()
-            .filter(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); least_dihedral(a, b, c, d) < floor })
+            .filter(|x| poor(x.map(|i| p[i as usize])))
             .flat_map_iter(|x| x.map(|i| i as usize))
             .filter(|&v| mobility[v] != Mobility::Fixed)
             .collect();
@@ -314,7 +335,7 @@ pub fn lift_slivers(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &
         let before = moves;
         for v in nodes {
             let on = (mobility[v] == Mobility::OnSurface).then(|| faces[v].as_slice());
-            if let Some(q) = max_min_place(p, t, stars.of(v), v, floor, on, rule) {
+            if let Some(q) = place(p, stars.of(v), v, on) {
                 p[v] = q;
                 moves += 1;
             }
@@ -329,6 +350,36 @@ pub fn lift_slivers(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &
 /// Where node `v` gives its star the largest least dihedral angle, by the compass search of
 /// `lift_slivers`; `None` if nowhere near is better.
 fn max_min_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, faces: Option<&[[u32; 3]]>, rule: &SurfaceRule) -> Option<P3> {
+    // Fewer tets under the floor first, then a larger least angle; never a smaller least
+    // angle than the star's to start with (fewer slivers but a worse one is no gain).
+    let score = |q: P3| star_angles(p, t, star, v, q, floor).map(|(m, under)| (-(under as f64), m));
+    let start = score(p[v])?;
+    let better = |a: (f64, f64), b: (f64, f64)| a.1 >= start.1 && (a.0 > b.0 || a.0 == b.0 && a.1 > b.1 + 1e-6);
+    compass_search(p, t, star, v, faces, rule, start, &score, &better)
+}
+
+/// Where node `v` gives its star the largest least radius ratio, by the compass search of
+/// `lift_slivers`, among places that keep the star's count under `floor` and its least angle
+/// at or above the lesser of what it was and `floor`; `None` if nowhere near is better.
+fn max_min_radius_ratio_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, faces: Option<&[[u32; 3]]>, rule: &SurfaceRule) -> Option<P3> {
+    let (least, under) = star_angles(p, t, star, v, p[v], floor)?;
+    let keep = least.min(floor);
+    let least_ratio = |q: P3| star.iter().map(|&j| { let [a, b, c, d] = corners(p, t[j as usize], v, q); radius_ratio(a, b, c, d) }).fold(f64::INFINITY, f64::min);
+    let score = |q: P3| match star_angles(p, t, star, v, q, floor) {
+        Some((m, u)) if u <= under && m >= keep => Some(least_ratio(q)),
+        _ => None,
+    };
+    let start = least_ratio(p[v]);
+    compass_search(p, t, star, v, faces, rule, start, &score, &|a: f64, b: f64| a > b + 1e-6)
+}
+
+/// The compass search of `lift_slivers` for node `v` from `start`, its place's score: steps
+/// to the best of its neighbours while that is `better` than where it is (a place `score`
+/// gives none is not allowed; on the surface, a place must be put back on it and `rule`
+/// must allow it), halving the step when none is. Where it ends if that is better than the
+/// start, else `None`.
+#[allow(clippy::too_many_arguments)]
+fn compass_search<S: Copy>(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, faces: Option<&[[u32; 3]]>, rule: &SurfaceRule, start: S, score: &dyn Fn(P3) -> Option<S>, better: &dyn Fn(S, S) -> bool) -> Option<P3> {
     let x = p[v];
     let len = mean_edge(p, t, star, v);
     let directions: Vec<P3> = match faces {
@@ -342,11 +393,6 @@ fn max_min_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, f
             (0..8).map(|k| { let a = std::f64::consts::TAU * k as f64 / 8.0; [0, 1, 2].map(|i| a.cos() * u[i] + a.sin() * w[i]) }).collect()
         }
     };
-    // Fewer tets under the floor first, then a larger least angle; never a smaller least
-    // angle than the star's to start with (fewer slivers but a worse one is no gain).
-    let score = |q: P3| star_angles(p, t, star, v, q, floor).map(|(m, under)| (-(under as f64), m));
-    let start = score(x)?;
-    let better = |a: (f64, f64), b: (f64, f64)| a.1 >= start.1 && (a.0 > b.0 || a.0 == b.0 && a.1 > b.1 + 1e-6);
     let (mut at, mut best) = (x, start);
     let mut step = 0.2 * len;
     for _ in 0..7 {
@@ -468,6 +514,29 @@ mod tests {
         assert!(moves > 0);
         assert!(least(&p) > l0 + 1.0, "least angle {l0} -> {}", least(&p));
         assert!(under(&p) <= u0, "{u0} -> {} tets under 18°", under(&p));
+        assert!(t.iter().all(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); orient(a, b, c, d) > 0 }));
+        assert_eq!(fixed, (0..p.len()).filter(|&i| !inner[i]).map(|i| p[i]).collect::<Vec<P3>>());
+    }
+
+    #[test]
+    fn lifting_the_caps_nodes_raises_the_least_radius_ratio_and_makes_no_new_or_worse_sliver() {
+        // After the smoothing, the compass search on the nodes of tets under radius ratio 0.3
+        // raises the least radius ratio of the tets it can move, without new slivers.
+        let (mut p, t, inner) = jittered_grid(0.6);
+        let mobility: Vec<Mobility> = inner.iter().map(|&i| if i { Mobility::Inside } else { Mobility::Fixed }).collect();
+        smooth_stars(&mut p, &t, &mobility, &ANYWHERE, 18.0, 8, 1e-5);
+        let movable: Vec<[u32; 4]> = t.iter().copied().filter(|x| x.iter().any(|&i| inner[i as usize])).collect();
+        let least_ratio = |p: &[P3]| movable.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); radius_ratio(a, b, c, d) }).fold(f64::INFINITY, f64::min);
+        let least = |p: &[P3]| t.iter().map(|&x| min_dihedral(p, x)).fold(180.0, f64::min);
+        let under = |p: &[P3]| t.iter().filter(|&&x| min_dihedral(p, x) < 18.0).count();
+        let (r0, l0, u0) = (least_ratio(&p), least(&p), under(&p));
+        assert!(r0 < 0.3, "the test wants caps left after the smoothing (least {r0})");
+        let fixed: Vec<P3> = (0..p.len()).filter(|&i| !inner[i]).map(|i| p[i]).collect();
+        let moves = lift_caps(&mut p, &t, &mobility, &ANYWHERE, 18.0, 0.3, 3);
+        assert!(moves > 0);
+        assert!(least_ratio(&p) > r0 + 0.02, "least radius ratio {r0} -> {}", least_ratio(&p));
+        assert!(under(&p) <= u0, "{u0} -> {} tets under 18°", under(&p));
+        assert!(least(&p) >= l0.min(18.0), "least angle {l0} -> {}", least(&p));
         assert!(t.iter().all(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); orient(a, b, c, d) > 0 }));
         assert_eq!(fixed, (0..p.len()).filter(|&i| !inner[i]).map(|i| p[i]).collect::<Vec<P3>>());
     }
