@@ -167,15 +167,11 @@ mod tests {
         assert!((q.height([1.0, 1.0, 3.0]) - 1.0).abs() < 1e-12);
     }
 
-    /// A hat: a brim rising gently from r = 20 (z = 0) to r = 10 (z = 1), a vertical wall
-    /// up to z = 10 and a flat top, as a surface of revolution.
-    fn hat() -> (Vec<P3>, Vec<[u32; 3]>) {
-        let mut profile: Vec<(f64, f64)> = (0..=10).map(|k| (20.0 - k as f64, 0.1 * k as f64)).collect();
-        profile.extend((1..=18).map(|k| (10.0, 1.0 + 0.5 * k as f64)));
-        profile.extend((1..10).map(|k| (10.0 - k as f64, 10.0)));
-        let n = 48;
+    /// The surface swept by turning `profile` ((r, z) pairs) about the z axis in `n` steps:
+    /// rings of vertices, two triangles between neighbouring rings per step.
+    fn revolved(profile: &[(f64, f64)], n: usize) -> (Vec<P3>, Vec<[u32; 3]>) {
         let mut v: Vec<P3> = Vec::new();
-        for &(r, z) in &profile {
+        for &(r, z) in profile {
             for j in 0..n {
                 let a = std::f64::consts::TAU * j as f64 / n as f64;
                 v.push([r * a.cos(), r * a.sin(), z]);
@@ -190,6 +186,15 @@ mod tests {
             }
         }
         (v, f)
+    }
+
+    /// A hat: a brim rising gently from r = 20 (z = 0) to r = 10 (z = 1), a vertical wall
+    /// up to z = 10 and a flat top, as a surface of revolution.
+    fn hat() -> (Vec<P3>, Vec<[u32; 3]>) {
+        let mut profile: Vec<(f64, f64)> = (0..=10).map(|k| (20.0 - k as f64, 0.1 * k as f64)).collect();
+        profile.extend((1..=18).map(|k| (10.0, 1.0 + 0.5 * k as f64)));
+        profile.extend((1..10).map(|k| (10.0 - k as f64, 10.0)));
+        revolved(&profile, 48)
     }
 
     #[test]
@@ -208,24 +213,8 @@ mod tests {
     /// A bell: z = 0.1 (20 − r)² for r from 20 down to 10, a brim that steepens from 0° at
     /// z = 0 to 63° at z = 10 (the skin's angle at height z is atan(0.2 √(10 z))).
     fn bell() -> (Vec<P3>, Vec<[u32; 3]>) {
-        let (rings, n) = (80, 64);
-        let mut v: Vec<P3> = Vec::new();
-        for i in 0..=rings {
-            let r = 20.0 - 10.0 * i as f64 / rings as f64;
-            for j in 0..n {
-                let a = std::f64::consts::TAU * j as f64 / n as f64;
-                v.push([r * a.cos(), r * a.sin(), 0.1 * (20.0 - r) * (20.0 - r)]);
-            }
-        }
-        let mut f = Vec::new();
-        for i in 0..rings {
-            for j in 0..n {
-                let (a, b, c, d) = (i * n + j, i * n + (j + 1) % n, (i + 1) * n + j, (i + 1) * n + (j + 1) % n);
-                f.push([a as u32, b as u32, d as u32]);
-                f.push([a as u32, d as u32, c as u32]);
-            }
-        }
-        (v, f)
+        let profile: Vec<(f64, f64)> = (0..=80).map(|i| { let r = 20.0 - 10.0 * i as f64 / 80.0; (r, 0.1 * (20.0 - r) * (20.0 - r)) }).collect();
+        revolved(&profile, 64)
     }
 
     #[test]
