@@ -131,8 +131,10 @@ pub fn snap_boundary(level_set: &LevelSet, p: &mut [P3], t: &[[u32; 4]], fixed: 
 
 /// Removes tets that bridge over the surface: those owning a boundary face whose centre lies
 /// more than `tolerance` from the surface while their own centroid is no deeper than that.
+/// A tet with a node that must stay inside (`inner`: with a fixed surface, a free node)
+/// stays: carving it would put that node in the boundary, off the surface.
 /// Returns how many went.
-pub fn carve_bridges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, tolerance: f64) -> usize {
+pub fn carve_bridges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, tolerance: f64, inner: &(dyn Fn(u32) -> bool + Sync)) -> usize {
     let centre = |idx: &[u32]| [0, 1, 2].map(|k| idx.iter().map(|&i| p[i as usize][k]).sum::<f64>() / idx.len() as f64);
     // The boundary faces (each's centre from its nodes in sorted order) and whether they lie
     // within the tolerance (a search bounded by it), in parallel.
@@ -142,7 +144,7 @@ pub fn carve_bridges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, tole
         once.par_iter()
             .filter(|(f, _)| !level_set.is_within(centre(&f[..]), tolerance))
             .map(|&(_, j)| j as usize)
-            .filter(|&k| level_set.distance(centre(&t[k])) > -tolerance)
+            .filter(|&k| !t[k].iter().any(|&i| inner(i)) && level_set.distance(centre(&t[k])) > -tolerance)
             .collect()
     };
     gone.sort_unstable();
@@ -206,6 +208,36 @@ pub fn trim_bad_edges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, rou
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_tet_bridging_a_notch_is_carved_unless_a_node_must_stay_inside() {
+        // An L-shaped prism (the notch x, y > 1 cut from a 2×2×1 box) and one tet over the
+        // notch: three corners on its walls, the fourth inside by the corner (node 3).
+        let l = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0], [1.0, 2.0], [0.0, 2.0]];
+        let mut v: Vec<P3> = l.iter().map(|&[x, y]| [x, y, 0.0]).collect();
+        v.extend(l.iter().map(|&[x, y]| [x, y, 1.0]));
+        // The L as four triangles (fans from its reflex corner 3), bottom and top.
+        let fan = [[3, 0, 1], [3, 1, 2], [3, 4, 5], [3, 5, 0]];
+        let mut f: Vec<[u32; 3]> = fan.iter().map(|&[a, b, c]| [a, c, b]).collect();
+        f.extend(fan.iter().map(|&[a, b, c]| [a + 6, b + 6, c + 6]));
+        for i in 0..6u32 {
+            let j = (i + 1) % 6;
+            f.push([i, j, j + 6]);
+            f.push([i, j + 6, i + 6]);
+        }
+        if crate::surface::orient::signed_volume(&v, &f) < 0.0 {
+            f.iter_mut().for_each(|x| x.swap(1, 2));
+        }
+        let level_set = LevelSet::new(&v, &f).expect("a closed L");
+        let p: Vec<P3> = vec![[1.6, 1.0, 0.5], [1.0, 1.6, 0.5], [1.6, 1.0, 0.9], [0.9, 0.9, 0.6]];
+        assert!(level_set.distance([1.4, 1.2, 0.63]) > 0.15, "the face's centre is in the notch");
+        let bridge = crate::volume::quality::positively(&p, [0, 1, 2, 3]);
+        let mut t = vec![bridge];
+        assert_eq!(carve_bridges(&level_set, &p, &mut t, 0.05, &|i| i == 3), 0);
+        assert_eq!(t, vec![bridge]);
+        assert_eq!(carve_bridges(&level_set, &p, &mut t, 0.05, &|_| false), 1);
+        assert!(t.is_empty());
+    }
 
     #[test]
     fn the_bad_edges_from_the_neighbours_are_those_a_sort_of_the_faces_finds() {

@@ -617,9 +617,12 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         t = repaired;
     }
     // Flat tets bridging over the surface (at a thin part such as the nipple) go, then the
-    // boundary is made manifold again.
+    // boundary is made manifold again. With a fixed surface, only tets of its own vertices:
+    // one with a free node put it in the boundary (phantom at 190k nodes: 0.31 under the
+    // surface, where no snap could take it; the checks failed, and the mesh was made again
+    // from the next seed).
     for _ in 0..4 {
-        if super::manifold::carve_bridges(&level_set, &p, &mut t, 0.08 * params.h) == 0 {
+        if super::manifold::carve_bridges(&level_set, &p, &mut t, 0.08 * params.h, &|i| params.fixed_surface && i as usize >= spring.fixed) == 0 {
             break;
         }
         let sorted = |x: &[u32; 4]| { let mut y = *x; y.sort_unstable(); y };
