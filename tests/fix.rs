@@ -339,6 +339,16 @@ fn no_tet_is_left_under_radius_ratio_0_4_on_phantom_seeds_1_and_6() {
 }
 
 #[test]
+fn every_outline_is_drawn_on_phantom_seed_1() {
+    // Electrode 24's outline had a side that could not be drawn (it passed next to a vertex
+    // its own outline had taken): tagged by distance, its area was 0.90 % off. Drawn half a
+    // side on: 0.20 %.
+    let report = report_of(&run_on_phantom(eitmesh::phantom::Params { seed: 1, ..Default::default() }, &[]));
+    let worst = report["electrodes"].as_array().unwrap().iter().map(|e| e["error_percent"].as_f64().unwrap().abs()).fold(0.0, f64::max);
+    assert!(worst <= 0.5, "electrode area error {worst:.2} %");
+}
+
+#[test]
 fn the_base_plane_of_phantom_seed_8_rises_as_far_as_it_may_and_the_mean_holds() {
     // Its skin meets the cap at 59.9° at the highest plane allowed, under the 60° wanted:
     // the plane stayed where it was, and the rim's wedge (interior angle 25-42°) held the

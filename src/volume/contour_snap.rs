@@ -21,6 +21,9 @@ pub struct Outline {
     pub centre: P3,
     pub radius: f64,
     pub points: Vec<P3>,
+    /// The same outline half a side on (none if empty), drawn instead where `points` cannot
+    /// be drawn edge for edge.
+    pub shifted: Vec<P3>,
 }
 
 /// The surface with the outlines drawn in, and which electrode each triangle lies under
@@ -349,8 +352,25 @@ fn draw_side(w: &mut Work, a: u32, b: u32, locked: &crate::hash::HashSet<(u32, u
     w.walk(a, b, locked, taken)
 }
 
-/// Draws `outlines` on `surface` (contour points within `reach` of a vertex).
+/// Draws `outlines` on `surface` (contour points within `reach` of a vertex). Where some
+/// cannot be drawn edge for edge, all are drawn again with those half a side on (each
+/// outline's `shifted`), and the drawing with more outlines drawn is kept (phantom seed 1's
+/// electrode 24 and seed 10's 22: a side passed next to a vertex it may not use, on seed 1
+/// one its own outline had taken, and the electrode was tagged by distance).
 pub fn draw_contours(surface: &SurfaceMesh, outlines: &[Outline], reach: f64) -> Drawn {
+    let first = draw_with(surface, outlines, reach, &vec![false; outlines.len()]);
+    let again: Vec<bool> = outlines.iter().zip(&first.exact).map(|(o, &e)| !e && !o.shifted.is_empty()).collect();
+    if !again.contains(&true) {
+        return first;
+    }
+    let second = draw_with(surface, outlines, reach, &again);
+    let drawn = |d: &Drawn| d.exact.iter().filter(|e| **e).count();
+    log::debug!("outlines drawn half a side on where they were not: {} of {} drawn, {} before", drawn(&second), outlines.len(), drawn(&first));
+    if drawn(&second) > drawn(&first) { second } else { first }
+}
+
+/// `draw_contours` with the `shifted` points of the outlines marked.
+fn draw_with(surface: &SurfaceMesh, outlines: &[Outline], reach: f64, shifted: &[bool]) -> Drawn {
     let mut w = Work::new(surface, CLOSE_SHARE * reach);
     let cell = |x: &P3| x.map(|c| (c / reach).floor() as i64);
     let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::default();
@@ -368,9 +388,10 @@ pub fn draw_contours(surface: &SurfaceMesh, outlines: &[Outline], reach: f64) ->
     }
     let mut locked = crate::hash::HashSet::default();
     let mut loops: Vec<Option<Vec<u32>>> = Vec::new();
-    for o in outlines {
-        let mut on = Vec::with_capacity(o.points.len());
-        for p in &o.points {
+    for (o, &shift) in outlines.iter().zip(shifted) {
+        let points = if shift { &o.shifted } else { &o.points };
+        let mut on = Vec::with_capacity(points.len());
+        for p in points {
             let mut near: Vec<(f64, u32)> = vertices_near(&grid, reach, *p)
                 .into_iter()
                 .map(|i| (norm(sub(w.v[i as usize], *p)), i))
@@ -517,7 +538,7 @@ mod tests {
             let a = std::f64::consts::TAU * k as f64 / n as f64;
             [c[0] + r * a.cos(), c[1] + r * a.sin(), 0.0]
         }).collect();
-        let d = draw_contours(&s, &[Outline { id: 7, centre: c, radius: r, points: points.clone() }], 0.75);
+        let d = draw_contours(&s, &[Outline { id: 7, centre: c, radius: r, points: points.clone(), shifted: Vec::new() }], 0.75);
         assert_eq!(d.exact, vec![true]);
         // The tagged faces are exactly the polygon: their area is the polygon's.
         let polygon = 0.5 * n as f64 * r * r * (std::f64::consts::TAU / n as f64).sin();

@@ -156,10 +156,10 @@ fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<super
             // The points on the surface at chord distance r from the centre: each point of
             // the tangent circle moved onto the surface, its distance in the tangent plane
             // corrected twice for the curvature.
-            let ring = |r: f64| -> Vec<P3> {
+            let ring = |r: f64, phase: f64| -> Vec<P3> {
                 (0..count)
                     .map(|k| {
-                        let a = step * k as f64;
+                        let a = step * k as f64 + phase;
                         let at = |rho: f64| level_set.query([0, 1, 2].map(|j| e.centre[j] + rho * (a.cos() * t1[j] + a.sin() * t2[j]))).1;
                         let mut rho = r;
                         let mut q = at(rho);
@@ -200,16 +200,17 @@ fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<super
             };
             let disc = std::f64::consts::PI * e.radius * e.radius;
             let mut r = e.radius * (step / step.sin()).sqrt();
-            let mut points = ring(r);
+            let mut points = ring(r, 0.0);
             for _ in 0..3 {
                 let a = area_inside(&points);
                 if a <= 0.0 {
                     break;
                 }
                 r *= (disc / a).sqrt();
-                points = ring(r);
+                points = ring(r, 0.0);
             }
-            super::contour_snap::Outline { id: e.id, centre: e.centre, radius: e.radius, points }
+            let shifted = ring(r, 0.5 * step);
+            super::contour_snap::Outline { id: e.id, centre: e.centre, radius: e.radius, points, shifted }
         })
         .collect()
 }
