@@ -151,6 +151,27 @@ mod tests {
         assert_eq!(t.len(), 4);
     }
 
+    /// The star of node 6 inside the octahedron of nodes 0-5 (+x, −x, +y, −y, +z, −z, each
+    /// moved as given), its tets positive.
+    fn octahedral_star(p: &[P3]) -> Vec<[u32; 4]> {
+        [[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]].iter().map(|&[a, b, c]| crate::volume::quality::positively(p, [a, b, c, 6])).collect()
+    }
+
+    #[test]
+    fn no_collapse_leaves_a_tet_under_the_floor_angle_even_where_it_would_raise_the_worst_most() {
+        // Node 6's star: worst radius ratio 0.151, least angle 24.6°. Onto ±z its tets'
+        // worst would be 0.364 at 16.1°, onto ±x 0.308 at 12.9°; onto ±y 0.212 at 28.2°.
+        let p: Vec<P3> = vec![[0.45, -0.17, 0.31], [-2.19, -0.32, -0.16], [-0.17, 2.09, -0.14], [-0.65, -2.96, -0.64], [-0.22, -0.63, 0.69], [0.03, 0.35, -1.95], [-0.65, 0.15, -0.13]];
+        let t = octahedral_star(&p);
+        let least = |t: &[[u32; 4]]| t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); least_dihedral(a, b, c, d) }).fold(180.0, f64::min);
+        assert!((worst(&p, &t) - 0.151).abs() < 0.001 && least(&t) > 24.0);
+        let star: Vec<u32> = (0..8).collect();
+        let (_, made) = best_collapse(&p, &t, &star, 6, 18.0, 1e-3).expect("a collapse onto ±y");
+        assert!(least(&made) >= 18.0, "least angle {}", least(&made));
+        assert!(made.iter().all(|x| x.contains(&2) && x.contains(&3)), "onto ±y: {made:?}");
+        assert!((worst(&p, &made) - 0.212).abs() < 0.001, "{}", worst(&p, &made));
+    }
+
     #[test]
     fn a_node_at_the_centre_of_an_icosahedron_stays() {
         // Its twenty tets are nearly regular (radius ratio 0.95); any collapse leaves the
