@@ -128,9 +128,12 @@ impl Work {
         }
     }
 
-    /// Inserts p (on the surface) as a new vertex in one of the triangles `near`: a split
-    /// into three, or of the edge it lies next to (and of the triangle across) when it is
-    /// close to one. Returns the new vertex, or None if p lies in none of them.
+    /// Inserts p (on the surface) as a new vertex in the nearest of the triangles `near` it
+    /// lies in (seen along the triangle's normal, give or take 5 % of it): a split into
+    /// three, or of the edge it lies next to (and of the triangle across) when it is close to
+    /// one. Returns the new vertex, or None if p lies in none of them. (The one holding p
+    /// most centrally was taken before: at `--gradient 0.5` on phantom seed 1 a coarse
+    /// triangle 2.4 from p, electrode 30 then 5.1 % too large.)
     fn insert(&mut self, p: P3, near: &[u32]) -> Option<u32> {
         let mut best: Option<(f64, u32, [f64; 3])> = None;
         for &k in near {
@@ -141,15 +144,12 @@ impl Work {
                 continue;
             }
             let bary = [dot(cross(sub(c, b), sub(p, b)), n) / nn, dot(cross(sub(a, c), sub(p, c)), n) / nn, dot(cross(sub(b, a), sub(p, a)), n) / nn];
-            let worst = bary.iter().copied().fold(f64::INFINITY, f64::min);
-            if best.is_none_or(|(w, _, _)| worst > w) {
-                best = Some((worst, k, bary));
+            let off = dot(n, sub(p, a)).abs() / nn.sqrt();
+            if bary.iter().all(|&x| x >= -0.05) && best.is_none_or(|(d, _, _)| off < d) {
+                best = Some((off, k, bary));
             }
         }
-        let (worst, k, bary) = best?;
-        if worst < -0.05 {
-            return None;
-        }
+        let (_, k, bary) = best?;
         let t = self.f[k as usize];
         // Onto the triangle's plane (the surface may have moved since p was taken on it).
         let [a, b, c] = t.map(|i| self.v[i as usize]);
@@ -501,6 +501,21 @@ mod tests {
         let id = |i: usize, j: usize| (j * (n + 1) + i) as u32;
         let f = (0..n).flat_map(|j| (0..n).flat_map(move |i| [[id(i, j), id(i + 1, j), id(i + 1, j + 1)], [id(i, j), id(i + 1, j + 1), id(i, j + 1)]])).collect();
         SurfaceMesh::new(v, f)
+    }
+
+    #[test]
+    fn a_point_goes_into_the_triangle_it_lies_on_not_one_over_it_that_holds_it_more_centrally() {
+        // A triangle 2 over the grid whose middle is over the point, which lies 0.1 from a
+        // side of its own triangle.
+        let mut s = grid(12);
+        let n = s.v.len() as u32;
+        s.v.extend([[4.9, 4.5, 2.0], [6.9, 4.5, 2.0], [5.9, 6.5, 2.0]]);
+        s.f.push([n, n + 1, n + 2]);
+        let mut w = Work::new(&s, 0.15);
+        let near: Vec<u32> = (0..w.f.len() as u32).collect();
+        let i = w.insert([5.9, 5.5, 0.0], &near).expect("a triangle holds it");
+        assert_eq!(w.v[i as usize], [5.9, 5.5, 0.0]);
+        assert_eq!(w.faces_of[n as usize].len(), 1, "the triangle over it is as it was");
     }
 
     #[test]
