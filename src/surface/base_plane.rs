@@ -27,6 +27,11 @@ impl Plane {
         Some(Plane { origin: n.map(|x| x * d), normal: n })
     }
 
+    /// The plane moved by `by` along its normal.
+    pub fn raised(self, by: f64) -> Plane {
+        Plane { origin: [0, 1, 2].map(|k| self.origin[k] + by * self.normal[k]), normal: self.normal }
+    }
+
     pub fn height(&self, x: P3) -> f64 {
         dot(self.normal, [x[0] - self.origin[0], x[1] - self.origin[1], x[2] - self.origin[2]])
     }
@@ -117,7 +122,7 @@ pub fn steep_plane(v: &[P3], f: &[[u32; 3]], plane: Plane, step: f64, max_rise: 
         });
         if let Some(&(cos, _)) = p95 {
             if cos <= limit {
-                return (raised(plane, rise), rise, degrees(cos));
+                return (plane.raised(rise), rise, degrees(cos));
             }
             if rise == 0.0 {
                 start = Some(cos);
@@ -129,7 +134,7 @@ pub fn steep_plane(v: &[P3], f: &[[u32; 3]], plane: Plane, step: f64, max_rise: 
         rise += step;
     }
     match (start, steepest) {
-        (Some(here), Some((cos, best))) if degrees(cos) >= (min_angle - NEARLY).max(degrees(here) + 1.0) => (raised(plane, best), best, degrees(cos)),
+        (Some(here), Some((cos, best))) if degrees(cos) >= (min_angle - NEARLY).max(degrees(here) + 1.0) => (plane.raised(best), best, degrees(cos)),
         (Some(here), _) => (plane, 0.0, degrees(here)),
         (None, _) => (plane, 0.0, 90.0),
     }
@@ -140,10 +145,6 @@ const NEARLY: f64 = 3.0;
 
 fn degrees(cos: f64) -> f64 {
     cos.clamp(-1.0, 1.0).acos().to_degrees()
-}
-
-fn raised(plane: Plane, rise: f64) -> Plane {
-    Plane { origin: [0, 1, 2].map(|k| plane.origin[k] + rise * plane.normal[k]), normal: plane.normal }
 }
 
 #[cfg(test)]

@@ -180,47 +180,26 @@ pub fn curvature_sizes(v: &[P3], f: &[[u32; 3]], scale: f64, tolerance: f64) -> 
 /// their own side's surface: on the phantom the rim's skin and cap asked for edges of
 /// 0.65-0.7 h, and the cap graded from them to its coarse middle in a few mm.
 pub fn curvature_sizes_apart(v: &[P3], f: &[[u32; 3]], lines: &[[u32; 2]], scale: f64, tolerance: f64) -> Vec<f64> {
-    let line: std::collections::HashSet<[u32; 2], foldhash::fast::FixedState> = lines.iter().map(|&[a, b]| [a.min(b), a.max(b)]).collect();
-    // Faces joined across the edges that are not on a line (union-find).
-    let mut parent: Vec<usize> = (0..f.len()).collect();
-    fn root(parent: &mut [usize], mut i: usize) -> usize {
-        while parent[i] != i {
-            parent[i] = parent[parent[i]];
-            i = parent[i];
-        }
-        i
-    }
-    let mut by_edge: HashMap<[u32; 2], usize> = crate::hash::map_with_capacity(f.len() * 3 / 2);
-    for (i, t) in f.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            let e = [a.min(b), a.max(b)];
-            if line.contains(&e) {
-                continue;
-            }
-            match by_edge.get(&e) {
-                Some(&j) => {
-                    let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
-                    parent[ri.max(rj)] = ri.min(rj);
-                }
-                None => {
-                    by_edge.insert(e, i);
-                }
+    let line: crate::hash::HashSet<u64> = lines.iter().map(|&[a, b]| (a.min(b) as u64) << 32 | a.max(b) as u64).collect();
+    // Faces joined across the edges that are not on a line.
+    let mut sets = super::topology::UnionFind::new(f.len());
+    for run in super::topology::sorted_sides(f).chunk_by(|x, y| x.0 == y.0) {
+        if !line.contains(&run[0].0) {
+            for x in &run[1..] {
+                sets.union((run[0].1 / 3) as usize, (x.1 / 3) as usize);
             }
         }
     }
-    let mut sides: HashMap<usize, Vec<[u32; 3]>> = crate::hash::map_with_capacity(4);
+    let mut sides: std::collections::BTreeMap<usize, Vec<[u32; 3]>> = std::collections::BTreeMap::new();
     for (i, t) in f.iter().enumerate() {
-        sides.entry(root(&mut parent, i)).or_default().push(*t);
+        sides.entry(sets.find(i)).or_default().push(*t);
     }
     if sides.len() == 1 {
         return curvature_sizes(v, f, scale, tolerance);
     }
-    let mut keys: Vec<usize> = sides.keys().copied().collect();
-    keys.sort_unstable();
     let mut least = vec![f64::INFINITY; v.len()];
-    for k in keys {
-        for (l, s) in least.iter_mut().zip(curvature_sizes(v, &sides[&k], scale, tolerance)) {
+    for side in sides.values() {
+        for (l, s) in least.iter_mut().zip(curvature_sizes(v, side, scale, tolerance)) {
             *l = l.min(s);
         }
     }

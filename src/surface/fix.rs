@@ -300,7 +300,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
             } else if rise > 0.0 {
                 log::info!("fix: base plane raised {} (as far as it goes) to where the skin meets it at {angle:.1}° (wanted: {STEEP_ANGLE}°)", g(rise));
             }
-            (Some(Plane { origin: [0, 1, 2].map(|k| p.origin[k] + params.lift * p.normal[k]), ..p }), rise + params.lift)
+            (Some(p.raised(params.lift)), rise + params.lift)
         }
         other => (other, 0.0),
     };
@@ -319,7 +319,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
         while auto_base && lift < 2.0 * h {
             let Some(at) = super::pinch::pinch(&super::pinch::plane_outline(&v, &f, p.origin, p.normal), 0.25 * h, h) else { break };
             log::info!("fix: the cut outline nearly touches itself at ({:.1}, {:.1}, {:.1}): base plane raised {}", at[0], at[1], at[2], g(0.2 * h));
-            p.origin = [0, 1, 2].map(|k| p.origin[k] + 0.2 * h * p.normal[k]);
+            p = p.raised(0.2 * h);
             lift += 0.2 * h;
         }
         log::debug!("fix: pinch test done ({:.2} s)", clock.elapsed().as_secs_f64());
