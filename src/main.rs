@@ -240,6 +240,10 @@ enum BenchCommand {
         /// Also write the rows as JSON.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Also pyEIT's DistMesh (the ball suite only; a Python with pyeit, from
+        /// $EITMESH_PYTHON or python3): minutes at 50k nodes.
+        #[arg(long)]
+        pyeit: bool,
     },
     /// Our Delaunay kernel against CGAL and TetGen (with the `reference` feature).
     Delaunay {
@@ -429,7 +433,7 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             }
             Ok(())
         }
-        Command::Bench { what: BenchCommand::Mesh { surface, nodes, h, electrodes, ratio, fixed_surface, data, out } } => {
+        Command::Bench { what: BenchCommand::Mesh { surface, nodes, h, electrodes, ratio, fixed_surface, data, out, pyeit } } => {
             use eitmesh::bench::mesh;
             let cases: Vec<mesh::Case> = if mesh::SUITES.contains(&surface.as_str()) {
                 nodes.iter().map(|&n| mesh::suite(&surface, n, &data)).collect::<Result<_, _>>()?
@@ -441,12 +445,12 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
                     None => Vec::new(),
                 };
                 let h = h.ok_or("give --h for a surface file")?;
-                vec![mesh::Case { name: format!("{surface}, h = {h}"), surface: s, electrodes, h, ratio, fixed_surface }]
+                vec![mesh::Case { name: format!("{surface}, h = {h}"), surface: s, electrodes, h, ratio, fixed_surface, ball: None }]
             };
             let mut all = Vec::new();
             for case in &cases {
                 log::info!("bench mesh: {}", case.name);
-                let rows = mesh::run(case)?;
+                let rows = mesh::run(case, pyeit)?;
                 println!("\n{} ({} surface triangles)\n", case.name, case.surface.f.len());
                 print!("{}", mesh::table(&rows));
                 all.push(serde_json::json!({ "case": case.name, "surface_triangles": case.surface.f.len(), "rows": rows }));

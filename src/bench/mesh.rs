@@ -41,7 +41,12 @@ pub struct Case {
     pub ratio: f64,
     /// Our mesher keeps the surface's vertices (a surface remeshed to h(x)).
     pub fixed_surface: bool,
+    /// The radius, if the surface is the ball's centred at the origin (pyEIT can mesh it).
+    pub ball: Option<f64>,
 }
+
+/// The ball suite's radius, in mm.
+pub const BALL_RADIUS: f64 = 50.0;
 
 /// The built-in suites.
 pub const SUITES: [&str; 4] = ["ball", "phantom", "scalp", "bunny"];
@@ -125,13 +130,13 @@ pub fn suite(name: &str, nodes: usize, data: &std::path::Path) -> Result<Case, S
     let uniform = |h: f64| -> Box<dyn Fn([f64; 3]) -> f64 + Sync> { Box::new(move |_| h) };
     match name {
         "ball" => {
-            let coarse = crate::surface::icosphere::icosphere(50.0, 4);
+            let coarse = crate::surface::icosphere::icosphere(BALL_RADIUS, 4);
             let ls = LevelSet::new(&coarse.v, &coarse.f).map_err(|e| e.to_string())?;
-            let h = h_for_nodes(&ls, ([-50.0; 3], [50.0; 3]), nodes, 4.0, &uniform);
+            let h = h_for_nodes(&ls, ([-BALL_RADIUS; 3], [BALL_RADIUS; 3]), nodes, 4.0, &uniform);
             counted(nodes, h, &|h| {
                 // Level 5 has edges of about 2.3 mm, level 6 about 1.2 mm: a level finer than h.
-                let surface = crate::surface::icosphere::icosphere(50.0, if h >= 2.5 { 5 } else { 6 });
-                Ok((Case { name: format!("ball r = 50 mm, h = {h:.2}"), surface, electrodes: Vec::new(), h, ratio: 1.0, fixed_surface: false }, true))
+                let surface = crate::surface::icosphere::icosphere(BALL_RADIUS, if h >= 2.5 { 5 } else { 6 });
+                Ok((Case { name: format!("ball r = {BALL_RADIUS} mm, h = {h:.2}"), surface, electrodes: Vec::new(), h, ratio: 1.0, fixed_surface: false, ball: Some(BALL_RADIUS) }, true))
             })
         }
         "phantom" => {
@@ -150,7 +155,7 @@ pub fn suite(name: &str, nodes: usize, data: &std::path::Path) -> Result<Case, S
                 // The scan's holes are filled at every h, as the other scans' (at 200k nodes
                 // the default allowance, 6 h, was under its 4.8 mm hole).
                 let (f, got) = fixed(&ph.scan, electrodes.clone(), h, 3.0, Some(report.max_hole))?;
-                let case = Case { name: format!("phantom seed 1, {} electrodes, h = {got:.2} (ratio 3)", f.electrodes.len()), surface: f.surface, electrodes: f.electrodes, h: got, ratio: 3.0, fixed_surface: true };
+                let case = Case { name: format!("phantom seed 1, {} electrodes, h = {got:.2} (ratio 3)", f.electrodes.len()), surface: f.surface, electrodes: f.electrodes, h: got, ratio: 3.0, fixed_surface: true, ball: None };
                 Ok((case, got == h))
             })
         }
@@ -167,7 +172,7 @@ pub fn suite(name: &str, nodes: usize, data: &std::path::Path) -> Result<Case, S
                 // The holes the default fix filled are filled at every h (by default a finer
                 // h allows only smaller holes: the bunny's 12 mm ones fail under h = 2).
                 let (f, got) = fixed(&scan, Vec::new(), h, 1.0, Some(report.max_hole))?;
-                Ok((Case { name: format!("{file} fixed, h = {got:.2}"), surface: f.surface, electrodes: Vec::new(), h: got, ratio: 1.0, fixed_surface: true }, got == h))
+                Ok((Case { name: format!("{file} fixed, h = {got:.2}"), surface: f.surface, electrodes: Vec::new(), h: got, ratio: 1.0, fixed_surface: true, ball: None }, got == h))
             })
         }
         other => Err(format!("no suite {other:?}: the suites are {}", SUITES.join(", "))),
@@ -201,8 +206,12 @@ fn row(name: &str, seconds: f64, p: &[[f64; 3]], t: &[[u32; 4]], ls: &LevelSet, 
     }
 }
 
-/// Meshes the case's surface with each mesher.
-pub fn run(case: &Case) -> Result<Vec<Row>, String> {
+/// Meshes the case's surface with each mesher; with `pyeit`, pyEIT's DistMesh too (on the
+/// ball only), at our node count.
+pub fn run(case: &Case, pyeit: bool) -> Result<Vec<Row>, String> {
+    if pyeit && case.ball.is_none() {
+        return Err(format!("pyEIT meshes only the ball suite (it has no distance to a triangle surface), not {}", case.name));
+    }
     let (surface, electrodes) = (&case.surface, &case.electrodes[..]);
     let ls = LevelSet::new(&surface.v, &surface.f).map_err(|e| e.to_string())?;
     let mut rows = Vec::new();
@@ -212,6 +221,10 @@ pub fn run(case: &Case) -> Result<Vec<Row>, String> {
     // seeds (timed too).
     let vm = mesh_volume_retrying(surface, electrodes, &params, 3, &|_, _| {}).map_err(|e| format!("eitmesh: {e}"))?;
     rows.push(row("eitmesh", start.elapsed().as_secs_f64(), &vm.mesh.p, &vm.mesh.t, &ls, electrodes));
+    if let Some(radius) = case.ball.filter(|_| pyeit) {
+        let m = super::pyeit::mesh_ball(radius, vm.mesh.p.len())?;
+        rows.push(row(&format!("pyeit {} distmesh", m.version), m.seconds, &m.p, &m.t, &ls, electrodes));
+    }
     #[cfg(feature = "reference")]
     {
         use crate::bridge::{cgal, tetgen};
@@ -268,10 +281,12 @@ pub fn table(rows: &[Row]) -> String {
     }
     if let Some(ours) = rows.first() {
         for peer in &rows[1..] {
+            let per_tet = (ours.seconds / ours.tets as f64) / (peer.seconds / peer.tets as f64);
+            // A peer far slower reads better as how many times faster we are.
+            let faster = if per_tet < 0.5 { format!(" ({:.0}× faster)", 1.0 / per_tet) } else { String::new() };
             s.push_str(&format!(
-                "\neitmesh / {}: time per tet {:.2}×, mean radius ratio {:+.3}, min dihedral {:+.1}°",
+                "\neitmesh / {}: time per tet {per_tet:.2}×{faster}, mean radius ratio {:+.3}, min dihedral {:+.1}°",
                 peer.mesher,
-                (ours.seconds / ours.tets as f64) / (peer.seconds / peer.tets as f64),
                 ours.radius_ratio_mean - peer.radius_ratio_mean,
                 ours.dihedral_min - peer.dihedral_min
             ));

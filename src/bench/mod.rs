@@ -5,3 +5,4 @@ pub mod electrodes;
 pub mod fix;
 pub mod mesh;
 pub mod points;
+pub mod pyeit;
