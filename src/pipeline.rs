@@ -242,6 +242,9 @@ pub fn mesh_surface(
             r.quality.dihedral_min
         );
     }
+    if let Some(warning) = crate::volume::mesher::area_warning(&r.electrodes, crate::volume::mesher::AREA_ERROR_GOAL) {
+        log::warn!("{warning}");
+    }
     let stage = Stage::start("write mesh");
     let files = write_mesh_outputs(out, &vm, electrodes)?;
     stage.finish(format!("{} files in {}", files.len(), out.display()));

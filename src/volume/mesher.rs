@@ -67,6 +67,26 @@ pub fn electrode_areas(p: &[P3], faces: &[[u32; 3]], tags: &[i32], electrodes: &
         .collect()
 }
 
+/// The goal for each electrode's area in the mesh, off πr² by at most this many %.
+pub const AREA_ERROR_GOAL: f64 = 1.0;
+
+/// A warning naming the electrodes whose area is off πr² by more than `limit` %, the worst
+/// first (an EIT solver's contact there is off by as much); None if there are none.
+pub fn area_warning(areas: &[ElectrodeArea], limit: f64) -> Option<String> {
+    let mut off: Vec<&ElectrodeArea> = areas.iter().filter(|a| a.error_percent.abs() > limit).collect();
+    off.sort_by(|a, b| b.error_percent.abs().total_cmp(&a.error_percent.abs()).then(a.id.cmp(&b.id)));
+    let names: Vec<String> = off.iter().map(|a| format!("{} ({:+.2} %)", a.id, a.error_percent)).collect();
+    let (one, many) = ("electrode", "electrodes");
+    (!off.is_empty()).then(|| {
+        format!(
+            "{} {} {} an area in the mesh more than {limit} % off πr²: see report.json's electrodes (a smaller --h follows the outlines closer)",
+            if off.len() == 1 { one } else { many },
+            names.join(", "),
+            if off.len() == 1 { "has" } else { "have" }
+        )
+    })
+}
+
 /// What `report.json` says about a volume mesh.
 #[derive(Debug, Clone, Serialize)]
 pub struct MeshReport {
@@ -956,6 +976,16 @@ pub fn first_node_count(surface: &SurfaceMesh, electrodes: &[Electrode], params:
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_area_warning_names_the_electrodes_off_by_more_than_the_limit_worst_first() {
+        let area = |id: u32, error_percent: f64| ElectrodeArea { id, faces: 10, area: 0.0, disc_area: 0.0, error_percent };
+        assert_eq!(area_warning(&[area(1, 0.4), area(2, -1.0), area(3, 0.99)], AREA_ERROR_GOAL), None);
+        let one = area_warning(&[area(1, 0.4), area(2, -1.3)], AREA_ERROR_GOAL).expect("electrode 2 is off");
+        assert!(one.starts_with("electrode 2 (-1.30 %) has an area"), "{one}");
+        let two = area_warning(&[area(7, 1.2), area(1, 0.4), area(30, 5.1)], AREA_ERROR_GOAL).expect("two are off");
+        assert!(two.starts_with("electrodes 30 (+5.10 %), 7 (+1.20 %) have an area in the mesh more than 1 % off"), "{two}");
+    }
 
     #[test]
     fn known_depths_are_lower_bounds_exact_where_they_matter() {
