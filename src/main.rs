@@ -435,6 +435,12 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
         }
         Command::Bench { what: BenchCommand::Mesh { surface, nodes, h, electrodes, ratio, fixed_surface, data, out, pyeit } } => {
             use eitmesh::bench::mesh;
+            if pyeit {
+                if surface != "ball" {
+                    return Err(format!("--pyeit runs on the ball suite only (pyEIT has no distance to a triangle surface), not {surface}").into());
+                }
+                eitmesh::bench::pyeit::check()?;
+            }
             let cases: Vec<mesh::Case> = if mesh::SUITES.contains(&surface.as_str()) {
                 nodes.iter().map(|&n| mesh::suite(&surface, n, &data)).collect::<Result<_, _>>()?
             } else {

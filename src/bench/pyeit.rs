@@ -20,11 +20,27 @@ pub struct PyEitMesh {
 /// What to do when the interpreter or pyeit is missing.
 const INSTALL: &str = "install pyEIT in a virtual environment (on Debian: apt-get install python3-venv; python3 -m venv ~/pyeit && ~/pyeit/bin/pip install pyeit==1.2.4) and run with EITMESH_PYTHON=~/pyeit/bin/python";
 
+/// The interpreter to run pyEIT with: `$EITMESH_PYTHON`, else python3.
+fn python() -> String {
+    std::env::var("EITMESH_PYTHON").unwrap_or_else(|_| "python3".into())
+}
+
+/// Whether the interpreter can import pyeit (checked before any meshing starts).
+pub fn check() -> Result<(), String> {
+    let python = python();
+    let ran = std::process::Command::new(&python).args(["-c", "import pyeit, numpy"]).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).status();
+    match ran {
+        Ok(status) if status.success() => Ok(()),
+        Ok(_) => Err(format!("pyEIT: {python} cannot import pyeit; {INSTALL}")),
+        Err(e) => Err(format!("pyEIT: cannot run {python}: {e}; {INSTALL}")),
+    }
+}
+
 /// pyEIT's mesh of the ball of `radius` at about `nodes` nodes: its initial nodes are a
 /// cubic lattice of spacing h0 cut to the unit ball, so h0 = (4π/3 / nodes)^⅓; the nodes
 /// are scaled to `radius`.
 pub fn mesh_ball(radius: f64, nodes: usize) -> Result<PyEitMesh, String> {
-    let python = std::env::var("EITMESH_PYTHON").unwrap_or_else(|_| "python3".into());
+    let python = python();
     let h0 = (4.0 * std::f64::consts::PI / 3.0 / nodes.max(1) as f64).cbrt();
     let dir = std::env::temp_dir().join(format!("eitmesh-pyeit-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| format!("pyEIT: cannot make {}: {e}", dir.display()))?;
