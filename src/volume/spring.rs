@@ -142,20 +142,26 @@ pub fn spring_mesh(
 ) -> Result<SpringResult, SpringError> {
     let (h_min, _) = sizing.range();
     let geps = 0.1 * h_min;
-    let mut p = initial_nodes(level_set, bbox, sizing, fixed, surface, params.seed);
+    let (mut p, mut known) = initial_nodes_known(level_set, bbox, sizing, fixed, surface, params.seed);
     let nfix = fixed.len();
     // The free nodes along the Hilbert curve: the edges' and the sizing table's memory is
     // then read nearly in order (the lattice came in rows).
     let order = super::spatial_sort::hilbert_order(&p[nfix..]);
     let free: Vec<P3> = order.iter().map(|&i| p[nfix + i as usize]).collect();
+    let free_known: Vec<Option<f64>> = order.iter().map(|&i| known[nfix + i as usize]).collect();
     p.truncate(nfix);
     p.extend(free);
+    known.truncate(nfix);
+    known.extend(free_known);
     if p.len() <= nfix + 4 {
         return Err(SpringError::Empty(h_min));
     }
-    // Last signed distance of each node and how far it has moved since.
-    let mut dist: Vec<f64> = p.par_iter().map(|&x| level_set.distance(x)).collect();
-    let mut queries = p.len();
+    // Last signed distance of each node (or, for a node deep inside, a bound over it: the
+    // node is asked once it has moved that far), and how far it has moved since. A deep
+    // node's exact distance was the costliest query of all (on a ball, from near its
+    // centre the search visits every triangle: 0.85 s of the spring's 4.5 s at 100k nodes).
+    let mut dist: Vec<f64> = p.par_iter().zip(&known).map(|(&x, k)| k.unwrap_or_else(|| level_set.distance(x))).collect();
+    let mut queries = known.iter().filter(|k| k.is_none()).count();
     let mut moved_since = vec![0.0f64; p.len()];
     let mut at_triangulation = p.clone();
     // How far each node may go from there before the next triangulation (squared).
@@ -382,6 +388,13 @@ pub fn spring_mesh(
 /// smallest h, thinned to the local h(x) (kept with probability (h_min / h)³), inside the
 /// surface and clear of the nodes before it.
 pub fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &[P3], surface: &[P3], seed: u64) -> Vec<P3> {
+    initial_nodes_known(level_set, bbox, sizing, fixed, surface, seed).0
+}
+
+/// `initial_nodes`, with what is known of each one's signed distance: exact where the
+/// level set was asked, a bound over it (d(x) ≤ d(c) + |x − c|) in a block decided by its
+/// centre c, nothing for the fixed and surface nodes.
+fn initial_nodes_known(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &[P3], surface: &[P3], seed: u64) -> (Vec<P3>, Vec<Option<f64>>) {
     let (h_min, _) = sizing.range();
     let a = 1.1 * h_min;
     let (lo, hi) = bbox;
@@ -415,42 +428,48 @@ pub fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixe
         b.1 = std::array::from_fn(|k| b.1[k].max(x[k]));
     }
     let h_max = sizing.range().1;
-    let sure: Vec<Option<bool>> = boxes
+    // Each block's decision (inside, outside or neither) with its centre and distance.
+    let sure: Vec<(Option<bool>, P3, f64)> = boxes
         .par_iter()
         .map(|(lo, hi)| {
             let centre: P3 = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
             let r = 0.5 * sq(sub(*hi, *lo)).sqrt();
             let d = level_set.distance(centre);
-            if d + r < -0.2 * h_max {
+            let sure = if d + r < -0.2 * h_max {
                 Some(true)
             } else if d - r > 0.0 {
                 Some(false)
             } else {
                 None
-            }
+            };
+            (sure, centre, d)
         })
         .collect();
-    let kept: Vec<P3> = lattice
+    let kept: Vec<(P3, f64)> = lattice
         .par_iter()
         .zip(&draws)
         .enumerate()
-        .filter(|(m, (x, u))| {
+        .filter_map(|(m, (x, u))| {
             // A block wholly outside decides first (without h there).
-            let sure = sure[block_of(*m)];
+            let (sure, centre, d) = sure[block_of(m)];
             if sure == Some(false) {
-                return false;
+                return None;
             }
-            let h = sizing.at(**x);
-            **u < (h_min / h).powi(3) && sure.unwrap_or_else(|| level_set.distance(**x) < -0.2 * h)
+            let h = sizing.at(*x);
+            if *u >= (h_min / h).powi(3) {
+                return None;
+            }
+            let dist = if sure == Some(true) { d + sq(sub(*x, centre)).sqrt() } else { level_set.distance(*x) };
+            (dist < -0.2 * h).then_some((*x, dist))
         })
-        .map(|(_, (x, _))| *x)
         .collect();
     // Greedy thinning on a hash grid of cell h_min: a point is taken if no taken point lies
     // within `share`·h of it.
     let mut grid: crate::hash::HashMap<[i64; 3], Vec<P3>> = crate::hash::HashMap::default();
     let cell = |x: &P3| x.map(|c| (c / h_min).floor() as i64);
     let mut p: Vec<P3> = Vec::new();
-    let mut take = |x: P3, share: f64, force: bool, p: &mut Vec<P3>| {
+    let mut known: Vec<Option<f64>> = Vec::new();
+    let mut take = |x: P3, share: f64, force: bool, p: &mut Vec<P3>| -> bool {
         let r = share * sizing.at(x);
         let reach = (r / h_min).ceil() as i64;
         let c = cell(&x);
@@ -460,7 +479,7 @@ pub fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixe
                     for dz in -reach..=reach {
                         if let Some(list) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
                             if list.iter().any(|q| sq(sub(*q, x)) < r * r) {
-                                return;
+                                return false;
                             }
                         }
                     }
@@ -469,17 +488,23 @@ pub fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixe
         }
         grid.entry(c).or_default().push(x);
         p.push(x);
+        true
     };
     for &f in fixed {
         take(f, 0.0, true, &mut p);
+        known.push(None);
     }
     for &s in surface {
-        take(s, 0.8, false, &mut p);
+        if take(s, 0.8, false, &mut p) {
+            known.push(None);
+        }
     }
-    for x in kept {
-        take(x, 0.6, false, &mut p);
+    for (x, dist) in kept {
+        if take(x, 0.6, false, &mut p) {
+            known.push(Some(dist));
+        }
     }
-    p
+    (p, known)
 }
 
 /// Which side each tet of the last triangulation fell on, with its centroid and distance
@@ -927,6 +952,28 @@ pub fn push(f: &mut P3, d: P3, l: f64, l0: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_initial_nodes_known_distances_are_bounds_over_the_true_ones_exact_where_asked() {
+        let ball = crate::surface::icosphere::icosphere(10.0, 3);
+        let ls = LevelSet::new(&ball.v, &ball.f).expect("a closed ball");
+        let sizing = Sizing::new(0.8, 1.0, Vec::new());
+        let fixed = [[0.0, 0.0, 9.9]];
+        let (p, known) = initial_nodes_known(&ls, ([-10.0; 3], [10.0; 3]), &sizing, &fixed, &ball.v, 5);
+        assert_eq!(p, initial_nodes(&ls, ([-10.0; 3], [10.0; 3]), &sizing, &fixed, &ball.v, 5));
+        assert_eq!(p.len(), known.len());
+        let (mut exact, mut bounded) = (0, 0);
+        for (x, k) in p.iter().zip(&known) {
+            let Some(k) = *k else { continue };
+            let d = ls.distance(*x);
+            assert!(k < 0.0 && k >= d - 1e-12, "at {x:?}: known {k}, the level set says {d}");
+            if k == d { exact += 1 } else { bounded += 1 }
+        }
+        // The fixed node and the surface's come with nothing known; the lattice's all known,
+        // deep ones by their block's bound.
+        assert_eq!(known.iter().filter(|k| k.is_none()).count(), p.len() - exact - bounded);
+        assert!(known[0].is_none() && exact > 100 && bounded > 100, "{exact} exact, {bounded} bounded of {}", p.len());
+    }
 
     #[test]
     fn a_node_out_of_the_domain_pushes_no_node_and_counts_in_no_scale() {
