@@ -571,9 +571,12 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // The domain's tets of moved nodes, for ODT and the sliver rounds: the spring's last
     // triangulation repaired, and the tets' sides remembered.
     let mut sides = spring.sides;
-    // Each node's depth where it was last asked: a node that has not moved keeps it, and one
-    // still deeper than 2 h(x) by the 1-Lipschitz bound needs no exact value.
-    let mut asked: Vec<(P3, f64)> = Vec::new();
+    // Each node's depth where it was last asked (or a lower bound of it): a node that has
+    // not moved keeps it, and one still deeper than h(x) by the 1-Lipschitz bound needs no
+    // exact value. The spring's bounds to begin with (on the ball at 100k nodes, asking
+    // every node again took half of ODT's 1.5 s); a fixed surface's free nodes are asked
+    // below where the bound is not enough.
+    let mut asked: Vec<(P3, f64)> = p.iter().copied().zip(spring.depth.iter().copied()).collect();
     if params.fixed_surface {
         // Free nodes that came to rest against the fixed boundary (within a third of h of
         // it: in the plane of a flat cap, no spring pushes them inward) make slivers with
