@@ -14,7 +14,7 @@ fn assert_closed_in_one_piece(case: &Case) {
 #[test]
 fn the_ball_suite_meets_its_node_target_and_the_peers_are_matched_to_our_tet_count() {
     let case = suite("ball", 10_000, &common::data("")).unwrap();
-    let rows = run(&case).unwrap();
+    let rows = run(&case, false).unwrap();
     let ours = &rows[0];
     assert_eq!(ours.mesher, "eitmesh");
     assert!((ours.nodes as f64 / 10_000.0 - 1.0).abs() < 0.3, "{} nodes for a target of 10,000", ours.nodes);
@@ -42,7 +42,7 @@ fn the_ball_suite_meets_its_node_target_and_the_peers_are_matched_to_our_tet_cou
 fn the_phantom_suite_measures_electrode_areas_for_every_mesher() {
     let case = suite("phantom", 4000, &common::data("")).unwrap();
     assert!(case.electrodes.len() >= 30, "{} electrodes on the fixed phantom", case.electrodes.len());
-    let rows = run(&case).unwrap();
+    let rows = run(&case, false).unwrap();
     for r in &rows {
         let e = r.electrode_area_error.unwrap_or_else(|| panic!("{}: no electrode area", r.mesher));
         assert!(e.is_finite() && e < 100.0, "{}: electrode area error {e} %", r.mesher);
@@ -55,7 +55,7 @@ fn the_phantom_suite_meets_its_node_target_with_no_tet_under_18_degrees() {
     // node count it comes within a few per cent. At that h (2.19) an outline once drew an
     // edge 0.07 h long, and four tets under 10° stood on it.
     let case = suite("phantom", 10_000, &common::data("")).unwrap_or_else(|e| panic!("{e}"));
-    let rows = run(&case).unwrap();
+    let rows = run(&case, false).unwrap();
     let ours = &rows[0];
     assert!((ours.nodes as f64 / 10_000.0 - 1.0).abs() < 0.08, "{} nodes for a target of 10,000 (h = {})", ours.nodes, case.h);
     assert!(ours.dihedral_min >= 18.0 && ours.under_10 == 0, "{ours:?}");
