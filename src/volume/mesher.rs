@@ -76,15 +76,8 @@ pub fn area_warning(areas: &[ElectrodeArea], limit: f64) -> Option<String> {
     let mut off: Vec<&ElectrodeArea> = areas.iter().filter(|a| a.error_percent.abs() > limit).collect();
     off.sort_by(|a, b| b.error_percent.abs().total_cmp(&a.error_percent.abs()).then(a.id.cmp(&b.id)));
     let names: Vec<String> = off.iter().map(|a| format!("{} ({:+.2} %)", a.id, a.error_percent)).collect();
-    let (one, many) = ("electrode", "electrodes");
-    (!off.is_empty()).then(|| {
-        format!(
-            "{} {} {} an area in the mesh more than {limit} % off πr²: see report.json's electrodes (a smaller --h follows the outlines closer)",
-            if off.len() == 1 { one } else { many },
-            names.join(", "),
-            if off.len() == 1 { "has" } else { "have" }
-        )
-    })
+    let (noun, verb) = if off.len() == 1 { ("electrode", "has") } else { ("electrodes", "have") };
+    (!off.is_empty()).then(|| format!("{noun} {} {verb} an area in the mesh more than {limit} % off πr²: see report.json's electrodes (a smaller --h follows the outlines closer)", names.join(", ")))
 }
 
 /// What `report.json` says about a volume mesh.
