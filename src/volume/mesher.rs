@@ -569,7 +569,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // exact value. The spring's bounds to begin with (on the ball at 100k nodes, asking
     // every node again took half of ODT's 1.5 s); a fixed surface's free nodes are asked
     // below where the bound is not enough.
-    let mut asked: Vec<(P3, f64)> = p.iter().copied().zip(spring.depth.iter().copied()).collect();
+    let mut asked: Vec<(P3, f64)>;
     if params.fixed_surface {
         // Free nodes that came to rest against the fixed boundary (within a third of h of
         // it: in the plane of a flat cap, no spring pushes them inward) make slivers with
@@ -596,11 +596,13 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         }
         // The depths are ODT's first (the fixed nodes lie on the surface).
         asked = p.iter().copied().zip(depth).collect();
+    } else {
+        asked = p.iter().copied().zip(spring.depth.iter().copied()).collect();
     }
     // The tets are the last `inside_tets`' (the spring's cut, or the one after the drop).
     let on_boundary_now = sides.boundary_nodes(p.len());
     // The depths known so far, ODT's to begin with: the spring's, or those after the drop.
-    let depth_now: Vec<f64> = if params.fixed_surface { asked.iter().map(|a| a.1).collect() } else { spring.depth.clone() };
+    let depth_now: Vec<f64> = asked.iter().map(|a| a.1).collect();
     let mut retriangulate = |pp: &[P3]| {
         let depth = known_depths(&level_set, &sizing, &asked, pp);
         asked = pp.iter().copied().zip(depth.iter().copied()).collect();
