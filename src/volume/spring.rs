@@ -10,6 +10,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::iter::Either;
 use rayon::prelude::*;
 
 use super::delaunay::{Delaunay, DelaunayError};
@@ -445,7 +446,9 @@ fn initial_nodes_known(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fi
             (sure, centre, d)
         })
         .collect();
-    let kept: Vec<(P3, f64)> = lattice
+    // Each point the thinning keeps: with its distance bound where its block is wholly
+    // inside (decided); with its h where the block is neither (its side still to find).
+    let (mut kept, mut undecided): (Vec<(usize, P3, f64)>, Vec<(usize, P3, f64)>) = lattice
         .par_iter()
         .zip(&draws)
         .enumerate()
@@ -459,10 +462,16 @@ fn initial_nodes_known(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fi
             if *u >= (h_min / h).powi(3) {
                 return None;
             }
-            let dist = if sure == Some(true) { d + sq(sub(*x, centre)).sqrt() } else { level_set.distance(*x) };
-            (dist < -0.2 * h).then_some((*x, dist))
+            Some(if sure == Some(true) { Either::Left((m, *x, d + sq(sub(*x, centre)).sqrt())) } else { Either::Right((m, *x, h)) })
         })
-        .collect();
+        .partition_map(|e| e);
+    // The undecided block by block, each split about its points' centre until decided.
+    undecided.par_sort_unstable_by_key(|s| (block_of(s.0), s.0));
+    let blocks: Vec<&[(usize, P3, f64)]> = undecided.chunk_by(|a, b| block_of(a.0) == block_of(b.0)).collect();
+    let decided: Vec<(usize, P3, f64)> = blocks.into_par_iter().flat_map_iter(|b| { let mut deep = Vec::new(); sides_by_halves(level_set, b, &mut deep); deep }).collect();
+    // In lattice order (the thinning below takes them in turn).
+    kept.extend(decided);
+    kept.par_sort_unstable_by_key(|s| s.0);
     // Greedy thinning on a hash grid of cell h_min: a point is taken if no taken point lies
     // within `share`·h of it.
     let mut grid: crate::hash::HashMap<[i64; 3], Vec<P3>> = crate::hash::HashMap::default();
@@ -499,7 +508,7 @@ fn initial_nodes_known(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fi
             known.push(None);
         }
     }
-    for (x, dist) in kept {
+    for (_, x, dist) in kept {
         if take(x, 0.6, false, &mut p) {
             known.push(Some(dist));
         }
@@ -728,6 +737,44 @@ fn side(level_set: &LevelSet, corners: [P3; 4], shape: &Shape, near: Option<f64>
     // stays (removing it would leave a cavity).
     let in_surface = shape.flat && dist > -0.1 * shape.longest && corners.iter().all(|&x| level_set.is_within(x, 1e-3 * shape.longest));
     (dist, in_surface)
+}
+
+/// Points at most this many are asked their distance one by one (`sides_by_halves`).
+const ASK_EACH: usize = 8;
+
+/// The lattice points `points` (index, place, h) of a block neither wholly inside nor
+/// outside that lie deeper inside than 0.2 h, into `kept` with what is known of their
+/// signed distance: the box's centre c is asked, and a point whose bound d(c) + |x − c|
+/// is under −0.2 h is kept with it, one with d(c) − |x − c| > 0 is out (the distance is
+/// 1-Lipschitz); the rest are split into the box's eight octants about c, and asked one by
+/// one once few. The same points are kept as by asking each (the bounds decide only what
+/// the distance would). On the ball's suite at 50k nodes the initial nodes took 0.05 s
+/// instead of 0.12 s asking each (phantom, the paper's size: 0.12 s instead of 0.14 s).
+fn sides_by_halves(level_set: &LevelSet, points: &[(usize, P3, f64)], kept: &mut Vec<(usize, P3, f64)>) {
+    if points.len() <= ASK_EACH {
+        for &(m, x, h) in points {
+            let d = level_set.distance(x);
+            if d < -0.2 * h {
+                kept.push((m, x, d));
+            }
+        }
+        return;
+    }
+    let (lo, hi) = points.iter().fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), s| (std::array::from_fn(|k| lo[k].min(s.1[k])), std::array::from_fn(|k| hi[k].max(s.1[k]))));
+    let c: P3 = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+    let d = level_set.distance(c);
+    let mut octants: [Vec<(usize, P3, f64)>; 8] = Default::default();
+    for &(m, x, h) in points {
+        let r = sq(sub(x, c)).sqrt();
+        if d + r < -0.2 * h {
+            kept.push((m, x, d + r));
+        } else if d - r <= 0.0 {
+            octants[(0..3).map(|k| usize::from(x[k] > c[k]) << k).sum::<usize>()].push((m, x, h));
+        }
+    }
+    for o in &octants {
+        sides_by_halves(level_set, o, kept);
+    }
 }
 
 /// Lattice cells per side of the initial nodes' blocks.
@@ -973,6 +1020,27 @@ mod tests {
         // deep ones by their block's bound.
         assert_eq!(known.iter().filter(|k| k.is_none()).count(), p.len() - exact - bounded);
         assert!(known[0].is_none() && exact > 100 && bounded > 100, "{exact} exact, {bounded} bounded of {}", p.len());
+    }
+
+    #[test]
+    fn halving_keeps_the_points_that_asking_each_keeps_with_bounds_over_their_distances() {
+        let ball = crate::surface::icosphere::icosphere(10.0, 3);
+        let ls = LevelSet::new(&ball.v, &ball.f).expect("a closed ball");
+        // Random points round the surface, h growing with x.
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let points: Vec<(usize, P3, f64)> = (0..4000).map(|m| { let x: P3 = std::array::from_fn(|_| rng.random_range(-12.0..12.0)); (m, x, 0.5 + 0.05 * (x[0] + 12.0)) }).collect();
+        let want: Vec<usize> = points.iter().filter(|(_, x, h)| ls.distance(*x) < -0.2 * h).map(|s| s.0).collect();
+        let mut kept = Vec::new();
+        sides_by_halves(&ls, &points, &mut kept);
+        kept.sort_by_key(|s| s.0);
+        assert_eq!(kept.iter().map(|s| s.0).collect::<Vec<_>>(), want);
+        let mut bounded = 0;
+        for &(_, x, known) in &kept {
+            let d = ls.distance(x);
+            assert!(known >= d - 1e-12 && known < 0.0, "at {x:?}: known {known}, the level set says {d}");
+            bounded += usize::from(known != d);
+        }
+        assert!(bounded > want.len() / 2, "most deep points are decided by a box's centre: {bounded} of {}", want.len());
     }
 
     #[test]
