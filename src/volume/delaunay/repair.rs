@@ -24,7 +24,9 @@ use crate::volume::predicates::{in_sphere_perturbed, orient, P3};
 const FLIPS_PER_FACE: usize = 64;
 /// The repair gives up for a rebuild when more than one vertex in this many is held back,
 /// or one face in this many is not Delaunay once they are (a rebuild is quicker then).
-const HELD_SHARE: usize = 50;
+/// (One in 50 made the ball suite's second spring triangulation at 50k nodes a rebuild, for
+/// 979 held back of 47,900: 0.14 s, against 0.05 s for the repair at one in 20.)
+const HELD_SHARE: usize = 20;
 const BAD_FACE_SHARE: usize = 20;
 
 /// What a repair did, for the log.
