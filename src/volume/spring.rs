@@ -393,8 +393,8 @@ pub fn initial_nodes(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixe
 }
 
 /// `initial_nodes`, with what is known of each one's signed distance: exact where the
-/// level set was asked, a bound over it (d(x) ≤ d(c) + |x − c|) in a block decided by its
-/// centre c, nothing for the fixed and surface nodes.
+/// level set was asked, a bound over it (d(x) ≤ d(c) + |x − c|) where a block or a box of
+/// `sides_by_halves` was decided by its centre c, nothing for the fixed and surface nodes.
 fn initial_nodes_known(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fixed: &[P3], surface: &[P3], seed: u64) -> (Vec<P3>, Vec<Option<f64>>) {
     let (h_min, _) = sizing.range();
     let a = 1.1 * h_min;
