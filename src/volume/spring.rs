@@ -472,10 +472,18 @@ fn initial_nodes_known(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fi
     // In lattice order (the thinning below takes them in turn).
     kept.extend(decided);
     kept.par_sort_unstable_by_key(|s| s.0);
-    // Greedy thinning on a hash grid of cell h_min: a point is taken if no taken point lies
-    // within `share`·h of it.
-    let mut grid: crate::hash::HashMap<[i64; 3], Vec<P3>> = crate::hash::HashMap::default();
-    let cell = |x: &P3| x.map(|c| (c / h_min).floor() as i64);
+    // Greedy thinning on a grid of cell h_min over the box (each cell's taken points chained
+    // from its head): a point is taken if no taken point lies within `share`·h of it. (The
+    // lattice goes first: the grid then takes its place at the peak of memory.)
+    drop((lattice, draws, sure));
+    let (glo, ghi) = bbox;
+    let origin = glo.map(|c| c - 2.0 * h_min);
+    let dims: [i64; 3] = std::array::from_fn(|k| ((ghi[k] - origin[k]) / h_min).ceil() as i64 + 4);
+    let mut head = vec![u32::MAX; dims.iter().product::<i64>() as usize];
+    let mut next: Vec<u32> = Vec::new();
+    // The points' cells, clamped to the grid (the nodes lie within a lattice cell of the box).
+    let cell = |x: &P3| -> [i64; 3] { std::array::from_fn(|k| (((x[k] - origin[k]) / h_min).floor() as i64).clamp(0, dims[k] - 1)) };
+    let slot = |c: [i64; 3]| ((c[2] * dims[1] + c[1]) * dims[0] + c[0]) as usize;
     let mut p: Vec<P3> = Vec::new();
     let mut known: Vec<Option<f64>> = Vec::new();
     let mut take = |x: P3, share: f64, force: bool, p: &mut Vec<P3>| -> bool {
@@ -483,19 +491,23 @@ fn initial_nodes_known(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fi
         let reach = (r / h_min).ceil() as i64;
         let c = cell(&x);
         if !force {
-            for dx in -reach..=reach {
-                for dy in -reach..=reach {
-                    for dz in -reach..=reach {
-                        if let Some(list) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
-                            if list.iter().any(|q| sq(sub(*q, x)) < r * r) {
+            for dz in (c[2] - reach).max(0)..=(c[2] + reach).min(dims[2] - 1) {
+                for dy in (c[1] - reach).max(0)..=(c[1] + reach).min(dims[1] - 1) {
+                    for dx in (c[0] - reach).max(0)..=(c[0] + reach).min(dims[0] - 1) {
+                        let mut q = head[slot([dx, dy, dz])];
+                        while q != u32::MAX {
+                            if sq(sub(p[q as usize], x)) < r * r {
                                 return false;
                             }
+                            q = next[q as usize];
                         }
                     }
                 }
             }
         }
-        grid.entry(c).or_default().push(x);
+        let at = slot(c);
+        next.push(head[at]);
+        head[at] = p.len() as u32;
         p.push(x);
         true
     };
