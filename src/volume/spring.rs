@@ -486,7 +486,8 @@ fn initial_nodes_known(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fi
     let slot = |c: [i64; 3]| ((c[2] * dims[1] + c[1]) * dims[0] + c[0]) as usize;
     let mut p: Vec<P3> = Vec::new();
     let mut known: Vec<Option<f64>> = Vec::new();
-    let mut take = |x: P3, share: f64, force: bool, p: &mut Vec<P3>| -> bool {
+    // Takes `x` with what is known of its distance, unless a taken point is too near.
+    let mut take = |x: P3, share: f64, force: bool, dist: Option<f64>| {
         let r = share * sizing.at(x);
         let reach = (r / h_min).ceil() as i64;
         let c = cell(&x);
@@ -497,7 +498,7 @@ fn initial_nodes_known(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fi
                         let mut q = head[slot([dx, dy, dz])];
                         while q != u32::MAX {
                             if sq(sub(p[q as usize], x)) < r * r {
-                                return false;
+                                return;
                             }
                             q = next[q as usize];
                         }
@@ -509,21 +510,16 @@ fn initial_nodes_known(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fi
         next.push(head[at]);
         head[at] = p.len() as u32;
         p.push(x);
-        true
+        known.push(dist);
     };
     for &f in fixed {
-        take(f, 0.0, true, &mut p);
-        known.push(None);
+        take(f, 0.0, true, None);
     }
     for &s in surface {
-        if take(s, 0.8, false, &mut p) {
-            known.push(None);
-        }
+        take(s, 0.8, false, None);
     }
     for (_, x, dist) in kept {
-        if take(x, 0.6, false, &mut p) {
-            known.push(Some(dist));
-        }
+        take(x, 0.6, false, Some(dist));
     }
     (p, known)
 }
@@ -1029,7 +1025,7 @@ mod tests {
             if k == d { exact += 1 } else { bounded += 1 }
         }
         // The fixed node and the surface's come with nothing known; the lattice's all known,
-        // deep ones by their block's bound.
+        // deep ones by a block's or a halving box's bound.
         assert_eq!(known.iter().filter(|k| k.is_none()).count(), p.len() - exact - bounded);
         assert!(known[0].is_none() && exact > 100 && bounded > 100, "{exact} exact, {bounded} bounded of {}", p.len());
     }
