@@ -103,65 +103,58 @@ fn two_three(p: &[P3], t: &[[u32; 4]], [a, b, c]: [u32; 3], [j1, j2]: [usize; 2]
     (all_above(p, &made, worst + gain) && !has_edge([d.min(e), d.max(e)]) && fills_the_same(p, &[t[j1], t[j2]], &made, 0.0)).then_some(([j1, j2], made))
 }
 
+/// The largest radius ratio of a tet with a dihedral angle of 120° or more, with a margin:
+/// numerically 0.7338 (the most found from 120 random starts, each at exactly 120°). The
+/// three tets of a 2-3 flip share the edge between the apexes, their angles there summing
+/// to 360°, so one of them is such a tet: a face whose two tets are both at or above this
+/// (less the gain) cannot flip.
+pub const WIDE_ANGLE_RADIUS_RATIO: f64 = 0.75;
+
 /// The flips worth making over every edge with three tets round it and every interior
-/// face, in the order of their vertices. Each node finds, from its star, the edges and
-/// faces whose least vertex it is with their tets (in index order): node by node, in
-/// parallel, the same order as a sort of all of them gives.
+/// face, in the order of their vertices. Each node finds, from its star, the edges whose
+/// least vertex it is with their tets (in index order): node by node, in parallel, the same
+/// order as a sort of all of them gives. The faces are only those of tets that a 2-3 flip
+/// could better (`WIDE_ANGLE_RADIUS_RATIO`: on the ball at 50k nodes, 1 % of the tets; on
+/// phantom seed 1, 7 %), each found with its other tet, and sorted.
 fn everywhere(p: &[P3], t: &[[u32; 4]], gain: f64) -> (Vec<ThreeTwo>, Vec<TwoThree>) {
     let rr_of: Vec<f64> = t.par_iter().map(|x| rr(p, x)).collect();
     let worst = |users: &[usize]| users.iter().map(|&j| rr_of[j]).fold(f64::INFINITY, f64::min);
     let stars = Stars::new(p.len(), t);
     let has_edge = |e: [u32; 2]| stars.holding(t, &e).next().is_some();
-    let per_node: Vec<(Vec<ThreeTwo>, Vec<TwoThree>)> = (0..p.len())
+    let per_node: Vec<Vec<ThreeTwo>> = (0..p.len())
         .into_par_iter()
         .with_min_len(256)
-        .map_init(
-            || (Vec::new(), Vec::new()),
-            |(edges, faces): &mut (Vec<(u32, u32)>, Vec<(u32, u32, u32)>), a| {
-                let a32 = a as u32;
-                let star = stars.of(a);
-                edges.clear();
-                edges.extend(star.iter().flat_map(|&j| t[j as usize].into_iter().filter(move |&b| b > a32).map(move |b| (b, j))));
-                edges.sort_unstable();
-                faces.clear();
-                for &j in star {
-                    // The tet's other three vertices, in its order.
-                    let x = t[j as usize];
-                    let at = x.iter().position(|&v| v == a32).expect("a star's tets hold its node");
-                    let o = [0, 1, 2].map(|k| x[if k < at { k } else { k + 1 }]);
-                    for (u, w) in [(o[0], o[1]), (o[0], o[2]), (o[1], o[2])] {
-                        if u > a32 && w > a32 {
-                            faces.push((u.min(w), u.max(w), j));
-                        }
-                    }
-                }
-                faces.sort_unstable();
-                let flips_32 = edges
-                    .chunk_by(|x, y| x.0 == y.0)
-                    .filter(|g| g.len() == 3)
-                    .filter_map(|g| {
-                        let users = [0, 1, 2].map(|k| g[k].1 as usize);
-                        three_two(p, t, [a32, g[0].0], users, worst(&users), gain)
-                    })
-                    .collect();
-                let flips_23 = faces
-                    .chunk_by(|x, y| (x.0, x.1) == (y.0, y.1))
-                    .filter(|g| g.len() == 2)
-                    .filter_map(|g| {
-                        let users = [g[0].2 as usize, g[1].2 as usize];
-                        two_three(p, t, [a32, g[0].0, g[0].1], users, worst(&users), gain, has_edge)
-                    })
-                    .collect();
-                (flips_32, flips_23)
-            },
-        )
+        .map_init(Vec::new, |edges: &mut Vec<(u32, u32)>, a| {
+            let a32 = a as u32;
+            edges.clear();
+            edges.extend(stars.of(a).iter().flat_map(|&j| t[j as usize].into_iter().filter(move |&b| b > a32).map(move |b| (b, j))));
+            edges.sort_unstable();
+            edges
+                .chunk_by(|x, y| x.0 == y.0)
+                .filter(|g| g.len() == 3)
+                .filter_map(|g| {
+                    let users = [0, 1, 2].map(|k| g[k].1 as usize);
+                    three_two(p, t, [a32, g[0].0], users, worst(&users), gain)
+                })
+                .collect()
+        })
         .collect();
-    let (mut flips_32, mut flips_23) = (Vec::new(), Vec::new());
-    for (a, b) in per_node {
-        flips_32.extend(a);
-        flips_23.extend(b);
-    }
-    (flips_32, flips_23)
+    let stars = &stars;
+    let mut faces: Vec<([u32; 3], [usize; 2])> = (0..t.len())
+        .into_par_iter()
+        .filter(|&j| rr_of[j] + gain < WIDE_ANGLE_RADIUS_RATIO)
+        .flat_map_iter(|j| {
+            sorted_faces(&t[j]).into_iter().filter_map(move |f| {
+                let mut on = stars.holding(t, &f);
+                let users = [on.next()?, on.next()?];
+                on.next().is_none().then_some((f, users))
+            })
+        })
+        .collect();
+    faces.par_sort_unstable();
+    faces.dedup();
+    let flips_23 = faces.par_iter().filter_map(|&(f, users)| two_three(p, t, f, users, worst(&users), gain, has_edge)).collect();
+    (per_node.into_iter().flatten().collect(), flips_23)
 }
 
 /// The flips worth making over the edges and faces of the tets `new`, in the order of
@@ -284,5 +277,44 @@ mod tests {
         let mut t = vec![positively(&p, [0, 1, 2, 3])];
         assert_eq!(improve_by_flips(&p, &mut t, 0.0, 4), FlipReport::default());
         assert_eq!(t.len(), 1);
+    }
+
+    #[test]
+    fn no_tet_with_a_dihedral_angle_of_120_degrees_or_more_reaches_the_wide_angles_bound() {
+        // Every such tet, scaled and turned: its wide edge from the origin up the z axis, one
+        // other corner in the xz plane, the last at the angle θ round the axis. From random
+        // starts, climbing to the largest radius ratio by steps halved when none helps.
+        let mut state = 7u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let rr_of = |x: [f64; 5]| {
+            let theta = (120.0 + 60.0 * x[4].clamp(0.0, 1.0)).to_radians();
+            let (rc, rd) = (x[0].abs(), x[1].abs());
+            radius_ratio([0.0; 3], [0.0, 0.0, 1.0], [rc, 0.0, x[2]], [rd * theta.cos(), rd * theta.sin(), x[3]])
+        };
+        let mut most: f64 = 0.0;
+        for _ in 0..200 {
+            let mut x = [2.0 * next(), 2.0 * next(), 2.0 * next() - 0.5, 2.0 * next() - 0.5, next()];
+            let mut step = 0.25;
+            while step > 1e-7 {
+                let mut better = None;
+                for k in 0..10 {
+                    let mut y = x;
+                    y[k / 2] += if k % 2 == 0 { step } else { -step };
+                    if rr_of(y) > better.map_or(rr_of(x), |(_, r)| r) {
+                        better = Some((y, rr_of(y)));
+                    }
+                }
+                match better {
+                    Some((y, _)) => x = y,
+                    None => step *= 0.5,
+                }
+            }
+            most = most.max(rr_of(x));
+        }
+        // The climb finds the bound's neighbourhood (0.7338, at exactly 120°), under the margin.
+        assert!(most > 0.73 && most < WIDE_ANGLE_RADIUS_RATIO, "{most}");
     }
 }
