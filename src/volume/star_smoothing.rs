@@ -320,10 +320,7 @@ type Place<'a> = dyn Fn(&[P3], &[u32], usize, Option<&[[u32; 3]]>) -> Option<P3>
 /// Moves each free node of a `poor` tet to its `place`, one node after the other, in rounds
 /// until a round moves none. Returns the moves made.
 fn lift(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rounds: usize, poor: &(dyn Fn([P3; 4]) -> bool + Sync), place: &Place) -> usize {
-    let stars = Stars::new(p.len(), t);
-    let faces = surface_faces(p, t, mobility);
-    let mut moves = 0;
-    for _ in 0..rounds {
+    let poor_nodes = |p: &[P3]| {
         let mut nodes: Vec<usize> = t
             .par_iter()
             .filter(|x| poor(x.map(|i| p[i as usize])))
@@ -332,8 +329,22 @@ fn lift(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rounds: usize, poor
             .collect();
         nodes.sort_unstable();
         nodes.dedup();
+        nodes
+    };
+    let mut nodes = poor_nodes(p);
+    // A mesh with none (the ball's, often) is spared the stars and the surface's faces.
+    if nodes.is_empty() {
+        return 0;
+    }
+    let stars = Stars::new(p.len(), t);
+    let faces = surface_faces(p, t, mobility);
+    let mut moves = 0;
+    for round in 0..rounds {
+        if round > 0 {
+            nodes = poor_nodes(p);
+        }
         let before = moves;
-        for v in nodes {
+        for &v in &nodes {
             let on = (mobility[v] == Mobility::OnSurface).then(|| faces[v].as_slice());
             if let Some(q) = place(p, stars.of(v), v, on) {
                 p[v] = q;
