@@ -33,20 +33,29 @@ type Collapse = (Vec<usize>, Vec<[u32; 4]>);
 /// in the order of its node unless an earlier collapse took one of its tets. The nodes
 /// collapsed are left unused. Returns how many.
 pub fn collapse_vertices(p: &[P3], t: &mut Vec<[u32; 4]>, keep: usize, min_dihedral: f64, gain: f64, rounds: usize) -> usize {
-    // The boundary stays as it is, so its nodes are found once.
-    let mut free: Vec<bool> = (0..p.len()).map(|i| i >= keep).collect();
-    super::boundary::boundary_faces(p, t).iter().flatten().for_each(|&i| free[i as usize] = false);
     let rr = |x: &[u32; 4]| {
         let [a, b, c, d] = x.map(|i| p[i as usize]);
         radius_ratio(a, b, c, d)
     };
+    // The boundary stays as it is, so its nodes are found once, when a tet is poor enough
+    // to try (often none is, after the smoothing).
+    let mut free: Option<Vec<bool>> = None;
     let mut collapsed = 0;
     for _ in 0..rounds {
-        let stars = Stars::new(p.len(), t);
         let tets: &[[u32; 4]] = t;
-        let mut nodes: Vec<u32> = tets.par_iter().filter(|x| rr(x) < TRY_UNDER).flat_map_iter(|x| x.iter().copied().filter(|&a| free[a as usize])).collect();
+        let mut nodes: Vec<u32> = tets.par_iter().filter(|x| rr(x) < TRY_UNDER).flat_map_iter(|x| x.iter().copied().filter(|&a| a as usize >= keep)).collect();
+        if nodes.is_empty() {
+            break;
+        }
+        let free = free.get_or_insert_with(|| {
+            let mut free = vec![true; p.len()];
+            super::boundary::boundary_faces(p, tets).iter().flatten().for_each(|&i| free[i as usize] = false);
+            free
+        });
+        nodes.retain(|&a| free[a as usize]);
         nodes.par_sort_unstable();
         nodes.dedup();
+        let stars = Stars::new(p.len(), t);
         let worth: Vec<Collapse> = nodes.par_iter().filter_map(|&a| best_collapse(p, tets, stars.of(a as usize), a, min_dihedral, gain)).collect();
         let mut gone = vec![false; t.len()];
         let mut added: Vec<[u32; 4]> = Vec::new();
