@@ -239,7 +239,8 @@ fn colours(n: usize, t: &[[u32; 4]], stars: &Stars, movable: &[bool]) -> Vec<Vec
 }
 
 /// Smooths the nodes of `(p, t)` that `mobility` lets move, as above, for at most
-/// `passes` passes: fewer once a pass raises the mean radius ratio by less than `gain`.
+/// `passes` passes: fewer once a pass raises the mean radius ratio by less than `gain`, or
+/// the next is expected to.
 /// `rule` says how nodes on the surface move.
 pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &SurfaceRule, floor: f64, passes: usize, gain: f64) -> SmoothingReport {
     // Summed by fixed chunks, in order: the same mean whatever the threads (a parallel sum's
@@ -260,6 +261,7 @@ pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &
     // The step each node tries first: twice its last move's (late passes' moves are 1-3 %
     // of the mean edge; trying from 20 % each time was most of their trials).
     let mut first = vec![0usize; p.len()];
+    let mut last_raised: Option<f64> = None;
     for _ in 0..passes {
         report.passes += 1;
         for class in &classes {
@@ -284,9 +286,15 @@ pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &
         let now = mean(p);
         let raised = now - report.mean_after;
         report.mean_after = now;
-        if raised < gain {
+        // The raises fall by a steady factor (on phantom seed 1 at 50k nodes 0.0075, 0.0019,
+        // 0.00067, 0.00026; on the ball 0.0017, 0.00049): the next pass is expected to
+        // raise the mean by raised²/last, and is not made if that is under the gain (it
+        // would have been the last, for about as much as the gain).
+        let expected = last_raised.map_or(f64::INFINITY, |last| raised * raised / last);
+        if raised < gain || expected < gain {
             break;
         }
+        last_raised = Some(raised);
     }
     report
 }
