@@ -1,7 +1,8 @@
 //! Optimal Delaunay triangulation smoothing (Chen and Holst 2004; Alliez et al. 2005): each
 //! interior node moves to the mean of the circumcentres of the tets round it, weighted by
 //! their volume and density (ρ = h⁻ᵏ, so the nodes keep the spacing h(x) asks for), then the
-//! nodes are triangulated again (Delaunay; every other iteration); repeated. This is the minimiser of the
+//! nodes are triangulated again (Delaunay) if a move turned a tet over; repeated, and
+//! triangulated after the last. This is the minimiser of the
 //! triangulation's interpolation error of |x|² for the node's star, and it takes the spring
 //! mesher's equilibrium on to better shaped tets, above all next to a fixed boundary.
 
@@ -35,10 +36,6 @@ fn weighted_circumcentre(a: P3, b: P3, c: P3, d: P3) -> (P3, f64) {
 /// The density's power: ρ = h⁻³ (on the phantom, mean radius ratio 0.861 against 0.855 for
 /// h⁻⁵ and 0.810 for a uniform density, which crowds the nodes out of the fine places).
 const DENSITY_POWER: f64 = 3.0;
-/// The nodes are triangulated again after this many iterations (and after the last). On
-/// phantom seeds 1-3, 2 rather than 1: ODT 25-30 % faster, mean radius ratio within
-/// ±0.0001; 3 and 5 saved no more (a move turning a tet over calls for one anyway).
-const RETRIANGULATE_EVERY: usize = 2;
 /// No node is moved to within this share of h from the surface.
 const MARGIN: f64 = 0.3;
 
@@ -125,10 +122,15 @@ pub fn odt_smooth<E>(
                 last_move = f64::max(last_move, share);
             }
         }
-        // Every other iteration the nodes move on in the same tets, unless a move turned
-        // one over: half the triangulations, the same mean radius ratio.
+        // The nodes move on in the same tets unless a move turned one over (the first two
+        // or three iterations, whose moves are the largest), and are triangulated after the
+        // last. Triangulated every other iteration as well, phantom seeds 1-6 at 10k-13k
+        // nodes had a mean radius ratio 0.0003 higher on average (at most 0.0007), with 8
+        // triangulations instead of 4 at 50k nodes (ODT 0.53 s against 0.32 s; every
+        // iteration took 25-30 % more than every other, for the same mean). The ball's mean
+        // is the same.
         let turned = || t.par_iter().any(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); super::predicates::orient(a, b, c, d) <= 0 });
-        if done % RETRIANGULATE_EVERY == 0 || done == iterations || turned() {
+        if done == iterations || turned() {
             let (tets, on) = retriangulate(p)?;
             *t = tets;
             triangulations += 1;
