@@ -108,7 +108,7 @@ fn two_three(p: &[P3], t: &[[u32; 4]], [a, b, c]: [u32; 3], [j1, j2]: [usize; 2]
 /// three tets of a 2-3 flip share the edge between the apexes, their angles there summing
 /// to 360°, so one of them is such a tet: a face whose two tets are both at or above this
 /// (less the gain) cannot flip.
-pub const WIDE_ANGLE_RADIUS_RATIO: f64 = 0.75;
+const WIDE_ANGLE_RADIUS_RATIO: f64 = 0.75;
 
 /// The flips worth making over every edge with three tets round it and every interior
 /// face, in the order of their vertices. Each node finds, from its star, the edges whose
