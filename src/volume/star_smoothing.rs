@@ -191,7 +191,18 @@ fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, fa
             // v is on the surface, and q a step from it.
             q = (rule.project)(q, step);
         }
-        if star_sum(p, t, star, v, q) > now + 1e-9 {
+        let sum = star_sum(p, t, star, v, q);
+        if sum <= now + 1e-9 && faces.is_none() && k > first {
+            // Two steps failed: the sum along the gradient as a parabola through this one,
+            // gn·s − c·s²/2, gains only for s < 2gn/c; past the smallest step to come by
+            // twice that, none will.
+            let c = 2.0 * (gn * step - (sum - now)) / (step * step);
+            let smallest = 0.2 * len * 0.5f64.powi(STEPS as i32 - 1);
+            if c > 0.0 && smallest > 4.0 * gn / c {
+                return None;
+            }
+        }
+        if sum > now + 1e-9 {
             let kept = match star_angles(p, t, star, v, q, floor) {
                 None => false,
                 Some((m, 0)) if m >= floor => true,
