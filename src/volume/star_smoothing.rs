@@ -193,9 +193,10 @@ fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, fa
         }
         let sum = star_sum(p, t, star, v, q);
         if sum <= now + 1e-9 && faces.is_none() && k > first {
-            // Two steps failed: the sum along the gradient as a parabola through this one,
-            // gn·s − c·s²/2, gains only for s < 2gn/c; past the smallest step to come by
-            // twice that, none will.
+            // A step after the first that does not raise the sum: the sum along the
+            // gradient as a parabola through it, gn·s − c·s²/2, gains only for s < 2gn/c;
+            // with the smallest step to come past twice that, none is tried (the node is
+            // at its best within a step; on the ball, half the nodes of the first pass).
             let c = 2.0 * (gn * step - (sum - now)) / (step * step);
             let smallest = 0.2 * len * 0.5f64.powi(STEPS as i32 - 1);
             if c > 0.0 && smallest > 4.0 * gn / c {
