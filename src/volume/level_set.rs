@@ -3,9 +3,10 @@
 //! the sign (thread-safe, so one instance serves all workers); the tests check it against
 //! VTK's `vtkImplicitPolyDataDistance`.
 
+use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::math::Vector;
-use parry3d_f64::query::PointQuery;
-use parry3d_f64::shape::{TriMesh, TriMeshFlags};
+use parry3d_f64::query::{PointQuery, PointQueryWithLocation};
+use parry3d_f64::shape::{TriMesh, TriMeshFlags, TrianglePointLocation};
 
 use crate::surface::orient::signed_volume;
 
@@ -90,6 +91,80 @@ impl LevelSet {
     }
 }
 
+/// The triangles within `reach` of `centre`: a search round there, kept for the points that
+/// come after it nearby. Empty until a first search.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Nearby {
+    centre: [f64; 3],
+    reach: f64,
+    triangles: Vec<u32>,
+}
+
+/// At most this many triangles are kept round a point (the reach shrinks until they fit).
+const NEARBY_TRIANGLES: usize = 12;
+
+impl LevelSet {
+    /// As `query_within`, answered from the triangles `nearby` lists where they must hold
+    /// the nearest: a triangle left out lies farther than its reach from its centre, so
+    /// more than reach − |p − centre| from `p`. Elsewhere a full search, which also gives
+    /// the list round `p` (within `reach` of it, less if more than `NEARBY_TRIANGLES` come
+    /// that near) to keep in place of `nearby`. The same answer as `query` but for the
+    /// choice between triangles equally near.
+    pub fn query_nearby(&self, p: [f64; 3], bound: f64, reach: f64, nearby: &Nearby) -> ((f64, [f64; 3]), Option<Nearby>) {
+        let q = Vector::new(p[0], p[1], p[2]);
+        let off = crate::vec3::sq(crate::vec3::sub(p, nearby.centre)).sqrt();
+        if off < nearby.reach {
+            let best = nearby
+                .triangles
+                .iter()
+                .map(|&t| {
+                    let (proj, location) = self.mesh.triangle(t).project_local_point_and_get_location(q, false);
+                    ((proj.point - q).length(), t, proj, location)
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            // (Less a hair for rounding.)
+            if let Some((d, t, proj, location)) = best.filter(|b| off + b.0 <= nearby.reach * (1.0 - 1e-9)) {
+                return ((if self.inside_at(q, proj.point, t, location) { -d } else { d }, [proj.point.x, proj.point.y, proj.point.z]), None);
+            }
+        }
+        let answer = self.query_within(p, bound);
+        (answer, Some(self.nearby(p, reach)))
+    }
+
+    /// The triangles within `reach` of `p` (or a smaller reach, if more than
+    /// `NEARBY_TRIANGLES` come that near).
+    fn nearby(&self, p: [f64; 3], mut reach: f64) -> Nearby {
+        let q = Vector::new(p[0], p[1], p[2]);
+        let r = Vector::splat(reach);
+        let mut near: Vec<(f64, u32)> = self
+            .mesh
+            .bvh()
+            .intersect_aabb(&Aabb::new(q - r, q + r))
+            .map(|t| (self.mesh.triangle(t).project_local_point(q, false).point.distance(q), t))
+            .filter(|&(d, _)| d <= reach)
+            .collect();
+        while near.len() > NEARBY_TRIANGLES {
+            reach *= 0.5;
+            near.retain(|&(d, _)| d <= reach);
+        }
+        let mut triangles: Vec<u32> = near.into_iter().map(|(_, t)| t).collect();
+        triangles.sort_unstable();
+        Nearby { centre: p, reach, triangles }
+    }
+
+    /// Whether `q`, projected to `at` on triangle `t` where `location` says, lies inside:
+    /// behind the outward pseudo-normal there, as parry's search decides.
+    fn inside_at(&self, q: Vector, at: Vector, t: u32, location: TrianglePointLocation) -> bool {
+        let normals = self.mesh.pseudo_normals_if_oriented().expect("the level set's mesh is oriented");
+        let normal = match location {
+            TrianglePointLocation::OnFace(..) | TrianglePointLocation::OnSolid => self.mesh.triangle(t).scaled_normal(),
+            TrianglePointLocation::OnEdge(i, _) => normals.edges_pseudo_normal[t as usize][i as usize],
+            TrianglePointLocation::OnVertex(i) => normals.vertices_pseudo_normal[self.mesh.indices()[t as usize][i as usize] as usize],
+        };
+        (q - at).dot(normal) <= 0.0
+    }
+}
+
 /// The signed distance from `q` of its projection, and the point projected to.
 fn signed(proj: parry3d_f64::query::PointProjection, q: Vector) -> (f64, [f64; 3]) {
     let d = (proj.point - q).length();
@@ -139,5 +214,47 @@ mod tests {
             }
         }
         assert!(inside > 200 && inside < 1800, "{inside} of the points inside");
+    }
+
+    #[test]
+    fn a_query_from_the_triangles_nearby_answers_as_the_full_one() {
+        // Points walking about a bumpy closed surface, just inside and outside it, each
+        // answered from the triangles round where it was last searched for in full.
+        let mut ball = crate::surface::icosphere::icosphere(1.0, 3);
+        for x in &mut ball.v {
+            let s = 1.0 + 0.1 * (5.0 * x[0]).sin() * (4.0 * x[1]).cos();
+            *x = x.map(|c| c * s);
+        }
+        let ls = LevelSet::new(&ball.v, &ball.f).expect("a closed surface");
+        let mut state = 7u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let (mut listed, mut searched) = (0, 0);
+        for _ in 0..40 {
+            let mut x = ls.query([next(), next(), next()].map(|c| 3.0 * c)).1;
+            let mut nearby = Nearby::default();
+            for _ in 0..100 {
+                x = [x[0] + 0.04 * next(), x[1] + 0.04 * next(), x[2] + 0.04 * next()];
+                let full = ls.query(x);
+                let (answer, around) = ls.query_nearby(x, full.0.abs() + 0.1, 0.1, &nearby);
+                // The same but for triangles equally near (a hair apart).
+                assert!((answer.0 - full.0).abs() < 1e-12 && crate::vec3::sq(crate::vec3::sub(answer.1, full.1)) < 1e-24, "at {x:?}: {answer:?} against {full:?}");
+                match around {
+                    Some(around) => {
+                        searched += 1;
+                        assert!(around.reach <= 0.1 && around.triangles.len() <= NEARBY_TRIANGLES, "{around:?}");
+                        nearby = around;
+                    }
+                    None => listed += 1,
+                }
+                // Back near the surface, as the spring puts its nodes.
+                if answer.0 > 0.0 {
+                    x = answer.1;
+                }
+            }
+        }
+        assert!(listed > 1000 && searched > 400, "{listed} answered from the list, {searched} searched for in full");
     }
 }

@@ -14,7 +14,7 @@ use rayon::iter::Either;
 use rayon::prelude::*;
 
 use super::delaunay::{Delaunay, DelaunayError};
-use super::level_set::LevelSet;
+use super::level_set::{LevelSet, Nearby};
 use super::sizing::Sizing;
 use crate::vec3::{sq, sub};
 
@@ -113,6 +113,9 @@ const FEW_FAR: usize = 2000;
 /// A node's h is looked up again when it has moved this share of it (h changes by at most
 /// `GRADIENT` times the move, so by 1.25 % of h at most in between).
 const H_FRESH: f64 = 0.05;
+/// A node searched for in full keeps the surface's triangles within this share of h round
+/// it, and is answered from them while they must hold its nearest.
+const NEARBY: f64 = 0.25;
 /// Iterations at the start that move the nodes by the repulsion of near pairs instead of
 /// the triangulation's edges. The lattice's random thinning leaves clumps and gaps, and
 /// the first iterations move nodes by up to half of h: a repair cannot follow such moves,
@@ -164,6 +167,8 @@ pub fn spring_mesh(
     let mut dist: Vec<f64> = p.par_iter().zip(&known).map(|(&x, k)| k.unwrap_or_else(|| level_set.distance(x))).collect();
     let mut queries = known.iter().filter(|k| k.is_none()).count();
     let mut moved_since = vec![0.0f64; p.len()];
+    // The surface's triangles round each node where it was last searched for in full.
+    let mut nearby = vec![Nearby::default(); p.len()];
     let mut at_triangulation = p.clone();
     // How far each node may go from there before the next triangulation (squared).
     // h at each node, and where the node was when it was looked up.
@@ -240,7 +245,7 @@ pub fn spring_mesh(
             if pending.is_none() && it + TRIANGULATION_LAG >= PAIR_ITERATIONS && (moved_far || first_due) {
                 if std::mem::take(&mut any_escaped) {
                     let gone = escaped.clone();
-                    drop_nodes(&mut p, &mut dist, &mut moved_since, &mut escaped, &mut sides);
+                    drop_nodes(&mut p, &mut dist, &mut moved_since, &mut nearby, &mut escaped, &mut sides);
                     // The edges in use until the new triangulation comes, renumbered.
                     retain_unless(&mut at_triangulation, &gone);
                     retain_unless(&mut reach, &gone);
@@ -324,9 +329,12 @@ pub fn spring_mesh(
             }
             queries += need.len();
             // A node is within its last |d| and its movement since of the surface.
-            let answers: Vec<(f64, P3)> = need.par_iter().map(|&i| level_set.query_within(p[i], dist[i].abs() + moved_since[i])).collect();
+            let answers: Vec<((f64, P3), Option<Nearby>)> = need.par_iter().map(|&i| level_set.query_nearby(p[i], dist[i].abs() + moved_since[i], NEARBY * node_h[i], &nearby[i])).collect();
             let mut newly_escaped = 0;
-            for (&i, (d, q)) in need.iter().zip(answers) {
+            for (&i, ((d, q), around)) in need.iter().zip(answers) {
+                if let Some(around) = around {
+                    nearby[i] = around;
+                }
                 if d > 0.0 && params.boundary_fixed {
                     // One node too many where it was: it goes (putting it back inside only
                     // starts it rocking).
@@ -369,7 +377,7 @@ pub fn spring_mesh(
         Ok(())
     })?;
     if any_escaped {
-        drop_nodes(&mut p, &mut dist, &mut moved_since, &mut escaped, &mut sides);
+        drop_nodes(&mut p, &mut dist, &mut moved_since, &mut nearby, &mut escaped, &mut sides);
     }
     log::debug!("spring: {triangulating:.2} s triangulating ({retriangulations} times), {pushing:.2} s in the forces, {waiting:.2} s waiting for a triangulation");
     // The final cut keeps every tet whose centroid is inside or within a twentieth of h
@@ -803,13 +811,14 @@ struct Moves {
     need: Vec<usize>,
 }
 
-/// Drops the nodes marked `escaped` (and their distances and moves), renumbering the
-/// remembered sides.
-fn drop_nodes(p: &mut Vec<P3>, dist: &mut Vec<f64>, moved_since: &mut Vec<f64>, escaped: &mut Vec<bool>, sides: &mut TetSides) {
+/// Drops the nodes marked `escaped` (and their distances, moves and nearby triangles),
+/// renumbering the remembered sides.
+fn drop_nodes(p: &mut Vec<P3>, dist: &mut Vec<f64>, moved_since: &mut Vec<f64>, nearby: &mut Vec<Nearby>, escaped: &mut Vec<bool>, sides: &mut TetSides) {
     sides.renumber(escaped);
     retain_unless(p, escaped);
     retain_unless(dist, escaped);
     retain_unless(moved_since, escaped);
+    retain_unless(nearby, escaped);
     *escaped = vec![false; p.len()];
 }
 
