@@ -393,8 +393,12 @@ fn known_depths(level_set: &LevelSet, sizing: &Sizing, asked: &[(P3, f64)], p: &
         .collect()
 }
 
-/// Rounds of sliver perturbation, each followed by a triangulation.
-const SLIVER_ROUNDS: usize = 4;
+/// Rounds of sliver perturbation, each followed by a triangulation. The later rounds move
+/// few nodes (the ball at 50k nodes: 160, 26, 4 and 1 of four rounds; the phantom: 194,
+/// 67, 24, 15), and the smoothing's lifts see to what they would: with two rounds instead
+/// of four, phantom seeds 1-10 end within ±0.0001 of the same mean radius ratio, with no
+/// tet under 18°, 50-60 ms sooner.
+const SLIVER_ROUNDS: usize = 2;
 
 /// The least dihedral angle a boundary flip may leave to bring back an electrode's outline
 /// edge (other flips keep to `MeshParams::min_dihedral`).
@@ -620,8 +624,8 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         None
     };
     let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed).collect();
-    // Four rounds: on the phantom, twelve (before the star smoothing took the mesh on) end
-    // in the same quality and the same tets under 18°, 0.6-1.5 s later.
+    // (Twelve rounds, before the star smoothing took the mesh on, ended in the same quality
+    // and the same tets under 18° as four, 0.6-1.5 s later.)
     let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, SLIVER_ROUNDS, params.spring.seed, &mut |pp| retriangulate(pp).map(|r| r.0).unwrap_or_default());
     lap("slivers", &mut clock);
     let (all, neighbours) = sides.delaunay_tets(&p)?;
