@@ -216,34 +216,36 @@ pub fn dihedral_of_cosine(least: f64) -> f64 {
 /// The least cosine between two outward face normals of tet `(a, b, c, d)`: at the edge of
 /// its least dihedral angle (see `least_dihedral`).
 pub fn least_normals_cosine(a: P3, b: P3, c: P3, d: P3) -> f64 {
-    let p = [a, b, c, d];
-    let n: [P3; 4] = std::array::from_fn(|i| {
+    let n = outward_normals([a, b, c, d]);
+    [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].iter().map(|&(i, j)| dot(n[i], n[j])).fold(f64::INFINITY, f64::min)
+}
+
+/// The least and the largest dihedral angle (degrees) of tet `(a, b, c, d)`, with two arc
+/// cosines instead of six: the largest angle is at the pair of normals whose cosine is
+/// largest (see `least_dihedral`). The same as the least and largest of `dihedral_angles`.
+pub fn dihedral_range(a: P3, b: P3, c: P3, d: P3) -> (f64, f64) {
+    let n = outward_normals([a, b, c, d]);
+    let (lo, hi) = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].iter().map(|&(i, j)| dot(n[i], n[j])).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), c| (lo.min(c), hi.max(c)));
+    (dihedral_of_cosine(lo), dihedral_of_cosine(hi))
+}
+
+/// The unit outward normals of tet `p`'s faces; face i is opposite corner i.
+fn outward_normals(p: [P3; 4]) -> [P3; 4] {
+    std::array::from_fn(|i| {
         let f = OPPOSITE[i];
         let nn = cross(sub(p[f[1]], p[f[0]]), sub(p[f[2]], p[f[0]]));
         let s = if dot(nn, sub(p[i], p[f[0]])) > 0.0 { -1.0 } else { 1.0 };
         let l = norm(nn).max(1e-300);
         nn.map(|x| s * x / l)
-    });
-    [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].iter().map(|&(i, j)| dot(n[i], n[j])).fold(f64::INFINITY, f64::min)
+    })
 }
 
 /// The six dihedral angles (degrees) of tet `(a, b, c, d)`, at edges ab, ac, ad, bc, bd, cd.
 pub fn dihedral_angles(a: P3, b: P3, c: P3, d: P3) -> [f64; 6] {
-    let p = [a, b, c, d];
-    // Outward face normals; face i is opposite vertex i.
-    let n: [P3; 4] = std::array::from_fn(|i| {
-        let f = OPPOSITE[i];
-        let nn = cross(sub(p[f[1]], p[f[0]]), sub(p[f[2]], p[f[0]]));
-        let s = if dot(nn, sub(p[i], p[f[0]])) > 0.0 { -1.0 } else { 1.0 };
-        let l = norm(nn).max(1e-300);
-        nn.map(|x| s * x / l)
-    });
+    let n = outward_normals([a, b, c, d]);
     // The dihedral at edge (i, j) is between the two faces that contain it: those opposite
     // the other two corners, (k, l).
-    [(2, 3), (1, 3), (1, 2), (0, 3), (0, 2), (0, 1)].map(|(k, l)| {
-        let c = dot(n[k], n[l]).clamp(-1.0, 1.0);
-        180.0 - c.acos().to_degrees()
-    })
+    [(2, 3), (1, 3), (1, 2), (0, 3), (0, 2), (0, 1)].map(|(k, l)| dihedral_of_cosine(dot(n[k], n[l])))
 }
 
 /// Summary statistics of a tet mesh's quality.
@@ -267,9 +269,7 @@ pub fn quality(p: &[P3], t: &[[u32; 4]]) -> (Vec<f64>, Vec<f64>, QualityReport) 
         .par_iter()
         .map(|tet| {
             let [a, b, c, d] = tet.map(|i| p[i as usize]);
-            let dih = dihedral_angles(a, b, c, d);
-            let lo = dih.iter().cloned().fold(f64::MAX, f64::min);
-            let hi = dih.iter().cloned().fold(f64::MIN, f64::max);
+            let (lo, hi) = dihedral_range(a, b, c, d);
             (radius_ratio(a, b, c, d), lo, hi)
         })
         .collect();
@@ -361,12 +361,14 @@ mod tests {
     }
 
     #[test]
-    fn the_least_dihedral_is_the_least_of_the_six() {
+    fn the_least_and_largest_dihedral_are_those_of_the_six() {
         let mut rand = uniform(3);
         for _ in 0..1000 {
             let [a, b, c, d]: [P3; 4] = std::array::from_fn(|_| [rand(), rand(), rand()]);
-            let six = dihedral_angles(a, b, c, d).into_iter().fold(f64::MAX, f64::min);
-            assert!((least_dihedral(a, b, c, d) - six).abs() < 1e-9, "{six}");
+            let six = dihedral_angles(a, b, c, d);
+            let (least, largest) = (six.into_iter().fold(f64::MAX, f64::min), six.into_iter().fold(f64::MIN, f64::max));
+            assert!((least_dihedral(a, b, c, d) - least).abs() < 1e-9, "{six:?}");
+            assert_eq!(dihedral_range(a, b, c, d), (least, largest), "{six:?}");
         }
     }
 
