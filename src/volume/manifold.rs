@@ -110,13 +110,19 @@ pub fn snap_boundary(level_set: &LevelSet, p: &mut [P3], t: &[[u32; 4]], fixed: 
     if on.is_empty() {
         return 0;
     }
+    // Each node's query is its own (a node moves only to its own answer), so all are asked
+    // at once; the tets round a node only where one is to move.
+    let answers: Vec<(f64, P3)> = {
+        use rayon::prelude::*;
+        on.par_iter().map(|&v| level_set.query(p[v as usize])).collect()
+    };
+    let far: Vec<(u32, P3)> = on.iter().zip(answers).filter(|(_, (d, _))| d.abs() > tolerance).map(|(&v, (_, q))| (v, q)).collect();
+    if far.is_empty() {
+        return 0;
+    }
     let stars = super::incidence::Stars::new(p.len(), t);
     let mut moved = 0;
-    for v in on {
-        let (d, q) = level_set.query(p[v as usize]);
-        if d.abs() <= tolerance {
-            continue;
-        }
+    for (v, q) in far {
         let ok = stars.of(v as usize).iter().all(|&k| {
             let x = t[k as usize].map(|i| if i == v { q } else { p[i as usize] });
             super::quality::volume(x[0], x[1], x[2], x[3]) > 0.0
