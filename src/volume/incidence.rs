@@ -104,6 +104,19 @@ impl Stars {
         Stars { start, tets: tets.into_iter().map(AtomicU32::into_inner).collect() }
     }
 
+    /// The stars of the `n` nodes flagged in `wanted` alone (the others' are empty), as
+    /// `new` gives them: for a few nodes, one scan of the tets instead of every star.
+    pub fn of_some(n: usize, t: &[[u32; 4]], wanted: &[bool]) -> Stars {
+        let mut pairs: Vec<u64> = t.par_iter().enumerate().flat_map_iter(|(j, x)| x.iter().filter(|&&v| wanted[v as usize]).map(move |&v| (v as u64) << 32 | j as u64)).collect();
+        pairs.par_sort_unstable();
+        let mut start = vec![0usize; n + 1];
+        pairs.iter().for_each(|&x| start[(x >> 32) as usize + 1] += 1);
+        for v in 0..n {
+            start[v + 1] += start[v];
+        }
+        Stars { start, tets: pairs.into_iter().map(|x| x as u32).collect() }
+    }
+
     pub fn of(&self, v: usize) -> &[u32] {
         &self.tets[self.start[v]..self.start[v + 1]]
     }
@@ -153,5 +166,13 @@ mod tests {
             }
         }
         assert!(Stars::new(3, &[]).of(2).is_empty());
+        // Some nodes' stars alone: theirs as above, the others' empty.
+        let wanted: Vec<bool> = (0..n).map(|v| v % 3 == 1).collect();
+        let some = Stars::of_some(n, &t, &wanted);
+        for v in 0..n {
+            let mut got = some.of(v).to_vec();
+            got.dedup();
+            assert_eq!(got, if wanted[v] { want[v].clone() } else { Vec::new() }, "node {v}");
+        }
     }
 }

@@ -37,9 +37,6 @@ pub fn collapse_vertices(p: &[P3], t: &mut Vec<[u32; 4]>, keep: usize, min_dihed
         let [a, b, c, d] = x.map(|i| p[i as usize]);
         radius_ratio(a, b, c, d)
     };
-    // The boundary stays as it is, so its nodes are found once, when a tet is poor enough
-    // to try (often none is, after the smoothing).
-    let mut free: Option<Vec<bool>> = None;
     let mut collapsed = 0;
     for _ in 0..rounds {
         let tets: &[[u32; 4]] = t;
@@ -47,15 +44,14 @@ pub fn collapse_vertices(p: &[P3], t: &mut Vec<[u32; 4]>, keep: usize, min_dihed
         if nodes.is_empty() {
             break;
         }
-        let free = free.get_or_insert_with(|| {
-            let mut free = vec![true; p.len()];
-            super::boundary::boundary_faces(p, tets).iter().flatten().for_each(|&i| free[i as usize] = false);
-            free
-        });
-        nodes.retain(|&a| free[a as usize]);
         nodes.par_sort_unstable();
         nodes.dedup();
-        let stars = Stars::new(p.len(), t);
+        // The stars of these nodes alone (often a few hundred), and of them the nodes on no
+        // boundary face.
+        let mut wanted = vec![false; p.len()];
+        nodes.iter().for_each(|&a| wanted[a as usize] = true);
+        let stars = Stars::of_some(p.len(), t, &wanted);
+        nodes.retain(|&a| !on_boundary(tets, stars.of(a as usize), a));
         let worth: Vec<Collapse> = nodes.par_iter().filter_map(|&a| best_collapse(p, tets, stars.of(a as usize), a, min_dihedral, gain)).collect();
         let mut gone = vec![false; t.len()];
         let mut added: Vec<[u32; 4]> = Vec::new();
@@ -74,6 +70,31 @@ pub fn collapse_vertices(p: &[P3], t: &mut Vec<[u32; 4]>, keep: usize, min_dihed
         t.extend(added);
     }
     collapsed
+}
+
+/// Whether node `a`, whose tets are `star`, lies on a boundary face: a face through it that
+/// only one of them holds (every tet holding a face through `a` is in its star).
+fn on_boundary(t: &[[u32; 4]], star: &[u32], a: u32) -> bool {
+    let mut faces: Vec<[u32; 3]> = star
+        .iter()
+        .flat_map(|&j| {
+            let x = t[j as usize];
+            (0..4).filter(move |&k| x[k] != a).map(move |k| {
+                let mut f = [0u32; 3];
+                let mut m = 0;
+                for (i, &v) in x.iter().enumerate() {
+                    if i != k {
+                        f[m] = v;
+                        m += 1;
+                    }
+                }
+                f.sort_unstable();
+                f
+            })
+        })
+        .collect();
+    faces.sort_unstable();
+    faces.chunk_by(|a, b| a == b).any(|run| run.len() == 1)
 }
 
 /// The best collapse of node `a`, whose tets are `star`, as above.
