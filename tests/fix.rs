@@ -265,14 +265,18 @@ fn run_takes_the_phantom_scan_to_a_tagged_volume_mesh() {
     }
     let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     assert!(report["validation"].is_object());
-    // Where it stands (the goals are 0.90, no tet under 18°, 1 %): measured 0.889, no
-    // tet under 18° (min 18.0°), 0.26 % (32 of 32 outlines drawn with the surface's
-    // edges, and every outline edge an edge of the mesh's boundary).
+    // The goals: mean radius ratio 0.90, no tet under 18°, electrode area within 1 %
+    // (measured in session 36: 0.9067, least dihedral 19.0°, 0.19 %; 32 of 32 outlines
+    // drawn with the surface's edges, every outline edge an edge of the mesh's boundary).
+    // The least radius ratio, 0.413, is held at the cap lift's floor of 0.4.
     let rr = report["quality"]["radius_ratio_mean"].as_f64().unwrap();
-    assert!(rr >= 0.88, "mean radius ratio {rr}");
+    assert!(rr >= 0.90, "mean radius ratio {rr}");
+    let least = report["quality"]["radius_ratio_min"].as_f64().unwrap();
+    assert!(least >= 0.40, "least radius ratio {least}");
+    // Read back from the .vtu, as ParaView would.
     let vtu_min: Vec<f64> = vtk.arrays.iter().find(|a| a.name == "min_dihedral").expect("min_dihedral cell data").values.clone();
     let under = vtu_min.iter().filter(|&&d| d < 18.0).count();
-    assert!(under < 5, "{under} tets under 18°");
+    assert!(under == 0, "{under} tets under 18°");
     let worst = report["electrodes"].as_array().unwrap().iter().map(|e| e["error_percent"].as_f64().unwrap().abs()).fold(0.0, f64::max);
     assert!(worst <= 1.0, "electrode area error up to {worst:.2} %");
     // The skin's edges far from the electrodes are coarser than theirs (3 asked; measured
