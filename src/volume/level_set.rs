@@ -124,7 +124,9 @@ impl LevelSet {
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             // (Less a hair for rounding.)
             if let Some((d, t, proj, location)) = best.filter(|b| off + b.0 <= nearby.reach * (1.0 - 1e-9)) {
-                return ((if self.inside_at(q, proj.point, t, location) { -d } else { d }, [proj.point.x, proj.point.y, proj.point.z]), None);
+                if let Some(inside) = self.inside_at(q, proj.point, t, location) {
+                    return ((if inside { -d } else { d }, [proj.point.x, proj.point.y, proj.point.z]), None);
+                }
             }
         }
         let answer = self.query_within(p, bound);
@@ -153,15 +155,16 @@ impl LevelSet {
     }
 
     /// Whether `q`, projected to `at` on triangle `t` where `location` says, lies inside:
-    /// behind the outward pseudo-normal there, as parry's search decides.
-    fn inside_at(&self, q: Vector, at: Vector, t: u32, location: TrianglePointLocation) -> bool {
-        let normals = self.mesh.pseudo_normals_if_oriented().expect("the level set's mesh is oriented");
+    /// behind the outward pseudo-normal there, as parry's search decides (none if parry
+    /// keeps no pseudo-normals: the full search decides then).
+    fn inside_at(&self, q: Vector, at: Vector, t: u32, location: TrianglePointLocation) -> Option<bool> {
+        let normals = self.mesh.pseudo_normals_if_oriented()?;
         let normal = match location {
             TrianglePointLocation::OnFace(..) | TrianglePointLocation::OnSolid => self.mesh.triangle(t).scaled_normal(),
-            TrianglePointLocation::OnEdge(i, _) => normals.edges_pseudo_normal[t as usize][i as usize],
-            TrianglePointLocation::OnVertex(i) => normals.vertices_pseudo_normal[self.mesh.indices()[t as usize][i as usize] as usize],
+            TrianglePointLocation::OnEdge(i, _) => *normals.edges_pseudo_normal.get(t as usize)?.get(i as usize)?,
+            TrianglePointLocation::OnVertex(i) => *normals.vertices_pseudo_normal.get(*self.mesh.indices().get(t as usize)?.get(i as usize)? as usize)?,
         };
-        (q - at).dot(normal) <= 0.0
+        Some((q - at).dot(normal) <= 0.0)
     }
 }
 
