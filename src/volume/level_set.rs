@@ -130,7 +130,9 @@ impl LevelSet {
             }
         }
         let answer = self.query_within(p, bound);
-        (answer, Some(self.nearby(p, reach)))
+        // (None lies within reach of a point farther than that from the surface.)
+        let around = if answer.0.abs() <= reach { self.nearby(p, reach) } else { Nearby::default() };
+        (answer, Some(around))
     }
 
     /// The triangles within `reach` of `p` (or a smaller reach, if more than
