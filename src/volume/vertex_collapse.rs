@@ -75,24 +75,7 @@ pub fn collapse_vertices(p: &[P3], t: &mut Vec<[u32; 4]>, keep: usize, min_dihed
 /// Whether node `a`, whose tets are `star`, lies on a boundary face: a face through it that
 /// only one of them holds (every tet holding a face through `a` is in its star).
 fn on_boundary(t: &[[u32; 4]], star: &[u32], a: u32) -> bool {
-    let mut faces: Vec<[u32; 3]> = star
-        .iter()
-        .flat_map(|&j| {
-            let x = t[j as usize];
-            (0..4).filter(move |&k| x[k] != a).map(move |k| {
-                let mut f = [0u32; 3];
-                let mut m = 0;
-                for (i, &v) in x.iter().enumerate() {
-                    if i != k {
-                        f[m] = v;
-                        m += 1;
-                    }
-                }
-                f.sort_unstable();
-                f
-            })
-        })
-        .collect();
+    let mut faces: Vec<[u32; 3]> = star.iter().flat_map(|&j| super::manifold::sorted_faces(&t[j as usize])).filter(|f| f.contains(&a)).collect();
     faces.sort_unstable();
     faces.chunk_by(|a, b| a == b).any(|run| run.len() == 1)
 }
