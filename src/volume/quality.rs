@@ -216,17 +216,21 @@ pub fn dihedral_of_cosine(least: f64) -> f64 {
 /// The least cosine between two outward face normals of tet `(a, b, c, d)`: at the edge of
 /// its least dihedral angle (see `least_dihedral`).
 pub fn least_normals_cosine(a: P3, b: P3, c: P3, d: P3) -> f64 {
-    let n = outward_normals([a, b, c, d]);
-    [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].iter().map(|&(i, j)| dot(n[i], n[j])).fold(f64::INFINITY, f64::min)
+    normals_cosines([a, b, c, d]).into_iter().fold(f64::INFINITY, f64::min)
 }
 
 /// The least and the largest dihedral angle (degrees) of tet `(a, b, c, d)`, with two arc
 /// cosines instead of six: the largest angle is at the pair of normals whose cosine is
 /// largest (see `least_dihedral`). The same as the least and largest of `dihedral_angles`.
 pub fn dihedral_range(a: P3, b: P3, c: P3, d: P3) -> (f64, f64) {
-    let n = outward_normals([a, b, c, d]);
-    let (lo, hi) = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].iter().map(|&(i, j)| dot(n[i], n[j])).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), c| (lo.min(c), hi.max(c)));
+    let (lo, hi) = normals_cosines([a, b, c, d]).into_iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), c| (lo.min(c), hi.max(c)));
     (dihedral_of_cosine(lo), dihedral_of_cosine(hi))
+}
+
+/// The cosines between the outward normals of tet `p`'s six pairs of faces.
+fn normals_cosines(p: [P3; 4]) -> [f64; 6] {
+    let n = outward_normals(p);
+    [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(i, j)| dot(n[i], n[j]))
 }
 
 /// The unit outward normals of tet `p`'s faces; face i is opposite corner i.
