@@ -3,7 +3,7 @@
 use serde::Serialize;
 
 use crate::mesh::SurfaceMesh;
-use crate::surface::topology::topology;
+use crate::geometry::topology::topology;
 
 /// The summary `eitmesh info --json` prints; the keys are part of the interface.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -6,6 +6,7 @@
 pub mod bench;
 pub mod bridge;
 pub mod electrodes;
+pub mod geometry;
 pub mod hash;
 pub mod info;
 pub mod io;
@@ -15,5 +16,4 @@ pub mod phantom;
 pub mod pipeline;
 pub mod progress;
 pub mod surface;
-pub mod vec3;
 pub mod volume;

@@ -437,7 +437,7 @@ pub fn fix_for_volume(
     let sizing = crate::volume::sizing::Sizing::new(h, ratio, electrodes.iter().map(|e| (e.centre, e.radius)).collect()).with_gradient(gradient).tabulated(bbox);
     let size = |x: [f64; 3]| sizing.at(x);
     let (surface, report) = crate::surface::fix::fix(scan, params, Some(&size))?;
-    let on_fixed = crate::surface::projector::Projector::new(&surface.v, &surface.f).ok_or(FixError::Empty)?;
+    let on_fixed = crate::geometry::projector::Projector::new(&surface.v, &surface.f).ok_or(FixError::Empty)?;
     let plane = report.plane.and_then(crate::surface::base_plane::Plane::from_coefficients);
     let (mut kept, mut cut) = (Vec::new(), Vec::new());
     for mut e in electrodes {

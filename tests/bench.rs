@@ -7,7 +7,7 @@ use eitmesh::bench::mesh::{run, suite, table, Case};
 
 /// The case's surface is closed, manifold and in one piece.
 fn assert_closed_in_one_piece(case: &Case) {
-    let t = eitmesh::surface::topology::topology(case.surface.v.len(), &case.surface.f);
+    let t = eitmesh::geometry::topology::topology(case.surface.v.len(), &case.surface.f);
     assert_eq!((t.boundary_edges, t.non_manifold_edges, t.components), (0, 0, 1), "{t:?}");
 }
 

@@ -3,7 +3,7 @@
 mod common;
 
 use common::{data, icosphere};
-use eitmesh::surface::orient::signed_volume as volume;
+use eitmesh::geometry::orient::signed_volume as volume;
 use eitmesh::bridge::vtk::{clip_plane, fill_holes, ImplicitDistance};
 use eitmesh::info::info;
 use eitmesh::io::read_surface;
@@ -27,7 +27,7 @@ fn fill_holes_closes_small_holes_only() {
     assert_eq!(info(&holed).boundary_loops, 3);
     let (v, mut f) = fill_holes(&holed.v, &holed.f, 5.0).unwrap();
     // VTK leaves the patches' orientation to us.
-    assert!(eitmesh::surface::orient::orient_consistently(&mut f) > 0);
+    assert!(eitmesh::geometry::orient::orient_consistently(&mut f) > 0);
     let filled = SurfaceMesh::new(v, f);
     let i = info(&filled);
     assert_eq!((i.boundary_loops, i.non_manifold_edges, i.components), (0, 0, 1));
@@ -61,7 +61,7 @@ fn clip_keeps_the_side_the_normal_points_to() {
     assert_eq!((i.boundary_loops, i.components), (1, 1));
     // The cut edge lies on the circle of radius sqrt(100 - 4) in the plane.
     let r = (100.0f64 - 4.0).sqrt();
-    let uses = eitmesh::surface::topology::edge_use(&f);
+    let uses = eitmesh::geometry::topology::edge_use(&f);
     for ((a, _), n) in uses {
         if n == 1 {
             let p = v[a as usize];

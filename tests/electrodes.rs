@@ -204,7 +204,7 @@ fn positions_from_a_file_are_snapped_to_the_surface() {
         // On the surface: some triangle passes through the snapped centre.
         let on = scalp.f.iter().any(|t| {
             let [a, b, c] = t.map(|i| scalp.v[i as usize]);
-            eitmesh::surface::closest_point::closest_point_on_triangle(e.centre, a, b, c).iter().zip(&e.centre).all(|(x, y)| (x - y).abs() < 1e-9)
+            eitmesh::geometry::closest_point::closest_point_on_triangle(e.centre, a, b, c).iter().zip(&e.centre).all(|(x, y)| (x - y).abs() < 1e-9)
         });
         assert!(on, "electrode {} is on the scalp", e.id);
         let moved = dist(e.centre, *g);

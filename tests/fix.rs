@@ -7,9 +7,9 @@ mod common;
 use common::data;
 use eitmesh::mesh::SurfaceMesh;
 use eitmesh::surface::fix::{fix, FixError, FixParams, FixReport, PlaneChoice};
-use eitmesh::surface::orient::signed_volume;
+use eitmesh::geometry::orient::signed_volume;
 use eitmesh::surface::self_intersection::self_intersections;
-use eitmesh::surface::topology::topology;
+use eitmesh::geometry::topology::topology;
 
 /// The goals every fixed surface must meet, checked from the surface itself.
 fn assert_good(name: &str, s: &SurfaceMesh, r: &FixReport) {
@@ -99,7 +99,7 @@ fn the_phantom_fixes_at_1_mm_past_the_folds_of_its_cut() {
 /// holds the spherical cap above the plane it chose.
 #[test]
 fn an_open_sphere_gives_the_volume_of_its_cap() {
-    let ball = eitmesh::surface::icosphere::icosphere(40.0, 6);
+    let ball = eitmesh::geometry::icosphere::icosphere(40.0, 6);
     let keep = |t: &[u32; 3]| {
         let c = [0, 1, 2].map(|k| t.iter().map(|&i| ball.v[i as usize][k]).sum::<f64>() / 3.0);
         let a = c[1].atan2(c[0]);
@@ -396,7 +396,7 @@ fn the_rim_is_not_refined_and_the_mean_holds_with_16_electrodes() {
     let plane: Vec<f64> = fix["plane"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
     let height = |x: [f64; 3]| x[0] * plane[0] + x[1] * plane[1] + x[2] * plane[2] - plane[3];
     let on_plane = |i: u32| height(fixed.v[i as usize]).abs() < 1e-3;
-    let creases = eitmesh::surface::features::sharp_edges(&fixed.v, &fixed.f, 60.0);
+    let creases = eitmesh::geometry::features::sharp_edges(&fixed.v, &fixed.f, 60.0);
     let rim: Vec<f64> = creases.iter().filter(|&&(a, b)| on_plane(a) && on_plane(b)).map(|&(a, b)| {
         let (p, q) = (fixed.v[a as usize], fixed.v[b as usize]);
         ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
@@ -416,7 +416,7 @@ fn the_rim_is_not_refined_and_the_mean_holds_with_16_electrodes() {
 #[test]
 fn a_mesh_keeping_slivers_is_tried_again_from_the_next_seeds_and_the_best_given() {
     use eitmesh::volume::mesher::{mesh_volume, mesh_volume_retrying, MeshParams};
-    let ball = eitmesh::surface::icosphere::icosphere(50.0, 4);
+    let ball = eitmesh::geometry::icosphere::icosphere(50.0, 4);
     let f: Vec<[u32; 3]> = ball.f.iter().filter(|t| t.iter().map(|&i| ball.v[i as usize][2]).sum::<f64>() / 3.0 > -20.0).copied().collect();
     let open = SurfaceMesh::new(ball.v.clone(), f);
     let mut tried = Vec::new();
@@ -447,7 +447,7 @@ fn a_mesh_keeping_slivers_is_tried_again_from_the_next_seeds_and_the_best_given(
 /// does): the flat cap's coplanar nodes must not leave flat tets, and the quality goals hold.
 #[test]
 fn a_capped_sphere_meshes_to_the_quality_goals_with_its_surface_fixed() {
-    let ball = eitmesh::surface::icosphere::icosphere(50.0, 5);
+    let ball = eitmesh::geometry::icosphere::icosphere(50.0, 5);
     let f: Vec<[u32; 3]> = ball.f.iter().filter(|t| t.iter().map(|&i| ball.v[i as usize][2]).sum::<f64>() / 3.0 > -20.0).copied().collect();
     let (surface, _) = fix(&SurfaceMesh::new(ball.v.clone(), f), &FixParams { h: Some(4.0), ..FixParams::default() }, None).unwrap();
     let params = eitmesh::volume::mesher::MeshParams { fixed_surface: true, ..eitmesh::volume::mesher::MeshParams::new(4.0, 1.0) };

@@ -188,7 +188,7 @@ fn an_open_surface_is_refused_without_output() {
     let mut open = s.clone();
     open.f.truncate(open.f.len() - 10);
     let err = mesh_volume(&open, &[], &MeshParams::new(8.0, 1.0), &|_, _| {}).map(|_| ()).unwrap_err();
-    assert!(matches!(err, eitmesh::volume::mesher::MeshError::LevelSet(eitmesh::volume::level_set::LevelSetError::Open { loops: 1, non_manifold: 0, .. })), "{err}");
+    assert!(matches!(err, eitmesh::volume::mesher::MeshError::LevelSet(eitmesh::geometry::level_set::LevelSetError::Open { loops: 1, non_manifold: 0, .. })), "{err}");
 }
 
 #[test]
@@ -229,7 +229,7 @@ fn level_set_agrees_with_vtk() {
     // The closed phantom (noisy skin, a flat cap, a sharp rim) and a ball.
     let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params { closed: true, texture_size: 64, resolution: 2.0, ..Default::default() }).unwrap();
     for s in [ph.scan, icosphere(50.0, 4)] {
-        let ours = eitmesh::volume::level_set::LevelSet::new(&s.v, &s.f).unwrap();
+        let ours = eitmesh::geometry::level_set::LevelSet::new(&s.v, &s.f).unwrap();
         let mut theirs = vtk::ImplicitDistance::new(&s.v, &s.f).unwrap();
         let (lo, hi) = s.bounding_box().unwrap();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);

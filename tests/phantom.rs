@@ -181,7 +181,7 @@ fn triangles_are_about_the_resolution() {
 #[test]
 fn every_hole_is_open_in_the_mesh() {
     let ph = phantom::generate(&small(3)).unwrap();
-    let uses = eitmesh::surface::topology::edge_use(&ph.scan.f);
+    let uses = eitmesh::geometry::topology::edge_use(&ph.scan.f);
     let boundary: Vec<[f64; 3]> = uses.iter().filter(|(_, n)| **n == 1).map(|(e, _)| ph.scan.v[e.0 as usize]).collect();
     for h in &ph.truth.holes {
         let d = boundary.iter().map(|&p| dot(sub(p, h.centre), sub(p, h.centre))).fold(f64::MAX, f64::min).sqrt();
@@ -195,7 +195,7 @@ fn closed_phantom_is_a_closed_outward_manifold() {
     let i = info(&ph.scan);
     assert_eq!((i.boundary_loops, i.non_manifold_edges, i.components), (0, 0, 1));
     assert!(ph.truth.holes.is_empty());
-    let vol = eitmesh::surface::orient::signed_volume(&ph.scan.v, &ph.scan.f);
+    let vol = eitmesh::geometry::orient::signed_volume(&ph.scan.v, &ph.scan.f);
     assert!(vol > 1e5, "outward orientation gives a positive volume: {vol}");
     // Every edge used exactly twice, in opposite directions (consistent orientation).
     let mut directed = std::collections::HashSet::new();

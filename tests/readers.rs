@@ -44,7 +44,7 @@ fn counts_match_sources() {
 #[test]
 fn bunny_holes_have_the_listed_sizes() {
     let mesh = read_surface(&data("bun_zipper.ply"), None).unwrap();
-    let uses = eitmesh::surface::topology::edge_use(&mesh.f);
+    let uses = eitmesh::geometry::topology::edge_use(&mesh.f);
     // Boundary vertices per loop, found by flood fill over boundary edges.
     let mut adj: std::collections::HashMap<u32, Vec<u32>> = Default::default();
     for (&(a, b), &n) in &uses {

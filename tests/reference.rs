@@ -36,7 +36,7 @@ fn tetgen_and_cgal_delaunay_agree_on_random_points() {
 #[test]
 fn tetgen_and_cgal_mesh_a_ball_to_its_volume() {
     let s = icosphere(10.0, 3);
-    let surface_volume = eitmesh::surface::orient::signed_volume(&s.v, &s.f);
+    let surface_volume = eitmesh::geometry::orient::signed_volume(&s.v, &s.f);
     let (p, t) = tetgen::mesh_surface(&s.v, &s.f, tetgen::Quality { radius_edge: 1.414, max_volume: Some(2.0), keep_surface: true }).unwrap();
     let vol: f64 = t.iter().map(|&x| tet_volume(&p, x)).sum();
     assert!(t.iter().all(|&x| tet_volume(&p, x) > 0.0), "TetGen's tets are positively oriented");

@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use super::points::{points, Distribution};
+use crate::bench::points::{points, Distribution};
 use crate::volume::delaunay::Delaunay;
 
 /// One kernel's result on one point set.
@@ -78,7 +78,7 @@ pub fn run_moves(n: usize, dist: Distribution, repeats: usize, share: f64) -> Re
         .filter(|(_, g)| !**g)
         .map(|(p, _)| {
             let d: [f64; 3] = std::array::from_fn(|_| rng.random::<f64>() - 0.5);
-            let l = crate::vec3::norm(d).max(1e-12);
+            let l = crate::geometry::vec3::norm(d).max(1e-12);
             let r = share * spacing * rng.random::<f64>();
             std::array::from_fn(|k| p[k] + r * d[k] / l)
         })

@@ -9,7 +9,7 @@ use std::time::Instant;
 use crate::electrodes::detect::Electrode;
 use crate::mesh::SurfaceMesh;
 use crate::volume::boundary::{boundary_faces, electrode_tags};
-use crate::volume::level_set::LevelSet;
+use crate::geometry::level_set::LevelSet;
 use crate::volume::mesher::{electrode_areas, first_node_count, mesh_volume_retrying, MeshParams};
 use crate::volume::quality::quality;
 
@@ -130,12 +130,12 @@ pub fn suite(name: &str, nodes: usize, data: &std::path::Path) -> Result<Case, S
     let uniform = |h: f64| -> Box<dyn Fn([f64; 3]) -> f64 + Sync> { Box::new(move |_| h) };
     match name {
         "ball" => {
-            let coarse = crate::surface::icosphere::icosphere(BALL_RADIUS, 4);
+            let coarse = crate::geometry::icosphere::icosphere(BALL_RADIUS, 4);
             let ls = LevelSet::new(&coarse.v, &coarse.f).map_err(|e| e.to_string())?;
             let h = h_for_nodes(&ls, ([-BALL_RADIUS; 3], [BALL_RADIUS; 3]), nodes, 4.0, &uniform);
             counted(nodes, h, &|h| {
                 // Level 5 has edges of about 2.3 mm, level 6 about 1.2 mm: a level finer than h.
-                let surface = crate::surface::icosphere::icosphere(BALL_RADIUS, if h >= 2.5 { 5 } else { 6 });
+                let surface = crate::geometry::icosphere::icosphere(BALL_RADIUS, if h >= 2.5 { 5 } else { 6 });
                 Ok((Case { name: format!("ball r = {BALL_RADIUS} mm, h = {h:.2}"), surface, electrodes: Vec::new(), h, ratio: 1.0, fixed_surface: false, ball: Some(BALL_RADIUS) }, true))
             })
         }
@@ -222,7 +222,7 @@ pub fn run(case: &Case, pyeit: bool) -> Result<Vec<Row>, String> {
     let vm = mesh_volume_retrying(surface, electrodes, &params, 3, &|_, _| {}).map_err(|e| format!("eitmesh: {e}"))?;
     rows.push(row("eitmesh", start.elapsed().as_secs_f64(), &vm.mesh.p, &vm.mesh.t, &ls, electrodes));
     if let Some(radius) = case.ball.filter(|_| pyeit) {
-        let m = super::pyeit::mesh_ball(radius, vm.mesh.p.len())?;
+        let m = crate::bench::pyeit::mesh_ball(radius, vm.mesh.p.len())?;
         rows.push(row(&format!("pyeit {} distmesh", m.version), m.seconds, &m.p, &m.t, &ls, electrodes));
     }
     #[cfg(feature = "reference")]
@@ -232,7 +232,7 @@ pub fn run(case: &Case, pyeit: bool) -> Result<Vec<Row>, String> {
         // scaled so that its tet count comes close to ours (only the second run is timed).
         let target = vm.mesh.t.len() as f64;
         // First guesses from our mean tet volume (a regular tet of edge a has a³/(6√2)).
-        let guess = crate::surface::orient::signed_volume(&surface.v, &surface.f) / target;
+        let guess = crate::geometry::orient::signed_volume(&surface.v, &surface.f) / target;
         let edge = (guess * 6.0 * 2f64.sqrt()).cbrt();
         for (name, keep) in [("tetgen -pq1.414a", false), ("tetgen -pYq1.414a", true)] {
             let quality = |v: f64| tetgen::Quality { radius_edge: 1.414, max_volume: Some(v), keep_surface: keep };

@@ -1,7 +1,7 @@
 //! The marker code table (data/spec/marker-codes.csv, embedded): 64 IDs, each a canonical
 //! 4-sector code read counter-clockwise from outside.
 
-use super::palette::Colour;
+use crate::electrodes::palette::Colour;
 
 const TABLE: &str = include_str!("../../data/spec/marker-codes.csv");
 

@@ -3,12 +3,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::frame::{breast_frame, Frame};
-use super::identify::read;
-use super::locate::{disc, unmixed_area, Disc};
-use super::projection::{project, Projected};
-use super::segmentation::{segment, SKIN};
-use super::watershed::{close, regions};
+use crate::electrodes::frame::{breast_frame, Frame};
+use crate::electrodes::identify::read;
+use crate::electrodes::locate::{disc, unmixed_area, Disc};
+use crate::electrodes::projection::{project, Projected};
+use crate::electrodes::segmentation::{segment, SKIN};
+use crate::electrodes::watershed::{close, regions};
 use crate::mesh::SurfaceMesh;
 
 /// One identified electrode, in the scan's frame and units.
@@ -77,7 +77,7 @@ pub fn detect(mesh: &SurfaceMesh, opts: &Options) -> Result<Detection, DetectErr
     let seg = segment(&image, (2.0 * r_px) as usize);
     let mask: Vec<bool> = seg.class.iter().map(|&c| c < SKIN).collect();
     let mask = close(&mask, image.width, image.height, (0.06 * r_px).max(1.5) as f32);
-    let mask: Vec<bool> = mask.iter().zip(&image.triangle).map(|(&m, &t)| m && t != super::projection::NO_TRIANGLE).collect();
+    let mask: Vec<bool> = mask.iter().zip(&image.triangle).map(|(&m, &t)| m && t != crate::electrodes::projection::NO_TRIANGLE).collect();
     let (labels, count) = regions(&mask, image.width, image.height, (0.3 * r_px) as f32);
     let mut pixels: Vec<Vec<usize>> = vec![Vec::new(); count as usize + 1];
     for (i, &l) in labels.iter().enumerate() {

@@ -5,7 +5,7 @@
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
 use crate::mesh::SurfaceMesh;
-use crate::surface::topology::edge_use;
+use crate::geometry::topology::edge_use;
 
 type P3 = [f64; 3];
 

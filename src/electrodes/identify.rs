@@ -1,9 +1,9 @@
 //! Reading a marker's code: the four 90° sectors' colours counter-clockwise seen from
 //! outside, at the rotation that makes the sectors purest; then the table lookup.
 
-use super::codebook::{canonical, code_string, lookup, Code};
-use super::palette::{Colour, PALETTE};
-use super::segmentation::SKIN;
+use crate::electrodes::codebook::{canonical, code_string, lookup, Code};
+use crate::electrodes::palette::{Colour, PALETTE};
+use crate::electrodes::segmentation::SKIN;
 
 /// What was read from one marker.
 #[derive(Debug, Clone, PartialEq)]

@@ -2,10 +2,10 @@
 //! area-weighted centroid of the 3D points the pixels show, moved onto the surface), normal
 //! and radius (√(area/π): a disc of chord radius r on a sphere has area exactly πr²).
 
-use super::projection::Projected;
+use crate::electrodes::projection::Projected;
 use crate::mesh::SurfaceMesh;
-use crate::surface::closest_point::closest_point;
-use crate::vec3::{cross, norm, sub};
+use crate::geometry::closest_point::closest_point;
+use crate::geometry::vec3::{cross, norm, sub};
 
 type P3 = [f64; 3];
 

@@ -1,7 +1,7 @@
 //! The picture a user checks before meshing: the projected scan, each identified marker
 //! outlined in green and labelled with its ID, each rejected one outlined in red with `?`.
 
-use super::detect::Detection;
+use crate::electrodes::detect::Detection;
 
 /// 3×5 bitmaps of the digits 0-9 and '?', one row per 3 bits.
 const GLYPHS: [[u8; 5]; 11] = [

@@ -4,11 +4,11 @@
 
 use std::path::Path;
 
-use super::detect::Electrode;
+use crate::electrodes::detect::Electrode;
 use crate::io::{At, IoError};
 use crate::mesh::SurfaceMesh;
-use crate::surface::closest_point::closest_point;
-use crate::surface::orient::signed_volume;
+use crate::geometry::closest_point::closest_point;
+use crate::geometry::orient::signed_volume;
 
 /// Reads `path` and snaps each centre to `mesh`. IDs are the fourth column or 1, 2, ...
 pub fn from_positions(mesh: &SurfaceMesh, path: &Path, diameter: f64) -> Result<Vec<Electrode>, IoError> {

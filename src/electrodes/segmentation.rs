@@ -8,9 +8,9 @@
 
 use rayon::prelude::*;
 
-use super::lab::{delta_e2, linear_table, linear_to_lab, to_linear};
-use super::palette::PALETTE;
-use super::projection::Projected;
+use crate::electrodes::lab::{delta_e2, linear_table, linear_to_lab, to_linear};
+use crate::electrodes::palette::PALETTE;
+use crate::electrodes::projection::Projected;
 
 pub const SKIN: u8 = 8;
 pub const NONE: u8 = 255;

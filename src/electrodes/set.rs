@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-pub use super::detect::{Electrode, Rejected};
+pub use crate::electrodes::detect::{Electrode, Rejected};
 
 /// `electrodes.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,6 +1,6 @@
 //! A printable sheet of markers: true scale (SVG in millimetres), the ID beside each.
 
-use super::codebook::code_of;
+use crate::electrodes::codebook::code_of;
 
 /// The SVG text of a sheet of the markers `ids` at `diameter` mm, on A4-wide paper.
 /// Sectors go counter-clockwise as printed (SVG's y axis points down, so angles are negated).

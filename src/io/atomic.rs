@@ -4,7 +4,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use super::error::IoError;
+use crate::io::error::IoError;
 
 /// Calls `fill` with a buffered writer on a temporary file next to `path`, then renames it
 /// to `path`. On any error the temporary file is removed and `path` is left untouched.

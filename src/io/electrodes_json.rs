@@ -2,8 +2,8 @@
 
 use std::path::Path;
 
-use super::atomic::write_atomic;
-use super::error::{At, IoError};
+use crate::io::atomic::write_atomic;
+use crate::io::error::{At, IoError};
 use crate::electrodes::set::ElectrodeSet;
 
 pub fn write_electrodes(path: &Path, set: &ElectrodeSet) -> Result<(), IoError> {

@@ -5,8 +5,8 @@
 use std::io::Write;
 use std::path::Path;
 
-use super::atomic::write_atomic;
-use super::error::IoError;
+use crate::io::atomic::write_atomic;
+use crate::io::error::IoError;
 use crate::mesh::TetMesh;
 
 /// Physical surface tag of a boundary face tag (0 = skin, else electrode ID).

@@ -4,9 +4,9 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use super::atomic::write_atomic;
-use super::error::{At, IoError};
-use super::texture::read_texture;
+use crate::io::atomic::write_atomic;
+use crate::io::error::{At, IoError};
+use crate::io::texture::read_texture;
 use crate::mesh::SurfaceMesh;
 
 /// Reads an OBJ file. Its texture is the `map_Kd` of the material library it names, or

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use super::error::{At, IoError};
+use crate::io::error::{At, IoError};
 use crate::mesh::SurfaceMesh;
 
 pub fn read_off(path: &Path) -> Result<SurfaceMesh, IoError> {

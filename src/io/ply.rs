@@ -6,9 +6,9 @@ use crate::hash::HashMap;
 use std::io::Write;
 use std::path::Path;
 
-use super::atomic::write_atomic;
-use super::error::{At, IoError};
-use super::texture::read_texture;
+use crate::io::atomic::write_atomic;
+use crate::io::error::{At, IoError};
+use crate::io::texture::read_texture;
 use crate::mesh::SurfaceMesh;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -3,8 +3,8 @@
 
 use std::path::Path;
 
-use super::error::IoError;
-use super::texture::{write_image, ImageFormat};
+use crate::io::error::IoError;
+use crate::io::texture::{write_image, ImageFormat};
 
 fn histogram(values: &[f64]) -> [f64; 20] {
     let mut h = [0.0; 20];

@@ -5,7 +5,7 @@
 use crate::hash::HashMap;
 use std::path::Path;
 
-use super::error::{At, IoError};
+use crate::io::error::{At, IoError};
 use crate::mesh::SurfaceMesh;
 
 pub fn read_stl(path: &Path) -> Result<SurfaceMesh, IoError> {

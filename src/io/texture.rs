@@ -2,8 +2,8 @@
 
 use std::path::Path;
 
-use super::atomic::write_atomic;
-use super::error::{At, IoError};
+use crate::io::atomic::write_atomic;
+use crate::io::error::{At, IoError};
 use crate::mesh::Texture;
 
 /// Reads a texture image; a missing or undecodable file is an error naming it.

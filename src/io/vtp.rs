@@ -4,9 +4,9 @@ use std::path::Path;
 
 use vtkio::model::{Attributes, ByteOrder, DataSet, PolyDataPiece, Version, VertexNumbers, Vtk};
 
-use super::atomic::write_atomic;
-use super::error::{At, IoError};
-use super::field::Field;
+use crate::io::atomic::write_atomic;
+use crate::io::error::{At, IoError};
+use crate::io::field::Field;
 use crate::mesh::SurfaceMesh;
 
 /// Reads the triangles (polygons are fan-triangulated) of a .vtp file, and its per-point

@@ -4,9 +4,9 @@ use std::path::Path;
 
 use vtkio::model::{Attributes, CellType, Cells, DataSet, UnstructuredGridPiece, VertexNumbers};
 
-use super::error::IoError;
-use super::field::Field;
-use super::vtp::write_xml;
+use crate::io::error::IoError;
+use crate::io::field::Field;
+use crate::io::vtp::write_xml;
 use crate::mesh::TetMesh;
 
 /// Writes the tets of `mesh` as uncompressed binary .vtu, with the tet tags as cell array

@@ -4,8 +4,8 @@ use std::f64::consts::TAU;
 
 use rand::Rng;
 
-use super::shape::Shape;
-use crate::vec3::{cross, dot, normalise, sub};
+use crate::phantom::shape::Shape;
+use crate::geometry::vec3::{cross, dot, normalise, sub};
 
 /// A marker placed on the shape (local frame): chart position, centre, normal and the
 /// in-plane direction of its first sector's start edge.

@@ -19,7 +19,7 @@ use crate::electrodes::codebook::{code_of, code_string};
 use crate::io::texture::{write_image, ImageFormat};
 use crate::io::IoError;
 use crate::mesh::{SurfaceMesh, Texture};
-use crate::vec3::{dot, sub};
+use crate::geometry::vec3::{dot, sub};
 use shape::Shape;
 
 /// What to make. `Default` is the demo's phantom.

@@ -7,7 +7,7 @@
 //! with a nipple bump and a pendant droop. Near σ = 0 the map is smooth (r ≈ σ).
 
 use rand::Rng;
-use crate::vec3::{cross, normalise, sub};
+use crate::geometry::vec3::{cross, normalise, sub};
 
 type P3 = [f64; 3];
 

@@ -7,9 +7,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::layout::Placed;
-use super::shape::Shape;
-use crate::vec3::{dot, sub};
+use crate::phantom::layout::Placed;
+use crate::phantom::shape::Shape;
+use crate::geometry::vec3::{dot, sub};
 use crate::electrodes::codebook::Code;
 
 /// How this scan looks: drawn once per seed.

@@ -5,7 +5,7 @@
 use nalgebra::{Matrix3, SymmetricEigen};
 use serde::Serialize;
 
-use crate::vec3::{dot, P3};
+use crate::geometry::vec3::{dot, P3};
 
 /// Points x with `dot(normal, x - origin) >= 0` are kept.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -87,7 +87,7 @@ pub fn base_plane(v: &[P3], rim: &[u32], margin: f64) -> Plane {
 /// staying, they kept rims of 25-42° whose tets averaged 0.81-0.86, and seed 5's slivers),
 /// and stays otherwise (fran_cut's face: 53° at most, and a plane there keeps 8 % of it).
 pub fn steep_plane(v: &[P3], f: &[[u32; 3]], plane: Plane, step: f64, max_rise: f64, min_angle: f64) -> (Plane, f64, f64) {
-    use crate::vec3::{cross, norm, sub};
+    use crate::geometry::vec3::{cross, norm, sub};
     // The surface's own orientation may be either way: outward is the sign that makes the
     // whole open surface face away from the kept side's base (a dome over its opening).
     let normals: Vec<(P3, f64, [f64; 3])> = f

@@ -4,8 +4,8 @@
 
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
-use super::base_plane::Plane;
-use crate::vec3::{cross, dot, normalise, P3};
+use crate::surface::base_plane::Plane;
+use crate::geometry::vec3::{cross, dot, normalise, P3};
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CapError {
@@ -203,8 +203,8 @@ fn segment_distance(p: [f64; 2], [a, b]: [[f64; 2]; 2]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::surface::orient::signed_volume;
-    use crate::surface::topology::topology;
+    use crate::geometry::orient::signed_volume;
+    use crate::geometry::topology::topology;
 
     #[test]
     fn caps_an_open_cylinder_into_a_closed_one_of_the_right_volume() {

@@ -7,9 +7,9 @@ use crate::hash::HashMap;
 use serde::Serialize;
 
 use crate::mesh::SurfaceMesh;
-use crate::surface::orient::orient_consistently;
-use crate::surface::topology::UnionFind;
-use crate::vec3::{cross, norm, sub, P3};
+use crate::geometry::orient::orient_consistently;
+use crate::geometry::topology::UnionFind;
+use crate::geometry::vec3::{cross, norm, sub, P3};
 
 /// What cleaning did, with the places where it changed the surface.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -68,7 +68,7 @@ pub fn clean_within(scan: &SurfaceMesh, tolerance: f64) -> (SurfaceMesh, CleanRe
     // Non-manifold edges: the two largest triangles stay.
     let tris: Vec<[u32; 3]> = faces.iter().map(|x| x.0).collect();
     let mut drop = vec![false; faces.len()];
-    for run in super::topology::sorted_sides(&tris).chunk_by(|x, y| x.0 == y.0).filter(|run| run.len() > 2) {
+    for run in crate::geometry::topology::sorted_sides(&tris).chunk_by(|x, y| x.0 == y.0).filter(|run| run.len() > 2) {
         let (a, b) = ((run[0].0 >> 32) as usize, (run[0].0 & 0xffff_ffff) as usize);
         report.non_manifold_edges.push(mid(scan.v[a], scan.v[b]));
         let mut by_area: Vec<usize> = run.iter().map(|x| (x.1 / 3) as usize).collect();
@@ -295,7 +295,7 @@ fn split_fans(v: &mut Vec<P3>, origin: &mut Vec<u32>, f: &mut [[u32; 3]]) -> usi
 /// Edge-connected piece of each triangle (the smallest triangle index in the piece).
 pub fn components(f: &[[u32; 3]]) -> Vec<u32> {
     let mut sets = UnionFind::new(f.len());
-    for run in super::topology::sorted_sides(f).chunk_by(|x, y| x.0 == y.0) {
+    for run in crate::geometry::topology::sorted_sides(f).chunk_by(|x, y| x.0 == y.0) {
         for x in &run[1..] {
             sets.union((run[0].1 / 3) as usize, (x.1 / 3) as usize);
         }
@@ -306,7 +306,7 @@ pub fn components(f: &[[u32; 3]]) -> Vec<u32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::surface::topology::topology;
+    use crate::geometry::topology::topology;
 
     #[test]
     fn merged_vertices_are_within_the_tolerance_and_the_kept_ones_apart() {

@@ -8,10 +8,10 @@ use crate::hash::HashSet;
 use serde::Serialize;
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
-use super::boundary_loops::{boundary_loops, loop_extent, loop_length};
-use super::orient::orient_consistently;
+use crate::geometry::boundary_loops::{boundary_loops, loop_extent, loop_length};
+use crate::geometry::orient::orient_consistently;
 use crate::bridge::vtk;
-use crate::vec3::{cross, dot, normalise, P3};
+use crate::geometry::vec3::{cross, dot, normalise, P3};
 
 /// One hole and how it was closed.
 #[derive(Debug, Clone, Serialize)]
@@ -99,7 +99,7 @@ fn sorted(mut t: [u32; 3]) -> [u32; 3] {
 /// The loop triangulated in its least-squares plane, if it projects to a simple polygon.
 /// Triangles run opposite to the loop (the loop runs as its neighbours' edges do).
 fn plane_patch(v: &[P3], l: &[u32]) -> Option<Vec<[u32; 3]>> {
-    let (c, n) = super::base_plane::fit_plane(v, l);
+    let (c, n) = crate::surface::base_plane::fit_plane(v, l);
     let helper = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
     let u = normalise(cross(helper, n));
     let w = cross(n, u);

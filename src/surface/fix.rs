@@ -8,20 +8,20 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::base_plane::{base_plane, Plane};
-use super::boundary_loops::{boundary_loops, loop_extent, loop_length};
-use super::cap::{cap, CapError};
-use super::clean::{clean, triangle_area, triangle_centroid, CleanReport};
-use super::colour_transfer::transfer_colour;
-use super::fill_holes::{fill_holes, Hole};
-use super::orient::{orient_outward, signed_volume};
-use super::projector::{LineProjector, Projector};
-use super::remesh::{min_angle, remesh, Reference, RemeshReport};
-use super::self_intersection::self_intersections;
-use super::topology::topology;
+use crate::surface::base_plane::{base_plane, Plane};
+use crate::geometry::boundary_loops::{boundary_loops, loop_extent, loop_length};
+use crate::surface::cap::{cap, CapError};
+use crate::surface::clean::{clean, triangle_area, triangle_centroid, CleanReport};
+use crate::geometry::colour_transfer::transfer_colour;
+use crate::surface::fill_holes::{fill_holes, Hole};
+use crate::geometry::orient::{orient_outward, signed_volume};
+use crate::geometry::projector::{LineProjector, Projector};
+use crate::surface::remesh::{min_angle, remesh, Reference, RemeshReport};
+use crate::surface::self_intersection::self_intersections;
+use crate::geometry::topology::topology;
 use crate::bridge::vtk::{self, VtkError};
 use crate::mesh::SurfaceMesh;
-use crate::vec3::{norm, sub, P3};
+use crate::geometry::vec3::{norm, sub, P3};
 
 /// Peak bytes per output triangle of a fix (0.79 KB measured: the phantom at h = 0.3,
 /// 642k triangles, 506 MB).
@@ -247,7 +247,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
         return Err(too_fine(h, &format!("about {triangles:.1e} triangles"), triangles * FIX_BYTES_PER_TRIANGLE, total_gib));
     }
     let max_hole = params.max_hole.unwrap_or(6.0 * h);
-    let scan_noise = super::noise::noise_level(&cleaned.v, &cleaned.f);
+    let scan_noise = crate::surface::noise::noise_level(&cleaned.v, &cleaned.f);
     // The scan's closest-point index serves only the checks and the colour, at the end: it
     // is built on a thread of its own meanwhile (about 1 s for a 1M-triangle scan; most of
     // what comes between holds one core).
@@ -294,7 +294,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     // at most 4 h or 6 % of the scan (whichever is more: the wedge is the skin's, not h's).
     let (plane, plane_raised) = match plane {
         Some(p) if auto_base => {
-            let (p, rise, angle) = super::base_plane::steep_plane(&v, &f, p, 0.25 * h, (4.0 * h).max(0.06 * extent), STEEP_ANGLE);
+            let (p, rise, angle) = crate::surface::base_plane::steep_plane(&v, &f, p, 0.25 * h, (4.0 * h).max(0.06 * extent), STEEP_ANGLE);
             if rise > 0.0 && angle >= STEEP_ANGLE {
                 log::info!("fix: base plane raised {} to where the skin meets it at {STEEP_ANGLE}° or more", g(rise));
             } else if rise > 0.0 {
@@ -317,7 +317,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
         // on the plane's cut of the surface before clipping once.
         let mut lift = 0.0;
         while auto_base && lift < 2.0 * h {
-            let Some(at) = super::pinch::pinch(&super::pinch::plane_outline(&v, &f, p.origin, p.normal), 0.25 * h, h) else { break };
+            let Some(at) = crate::surface::pinch::pinch(&crate::surface::pinch::plane_outline(&v, &f, p.origin, p.normal), 0.25 * h, h) else { break };
             log::info!("fix: the cut outline nearly touches itself at ({:.1}, {:.1}, {:.1}): base plane raised {}", at[0], at[1], at[2], g(0.2 * h));
             p = p.raised(0.2 * h);
             lift += 0.2 * h;
@@ -329,7 +329,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
             Err(FixError::PlaneSplits { kept, .. }) if auto_base => {
                 log::info!("fix: a base plane past the open edge would keep only {:.0} % of the scan: the edge is capped where it is", 100.0 * kept);
                 lap("clip", &mut clock);
-                let made = super::rim_cap::cap_in_place(&mut v, &mut f, base, h)?;
+                let made = crate::surface::rim_cap::cap_in_place(&mut v, &mut f, base, h)?;
                 cap_triangles = made.triangles;
                 cap_depth = made.depth;
                 capped_in_place = Some(made.shape);
@@ -379,7 +379,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     // Curved places (the nipple) get shorter edges, so that chords stay within 0.05 h of
     // the surface; the curvature is read at scale 1.5 h, above the scan's noise. (Found
     // while the closest-point index is built, which holds one core.)
-    let (on_surface, curvature) = rayon::join(|| Projector::new(&v, &f), || super::features::curvature_sizes_apart(&v, &f, &rim, 1.5 * h, 0.05 * h));
+    let (on_surface, curvature) = rayon::join(|| Projector::new(&v, &f), || crate::geometry::features::curvature_sizes_apart(&v, &f, &rim, 1.5 * h, 0.05 * h));
     let on_surface = on_surface.ok_or(FixError::Empty)?;
     log::debug!("fix: closest-point index of {} triangles and curvature sizes ({:.2} s)", f.len(), clock2.elapsed().as_secs_f64());
     let on_rim = LineProjector::new(&v, &rim);
@@ -514,7 +514,7 @@ fn clip_at(v: &[P3], f: &[[u32; 3]], p: &Plane, h: f64, area: f64) -> Result<(Su
     let cf: Vec<[u32; 3]> = cf.into_iter().filter(|t| !t.iter().all(|&i| p.height(cv[i as usize]).abs() <= tol)).collect();
     // The clip leaves points a hair apart where it passes next to a vertex: merged.
     let clipped_area: f64 = cf.iter().map(|t| triangle_area(&cv, *t)).sum();
-    let (piece, _) = super::clean::clean_within(&SurfaceMesh::new(cv, cf), 1e-3 * h);
+    let (piece, _) = crate::surface::clean::clean_within(&SurfaceMesh::new(cv, cf), 1e-3 * h);
     // A plane past the deepest point of a rim that is far from flat (a face mask) cuts
     // the scan into pieces, and keeping the largest would silently lose the rest.
     let piece_area: f64 = piece.f.iter().map(|t| triangle_area(&piece.v, *t)).sum();
@@ -531,8 +531,8 @@ fn clip_at(v: &[P3], f: &[[u32; 3]], p: &Plane, h: f64, area: f64) -> Result<(Su
 /// Sharp creases (faces meeting at more than 60°) that run at least `min_length`: a scan's
 /// cut edge, not its noise.
 fn creases(v: &[P3], f: &[[u32; 3]], min_length: f64) -> Vec<[u32; 2]> {
-    let edges = super::features::sharp_edges(v, f, 60.0);
-    let mut lines = super::topology::UnionFind::new(v.len());
+    let edges = crate::geometry::features::sharp_edges(v, f, 60.0);
+    let mut lines = crate::geometry::topology::UnionFind::new(v.len());
     for &(a, b) in &edges {
         lines.union(a as usize, b as usize);
     }

@@ -3,7 +3,7 @@
 //! neighbours, along the normal, has spread σ·√(1 + 1/k); the median absolute offset
 //! (robust to creases and the rim) gives σ.
 
-use crate::vec3::{cross, dot, normalise, sub, P3};
+use crate::geometry::vec3::{cross, dot, normalise, sub, P3};
 
 /// Estimated standard deviation of the scan's normal noise (0 for a smooth surface).
 pub fn noise_level(v: &[P3], f: &[[u32; 3]]) -> f64 {

@@ -9,7 +9,7 @@ type P3 = [f64; 3];
 /// surface is, open where it has a boundary).
 pub fn plane_outline(v: &[P3], f: &[[u32; 3]], origin: P3, normal: P3) -> Vec<Vec<P3>> {
     use crate::hash::HashMap;
-    let height: Vec<f64> = v.iter().map(|x| crate::vec3::dot(normal, crate::vec3::sub(*x, origin))).collect();
+    let height: Vec<f64> = v.iter().map(|x| crate::geometry::vec3::dot(normal, crate::geometry::vec3::sub(*x, origin))).collect();
     // A vertex exactly in the plane counts as above it, so every crossing is one edge.
     let above = |i: u32| height[i as usize] >= 0.0;
     let key = |a: u32, b: u32| (a.min(b), a.max(b));
@@ -62,7 +62,7 @@ pub fn pinch(loops: &[Vec<P3>], gap: f64, along: f64) -> Option<P3> {
         for i in 0..l.len() {
             let x = l[i];
             at.push((k, s, 0.0, x));
-            s += crate::vec3::norm(crate::vec3::sub(l[(i + 1) % l.len()], x));
+            s += crate::geometry::vec3::norm(crate::geometry::vec3::sub(l[(i + 1) % l.len()], x));
         }
         at[start..].iter_mut().for_each(|e| e.2 = s);
     }
@@ -78,7 +78,7 @@ pub fn pinch(loops: &[Vec<P3>], gap: f64, along: f64) -> Option<P3> {
                 for dz in -1..=1 {
                     for &j in grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]).into_iter().flatten() {
                         let (kj, sj, _, y) = at[j];
-                        if j <= i || crate::vec3::norm(crate::vec3::sub(x, y)) >= gap {
+                        if j <= i || crate::geometry::vec3::norm(crate::geometry::vec3::sub(x, y)) >= gap {
                             continue;
                         }
                         let apart = if kj != k { f64::INFINITY } else { (s - sj).abs().min(length - (s - sj).abs()) };
@@ -117,7 +117,7 @@ mod tests {
 
     #[test]
     fn the_outline_of_a_sphere_cut_at_its_equator_is_one_circle() {
-        let s = crate::surface::icosphere::icosphere(10.0, 4);
+        let s = crate::geometry::icosphere::icosphere(10.0, 4);
         let loops = plane_outline(&s.v, &s.f, [0.0, 0.0, 0.3], [0.0, 0.0, 1.0]);
         assert_eq!(loops.len(), 1);
         let r = (100.0f64 - 0.09).sqrt();

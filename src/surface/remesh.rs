@@ -11,8 +11,8 @@ use crate::hash::HashSet;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::projector::{LineProjector, Projector};
-use crate::vec3::{cross, dot, norm, normalise, sub, P3};
+use crate::geometry::projector::{LineProjector, Projector};
+use crate::geometry::vec3::{cross, dot, norm, normalise, sub, P3};
 
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct RemeshReport {
@@ -528,8 +528,8 @@ impl Work {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::surface::icosphere::icosphere;
-    use crate::surface::topology::topology;
+    use crate::geometry::icosphere::icosphere;
+    use crate::geometry::topology::topology;
 
     #[test]
     fn a_coarse_sphere_remeshed_to_h_stays_on_the_sphere_with_good_angles() {

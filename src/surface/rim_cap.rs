@@ -8,10 +8,10 @@
 //! runs edge-on in every view), a cone to a point behind the edge. Every candidate is
 //! checked against the scan exactly.
 
-use super::base_plane::fit_plane;
-use super::cap::{fill_outline, frame, loop_segments, CapError, FillError};
-use super::self_intersection::crossings_with_new;
-use crate::vec3::{dot, normalise, sub, P3};
+use crate::surface::base_plane::fit_plane;
+use crate::surface::cap::{fill_outline, frame, loop_segments, CapError, FillError};
+use crate::surface::self_intersection::crossings_with_new;
+use crate::geometry::vec3::{dot, normalise, sub, P3};
 
 /// Over-relaxation of the Gauss-Seidel sweeps (1 is plain Gauss-Seidel; below 2 converges).
 const OMEGA: f64 = 1.9;
@@ -125,7 +125,7 @@ pub fn cap_in_place(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, rim: &[u32], h: f64)
     for depth in APEX_DEPTHS {
         match cone(v, f, rim, c, n, depth, h) {
             Ok((triangles, depth)) => {
-                log::info!("fix: the open edge is capped by a cone to a point {} behind it (no membrane over it clears the scan)", super::fix::g(depth));
+                log::info!("fix: the open edge is capped by a cone to a point {} behind it (no membrane over it clears the scan)", crate::surface::fix::g(depth));
                 return Ok(InPlace { triangles, shape: "cone", depth, rim: rim.to_vec(), ears });
             }
             Err(e) => log::debug!("fix: cone with its apex {depth} radii behind the edge: {e}"),
@@ -144,7 +144,7 @@ fn cone(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, rim: &[u32], c: P3, n: P3, depth
     let radius = rim.iter().map(|&i| { let d = sub(v[i as usize], c); let along = dot(d, n); (dot(d, d) - along * along).max(0.0).sqrt() }).sum::<f64>() / m as f64;
     let depth = depth * radius;
     let apex: P3 = [0, 1, 2].map(|k| c[k] - depth * n[k]);
-    let reach = rim.iter().map(|&i| crate::vec3::norm(sub(v[i as usize], apex))).sum::<f64>() / m as f64;
+    let reach = rim.iter().map(|&i| crate::geometry::vec3::norm(sub(v[i as usize], apex))).sum::<f64>() / m as f64;
     let rings = ((reach / h).ceil() as usize).max(1);
     let (scan_v, scan_f) = (v.len(), f.len());
     // Ring k (1..rings) of m vertices at share 1 − k/rings of the way from the apex.
@@ -175,7 +175,7 @@ fn cone(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, rim: &[u32], c: P3, n: P3, depth
     match crossings_with_new(v, f, scan_f).first().copied() {
         None => Ok((f.len() - scan_f, depth)),
         Some((a, _)) => {
-            let at = super::clean::triangle_centroid(v, f[a as usize]);
+            let at = crate::surface::clean::triangle_centroid(v, f[a as usize]);
             v.truncate(scan_v);
             f.truncate(scan_f);
             Err(CapError::MembraneCrosses(at))
@@ -217,12 +217,12 @@ fn membrane_along(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, rim: &[u32], c: P3, n:
         match crossings_with_new(v, f, scan_f).first().copied() {
             None => {
                 if depth > 0.0 {
-                    log::info!("fix: the membrane over the open edge bulges {} ({:.0} % of its radius) to clear the scan", super::fix::g(depth), 100.0 * depth / radius);
+                    log::info!("fix: the membrane over the open edge bulges {} ({:.0} % of its radius) to clear the scan", crate::surface::fix::g(depth), 100.0 * depth / radius);
                 }
                 return Ok((triangles.len(), depth));
             }
             Some((a, _)) => {
-                first_crossing.get_or_insert(super::clean::triangle_centroid(v, f[a as usize]));
+                first_crossing.get_or_insert(crate::surface::clean::triangle_centroid(v, f[a as usize]));
             }
         }
     }
@@ -328,9 +328,9 @@ fn solve(pts: &[[f64; 2]], triangles: &[[usize; 3]], boundary: Vec<f64>, load: &
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::surface::orient::signed_volume;
+    use crate::geometry::orient::signed_volume;
     use crate::surface::self_intersection::self_intersections;
-    use crate::surface::topology::topology;
+    use crate::geometry::topology::topology;
 
     #[test]
     fn a_tilted_open_edge_is_spanned_by_the_plane_through_it() {
@@ -421,7 +421,7 @@ mod tests {
             }
         }
         let scan = f.clone();
-        let rim = crate::surface::boundary_loops::boundary_loops(&v, &f).remove(0);
+        let rim = crate::geometry::boundary_loops::boundary_loops(&v, &f).remove(0);
         // The cone from a point behind the edge's centre, along the normal toward the bulk.
         let (c, _) = fit_plane(&v, &rim);
         let added = cone(&mut v, &mut f, &rim, c, [0.0, 0.0, 1.0], 0.5, 4.0).unwrap().0;
@@ -433,7 +433,7 @@ mod tests {
         // The cone's triangles all pass through its apex's lines: the enclosed volume is the
         // sum of the tets from the apex to the scan's triangles alone.
         let apex = v[v.len() - 1];
-        let from_apex: f64 = scan.iter().map(|t| { let [a, b, c] = t.map(|i| sub(v[i as usize], apex)); crate::vec3::dot(a, crate::vec3::cross(b, c)) / 6.0 }).sum();
+        let from_apex: f64 = scan.iter().map(|t| { let [a, b, c] = t.map(|i| sub(v[i as usize], apex)); crate::geometry::vec3::dot(a, crate::geometry::vec3::cross(b, c)) / 6.0 }).sum();
         let vol = signed_volume(&v, &f);
         assert!(vol > 0.0 && (vol - from_apex).abs() < 1e-9 * vol, "{vol} vs {from_apex}: the cone turns with the scan");
     }

@@ -6,28 +6,14 @@
 use crate::hash::HashMap;
 
 use rayon::prelude::*;
-use robust::{orient3d, Coord3D};
 
-use crate::vec3::{sub, P3};
-
-fn c3(p: P3) -> Coord3D<f64> {
-    Coord3D { x: p[0], y: p[1], z: p[2] }
-}
-
-fn o3(a: P3, b: P3, c: P3, d: P3) -> i8 {
-    let x = orient3d(c3(a), c3(b), c3(c), c3(d));
-    if x > 0.0 { 1 } else if x < 0.0 { -1 } else { 0 }
-}
-
-fn o2(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> i8 {
-    let x = robust::orient2d(robust::Coord { x: a[0], y: a[1] }, robust::Coord { x: b[0], y: b[1] }, robust::Coord { x: c[0], y: c[1] });
-    if x > 0.0 { 1 } else if x < 0.0 { -1 } else { 0 }
-}
+use crate::geometry::predicates::{orient, orient_2d as o2};
+use crate::geometry::vec3::{sub, P3};
 
 /// The two coordinates to keep when looking at triangle (a, b, c) flat: drop the axis its
 /// normal is largest along (exact 2D orientation stays meaningful there).
 fn drop_axis(a: P3, b: P3, c: P3) -> usize {
-    let n = crate::vec3::cross(sub(b, a), sub(c, a));
+    let n = crate::geometry::vec3::cross(sub(b, a), sub(c, a));
     (0..3).max_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs())).unwrap_or(2)
 }
 
@@ -55,7 +41,7 @@ fn point_in_triangle_2d(p: [f64; 2], a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> b
 
 /// Does segment p-q meet triangle (a, b, c) (boundaries included)?
 pub fn segment_meets_triangle(p: P3, q: P3, a: P3, b: P3, c: P3) -> bool {
-    let (sp, sq) = (o3(a, b, c, p), o3(a, b, c, q));
+    let (sp, sq) = (orient(a, b, c, p), orient(a, b, c, q));
     if sp * sq > 0 {
         return false;
     }
@@ -64,7 +50,7 @@ pub fn segment_meets_triangle(p: P3, q: P3, a: P3, b: P3, c: P3) -> bool {
         let [p2, q2, a2, b2, c2] = [p, q, a, b, c].map(|x| flat(x, axis));
         return point_in_triangle_2d(p2, a2, b2, c2) || point_in_triangle_2d(q2, a2, b2, c2) || segments_meet_2d(p2, q2, a2, b2) || segments_meet_2d(p2, q2, b2, c2) || segments_meet_2d(p2, q2, c2, a2);
     }
-    let (x, y, z) = (o3(p, q, a, b), o3(p, q, b, c), o3(p, q, c, a));
+    let (x, y, z) = (orient(p, q, a, b), orient(p, q, b, c), orient(p, q, c, a));
     (x >= 0 && y >= 0 && z >= 0) || (x <= 0 && y <= 0 && z <= 0)
 }
 
@@ -88,7 +74,7 @@ pub fn triangles_intersect(v: &[P3], s: [u32; 3], t: [u32; 3]) -> bool {
             let (e0, e1) = (shared[0], shared[1]);
             let a = s.into_iter().find(|x| *x != e0 && *x != e1).unwrap_or(e0);
             let b = t.into_iter().find(|x| *x != e0 && *x != e1).unwrap_or(e0);
-            if o3(p(e0), p(e1), p(a), p(b)) != 0 {
+            if orient(p(e0), p(e1), p(a), p(b)) != 0 {
                 return false;
             }
             let axis = drop_axis(p(e0), p(e1), p(a));
@@ -225,7 +211,7 @@ pub fn crossings_with_new(v: &[P3], f: &[[u32; 3]], from: usize) -> Vec<(u32, u3
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::surface::icosphere::icosphere;
+    use crate::geometry::icosphere::icosphere;
 
     #[test]
     fn a_sphere_is_clean_and_a_pushed_in_vertex_is_found() {

@@ -3,10 +3,10 @@
 
 use rayon::prelude::*;
 
-use crate::surface::topology::edge_key;
+use crate::geometry::topology::edge_key;
 
-use super::incidence::Stars;
-use super::quality::volume;
+use crate::volume::incidence::Stars;
+use crate::volume::quality::volume;
 
 type P3 = [f64; 3];
 

@@ -12,7 +12,7 @@
 use crate::hash::HashMap;
 
 use crate::mesh::SurfaceMesh;
-use crate::vec3::{cross, dot, norm, sub, P3};
+use crate::geometry::vec3::{cross, dot, norm, sub, P3};
 
 /// One electrode's outline: its ID, centre, radius and the contour points in order.
 #[derive(Debug, Clone)]
@@ -382,7 +382,7 @@ fn draw_with(surface: &SurfaceMesh, outlines: &[Outline], reach: f64, shifted: &
     // took a rim vertex, leaving a tet of 5.4° on every seed and the electrode 8.9 % too
     // large, both when the vertex moved and when the outline ran through it.
     let mut taken = vec![false; surface.v.len()];
-    for (a, b) in crate::surface::features::sharp_edges(&surface.v, &surface.f, 60.0) {
+    for (a, b) in crate::geometry::features::sharp_edges(&surface.v, &surface.f, 60.0) {
         taken[a as usize] = true;
         taken[b as usize] = true;
     }

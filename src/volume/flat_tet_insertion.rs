@@ -10,9 +10,9 @@
 
 use rayon::prelude::*;
 
-use super::incidence::Stars;
-use super::predicates::orient;
-use super::quality::least_dihedral;
+use crate::volume::incidence::Stars;
+use crate::geometry::predicates::orient;
+use crate::volume::quality::least_dihedral;
 
 type P3 = [f64; 3];
 
@@ -42,7 +42,7 @@ pub fn insert_at_flat_tets(p: &mut Vec<P3>, t: &mut Vec<[u32; 4]>, floor: f64) -
             continue;
         }
         let x = t[j];
-        let faces = super::manifold::sorted_faces(&x);
+        let faces = crate::volume::manifold::sorted_faces(&x);
         // Face k is opposite vertex k: the inner faces' shared edge is the two vertices
         // whose opposite faces are the outer ones.
         let outer: Vec<usize> = (0..4).filter(|&k| stars.holding(t, &faces[k]).count() == 1).collect();
@@ -78,7 +78,7 @@ pub fn insert_at_flat_tets(p: &mut Vec<P3>, t: &mut Vec<[u32; 4]>, floor: f64) -
             log::debug!("flat tet {x:?} ({old_worst:.1}°): a node in the ring of {} tets round {a}-{b}, least angle now {worst:.1}°", ring.len());
         }
     }
-    super::spring::retain_unless(t, &gone);
+    crate::volume::spring::retain_unless(t, &gone);
     t.extend(added);
     nodes
 }
@@ -87,7 +87,7 @@ pub fn insert_at_flat_tets(p: &mut Vec<P3>, t: &mut Vec<[u32; 4]>, floor: f64) -
 fn closed(t: &[[u32; 4]], ring: &[usize], a: u32, b: u32, stars: &Stars) -> bool {
     ring.len() >= 3
         && ring.iter().all(|&o| {
-            super::manifold::sorted_faces(&t[o]).iter().filter(|f| f.contains(&a) && f.contains(&b)).all(|f| {
+            crate::volume::manifold::sorted_faces(&t[o]).iter().filter(|f| f.contains(&a) && f.contains(&b)).all(|f| {
                 let users: Vec<usize> = stars.holding(t, f).collect();
                 users.len() == 2 && users.iter().all(|u| ring.contains(u))
             })
@@ -118,7 +118,7 @@ mod tests {
             [0.9, 0.2, 0.8],   // q1, above c's side
             [0.2, 0.9, 0.8],   // q2, above d's side
         ];
-        let positively = |x: [u32; 4]| super::super::quality::positively(&p, x);
+        let positively = |x: [u32; 4]| crate::volume::quality::positively(&p, x);
         let t = vec![positively([0, 1, 2, 3]), positively([0, 1, 2, 4]), positively([0, 1, 3, 5]), positively([0, 1, 4, 5])];
         (p, t)
     }
@@ -126,7 +126,7 @@ mod tests {
     #[test]
     fn the_flat_tet_goes_and_the_new_tets_fill_its_ring_with_a_larger_least_angle() {
         let (mut p, mut t) = folded();
-        let volume = |p: &[P3], t: &[[u32; 4]]| t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); super::super::quality::volume(a, b, c, d) }).sum::<f64>();
+        let volume = |p: &[P3], t: &[[u32; 4]]| t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); crate::volume::quality::volume(a, b, c, d) }).sum::<f64>();
         let before = volume(&p, &t);
         let worst = |p: &[P3], t: &[[u32; 4]]| t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); least_dihedral(a, b, c, d) }).fold(180.0, f64::min);
         let old = worst(&p, &t);
@@ -139,7 +139,7 @@ mod tests {
         assert!(worst(&p, &t) > old + 5.0, "{} against {old}", worst(&p, &t));
         // The boundary faces are the same.
         let outer = |t: &[[u32; 4]]| {
-            let mut f: Vec<[u32; 3]> = t.iter().flat_map(super::super::manifold::sorted_faces).collect();
+            let mut f: Vec<[u32; 3]> = t.iter().flat_map(crate::volume::manifold::sorted_faces).collect();
             f.sort_unstable();
             let mut once: Vec<[u32; 3]> = f.chunk_by(|x, y| x == y).filter(|g| g.len() == 1).map(|g| g[0]).collect();
             once.sort_unstable();

@@ -4,9 +4,9 @@
 
 use crate::hash::{HashMap, HashSet};
 
-use super::incidence::{keyed, run_of};
+use crate::volume::incidence::{keyed, run_of};
 
-use super::level_set::LevelSet;
+use crate::geometry::level_set::LevelSet;
 
 type P3 = [f64; 3];
 
@@ -42,7 +42,7 @@ fn bad_boundary_edges(p: &[P3], t: &[[u32; 4]], inside: &[bool], neighbours: Opt
             .collect(),
         None => {
             let kept: Vec<[u32; 4]> = t.iter().zip(inside).filter(|(_, &k)| k).map(|(x, _)| *x).collect();
-            super::boundary::boundary_faces(p, &kept)
+            crate::volume::boundary::boundary_faces(p, &kept)
                 .into_iter()
                 .flat_map(|mut f| { f.sort_unstable(); [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])] })
                 .collect()
@@ -68,16 +68,16 @@ pub fn manifold_inside(level_set: &LevelSet, p: &[P3], t: &[[u32; 4]], neighbour
         .map(|tet| {
             let x = tet.map(|i| p[i as usize]);
             let centre = [0, 1, 2].map(|k| (x[0][k] + x[1][k] + x[2][k] + x[3][k]) / 4.0);
-            let bound = tet.iter().zip(x).map(|(&i, c)| crate::vec3::norm(crate::vec3::sub(centre, c)) - depth[i as usize]).fold(f64::MAX, f64::min);
-            let longest = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].iter().map(|&(a, b)| crate::vec3::norm(crate::vec3::sub(x[a], x[b]))).fold(0.0, f64::max);
+            let bound = tet.iter().zip(x).map(|(&i, c)| crate::geometry::vec3::norm(crate::geometry::vec3::sub(centre, c)) - depth[i as usize]).fold(f64::MAX, f64::min);
+            let longest = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].iter().map(|&(a, b)| crate::geometry::vec3::norm(crate::geometry::vec3::sub(x[a], x[b]))).fold(0.0, f64::max);
             if bound < keep_outside.min(-0.1 * longest) {
                 return (true, None);
             }
-            let (keep, dist) = super::spring::keeps(level_set, p, *tet, keep_outside);
+            let (keep, dist) = crate::volume::spring::keeps(level_set, p, *tet, keep_outside);
             (keep, Some(dist))
         })
         .unzip();
-    let exact = |i: usize| d[i].unwrap_or_else(|| super::spring::keeps(level_set, p, t[i], keep_outside).1);
+    let exact = |i: usize| d[i].unwrap_or_else(|| crate::volume::spring::keeps(level_set, p, t[i], keep_outside).1);
     // The tets round each edge, listed only once an edge needs them (most calls find none).
     let mut around: Option<Vec<([u32; 2], u32)>> = None;
     let mut toggled: HashSet<usize> = HashSet::default();
@@ -103,7 +103,7 @@ pub fn manifold_inside(level_set: &LevelSet, p: &[P3], t: &[[u32; 4]], neighbour
 /// Moves boundary nodes that are off the surface (more than `tolerance`) onto it, when no
 /// tet round them turns over; returns how many moved. The first `fixed` nodes stay.
 pub fn snap_boundary(level_set: &LevelSet, p: &mut [P3], t: &[[u32; 4]], fixed: usize, tolerance: f64) -> usize {
-    let faces = super::boundary::boundary_faces(p, t);
+    let faces = crate::volume::boundary::boundary_faces(p, t);
     let mut on: Vec<u32> = faces.iter().flatten().copied().filter(|&i| i as usize >= fixed).collect();
     on.sort_unstable();
     on.dedup();
@@ -120,12 +120,12 @@ pub fn snap_boundary(level_set: &LevelSet, p: &mut [P3], t: &[[u32; 4]], fixed: 
     if far.is_empty() {
         return 0;
     }
-    let stars = super::incidence::Stars::new(p.len(), t);
+    let stars = crate::volume::incidence::Stars::new(p.len(), t);
     let mut moved = 0;
     for (v, q) in far {
         let ok = stars.of(v as usize).iter().all(|&k| {
             let x = t[k as usize].map(|i| if i == v { q } else { p[i as usize] });
-            super::quality::volume(x[0], x[1], x[2], x[3]) > 0.0
+            crate::volume::quality::volume(x[0], x[1], x[2], x[3]) > 0.0
         });
         if ok {
             p[v as usize] = q;
@@ -144,7 +144,7 @@ pub fn carve_bridges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, tole
     let centre = |idx: &[u32]| [0, 1, 2].map(|k| idx.iter().map(|&i| p[i as usize][k]).sum::<f64>() / idx.len() as f64);
     // The boundary faces (each's centre from its nodes in sorted order) and whether they lie
     // within the tolerance (a search bounded by it), in parallel.
-    let once: Vec<([u32; 3], u32)> = super::boundary::boundary_faces_and_tets(p, t).into_iter().map(|(mut f, j)| { f.sort_unstable(); (f, j) }).collect();
+    let once: Vec<([u32; 3], u32)> = crate::volume::boundary::boundary_faces_and_tets(p, t).into_iter().map(|(mut f, j)| { f.sort_unstable(); (f, j) }).collect();
     let mut gone: Vec<usize> = {
         use rayon::prelude::*;
         once.par_iter()
@@ -231,7 +231,7 @@ mod tests {
             f.push([i, j, j + 6]);
             f.push([i, j + 6, i + 6]);
         }
-        if crate::surface::orient::signed_volume(&v, &f) < 0.0 {
+        if crate::geometry::orient::signed_volume(&v, &f) < 0.0 {
             f.iter_mut().for_each(|x| x.swap(1, 2));
         }
         let level_set = LevelSet::new(&v, &f).expect("a closed L");
@@ -267,7 +267,7 @@ mod tests {
         // The edges of the faces a sort of all the inside tets' faces finds once.
         let kept: Vec<[u32; 4]> = t.iter().zip(&inside).filter(|(_, &k)| k).map(|(x, _)| *x).collect();
         let faces = keyed(&kept, sorted_faces);
-        let mut edges: Vec<(u32, u32)> = super::super::incidence::groups(&faces).filter(|g| g.len() == 1).flat_map(|g| { let f = g[0].0; [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])] }).collect();
+        let mut edges: Vec<(u32, u32)> = crate::volume::incidence::groups(&faces).filter(|g| g.len() == 1).flat_map(|g| { let f = g[0].0; [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])] }).collect();
         edges.sort_unstable();
         let want: Vec<(u32, u32)> = edges.chunk_by(|a, b| a == b).filter(|g| g.len() != 2).map(|g| g[0]).collect();
         assert!(!want.is_empty(), "a ragged boundary has bad edges");

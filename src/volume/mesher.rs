@@ -6,18 +6,18 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::boundary::{area, boundary_faces, electrode_tags};
-use super::level_set::{LevelSet, LevelSetError};
-use super::odt::OdtReport;
-use super::quality::{min_dihedral as min_dihedral_of, quality, QualityReport};
-use super::sizing::Sizing;
-use super::slivers::{remove_slivers, SliverReport};
-use super::star_smoothing::SmoothingReport;
-use super::spring::{spring_mesh, SpringError, SpringParams};
-use super::validate::{validate, Validation, ValidationError};
+use crate::volume::boundary::{area, boundary_faces, electrode_tags};
+use crate::geometry::level_set::{LevelSet, LevelSetError};
+use crate::volume::odt::OdtReport;
+use crate::volume::quality::{min_dihedral as min_dihedral_of, quality, QualityReport};
+use crate::volume::sizing::Sizing;
+use crate::volume::slivers::{remove_slivers, SliverReport};
+use crate::volume::star_smoothing::SmoothingReport;
+use crate::volume::spring::{spring_mesh, SpringError, SpringParams};
+use crate::volume::validate::{validate, Validation, ValidationError};
 use crate::electrodes::detect::Electrode;
 use crate::mesh::{bounding_box, SurfaceMesh, TetMesh};
-use crate::surface::orient::signed_volume;
+use crate::geometry::orient::signed_volume;
 
 type P3 = [f64; 3];
 
@@ -42,7 +42,7 @@ pub struct MeshParams {
 
 impl MeshParams {
     pub fn new(h: f64, ratio: f64) -> MeshParams {
-        MeshParams { h, ratio, gradient: super::sizing::GRADIENT, spring: SpringParams::default(), min_dihedral: 18.0, fixed_surface: false, odt_iterations: 10 }
+        MeshParams { h, ratio, gradient: crate::volume::sizing::GRADIENT, spring: SpringParams::default(), min_dihedral: 18.0, fixed_surface: false, odt_iterations: 10 }
     }
 }
 
@@ -153,8 +153,8 @@ pub struct VolumeMesh {
 /// surface, at spacing about h. Its size is set so that the surface inside the polygon
 /// has the disc's area, πr²: a 16-gon of radius r would lose 2.6 %, and on a curved skin
 /// the area within a chord distance differs from πr² by a percent or two.
-fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<super::contour_snap::Outline> {
-    use crate::vec3::{cross, norm, normalise, sub};
+fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<crate::volume::contour_snap::Outline> {
+    use crate::geometry::vec3::{cross, norm, normalise, sub};
     // Each outline on its own (in parallel: 0.05 s for the phantom's 32 at h = 0.97).
     electrodes
         .par_iter()
@@ -223,7 +223,7 @@ fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<super
                 points = ring(r, 0.0);
             }
             let shifted = ring(r, 0.5 * step);
-            super::contour_snap::Outline { id: e.id, centre: e.centre, radius: e.radius, points, shifted }
+            crate::volume::contour_snap::Outline { id: e.id, centre: e.centre, radius: e.radius, points, shifted }
         })
         .collect()
 }
@@ -236,12 +236,12 @@ fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<super
 /// surface.
 fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, surface_node: &[bool], min_dihedral: f64, tolerance: &dyn Fn(P3) -> f64) -> usize {
     let mut total = 0;
-    use super::incidence::{groups, keyed, run_of};
+    use crate::volume::incidence::{groups, keyed, run_of};
     for _ in 0..10 {
         // Each face's tets, in a sorted list; the boundary's edges and nodes. Only faces
         // with a surface node: the faces looked up below have three, the boundary edges
         // two and the boundary nodes one.
-        let faces = keyed(t, |x| super::manifold::sorted_faces(x).into_iter().filter(|f| f.iter().any(|&i| surface_node[i as usize])));
+        let faces = keyed(t, |x| crate::volume::manifold::sorted_faces(x).into_iter().filter(|f| f.iter().any(|&i| surface_node[i as usize])));
         let once = |f: &[u32; 3]| run_of(&faces, f).len() == 1;
         let mut boundary_edges: crate::hash::HashSet<[u32; 2]> = crate::hash::HashSet::default();
         let mut boundary_nodes: crate::hash::HashSet<u32> = crate::hash::HashSet::default();
@@ -307,7 +307,7 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
             break;
         }
         total += n;
-        super::spring::retain_unless(t, &gone);
+        crate::volume::spring::retain_unless(t, &gone);
     }
     total
 }
@@ -317,8 +317,8 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
 /// apex q and their shared edge has only these three tets round it, a 3-2 flip puts q on
 /// the two own triangles instead, and the flat tet is gone. Returns the flips made.
 fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::HashSet<[u32; 3]>, min_dihedral: f64) -> usize {
-    use super::incidence::Stars;
-    let faces_of = super::manifold::sorted_faces;
+    use crate::volume::incidence::Stars;
+    let faces_of = crate::volume::manifold::sorted_faces;
     // Each node's tets, and so each face's (a sorted list of all 1.2M faces took 50 ms at
     // the paper's size for the thousand flat tets looked at; hash maps of lists, 42 MB).
     let stars = Stars::new(p.len(), t);
@@ -354,9 +354,9 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
         if q1 != q2 || stars.holding(t, &shared).count() != 3 {
             continue;
         }
-        let made: Vec<[u32; 4]> = outer.iter().map(|&k| { let f = faces[k]; super::quality::positively(p, [f[0], f[1], f[2], q1]) }).collect();
-        let flat = { let [a, b, c, d] = x.map(|i| p[i as usize]); super::quality::volume(a, b, c, d) };
-        let positive = super::quality::fills_the_same(p, &[x, t[nb[0]], t[nb[1]]], &made, flat);
+        let made: Vec<[u32; 4]> = outer.iter().map(|&k| { let f = faces[k]; crate::volume::quality::positively(p, [f[0], f[1], f[2], q1]) }).collect();
+        let flat = { let [a, b, c, d] = x.map(|i| p[i as usize]); crate::volume::quality::volume(a, b, c, d) };
+        let positive = crate::volume::quality::fills_the_same(p, &[x, t[nb[0]], t[nb[1]]], &made, flat);
         let worst_before = nb.iter().map(|&o| min_angle(t[o])).fold(min_angle(x), f64::min);
         if !positive || made.iter().map(|y| min_angle(*y)).fold(180.0, f64::min) <= worst_before {
             continue;
@@ -366,7 +366,7 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
         added.extend(made);
     }
     let n = added.len() / 2;
-    super::spring::retain_unless(t, &gone);
+    crate::volume::spring::retain_unless(t, &gone);
     t.extend(added);
     n
 }
@@ -382,7 +382,7 @@ fn known_depths(level_set: &LevelSet, sizing: &Sizing, asked: &[(P3, f64)], p: &
     p.par_iter()
         .enumerate()
         .map(|(i, &x)| {
-            let moved = asked.get(i).map(|&(then, _)| crate::vec3::norm(crate::vec3::sub(x, then)));
+            let moved = asked.get(i).map(|&(then, _)| crate::geometry::vec3::norm(crate::geometry::vec3::sub(x, then)));
             match (asked.get(i), moved) {
                 (Some(&(then, d)), _) if then == x => d,
                 (Some(&(_, d)), Some(m)) if d - m > sizing.at(x) => d - m,
@@ -421,8 +421,8 @@ fn peak_memory() -> Option<String> {
 /// for those that keep a line (`keep_line`: the electrode outlines and the creases); a
 /// surface not fixed keeps its fixed nodes (contours, creases) and slides the rest of its
 /// boundary nodes (`on_surface`); the other nodes are inside.
-fn smoothing_mobility(p: &[P3], t: &[[u32; 4]], fixed: usize, fixed_surface: bool, keep_line: &[u32], on_surface: &[bool]) -> Vec<super::star_smoothing::Mobility> {
-    use super::star_smoothing::Mobility;
+fn smoothing_mobility(p: &[P3], t: &[[u32; 4]], fixed: usize, fixed_surface: bool, keep_line: &[u32], on_surface: &[bool]) -> Vec<crate::volume::star_smoothing::Mobility> {
+    use crate::volume::star_smoothing::Mobility;
     let mut keeps = vec![false; p.len()];
     keep_line.iter().for_each(|&i| keeps[i as usize] = true);
     let mut mobility: Vec<Mobility> = (0..p.len()).map(|i| if i < fixed && (keeps[i] || !fixed_surface) { Mobility::Fixed } else { Mobility::Inside }).collect();
@@ -450,7 +450,7 @@ fn surface_edge_sizes(surface: &SurfaceMesh) -> Vec<(P3, f64, f64)> {
     for t in &surface.f {
         for k in 0..3 {
             let (a, b) = (t[k] as usize, t[(k + 1) % 3] as usize);
-            let l = crate::vec3::norm(crate::vec3::sub(surface.v[a], surface.v[b]));
+            let l = crate::geometry::vec3::norm(crate::geometry::vec3::sub(surface.v[a], surface.v[b]));
             for i in [a, b] {
                 sum[i].0 += l;
                 sum[i].1 += 1;
@@ -554,7 +554,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // with their number (a collapsed ball kept the sliver removal busy for over 17 minutes):
     // refused here, with what was measured.
     let flat = {
-        spring.t.par_iter().filter(|x| { let [a, b, c, d] = x.map(|i| spring.p[i as usize]); super::quality::radius_ratio(a, b, c, d) < UNSETTLED_RADIUS_RATIO }).count()
+        spring.t.par_iter().filter(|x| { let [a, b, c, d] = x.map(|i| spring.p[i as usize]); crate::volume::quality::radius_ratio(a, b, c, d) < UNSETTLED_RADIUS_RATIO }).count()
     };
     let flat_share = flat as f64 / spring.t.len().max(1) as f64;
     log::debug!("volume: {flat} of the spring's {} tets ({:.2} %) have a radius ratio under {UNSETTLED_RADIUS_RATIO}", spring.t.len(), 100.0 * flat_share);
@@ -592,9 +592,9 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         if dropped > 0 {
             let gone: Vec<bool> = keep.iter().map(|k| !k).collect();
             sides.renumber(&gone);
-            super::spring::retain_unless(&mut p, &gone);
-            super::spring::retain_unless(&mut on_surface, &gone);
-            super::spring::retain_unless(&mut depth, &gone);
+            crate::volume::spring::retain_unless(&mut p, &gone);
+            crate::volume::spring::retain_unless(&mut on_surface, &gone);
+            crate::volume::spring::retain_unless(&mut depth, &gone);
             t = sides.inside_tets(&level_set, &p, &depth, -spring_params.keep_outside * params.h)?;
             log::info!("volume: {dropped} free nodes resting against the boundary removed");
         }
@@ -611,13 +611,13 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         let depth = known_depths(&level_set, &sizing, &asked, pp);
         asked = pp.iter().copied().zip(depth.iter().copied()).collect();
         let t = sides.inside_tets(&level_set, pp, &depth, -spring_params.keep_outside * params.h)?;
-        Ok::<_, super::spring::SpringError>((t, sides.boundary_nodes(pp.len())))
+        Ok::<_, crate::volume::spring::SpringError>((t, sides.boundary_nodes(pp.len())))
     };
     // ODT smoothing takes the spring's equilibrium on: on the phantom it raises the mean
     // radius ratio from 0.836 to 0.861, most of it in the interior and where h grows.
     let odt = if params.odt_iterations > 0 {
         let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed || on_surface[i]).collect();
-        let r = super::odt::odt_smooth(&level_set, &sizing, &mut p, &mut t, &frozen, params.odt_iterations, on_boundary_now, depth_now, &mut retriangulate)?;
+        let r = crate::volume::odt::odt_smooth(&level_set, &sizing, &mut p, &mut t, &frozen, params.odt_iterations, on_boundary_now, depth_now, &mut retriangulate)?;
         lap("odt", &mut clock);
         Some(r)
     } else {
@@ -634,7 +634,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let depth = known_depths(&level_set, &sizing, &asked, &p);
     // The triangulation is not needed past here: its memory goes.
     drop(sides);
-    let (repaired, changed) = super::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params.keep_outside * params.h, 20);
+    let (repaired, changed) = crate::volume::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params.keep_outside * params.h, 20);
     if changed > 0 {
         log::info!("boundary repair: {changed} tets changed side");
         t = repaired;
@@ -645,17 +645,17 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // surface, where no snap could take it; the checks failed, and the mesh was made again
     // from the next seed).
     for _ in 0..4 {
-        if super::manifold::carve_bridges(&level_set, &p, &mut t, 0.08 * params.h, &|i| params.fixed_surface && i as usize >= spring.fixed) == 0 {
+        if crate::volume::manifold::carve_bridges(&level_set, &p, &mut t, 0.08 * params.h, &|i| params.fixed_surface && i as usize >= spring.fixed) == 0 {
             break;
         }
         let sorted = |x: &[u32; 4]| { let mut y = *x; y.sort_unstable(); y };
         let mut kept: Vec<[u32; 4]> = t.iter().map(sorted).collect();
         rayon::slice::ParallelSliceMut::par_sort_unstable(&mut kept[..]);
-        let (repaired, _) = super::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params.keep_outside * params.h, 20);
+        let (repaired, _) = crate::volume::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params.keep_outside * params.h, 20);
         // Keep the carving: a repaired tet comes back only if it was kept before.
         t = repaired.into_iter().filter(|x| kept.binary_search(&sorted(x)).is_ok()).collect();
     }
-    let snapped = super::manifold::snap_boundary(&level_set, &mut p, &t, spring.fixed, 0.02 * params.h);
+    let snapped = crate::volume::manifold::snap_boundary(&level_set, &mut p, &t, spring.fixed, 0.02 * params.h);
     if snapped > 0 {
         log::info!("boundary: {snapped} nodes moved onto the surface");
     }
@@ -678,7 +678,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         log::info!("boundary: {peeled} flat tets between surface nodes peeled off");
     }
     // An edge still with other than two boundary faces round it: the shallowest tet there goes.
-    let trimmed = super::manifold::trim_bad_edges(&level_set, &p, &mut t, 10);
+    let trimmed = crate::volume::manifold::trim_bad_edges(&level_set, &p, &mut t, 10);
     if trimmed > 0 {
         log::info!("boundary: {trimmed} tets at non-manifold edges removed");
     }
@@ -687,28 +687,28 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // 10 needed 9.4°, and the later stages lifted it past 18°): without it
     // a triangle's area (about 0.5 % of an electrode's) crosses the outline.
     let outline = match (&drawn, params.fixed_surface) {
-        (Some(d), true) => super::contour_snap::outline_edges(&d.surface.f, &d.face_electrode),
+        (Some(d), true) => crate::volume::contour_snap::outline_edges(&d.surface.f, &d.face_electrode),
         _ => Default::default(),
     };
     if params.fixed_surface {
         let floor = |e: [u32; 2]| if outline.contains_key(&e) { OUTLINE_MIN_DIHEDRAL } else { params.min_dihedral };
-        let flipped = super::boundary_flip::restore_own_triangles(&p, &mut t, &surface.f, &floor, 4);
+        let flipped = crate::volume::boundary_flip::restore_own_triangles(&p, &mut t, &surface.f, &floor, 4);
         if flipped > 0 {
             log::info!("boundary: {flipped} pairs of the surface's own triangles restored (2-2 and 3-4 flips)");
         }
         // Flat tets on two of the surface's own triangles that no 3-2 flip removed (the
         // restored outline edges make some): a node in the ring round their inner edge.
-        let inserted = super::flat_tet_insertion::insert_at_flat_tets(&mut p, &mut t, params.min_dihedral);
+        let inserted = crate::volume::flat_tet_insertion::insert_at_flat_tets(&mut p, &mut t, params.min_dihedral);
         if inserted > 0 {
             on_surface.resize(p.len(), false);
             log::info!("boundary: {inserted} flat tets on the surface replaced by a node in the ring round their inner edge");
         }
     }
-    let flips = super::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
-    let removed = super::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
+    let flips = crate::volume::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
+    let removed = crate::volume::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
     // A node wedged against the boundary (a cap over a boundary triangle: radius ratio 0.09
     // on phantom seed 8) goes into a neighbour; the smoothing then mends round it.
-    let collapsed = super::vertex_collapse::collapse_vertices(&p, &mut t, spring.fixed, params.min_dihedral, 1e-3, 3);
+    let collapsed = crate::volume::vertex_collapse::collapse_vertices(&p, &mut t, spring.fixed, params.min_dihedral, 1e-3, 3);
     log::info!("volume: {} 2-3 and {} 3-2 flips, {removed} edge removals and {collapsed} node collapses raised the worst tet where they acted", flips.two_three, flips.three_two);
     lap("boundary and flips", &mut clock);
     // The tets are final; the nodes move once more, each to raise its star's radius ratios
@@ -721,39 +721,39 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let mobility = smoothing_mobility(&p, &t, spring.fixed, params.fixed_surface, &keep_line, &on_surface);
     // A surface node's faces keep within 0.05 h(x) of the surface (the checks allow 0.1):
     // sliding over a rounded ridge would cut it off.
-    let rule = super::star_smoothing::SurfaceRule {
+    let rule = crate::volume::star_smoothing::SurfaceRule {
         project: &|q: P3, within: f64| level_set.query_within(q, within).1,
         stray: &|x: P3| level_set.distance(x).abs() / sizing.at(x),
         near: &|x: P3| level_set.is_within(x, 0.05 * sizing.at(x)),
     };
-    let smoothing = super::star_smoothing::smooth_stars(&mut p, &t, &mobility, &rule, params.min_dihedral, 8, 2e-4);
-    let more = super::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
-    let more_removed = super::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
+    let smoothing = crate::volume::star_smoothing::smooth_stars(&mut p, &t, &mobility, &rule, params.min_dihedral, 8, 2e-4);
+    let more = crate::volume::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
+    let more_removed = crate::volume::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
     // And the caps the smoothing leaves (phantom seed 1: one of radius ratio 0.11).
-    let more_collapsed = super::vertex_collapse::collapse_vertices(&p, &mut t, spring.fixed, params.min_dihedral, 1e-3, 3);
+    let more_collapsed = crate::volume::vertex_collapse::collapse_vertices(&p, &mut t, spring.fixed, params.min_dihedral, 1e-3, 3);
     log::info!(
         "volume: {} smoothing passes moved nodes {} times, mean radius ratio {:.4} → {:.4}; then {} 2-3 and {} 3-2 flips, {more_removed} edge removals and {more_collapsed} node collapses",
         smoothing.passes, smoothing.moves, smoothing.mean_before, smoothing.mean_after, more.two_three, more.three_two
     );
     // Last, the slivers' own nodes (on the phantom, the one or two slivers the rest leaves).
-    let mut lifted = super::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
+    let mut lifted = crate::volume::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
     // Moved nodes may make a flip worth it where it was not; then the lift again.
     let under = |p: &[P3], t: &[[u32; 4]]| t.par_iter().filter(|x| min_dihedral_of(p, **x) < params.min_dihedral).count();
     for _ in 0..2 {
         if under(&p, &t) == 0 {
             break;
         }
-        let flipped = super::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
-        let removed = super::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
+        let flipped = crate::volume::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
+        let removed = crate::volume::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
         if flipped.two_three + flipped.three_two + removed == 0 {
             break;
         }
-        lifted += super::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
+        lifted += crate::volume::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
     }
     log::info!("volume: {lifted} moves of the slivers' nodes (fewer tets under the floor round them, then a larger least angle)");
     // Then the caps and needles the rest leaves (the sliver lift's max-min of angles may
     // make one: phantom seed 6, of radius ratio 0.22); this makes no tet under the floor.
-    let capped = super::star_smoothing::lift_caps(&mut p, &t, &mobility, &rule, params.min_dihedral, CAP_UNDER, 3);
+    let capped = crate::volume::star_smoothing::lift_caps(&mut p, &t, &mobility, &rule, params.min_dihedral, CAP_UNDER, 3);
     log::info!("volume: {capped} moves of the nodes of tets under radius ratio {CAP_UNDER} (to raise their star's least)");
     lap("smoothing", &mut clock);
     if log::log_enabled!(log::Level::Debug) {
@@ -768,7 +768,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             let nb = [[tet[1], tet[2], tet[3]], [tet[0], tet[2], tet[3]], [tet[0], tet[1], tet[3]], [tet[0], tet[1], tet[2]]].iter().filter(|f| { let mut k = **f; k.sort_unstable(); faces.contains(&k) }).count();
             let e = by_fixed.entry((nfix, nb)).or_insert((0usize, 0.0f64));
             e.0 += 1;
-            e.1 += super::quality::radius_ratio(a, b, c, d);
+            e.1 += crate::volume::quality::radius_ratio(a, b, c, d);
             if min_dihedral_of(&p, *tet) < params.min_dihedral {
                 *hist.entry((nfix, nb)).or_insert(0) += 1;
             }
@@ -797,7 +797,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // keep the surface's triangles along the outline).
     let face_tag = match &drawn {
         Some(d) => {
-            let on = crate::surface::projector::Projector::new(&d.surface.v, &d.surface.f).ok_or_else(|| MeshError::Params("empty surface".into()))?;
+            let on = crate::geometry::projector::Projector::new(&d.surface.v, &d.surface.f).ok_or_else(|| MeshError::Params("empty surface".into()))?;
             faces.iter().map(|f| d.face_electrode[on.project([0, 1, 2].map(|k| f.iter().map(|&i| pts[i as usize][k]).sum::<f64>() / 3.0)).triangle] as i32).collect()
         }
         None => electrode_tags(&pts, &faces, &discs),
@@ -811,7 +811,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             }
         }
         let mut missing: std::collections::BTreeMap<u32, (usize, usize)> = std::collections::BTreeMap::new();
-        for (&[a, b], &e) in &super::contour_snap::outline_edges(&d.surface.f, &d.face_electrode) {
+        for (&[a, b], &e) in &crate::volume::contour_snap::outline_edges(&d.surface.f, &d.face_electrode) {
             let m = missing.entry(e).or_insert((0, 0));
             m.1 += 1;
             let (ia, ib) = (index[a as usize], index[b as usize]);
@@ -899,7 +899,7 @@ fn too_large(surface: &SurfaceMesh, params: &MeshParams, bbox: (P3, P3)) -> Resu
 /// electrode outlines drawn into the surface first), its bounding box and sharp creases,
 /// the sizing h(x), and the nodes that never move.
 struct Domain {
-    drawn: Option<super::contour_snap::Drawn>,
+    drawn: Option<crate::volume::contour_snap::Drawn>,
     level_set: LevelSet,
     bbox: (P3, P3),
     creases: Vec<(u32, u32)>,
@@ -919,11 +919,11 @@ fn domain(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams) 
     }
     // On a fixed surface the electrode contours are drawn with the surface's own vertices.
     let drawn = (params.fixed_surface && !electrodes.is_empty()).then(|| {
-        let mut d = super::contour_snap::draw_contours(surface, &contours(&level_set, electrodes, params.h), 0.7 * params.h);
+        let mut d = crate::volume::contour_snap::draw_contours(surface, &contours(&level_set, electrodes, params.h), 0.7 * params.h);
         log::info!("volume: {} of {} electrode outlines drawn with the surface's vertices and edges (the others tagged by distance from the centre)", d.exact.iter().filter(|x| **x).count(), d.exact.len());
         // Drawing leaves thin triangles along the outlines, each the foot of a poor tet.
-        let creases = crate::surface::features::sharp_edges(&d.surface.v, &d.surface.f, 60.0);
-        let mended = super::outline_smoothing::mend_round_outlines(&mut d.surface, &d.face_electrode, &creases, &|q: P3| level_set.query(q).1);
+        let creases = crate::geometry::features::sharp_edges(&d.surface.v, &d.surface.f, 60.0);
+        let mended = crate::volume::outline_smoothing::mend_round_outlines(&mut d.surface, &d.face_electrode, &creases, &|q: P3| level_set.query(q).1);
         log::info!("volume: triangles round the outlines mended: {} flips, {} vertex moves", mended.flips, mended.moves);
         if log::log_enabled!(log::Level::Debug) {
             let tags: Vec<i32> = d.face_electrode.iter().map(|&x| x as i32).collect();
@@ -941,8 +941,8 @@ fn domain(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams) 
     };
     let bbox = bounding_box(&surface.v).ok_or_else(|| MeshError::Params("empty surface".into()))?;
     // Sharp creases (the base's rim) are kept by nodes fixed along them, at the fine size.
-    let creases = crate::surface::features::sharp_edges(&surface.v, &surface.f, 60.0);
-    let along = crate::surface::features::feature_points(&surface.v, &creases, &|_| params.h);
+    let creases = crate::geometry::features::sharp_edges(&surface.v, &surface.f, 60.0);
+    let along = crate::geometry::features::feature_points(&surface.v, &creases, &|_| params.h);
     let mut sources: Vec<(P3, f64)> = electrodes.iter().map(|e| (e.centre, e.radius)).collect();
     // A surface remeshed to h(x) already has its rim at the size the sizing gives it there;
     // refining the volume round the rim alone would leave slivers against it.
@@ -952,7 +952,7 @@ fn domain(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams) 
     // Curved places (the nipple, the rim) want edges short enough to follow the surface
     // within the 0.1 h that the checks allow (with a margin).
     let lines: Vec<[u32; 2]> = creases.iter().map(|&(a, b)| [a, b]).collect();
-    let want = crate::surface::features::curvature_sizes_apart(&surface.v, &surface.f, &lines, 1.5 * params.h, 0.05 * params.h);
+    let want = crate::geometry::features::curvature_sizes_apart(&surface.v, &surface.f, &lines, 1.5 * params.h, 0.05 * params.h);
     let curved = surface.v.iter().zip(&want).filter(|(_, w)| **w < params.ratio * params.h).map(|(x, w)| (*x, 0.0, *w));
     // A fixed surface brings its own sizes: each vertex wants OWN_SIZE of the mean length of
     // its edges.
@@ -972,7 +972,7 @@ pub fn first_node_count(surface: &SurfaceMesh, electrodes: &[Electrode], params:
     let d = domain(surface, electrodes, params)?;
     let surface = d.drawn.as_ref().map_or(surface, |x| &x.surface);
     let seeds: &[P3] = if params.fixed_surface { &[] } else { &surface.v };
-    Ok(super::spring::initial_nodes(&d.level_set, d.bbox, &d.sizing, &d.fixed, seeds, params.spring.seed).len())
+    Ok(crate::volume::spring::initial_nodes(&d.level_set, d.bbox, &d.sizing, &d.fixed, seeds, params.spring.seed).len())
 }
 
 #[cfg(test)]
@@ -993,7 +993,7 @@ mod tests {
     fn known_depths_are_lower_bounds_exact_where_they_matter() {
         // A ball of radius 1 at h = 0.1: nodes asked where they were, then three in four moved
         // by up to 0.15 along each axis.
-        let ball = crate::surface::icosphere::icosphere(1.0, 4);
+        let ball = crate::geometry::icosphere::icosphere(1.0, 4);
         let level_set = LevelSet::new(&ball.v, &ball.f).expect("a closed ball");
         let sizing = Sizing::new(0.1, 1.0, Vec::new());
         let mut state = 7u64;

@@ -2,14 +2,11 @@
 //! regular tet, 0 for a flat one) and the six dihedral angles.
 
 use serde::Serialize;
-use crate::vec3::{cross, dot, norm, sub};
+use crate::geometry::vec3::{cross, dot, norm, sub};
+
+pub use crate::geometry::measures::{circumcentre_numerator, volume};
 
 type P3 = [f64; 3];
-
-/// Signed volume of tet `(a, b, c, d)`.
-pub fn volume(a: P3, b: P3, c: P3, d: P3) -> f64 {
-    dot(sub(b, a), cross(sub(c, a), sub(d, a))) / 6.0
-}
 
 /// Tet `t` of nodes `p` with its first two corners swapped if its volume is negative.
 pub fn positively(p: &[P3], mut t: [u32; 4]) -> [u32; 4] {
@@ -35,15 +32,6 @@ pub fn fills_the_same(p: &[P3], old: &[[u32; 4]], new: &[[u32; 4]], slack: f64) 
     after.iter().all(|&v| v > 0.0) && after.iter().sum::<f64>() <= before * (1.0 + 1e-9) + slack.abs()
 }
 
-/// 12·V·(o − a) for tet (a, b, c, d) of volume V and circumcentre o: |u|²(v×w) + |v|²(w×u) +
-/// |w|²(u×v) with u, v, w the edges from a. No division, so it is finite for a flat tet.
-pub fn circumcentre_numerator(a: P3, b: P3, c: P3, d: P3) -> P3 {
-    let (u, v, w) = (sub(b, a), sub(c, a), sub(d, a));
-    let (vw, wu, uv) = (cross(v, w), cross(w, u), cross(u, v));
-    let (su, sv, sw) = (dot(u, u), dot(v, v), dot(w, w));
-    [0, 1, 2].map(|k| su * vw[k] + sv * wu[k] + sw * uv[k])
-}
-
 /// 3·r_in/R_circ; 0 for a degenerate or inverted tet.
 pub fn radius_ratio(a: P3, b: P3, c: P3, d: P3) -> f64 {
     // With u, v, w the edges from a: 6V = u·(v×w); the faces' doubled areas are |v×w|,
@@ -67,7 +55,7 @@ pub fn radius_ratio(a: P3, b: P3, c: P3, d: P3) -> f64 {
 pub type Lanes = [f64; 4];
 
 /// Lane helpers for `radius_ratios` and `radius_ratio_gradients`: lane by lane the
-/// operations of `crate::vec3`'s, in their order.
+/// operations of `crate::geometry::vec3`'s, in their order.
 mod lane {
     use super::Lanes;
 

@@ -7,9 +7,9 @@
 
 use rayon::prelude::*;
 
-use super::incidence::Stars;
-use super::manifold::{sorted_edges, sorted_faces};
-use super::quality::{fills_the_same, positively, radius_ratio};
+use crate::volume::incidence::Stars;
+use crate::volume::manifold::{sorted_edges, sorted_faces};
+use crate::volume::quality::{fills_the_same, positively, radius_ratio};
 
 type P3 = [f64; 3];
 
@@ -54,7 +54,7 @@ pub fn improve_by_flips(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usiz
         if (report.two_three, report.three_two) == before {
             break;
         }
-        super::spring::retain_unless(t, &gone);
+        crate::volume::spring::retain_unless(t, &gone);
         made_last = Some((t.len()..t.len() + added.len()).collect());
         t.extend(added);
     }
@@ -194,7 +194,7 @@ mod tests {
 
     #[test]
     fn the_candidates_from_the_stars_are_those_of_sorted_lists_of_all_faces_and_edges() {
-        use super::super::incidence::{groups, keyed};
+        use crate::volume::incidence::{groups, keyed};
         // The Delaunay tets of random points: many poor tets, so many flips worth making.
         let mut state = 99u64;
         let mut next = || {

@@ -9,10 +9,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::incidence::Stars;
-use super::level_set::LevelSet;
-use super::quality::{least_dihedral, min_dihedral};
-use super::sizing::Sizing;
+use crate::volume::incidence::Stars;
+use crate::geometry::level_set::LevelSet;
+use crate::volume::quality::{least_dihedral, min_dihedral};
+use crate::volume::sizing::Sizing;
 
 type P3 = [f64; 3];
 
@@ -85,7 +85,7 @@ pub fn remove_slivers(
                     let q = match step {
                         None => p[v],
                         // A surface node's trial goes back on the surface, a step from it.
-                        Some(d) if on_surface[v] => level_set.query_within([p[v][0] + d[0], p[v][1] + d[1], p[v][2] + d[2]], crate::vec3::norm(d)).1,
+                        Some(d) if on_surface[v] => level_set.query_within([p[v][0] + d[0], p[v][1] + d[1], p[v][2] + d[2]], crate::geometry::vec3::norm(d)).1,
                         Some(d) => [p[v][0] + d[0], p[v][1] + d[1], p[v][2] + d[2]],
                     };
                     (star_quality(p, t, stars.of(v), v, q), q)
@@ -128,9 +128,9 @@ fn insertion_point(level_set: &LevelSet, sizing: &Sizing, p: &[P3], s: [u32; 4])
 
 /// The point equidistant from a, b, c, d (none for a flat tet).
 fn circumcentre(a: P3, b: P3, c: P3, d: P3) -> Option<P3> {
-    let v = super::quality::volume(a, b, c, d);
-    let n = super::quality::circumcentre_numerator(a, b, c, d);
-    let longest = [b, c, d].iter().map(|x| crate::vec3::norm(crate::vec3::sub(*x, a))).fold(0.0, f64::max);
+    let v = crate::volume::quality::volume(a, b, c, d);
+    let n = crate::volume::quality::circumcentre_numerator(a, b, c, d);
+    let longest = [b, c, d].iter().map(|x| crate::geometry::vec3::norm(crate::geometry::vec3::sub(*x, a))).fold(0.0, f64::max);
     ((12.0 * v).abs() >= 1e-12 * longest.powi(3)).then(|| std::array::from_fn(|k| a[k] + n[k] / (12.0 * v)))
 }
 
@@ -140,7 +140,7 @@ fn star_quality(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3) -> f64 
     let mut worst = 180.0f64;
     for &i in star {
         let pts = t[i as usize].map(|k| if k as usize == v { q } else { p[k as usize] });
-        if super::quality::volume(pts[0], pts[1], pts[2], pts[3]) <= 0.0 {
+        if crate::volume::quality::volume(pts[0], pts[1], pts[2], pts[3]) <= 0.0 {
             return -1.0;
         }
         worst = worst.min(least_dihedral(pts[0], pts[1], pts[2], pts[3]));

@@ -13,10 +13,10 @@ use rand_chacha::ChaCha8Rng;
 use rayon::iter::Either;
 use rayon::prelude::*;
 
-use super::delaunay::{Delaunay, DelaunayError};
-use super::level_set::{LevelSet, Nearby};
-use super::sizing::Sizing;
-use crate::vec3::{sq, sub};
+use crate::volume::delaunay::{Delaunay, DelaunayError};
+use crate::geometry::level_set::{LevelSet, Nearby};
+use crate::volume::sizing::Sizing;
+use crate::geometry::vec3::{sq, sub};
 
 type P3 = [f64; 3];
 
@@ -150,7 +150,7 @@ pub fn spring_mesh(
     let nfix = fixed.len();
     // The free nodes along the Hilbert curve: the edges' and the sizing table's memory is
     // then read nearly in order (the lattice came in rows).
-    let order = super::spatial_sort::hilbert_order(&p[nfix..]);
+    let order = crate::volume::spatial_sort::hilbert_order(&p[nfix..]);
     let free: Vec<P3> = order.iter().map(|&i| p[nfix + i as usize]).collect();
     let free_known: Vec<Option<f64>> = order.iter().map(|&i| known[nfix + i as usize]).collect();
     p.truncate(nfix);
@@ -278,7 +278,7 @@ pub fn spring_mesh(
             // h at each node, as found above; an edge's is the mean of its ends' (a sixth of
             // the lookups of h at the edges' midpoints, which were a tenth of the mesher's time).
             std::mem::swap(&mut node_h, &mut fresh_h);
-            let force = if it < PAIR_ITERATIONS { super::pair_repulsion::pair_forces(&p, &node_h, &escaped, PAIR_REST, nfix) } else { edges.forces(&p, &node_h, &escaped) };
+            let force = if it < PAIR_ITERATIONS { crate::volume::pair_repulsion::pair_forces(&p, &node_h, &escaped, PAIR_REST, nfix) } else { edges.forces(&p, &node_h, &escaped) };
             pushing += clock.elapsed().as_secs_f64();
             // Interior moves, kept only for the debug log's percentile.
             let log_moves = it % 10 == 0 && log::log_enabled!(log::Level::Debug);
@@ -581,7 +581,7 @@ impl TetSides {
             Some((mut dt, gone)) if gone.iter().filter(|g| !**g).count() <= p.len() => {
                 let how = dt.move_points(&gone, p)?;
                 log::trace!("triangulation: {how:?} ({:.3} s)", clock.elapsed().as_secs_f64());
-                (dt, how == super::delaunay::Moved::Rebuilt)
+                (dt, how == crate::volume::delaunay::Moved::Rebuilt)
             }
             _ => (Delaunay::new(p)?, true),
         })
@@ -737,7 +737,7 @@ impl Shape {
     fn of([a, b, c, d]: [P3; 4]) -> Shape {
         let centre = [0, 1, 2].map(|k| (a[k] + b[k] + c[k] + d[k]) / 4.0);
         let longest = [(a, b), (a, c), (a, d), (b, c), (b, d), (c, d)].iter().map(|&(x, y)| sq(sub(x, y))).fold(0.0, f64::max).sqrt();
-        let flat = super::quality::volume(a, b, c, d).abs() < 1e-6 * longest.powi(3);
+        let flat = crate::volume::quality::volume(a, b, c, d).abs() < 1e-6 * longest.powi(3);
         Shape { centre, longest, flat }
     }
 }
@@ -940,7 +940,7 @@ struct Springs {
 impl Springs {
     /// Built in parts of the edges, as `Stars` are: each node's springs in edge order.
     fn of(edges: Vec<[u32; 2]>, nodes: usize) -> Springs {
-        use super::incidence::{parts, places};
+        use crate::volume::incidence::{parts, places};
         use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
         let parts = parts(&edges);
         let (start, mut at) = places(nodes, &parts);
@@ -1019,7 +1019,7 @@ mod tests {
 
     #[test]
     fn the_initial_nodes_known_distances_are_bounds_over_the_true_ones_exact_where_asked() {
-        let ball = crate::surface::icosphere::icosphere(10.0, 3);
+        let ball = crate::geometry::icosphere::icosphere(10.0, 3);
         let ls = LevelSet::new(&ball.v, &ball.f).expect("a closed ball");
         let sizing = Sizing::new(0.8, 1.0, Vec::new());
         let fixed = [[0.0, 0.0, 9.9]];
@@ -1041,7 +1041,7 @@ mod tests {
 
     #[test]
     fn halving_keeps_the_points_that_asking_each_keeps_with_bounds_over_their_distances() {
-        let ball = crate::surface::icosphere::icosphere(10.0, 3);
+        let ball = crate::geometry::icosphere::icosphere(10.0, 3);
         let ls = LevelSet::new(&ball.v, &ball.f).expect("a closed ball");
         // Random points round the surface, h growing with x.
         let mut rng = ChaCha8Rng::seed_from_u64(3);
@@ -1135,7 +1135,7 @@ mod tests {
 
     #[test]
     fn the_boundary_nodes_from_the_triangulation_are_those_of_the_kept_tets_faces_used_once() {
-        let ball = crate::surface::icosphere::icosphere(1.0, 2);
+        let ball = crate::geometry::icosphere::icosphere(1.0, 2);
         let level_set = LevelSet::new(&ball.v, &ball.f).expect("a closed ball");
         let mut state = 5u64;
         let mut next = || {
@@ -1147,7 +1147,7 @@ mod tests {
         for round in 0..3 {
             let depth = vec![0.0; p.len()];
             let t = sides.inside_tets(&level_set, &p, &depth, 0.0).expect("a triangulation");
-            let want = super::super::boundary::on_boundary(p.len(), &t, &super::super::incidence::Stars::new(p.len(), &t));
+            let want = crate::volume::boundary::on_boundary(p.len(), &t, &crate::volume::incidence::Stars::new(p.len(), &t));
             assert!(want.iter().filter(|b| **b).count() > 100, "round {round}: a boundary");
             assert_eq!(sides.boundary_nodes(p.len()), Some(want), "round {round}");
             // The nodes move a little and the triangulation is repaired.

@@ -8,9 +8,9 @@
 
 use rayon::prelude::*;
 
-use super::incidence::Stars;
-use super::predicates::orient;
-use super::quality::{dihedral_of_cosine, least_dihedral, least_normals_cosine, radius_ratio, radius_ratio_gradients, radius_ratios, Lanes};
+use crate::volume::incidence::Stars;
+use crate::geometry::predicates::orient;
+use crate::volume::quality::{dihedral_of_cosine, least_dihedral, least_normals_cosine, radius_ratio, radius_ratio_gradients, radius_ratios, Lanes};
 
 type P3 = [f64; 3];
 
@@ -119,7 +119,7 @@ fn star_angles(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3, floor: f
 fn surface_faces(p: &[P3], t: &[[u32; 4]], mobility: &[Mobility]) -> Vec<Vec<[u32; 3]>> {
     let mut faces: Vec<Vec<[u32; 3]>> = vec![Vec::new(); p.len()];
     if mobility.contains(&Mobility::OnSurface) {
-        for f in super::boundary::boundary_faces(p, t) {
+        for f in crate::volume::boundary::boundary_faces(p, t) {
             for &k in &f {
                 if mobility[k as usize] == Mobility::OnSurface {
                     faces[k as usize].push(f);
@@ -136,7 +136,7 @@ fn mean_edge(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize) -> f64 {
     for &j in star {
         for &k in &t[j as usize] {
             if k as usize != v {
-                s += crate::vec3::norm(crate::vec3::sub(p[k as usize], p[v]));
+                s += crate::geometry::vec3::norm(crate::geometry::vec3::sub(p[k as usize], p[v]));
                 n += 1;
             }
         }
@@ -149,10 +149,10 @@ fn normal(p: &[P3], faces: &[[u32; 3]]) -> Option<P3> {
     let mut n = [0.0; 3];
     for f in faces {
         let [a, b, c] = f.map(|i| p[i as usize]);
-        let m = crate::vec3::cross(crate::vec3::sub(b, a), crate::vec3::sub(c, a));
+        let m = crate::geometry::vec3::cross(crate::geometry::vec3::sub(b, a), crate::geometry::vec3::sub(c, a));
         (0..3).for_each(|k| n[k] += m[k]);
     }
-    let l = crate::vec3::norm(n);
+    let l = crate::geometry::vec3::norm(n);
     (l > 0.0).then(|| n.map(|x| x / l))
 }
 
@@ -174,10 +174,10 @@ fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, fa
     let (now, mut g) = star_sum_gradient(p, t, star, v);
     if let Some(faces) = faces {
         let n = normal(p, faces)?;
-        let along = crate::vec3::dot(g, n);
+        let along = crate::geometry::vec3::dot(g, n);
         g = std::array::from_fn(|k| g[k] - along * n[k]);
     }
-    let gn = crate::vec3::norm(g);
+    let gn = crate::geometry::vec3::norm(g);
     if gn * len < 1e-6 * star.len() as f64 {
         return None;
     }
@@ -414,13 +414,13 @@ fn compass_search<S: Copy>(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, fac
     let x = p[v];
     let len = mean_edge(p, t, star, v);
     let directions: Vec<P3> = match faces {
-        None => (0..27).filter(|&k| k != 13).map(|k| [(k % 3) as f64 - 1.0, ((k / 3) % 3) as f64 - 1.0, (k / 9) as f64 - 1.0]).map(|d| { let l = crate::vec3::norm(d); d.map(|c| c / l) }).collect(),
+        None => (0..27).filter(|&k| k != 13).map(|k| [(k % 3) as f64 - 1.0, ((k / 3) % 3) as f64 - 1.0, (k / 9) as f64 - 1.0]).map(|d| { let l = crate::geometry::vec3::norm(d); d.map(|c| c / l) }).collect(),
         Some(f) => {
             let nrm = normal(p, f)?;
             let seed = if nrm[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
-            let u = crate::vec3::cross(nrm, seed);
-            let u = u.map(|c| c / crate::vec3::norm(u));
-            let w = crate::vec3::cross(nrm, u);
+            let u = crate::geometry::vec3::cross(nrm, seed);
+            let u = u.map(|c| c / crate::geometry::vec3::norm(u));
+            let w = crate::geometry::vec3::cross(nrm, u);
             (0..8).map(|k| { let a = std::f64::consts::TAU * k as f64 / 8.0; [0, 1, 2].map(|i| a.cos() * u[i] + a.sin() * w[i]) }).collect()
         }
     };

@@ -3,9 +3,9 @@
 
 use crate::hash::HashMap;
 
-use super::level_set::LevelSet;
-use super::predicates::orient;
-use super::quality::volume;
+use crate::geometry::level_set::LevelSet;
+use crate::geometry::predicates::orient;
+use crate::volume::quality::volume;
 use crate::mesh::TetMesh;
 
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

@@ -13,9 +13,9 @@
 
 use rayon::prelude::*;
 
-use super::incidence::Stars;
-use super::predicates::orient;
-use super::quality::{least_dihedral, radius_ratio};
+use crate::volume::incidence::Stars;
+use crate::geometry::predicates::orient;
+use crate::volume::quality::{least_dihedral, radius_ratio};
 
 type P3 = [f64; 3];
 
@@ -66,7 +66,7 @@ pub fn collapse_vertices(p: &[P3], t: &mut Vec<[u32; 4]>, keep: usize, min_dihed
         if added.is_empty() {
             break;
         }
-        super::spring::retain_unless(t, &gone);
+        crate::volume::spring::retain_unless(t, &gone);
         t.extend(added);
     }
     collapsed
@@ -75,7 +75,7 @@ pub fn collapse_vertices(p: &[P3], t: &mut Vec<[u32; 4]>, keep: usize, min_dihed
 /// Whether node `a`, whose tets are `star`, lies on a boundary face: a face through it that
 /// only one of them holds (every tet holding a face through `a` is in its star).
 fn on_boundary(t: &[[u32; 4]], star: &[u32], a: u32) -> bool {
-    let mut faces: Vec<[u32; 3]> = star.iter().flat_map(|&j| super::manifold::sorted_faces(&t[j as usize])).filter(|f| f.contains(&a)).collect();
+    let mut faces: Vec<[u32; 3]> = star.iter().flat_map(|&j| crate::volume::manifold::sorted_faces(&t[j as usize])).filter(|f| f.contains(&a)).collect();
     faces.sort_unstable();
     faces.chunk_by(|a, b| a == b).any(|run| run.len() == 1)
 }
@@ -196,7 +196,7 @@ mod tests {
         }
         p.push([0.0; 3]);
         // The hull's faces: the triples of corners at edge length 2.
-        let near = |a: usize, b: usize| (crate::vec3::norm(crate::vec3::sub(p[a], p[b])) - 2.0).abs() < 1e-9;
+        let near = |a: usize, b: usize| (crate::geometry::vec3::norm(crate::geometry::vec3::sub(p[a], p[b])) - 2.0).abs() < 1e-9;
         let mut t = Vec::new();
         for a in 0..12 {
             for b in a + 1..12 {

@@ -11,5 +11,5 @@ pub fn data(name: &str) -> PathBuf {
 
 /// An icosphere of radius `r` (outward triangles), `levels` subdivisions of the icosahedron.
 pub fn icosphere(r: f64, levels: u32) -> SurfaceMesh {
-    eitmesh::surface::icosphere::icosphere(r, levels)
+    eitmesh::geometry::icosphere::icosphere(r, levels)
 }

@@ -21,8 +21,8 @@
 //! assert!(dt.check().is_ok());
 //! ```
 
-use super::predicates::{in_circle_coplanar_perturbed, in_sphere, in_sphere_perturbed, orient, projection_axis, P3};
-use super::spatial_sort::{brio_order, hilbert_keys, order_by};
+use crate::geometry::predicates::{in_circle_coplanar_perturbed, in_sphere, in_sphere_perturbed, orient, projection_axis, P3};
+use crate::volume::spatial_sort::{brio_order, hilbert_keys, order_by};
 
 mod repair;
 pub use repair::Repair;

@@ -18,7 +18,7 @@
 use rayon::prelude::*;
 
 use super::{face, Delaunay, DelaunayError, Moved, TetId, DEAD, INFINITE};
-use crate::volume::predicates::{in_sphere_perturbed, orient, P3};
+use crate::geometry::predicates::{in_sphere_perturbed, orient, P3};
 
 /// Flips allowed per face found not Delaunay before the repair gives up and rebuilds.
 const FLIPS_PER_FACE: usize = 64;
@@ -118,7 +118,7 @@ impl Delaunay {
                 let far = self.tets[t as usize]
                     .into_iter()
                     .filter(|&v| v != INFINITE && !held[v as usize])
-                    .map(|v| (crate::vec3::sq(crate::vec3::sub(points[v as usize], old[v as usize])), v))
+                    .map(|v| (crate::geometry::vec3::sq(crate::geometry::vec3::sub(points[v as usize], old[v as usize])), v))
                     .max_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
                 // None left to hold: a hull face as it was, beyond which a neighbour's far
                 // vertex moved (held in its own turn, or the rebuild below).

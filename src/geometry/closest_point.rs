@@ -1,6 +1,6 @@
 //! Closest point on a triangle (Ericson, Real-Time Collision Detection, 5.1.5).
 
-use crate::vec3::{dot, sub};
+use crate::geometry::vec3::{dot, sub};
 
 type P3 = [f64; 3];
 

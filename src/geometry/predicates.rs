@@ -9,7 +9,7 @@ use std::cmp::Ordering;
 
 use robust::{Coord, Coord3D};
 
-use crate::vec3::sub;
+use crate::geometry::vec3::sub;
 
 pub type P3 = [f64; 3];
 
@@ -125,6 +125,11 @@ pub fn in_sphere_perturbed(a: P3, b: P3, c: P3, d: P3, e: P3) -> i8 {
     -1
 }
 
+/// Exact sign of the orientation of the 2D points `(a, b, c)`: positive counter-clockwise.
+pub fn orient_2d(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> i8 {
+    sign(robust::orient2d(Coord { x: a[0], y: a[1] }, Coord { x: b[0], y: b[1] }, Coord { x: c[0], y: c[1] }))
+}
+
 fn c2(p: P3, drop: usize) -> Coord<f64> {
     let (i, j) = match drop {
         0 => (1, 2),
@@ -235,8 +240,8 @@ mod tests {
             let e = on_plane.map(|x| ulps(x, (i % 7) as i64 - 3));
             assert_eq!(orient(a, b, c, e), -sign(robust::orient3d(c3(a), c3(b), c3(c), c3(e))), "{a:?} {b:?} {c:?} {e:?}");
             let (a, b) = if orient(a, b, c, d) > 0 { (a, b) } else { (b, a) };
-            let n = super::super::quality::circumcentre_numerator(a, b, c, d);
-            let six_v = 6.0 * super::super::quality::volume(a, b, c, d);
+            let n = crate::geometry::measures::circumcentre_numerator(a, b, c, d);
+            let six_v = 6.0 * crate::geometry::measures::volume(a, b, c, d);
             let o: P3 = std::array::from_fn(|k| a[k] + n[k] / (2.0 * six_v));
             let r = ((a[0] - o[0]).powi(2) + (a[1] - o[1]).powi(2) + (a[2] - o[2]).powi(2)).sqrt();
             let (u, v) = (std::f64::consts::TAU * rand(), (2.0 * rand() - 1.0).acos());

@@ -7,7 +7,7 @@
 pub fn orient_consistently(f: &mut [[u32; 3]]) -> usize {
     // The triangle across each side, where exactly two triangles share the edge.
     let mut across = vec![[u32::MAX; 3]; f.len()];
-    for run in super::topology::sorted_sides(f).chunk_by(|x, y| x.0 == y.0) {
+    for run in crate::geometry::topology::sorted_sides(f).chunk_by(|x, y| x.0 == y.0) {
         if let [(_, s0), (_, s1)] = run {
             across[(s0 / 3) as usize][(s0 % 3) as usize] = s1 / 3;
             across[(s1 / 3) as usize][(s1 % 3) as usize] = s0 / 3;

@@ -4,9 +4,9 @@
 
 use rayon::prelude::*;
 
-use super::projector::Projector;
+use crate::geometry::projector::Projector;
 use crate::mesh::SurfaceMesh;
-use crate::vec3::P3;
+use crate::geometry::vec3::P3;
 
 /// Per-vertex colours for `points` from the scan's colour at their closest points;
 /// `None` if the scan has no colour.

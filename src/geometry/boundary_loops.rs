@@ -3,7 +3,7 @@
 
 use crate::hash::HashMap;
 
-use crate::vec3::{norm, sub, P3};
+use crate::geometry::vec3::{norm, sub, P3};
 
 /// Ordered boundary loops of `f`; at a vertex where two loops touch, each leaves by its own
 /// edge. Longest loop (by length) first.
@@ -11,7 +11,7 @@ pub fn boundary_loops(v: &[P3], f: &[[u32; 3]]) -> Vec<Vec<u32>> {
     // A directed edge is open when no triangle runs it the other way.
     let mut next: HashMap<u32, Vec<u32>> = HashMap::default();
     let mut starts: Vec<(u32, u32)> = Vec::new();
-    for run in super::topology::sorted_sides(f).chunk_by(|x, y| x.0 == y.0) {
+    for run in crate::geometry::topology::sorted_sides(f).chunk_by(|x, y| x.0 == y.0) {
         let directed = |&(_, s): &(u64, u32)| {
             let t = f[(s / 3) as usize];
             let k = (s % 3) as usize;

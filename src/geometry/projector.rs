@@ -6,7 +6,7 @@ use parry3d_f64::math::Vector;
 use parry3d_f64::query::PointQueryWithLocation;
 use parry3d_f64::shape::{Polyline, TriMesh};
 
-use crate::vec3::{sq, sub, P3};
+use crate::geometry::vec3::{sq, sub, P3};
 
 pub struct Projector {
     mesh: TriMesh,

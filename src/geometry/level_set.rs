@@ -8,7 +8,7 @@ use parry3d_f64::math::Vector;
 use parry3d_f64::query::{PointQuery, PointQueryWithLocation};
 use parry3d_f64::shape::{TriMesh, TriMeshFlags, TrianglePointLocation};
 
-use crate::surface::orient::signed_volume;
+use crate::geometry::orient::signed_volume;
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LevelSetError {
@@ -44,7 +44,7 @@ impl std::fmt::Debug for LevelSet {
 impl LevelSet {
     /// The level set of the closed surface `(v, f)`; inward-facing surfaces are turned round.
     pub fn new(v: &[[f64; 3]], f: &[[u32; 3]]) -> Result<LevelSet, LevelSetError> {
-        let edges = crate::surface::topology::topology(v.len(), f);
+        let edges = crate::geometry::topology::topology(v.len(), f);
         if edges.boundary_edges > 0 || edges.non_manifold_edges > 0 {
             return Err(LevelSetError::Open { boundary_edges: edges.boundary_edges, loops: edges.boundary_loops, non_manifold: edges.non_manifold_edges });
         }
@@ -112,7 +112,7 @@ impl LevelSet {
     /// choice between triangles equally near.
     pub fn query_nearby(&self, p: [f64; 3], bound: f64, reach: f64, nearby: &Nearby) -> ((f64, [f64; 3]), Option<Nearby>) {
         let q = Vector::new(p[0], p[1], p[2]);
-        let off = crate::vec3::sq(crate::vec3::sub(p, nearby.centre)).sqrt();
+        let off = crate::geometry::vec3::sq(crate::geometry::vec3::sub(p, nearby.centre)).sqrt();
         if off < nearby.reach {
             let best = nearby
                 .triangles
@@ -182,7 +182,7 @@ mod tests {
 
     #[test]
     fn an_open_or_non_manifold_surface_is_refused() {
-        let ball = crate::surface::icosphere::icosphere(1.0, 2);
+        let ball = crate::geometry::icosphere::icosphere(1.0, 2);
         let mut open = ball.f.clone();
         open.swap_remove(7);
         assert_eq!(LevelSet::new(&ball.v, &open).unwrap_err(), LevelSetError::Open { boundary_edges: 3, loops: 1, non_manifold: 0 });
@@ -200,7 +200,7 @@ mod tests {
 
     #[test]
     fn a_bounded_query_answers_as_the_full_one_whatever_the_bound() {
-        let ball = crate::surface::icosphere::icosphere(1.0, 3);
+        let ball = crate::geometry::icosphere::icosphere(1.0, 3);
         let ls = LevelSet::new(&ball.v, &ball.f).expect("a closed ball");
         let mut state = 99u64;
         let mut next = || {
@@ -225,7 +225,7 @@ mod tests {
     fn a_query_from_the_triangles_nearby_answers_as_the_full_one() {
         // Points walking about a bumpy closed surface, just inside and outside it, each
         // answered from the triangles round where it was last searched for in full.
-        let mut ball = crate::surface::icosphere::icosphere(1.0, 3);
+        let mut ball = crate::geometry::icosphere::icosphere(1.0, 3);
         for x in &mut ball.v {
             let s = 1.0 + 0.1 * (5.0 * x[0]).sin() * (4.0 * x[1]).cos();
             *x = x.map(|c| c * s);
@@ -245,7 +245,7 @@ mod tests {
                 let full = ls.query(x);
                 let (answer, around) = ls.query_nearby(x, full.0.abs() + 0.1, 0.1, &nearby);
                 // The same but for triangles equally near (a hair apart).
-                assert!((answer.0 - full.0).abs() < 1e-12 && crate::vec3::sq(crate::vec3::sub(answer.1, full.1)) < 1e-24, "at {x:?}: {answer:?} against {full:?}");
+                assert!((answer.0 - full.0).abs() < 1e-12 && crate::geometry::vec3::sq(crate::geometry::vec3::sub(answer.1, full.1)) < 1e-24, "at {x:?}: {answer:?} against {full:?}");
                 match around {
                     Some(around) => {
                         searched += 1;

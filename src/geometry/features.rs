@@ -182,8 +182,8 @@ pub fn curvature_sizes(v: &[P3], f: &[[u32; 3]], scale: f64, tolerance: f64) -> 
 pub fn curvature_sizes_apart(v: &[P3], f: &[[u32; 3]], lines: &[[u32; 2]], scale: f64, tolerance: f64) -> Vec<f64> {
     let line: crate::hash::HashSet<u64> = lines.iter().map(|&[a, b]| (a.min(b) as u64) << 32 | a.max(b) as u64).collect();
     // Faces joined across the edges that are not on a line.
-    let mut sets = super::topology::UnionFind::new(f.len());
-    for run in super::topology::sorted_sides(f).chunk_by(|x, y| x.0 == y.0) {
+    let mut sets = crate::geometry::topology::UnionFind::new(f.len());
+    for run in crate::geometry::topology::sorted_sides(f).chunk_by(|x, y| x.0 == y.0) {
         if !line.contains(&run[0].0) {
             for x in &run[1..] {
                 sets.union((run[0].1 / 3) as usize, (x.1 / 3) as usize);
