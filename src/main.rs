@@ -7,7 +7,8 @@ use clap::{Parser, Subcommand};
 
 use eitmesh::io::texture::ImageFormat;
 use eitmesh::progress::Stage;
-use eitmesh::electrodes::set::{parse_ids, Expect};
+use eitmesh::electrodes::set::parse_ids;
+use eitmesh::mesh::Expect;
 use eitmesh::{info, io, phantom, pipeline};
 
 #[derive(Parser)]

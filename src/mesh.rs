@@ -1,6 +1,9 @@
-//! The plain types that flow between stages: a triangle surface and a tetrahedral mesh.
+//! The plain types that flow between stages: a triangle surface, the electrodes found on it
+//! (and those rejected), and a tetrahedral mesh.
 
 use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
 
 /// A colour texture image (RGB, 8 bits per channel) and where it came from.
 #[derive(Debug, Clone, PartialEq)]
@@ -64,4 +67,78 @@ pub fn bounding_box(points: &[[f64; 3]]) -> Option<([f64; 3], [f64; 3])> {
         }
     }
     Some((lo, hi))
+}
+
+/// One identified electrode, in the scan's frame and units.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Electrode {
+    pub id: u32,
+    pub code: String,
+    pub centre: [f64; 3],
+    pub normal: [f64; 3],
+    pub radius: f64,
+    /// Share of the marker's pixels that agree with the code read (1 = all).
+    pub confidence: f64,
+}
+
+/// A marker-like region that did not give an electrode, and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Rejected {
+    pub centre: [f64; 3],
+    pub colours_read: String,
+    pub reason: String,
+}
+
+/// The electrodes a stage hands on (`electrodes.json`): what was found, what was rejected,
+/// and whether that is all that was expected.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ElectrodeSet {
+    pub electrodes: Vec<Electrode>,
+    pub rejected: Vec<Rejected>,
+    pub units: String,
+    /// False when an expected electrode is missing or an ID was read twice.
+    pub complete: bool,
+    /// Expected IDs not found.
+    #[serde(default)]
+    pub missing: Vec<u32>,
+}
+
+/// What the user says should be there.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Expect {
+    Anything,
+    Count(usize),
+    Ids(Vec<u32>),
+}
+
+impl ElectrodeSet {
+    pub fn new(electrodes: Vec<Electrode>, rejected: Vec<Rejected>, units: &str, expect: &Expect) -> ElectrodeSet {
+        let duplicates = rejected.iter().any(|r| r.reason.contains("is read on"));
+        let missing: Vec<u32> = match expect {
+            Expect::Ids(ids) => ids.iter().copied().filter(|id| !electrodes.iter().any(|e| e.id == *id)).collect(),
+            _ => Vec::new(),
+        };
+        let short = matches!(expect, Expect::Count(n) if electrodes.len() < *n);
+        ElectrodeSet { complete: missing.is_empty() && !short && !duplicates, missing, electrodes, rejected, units: units.into() }
+    }
+
+    /// Why the set is incomplete, for the error message; None when complete.
+    pub fn shortfall(&self, expect: &Expect) -> Option<String> {
+        if self.complete {
+            return None;
+        }
+        let mut why = Vec::new();
+        if !self.missing.is_empty() {
+            why.push(format!("expected IDs not found: {:?}", self.missing));
+        }
+        if let Expect::Count(n) = expect {
+            if self.electrodes.len() < *n {
+                why.push(format!("{} electrodes found, {n} expected", self.electrodes.len()));
+            }
+        }
+        for r in &self.rejected {
+            why.push(format!("rejected at [{:.1}, {:.1}, {:.1}] ({}): {}", r.centre[0], r.centre[1], r.centre[2], r.colours_read, r.reason));
+        }
+        Some(why.join("; "))
+    }
 }

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use crate::electrodes::detect::{detect, Options};
 use crate::electrodes::overlay::overlay;
 use crate::electrodes::positions::from_positions;
-use crate::electrodes::set::{ElectrodeSet, Expect};
+use crate::mesh::{ElectrodeSet, Expect};
 use crate::info::{info, Info};
 use crate::io::electrodes_json::write_electrodes;
 use crate::io::texture::ImageFormat;
@@ -387,7 +387,7 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
 /// strays from the scan; returns the h it was fixed at.
 pub fn fix_for_volume_shortening(
     scan: &crate::mesh::SurfaceMesh,
-    electrodes: Vec<crate::electrodes::detect::Electrode>,
+    electrodes: Vec<crate::mesh::Electrode>,
     mut h: f64,
     (ratio, gradient): (f64, f64),
     params: &crate::surface::fix::FixParams,
@@ -413,9 +413,9 @@ pub struct FixedForVolume {
     pub surface: crate::mesh::SurfaceMesh,
     pub report: crate::surface::fix::FixReport,
     /// The electrodes moved onto the fixed surface.
-    pub electrodes: Vec<crate::electrodes::detect::Electrode>,
+    pub electrodes: Vec<crate::mesh::Electrode>,
     /// Those the base plane cuts (reaching below it).
-    pub cut: Vec<crate::electrodes::set::Rejected>,
+    pub cut: Vec<crate::mesh::Rejected>,
 }
 
 /// Fixes `scan` with its surface remeshed to the volume's h(x) (h under the electrodes, up
@@ -423,7 +423,7 @@ pub struct FixedForVolume {
 /// cut away with the base and rejected.
 pub fn fix_for_volume(
     scan: &crate::mesh::SurfaceMesh,
-    electrodes: Vec<crate::electrodes::detect::Electrode>,
+    electrodes: Vec<crate::mesh::Electrode>,
     h: f64,
     (ratio, gradient): (f64, f64),
     params: &crate::surface::fix::FixParams,
@@ -442,7 +442,7 @@ pub fn fix_for_volume(
     let (mut kept, mut cut) = (Vec::new(), Vec::new());
     for mut e in electrodes {
         if plane.is_some_and(|p| p.height(e.centre) < e.radius) {
-            cut.push(crate::electrodes::set::Rejected { centre: e.centre, colours_read: e.code.clone(), reason: format!("electrode {} is cut by the base plane", e.id) });
+            cut.push(crate::mesh::Rejected { centre: e.centre, colours_read: e.code.clone(), reason: format!("electrode {} is cut by the base plane", e.id) });
             continue;
         }
         e.centre = on_fixed.project(e.centre).point;

@@ -5,8 +5,8 @@ mod common;
 
 use common::icosphere;
 use eitmesh::bridge::vtk;
-use eitmesh::electrodes::detect::Electrode;
-use eitmesh::electrodes::set::{ElectrodeSet, Expect};
+use eitmesh::mesh::Electrode;
+use eitmesh::mesh::{ElectrodeSet, Expect};
 use eitmesh::volume::mesher::{mesh_volume, MeshParams};
 use eitmesh::volume::quality::volume;
 

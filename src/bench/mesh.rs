@@ -6,7 +6,7 @@
 
 use std::time::Instant;
 
-use crate::electrodes::detect::Electrode;
+use crate::mesh::Electrode;
 use crate::mesh::SurfaceMesh;
 use crate::volume::boundary::{boundary_faces, electrode_tags};
 use crate::geometry::level_set::LevelSet;

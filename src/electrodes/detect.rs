@@ -1,35 +1,13 @@
 //! Electrode detection, the stages in order: frame → projection → segmentation →
 //! regions (watershed) → discs on the surface → codes → IDs, with every doubt reported.
 
-use serde::{Deserialize, Serialize};
-
 use crate::electrodes::frame::{breast_frame, Frame};
 use crate::electrodes::identify::read;
 use crate::electrodes::locate::{disc, unmixed_area, Disc};
 use crate::electrodes::projection::{project, Projected};
 use crate::electrodes::segmentation::{segment, SKIN};
 use crate::electrodes::watershed::{close, regions};
-use crate::mesh::SurfaceMesh;
-
-/// One identified electrode, in the scan's frame and units.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Electrode {
-    pub id: u32,
-    pub code: String,
-    pub centre: [f64; 3],
-    pub normal: [f64; 3],
-    pub radius: f64,
-    /// Share of the marker's pixels that agree with the code read (1 = all).
-    pub confidence: f64,
-}
-
-/// A marker-like region that did not give an electrode, and why.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Rejected {
-    pub centre: [f64; 3],
-    pub colours_read: String,
-    pub reason: String,
-}
+use crate::mesh::{Electrode, Rejected, SurfaceMesh};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Options {

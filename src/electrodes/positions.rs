@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use crate::electrodes::detect::Electrode;
+use crate::mesh::Electrode;
 use crate::io::{At, IoError};
 use crate::mesh::SurfaceMesh;
 use crate::geometry::closest_point::closest_point;

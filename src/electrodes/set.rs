@@ -1,30 +1,4 @@
-//! The electrodes a stage hands on: what was found, what was rejected, and whether that is
-//! all that was expected.
-
-use serde::{Deserialize, Serialize};
-
-pub use crate::electrodes::detect::{Electrode, Rejected};
-
-/// `electrodes.json`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ElectrodeSet {
-    pub electrodes: Vec<Electrode>,
-    pub rejected: Vec<Rejected>,
-    pub units: String,
-    /// False when an expected electrode is missing or an ID was read twice.
-    pub complete: bool,
-    /// Expected IDs not found.
-    #[serde(default)]
-    pub missing: Vec<u32>,
-}
-
-/// What the user says should be there.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Expect {
-    Anything,
-    Count(usize),
-    Ids(Vec<u32>),
-}
+//! The `--expect-ids` list of the command line.
 
 /// Parses an ID list such as `1-32` or `1-8,10,12-13`.
 pub fn parse_ids(s: &str) -> Result<Vec<u32>, String> {
@@ -48,38 +22,6 @@ pub fn parse_ids(s: &str) -> Result<Vec<u32>, String> {
     ids.sort_unstable();
     ids.dedup();
     Ok(ids)
-}
-
-impl ElectrodeSet {
-    pub fn new(electrodes: Vec<Electrode>, rejected: Vec<Rejected>, units: &str, expect: &Expect) -> ElectrodeSet {
-        let duplicates = rejected.iter().any(|r| r.reason.contains("is read on"));
-        let missing: Vec<u32> = match expect {
-            Expect::Ids(ids) => ids.iter().copied().filter(|id| !electrodes.iter().any(|e| e.id == *id)).collect(),
-            _ => Vec::new(),
-        };
-        let short = matches!(expect, Expect::Count(n) if electrodes.len() < *n);
-        ElectrodeSet { complete: missing.is_empty() && !short && !duplicates, missing, electrodes, rejected, units: units.into() }
-    }
-
-    /// Why the set is incomplete, for the error message; None when complete.
-    pub fn shortfall(&self, expect: &Expect) -> Option<String> {
-        if self.complete {
-            return None;
-        }
-        let mut why = Vec::new();
-        if !self.missing.is_empty() {
-            why.push(format!("expected IDs not found: {:?}", self.missing));
-        }
-        if let Expect::Count(n) = expect {
-            if self.electrodes.len() < *n {
-                why.push(format!("{} electrodes found, {n} expected", self.electrodes.len()));
-            }
-        }
-        for r in &self.rejected {
-            why.push(format!("rejected at [{:.1}, {:.1}, {:.1}] ({}): {}", r.centre[0], r.centre[1], r.centre[2], r.colours_read, r.reason));
-        }
-        Some(why.join("; "))
-    }
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use crate::io::atomic::write_atomic;
 use crate::io::error::{At, IoError};
-use crate::electrodes::set::ElectrodeSet;
+use crate::mesh::ElectrodeSet;
 
 pub fn write_electrodes(path: &Path, set: &ElectrodeSet) -> Result<(), IoError> {
     let json = serde_json::to_string_pretty(set).expect("electrodes serialise");

@@ -15,7 +15,7 @@ use crate::volume::slivers::{remove_slivers, SliverReport};
 use crate::volume::star_smoothing::SmoothingReport;
 use crate::volume::spring::{spring_mesh, SpringError, SpringParams};
 use crate::volume::validate::{validate, Validation, ValidationError};
-use crate::electrodes::detect::Electrode;
+use crate::mesh::Electrode;
 use crate::mesh::{bounding_box, SurfaceMesh, TetMesh};
 use crate::geometry::orient::signed_volume;
 
