@@ -7,9 +7,10 @@ use crate::hash::HashMap;
 use serde::Serialize;
 
 use crate::mesh::SurfaceMesh;
+use crate::geometry::measures::{triangle_area, triangle_centroid};
 use crate::geometry::orient::orient_consistently;
 use crate::geometry::topology::UnionFind;
-use crate::geometry::vec3::{cross, norm, sub, P3};
+use crate::geometry::vec3::{norm, sub, P3};
 
 /// What cleaning did, with the places where it changed the surface.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -152,18 +153,6 @@ pub fn mean_edge(v: &[P3], f: &[[u32; 3]]) -> f64 {
     let s: f64 = f.iter().map(|t| (0..3).map(|k| norm(sub(v[t[k] as usize], v[t[(k + 1) % 3] as usize]))).sum::<f64>()).sum();
     let m = s / (3 * f.len()) as f64;
     if m > 0.0 { m } else { 1.0 }
-}
-
-/// Area of triangle `t` of `v`.
-pub fn triangle_area(v: &[P3], t: [u32; 3]) -> f64 {
-    let [a, b, c] = t.map(|i| v[i as usize]);
-    0.5 * norm(cross(sub(b, a), sub(c, a)))
-}
-
-/// Centroid of triangle `t` of `v`.
-pub fn triangle_centroid(v: &[P3], t: [u32; 3]) -> P3 {
-    let [a, b, c] = t.map(|i| v[i as usize]);
-    [0, 1, 2].map(|k| (a[k] + b[k] + c[k]) / 3.0)
 }
 
 fn mid(a: P3, b: P3) -> P3 {

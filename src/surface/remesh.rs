@@ -11,6 +11,7 @@ use crate::hash::HashSet;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::geometry::measures::min_angle;
 use crate::geometry::projector::{LineProjector, Projector};
 use crate::geometry::vec3::{cross, dot, norm, normalise, sub, P3};
 
@@ -89,16 +90,6 @@ fn mid(a: P3, b: P3) -> P3 {
 
 fn normal(a: P3, b: P3, c: P3) -> P3 {
     cross(sub(b, a), sub(c, a))
-}
-
-/// The smallest angle of triangle (a, b, c), in degrees.
-pub fn min_angle(a: P3, b: P3, c: P3) -> f64 {
-    let ang = |p: P3, q: P3, r: P3| {
-        let (u, w) = (sub(q, p), sub(r, p));
-        let c = dot(u, w) / (norm(u) * norm(w));
-        c.clamp(-1.0, 1.0).acos().to_degrees()
-    };
-    ang(a, b, c).min(ang(b, c, a)).min(ang(c, a, b))
 }
 
 impl Work {

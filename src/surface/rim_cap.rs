@@ -175,7 +175,7 @@ fn cone(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, rim: &[u32], c: P3, n: P3, depth
     match crossings_with_new(v, f, scan_f).first().copied() {
         None => Ok((f.len() - scan_f, depth)),
         Some((a, _)) => {
-            let at = crate::surface::clean::triangle_centroid(v, f[a as usize]);
+            let at = crate::geometry::measures::triangle_centroid(v, f[a as usize]);
             v.truncate(scan_v);
             f.truncate(scan_f);
             Err(CapError::MembraneCrosses(at))
@@ -222,7 +222,7 @@ fn membrane_along(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, rim: &[u32], c: P3, n:
                 return Ok((triangles.len(), depth));
             }
             Some((a, _)) => {
-                first_crossing.get_or_insert(crate::surface::clean::triangle_centroid(v, f[a as usize]));
+                first_crossing.get_or_insert(crate::geometry::measures::triangle_centroid(v, f[a as usize]));
             }
         }
     }

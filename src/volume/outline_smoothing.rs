@@ -10,7 +10,7 @@
 
 use crate::hash::HashSet;
 use crate::mesh::SurfaceMesh;
-use crate::surface::remesh::min_angle;
+use crate::geometry::measures::min_angle;
 use crate::geometry::vec3::{cross, dot, norm, sub, P3};
 
 /// What the mending did.
