@@ -6,12 +6,14 @@
 pub mod bench;
 pub mod bridge;
 pub mod electrodes;
+pub mod format;
 pub mod geometry;
 pub mod hash;
 pub mod info;
 pub mod io;
 pub mod memory;
 pub mod mesh;
+pub mod outlines;
 pub mod phantom;
 pub mod pipeline;
 pub mod progress;

@@ -395,7 +395,7 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
                 fixed.f.len(),
                 100.0 * r.angles.share_at_least_30,
                 r.angles.min_angle,
-                eitmesh::surface::fix::g(r.volume)
+                eitmesh::format::g(r.volume)
             );
             Ok(())
         }

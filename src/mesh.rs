@@ -55,6 +55,16 @@ pub struct TetMesh {
     pub face_tag: Vec<i32>,
 }
 
+/// The surface with the outlines drawn in, and which electrode each triangle lies under
+/// (0: skin). `exact[k]` says whether outline k was drawn edge for edge; the others are
+/// tagged by the centroid rule (within the radius of the centre).
+#[derive(Debug, Clone)]
+pub struct TaggedSurface {
+    pub surface: SurfaceMesh,
+    pub face_electrode: Vec<u32>,
+    pub exact: Vec<bool>,
+}
+
 /// Axis-aligned bounding box of a point set; `None` if it is empty.
 pub fn bounding_box(points: &[[f64; 3]]) -> Option<([f64; 3], [f64; 3])> {
     let first = *points.first()?;

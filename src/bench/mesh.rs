@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use crate::mesh::Electrode;
 use crate::mesh::SurfaceMesh;
-use crate::volume::boundary::{boundary_faces, electrode_tags};
+use crate::volume::boundary::faces::{boundary_faces, electrode_tags};
 use crate::geometry::level_set::LevelSet;
 use crate::volume::mesher::{electrode_areas, first_node_count, mesh_volume_retrying, MeshParams};
 use crate::volume::quality::quality;

@@ -21,6 +21,7 @@ use crate::surface::remesh::{remesh, Reference, RemeshReport};
 use crate::surface::self_intersection::self_intersections;
 use crate::geometry::topology::topology;
 use crate::bridge::vtk::{self, VtkError};
+use crate::format::g;
 use crate::mesh::SurfaceMesh;
 use crate::geometry::vec3::{norm, sub, P3};
 
@@ -542,15 +543,6 @@ fn creases(v: &[P3], f: &[[u32; 3]], min_length: f64) -> Vec<[u32; 2]> {
         *length.entry(lines.find(a as usize)).or_insert(0.0) += norm(sub(v[a as usize], v[b as usize]));
     }
     edges.into_iter().filter(|&(a, _)| length[&lines.find(a as usize)] >= min_length).map(|(a, b)| [a, b]).collect()
-}
-
-/// A length with four significant digits, whatever the units (mm scans, metre scans).
-pub fn g(x: f64) -> String {
-    if x == 0.0 || !x.is_finite() {
-        return format!("{x}");
-    }
-    let digits = (3 - x.abs().log10().floor() as i32).max(0) as usize;
-    format!("{x:.digits$}")
 }
 
 #[cfg(test)]

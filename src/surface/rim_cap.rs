@@ -125,7 +125,7 @@ pub fn cap_in_place(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, rim: &[u32], h: f64)
     for depth in APEX_DEPTHS {
         match cone(v, f, rim, c, n, depth, h) {
             Ok((triangles, depth)) => {
-                log::info!("fix: the open edge is capped by a cone to a point {} behind it (no membrane over it clears the scan)", crate::surface::fix::g(depth));
+                log::info!("fix: the open edge is capped by a cone to a point {} behind it (no membrane over it clears the scan)", crate::format::g(depth));
                 return Ok(InPlace { triangles, shape: "cone", depth, rim: rim.to_vec(), ears });
             }
             Err(e) => log::debug!("fix: cone with its apex {depth} radii behind the edge: {e}"),
@@ -217,7 +217,7 @@ fn membrane_along(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, rim: &[u32], c: P3, n:
         match crossings_with_new(v, f, scan_f).first().copied() {
             None => {
                 if depth > 0.0 {
-                    log::info!("fix: the membrane over the open edge bulges {} ({:.0} % of its radius) to clear the scan", crate::surface::fix::g(depth), 100.0 * depth / radius);
+                    log::info!("fix: the membrane over the open edge bulges {} ({:.0} % of its radius) to clear the scan", crate::format::g(depth), 100.0 * depth / radius);
                 }
                 return Ok((triangles.len(), depth));
             }

@@ -135,7 +135,7 @@ mod tests {
     #[test]
     fn each_face_lists_its_tets_in_index_order() {
         let t = [[0u32, 1, 2, 3], [1, 2, 3, 4], [5, 1, 2, 3]];
-        let faces = keyed(&t, crate::volume::manifold::sorted_faces);
+        let faces = keyed(&t, crate::volume::tets::sorted_faces);
         assert_eq!(faces.len(), 12);
         let shared: Vec<u32> = run_of(&faces, &[1, 2, 3]).iter().map(|x| x.1).collect();
         assert_eq!(shared, vec![0, 1, 2]);

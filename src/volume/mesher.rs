@@ -6,17 +6,17 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::volume::boundary::{area, boundary_faces, electrode_tags};
+use crate::volume::boundary::faces::{area, boundary_faces, electrode_tags};
 use crate::geometry::level_set::{LevelSet, LevelSetError};
-use crate::volume::odt::OdtReport;
+use crate::volume::improve::odt::OdtReport;
 use crate::volume::quality::{min_dihedral as min_dihedral_of, quality, QualityReport};
 use crate::volume::sizing::Sizing;
-use crate::volume::slivers::{remove_slivers, SliverReport};
-use crate::volume::star_smoothing::SmoothingReport;
+use crate::volume::improve::slivers::{remove_slivers, SliverReport};
+use crate::volume::improve::star_smoothing::SmoothingReport;
 use crate::volume::spring::{spring_mesh, SpringError, SpringParams};
 use crate::volume::validate::{validate, Validation, ValidationError};
 use crate::mesh::Electrode;
-use crate::mesh::{bounding_box, SurfaceMesh, TetMesh};
+use crate::mesh::{bounding_box, SurfaceMesh, TaggedSurface, TetMesh};
 use crate::geometry::orient::signed_volume;
 
 type P3 = [f64; 3];
@@ -149,85 +149,6 @@ pub struct VolumeMesh {
     pub report: MeshReport,
 }
 
-/// Each electrode's outline: points on the circle in its tangent plane, moved onto the
-/// surface, at spacing about h. Its size is set so that the surface inside the polygon
-/// has the disc's area, πr²: a 16-gon of radius r would lose 2.6 %, and on a curved skin
-/// the area within a chord distance differs from πr² by a percent or two.
-fn contours(level_set: &LevelSet, electrodes: &[Electrode], h: f64) -> Vec<crate::volume::contour_snap::Outline> {
-    use crate::geometry::vec3::{cross, norm, normalise, sub};
-    // Each outline on its own (in parallel: 0.05 s for the phantom's 32 at h = 0.97).
-    electrodes
-        .par_iter()
-        .map(|e| {
-            let n = e.normal;
-            let helper = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
-            let t1 = normalise(cross(n, helper));
-            let t2 = cross(n, t1);
-            let count = ((std::f64::consts::TAU * e.radius / h).ceil() as usize).max(6);
-            let step = std::f64::consts::TAU / count as f64;
-            let centre = level_set.query(e.centre).1;
-            // The points on the surface at chord distance r from the centre: each point of
-            // the tangent circle moved onto the surface, its distance in the tangent plane
-            // corrected twice for the curvature.
-            let ring = |r: f64, phase: f64| -> Vec<P3> {
-                (0..count)
-                    .map(|k| {
-                        let a = step * k as f64 + phase;
-                        let at = |rho: f64| level_set.query([0, 1, 2].map(|j| e.centre[j] + rho * (a.cos() * t1[j] + a.sin() * t2[j]))).1;
-                        let mut rho = r;
-                        let mut q = at(rho);
-                        for _ in 0..2 {
-                            let chord = norm(sub(q, e.centre));
-                            if chord > 0.0 {
-                                rho *= r / chord;
-                                q = at(rho);
-                            }
-                        }
-                        q
-                    })
-                    .collect()
-            };
-            // The surface's area inside a ring: each fan triangle from the centre split
-            // into 36, their corners moved onto the surface.
-            let area_inside = |points: &[P3]| -> f64 {
-                const M: usize = 6;
-                let mut total = 0.0;
-                for k in 0..points.len() {
-                    let (b, c) = (points[k], points[(k + 1) % points.len()]);
-                    let at = |i: usize, j: usize| {
-                        let (u, v) = (i as f64 / M as f64, j as f64 / M as f64);
-                        level_set.query([0, 1, 2].map(|m| centre[m] + u * (b[m] - centre[m]) + v * (c[m] - centre[m]))).1
-                    };
-                    let grid: Vec<Vec<P3>> = (0..=M).map(|i| (0..=M - i).map(|j| at(i, j)).collect()).collect();
-                    let tri = |p: P3, q: P3, r: P3| 0.5 * norm(cross(sub(q, p), sub(r, p)));
-                    for i in 0..M {
-                        for j in 0..M - i {
-                            total += tri(grid[i][j], grid[i + 1][j], grid[i][j + 1]);
-                            if j + 1 < M - i {
-                                total += tri(grid[i + 1][j], grid[i + 1][j + 1], grid[i][j + 1]);
-                            }
-                        }
-                    }
-                }
-                total
-            };
-            let disc = std::f64::consts::PI * e.radius * e.radius;
-            let mut r = e.radius * (step / step.sin()).sqrt();
-            let mut points = ring(r, 0.0);
-            for _ in 0..3 {
-                let a = area_inside(&points);
-                if a <= 0.0 {
-                    break;
-                }
-                r *= (disc / a).sqrt();
-                points = ring(r, 0.0);
-            }
-            let shifted = ring(r, 0.5 * step);
-            crate::volume::contour_snap::Outline { id: e.id, centre: e.centre, radius: e.radius, points, shifted }
-        })
-        .collect()
-}
-
 /// Removes flat tets lying on the boundary between surface nodes (`surface_node`).
 /// With two boundary faces, the tet's other two faces take their place when the edge they
 /// share is not on the boundary yet. With one boundary face over a surface node that the
@@ -241,7 +162,7 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
         // Each face's tets, in a sorted list; the boundary's edges and nodes. Only faces
         // with a surface node: the faces looked up below have three, the boundary edges
         // two and the boundary nodes one.
-        let faces = keyed(t, |x| crate::volume::manifold::sorted_faces(x).into_iter().filter(|f| f.iter().any(|&i| surface_node[i as usize])));
+        let faces = keyed(t, |x| crate::volume::tets::sorted_faces(x).into_iter().filter(|f| f.iter().any(|&i| surface_node[i as usize])));
         let once = |f: &[u32; 3]| run_of(&faces, f).len() == 1;
         let mut boundary_edges: crate::hash::HashSet<[u32; 2]> = crate::hash::HashSet::default();
         let mut boundary_nodes: crate::hash::HashSet<u32> = crate::hash::HashSet::default();
@@ -307,7 +228,7 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
             break;
         }
         total += n;
-        crate::volume::spring::retain_unless(t, &gone);
+        crate::volume::tets::retain_unless(t, &gone);
     }
     total
 }
@@ -318,7 +239,7 @@ fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>
 /// the two own triangles instead, and the flat tet is gone. Returns the flips made.
 fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::HashSet<[u32; 3]>, min_dihedral: f64) -> usize {
     use crate::volume::incidence::Stars;
-    let faces_of = crate::volume::manifold::sorted_faces;
+    let faces_of = crate::volume::tets::sorted_faces;
     // Each node's tets, and so each face's (a sorted list of all 1.2M faces took 50 ms at
     // the paper's size for the thousand flat tets looked at; hash maps of lists, 42 MB).
     let stars = Stars::new(p.len(), t);
@@ -366,7 +287,7 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
         added.extend(made);
     }
     let n = added.len() / 2;
-    crate::volume::spring::retain_unless(t, &gone);
+    crate::volume::tets::retain_unless(t, &gone);
     t.extend(added);
     n
 }
@@ -421,8 +342,8 @@ fn peak_memory() -> Option<String> {
 /// for those that keep a line (`keep_line`: the electrode outlines and the creases); a
 /// surface not fixed keeps its fixed nodes (contours, creases) and slides the rest of its
 /// boundary nodes (`on_surface`); the other nodes are inside.
-fn smoothing_mobility(p: &[P3], t: &[[u32; 4]], fixed: usize, fixed_surface: bool, keep_line: &[u32], on_surface: &[bool]) -> Vec<crate::volume::star_smoothing::Mobility> {
-    use crate::volume::star_smoothing::Mobility;
+fn smoothing_mobility(p: &[P3], t: &[[u32; 4]], fixed: usize, fixed_surface: bool, keep_line: &[u32], on_surface: &[bool]) -> Vec<crate::volume::improve::star_smoothing::Mobility> {
+    use crate::volume::improve::star_smoothing::Mobility;
     let mut keeps = vec![false; p.len()];
     keep_line.iter().for_each(|&i| keeps[i as usize] = true);
     let mut mobility: Vec<Mobility> = (0..p.len()).map(|i| if i < fixed && (keeps[i] || !fixed_surface) { Mobility::Fixed } else { Mobility::Inside }).collect();
@@ -592,9 +513,9 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         if dropped > 0 {
             let gone: Vec<bool> = keep.iter().map(|k| !k).collect();
             sides.renumber(&gone);
-            crate::volume::spring::retain_unless(&mut p, &gone);
-            crate::volume::spring::retain_unless(&mut on_surface, &gone);
-            crate::volume::spring::retain_unless(&mut depth, &gone);
+            crate::volume::tets::retain_unless(&mut p, &gone);
+            crate::volume::tets::retain_unless(&mut on_surface, &gone);
+            crate::volume::tets::retain_unless(&mut depth, &gone);
             t = sides.inside_tets(&level_set, &p, &depth, -spring_params.keep_outside * params.h)?;
             log::info!("volume: {dropped} free nodes resting against the boundary removed");
         }
@@ -617,7 +538,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // radius ratio from 0.836 to 0.861, most of it in the interior and where h grows.
     let odt = if params.odt_iterations > 0 {
         let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed || on_surface[i]).collect();
-        let r = crate::volume::odt::odt_smooth(&level_set, &sizing, &mut p, &mut t, &frozen, params.odt_iterations, on_boundary_now, depth_now, &mut retriangulate)?;
+        let r = crate::volume::improve::odt::odt_smooth(&level_set, &sizing, &mut p, &mut t, &frozen, params.odt_iterations, on_boundary_now, depth_now, &mut retriangulate)?;
         lap("odt", &mut clock);
         Some(r)
     } else {
@@ -634,7 +555,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let depth = known_depths(&level_set, &sizing, &asked, &p);
     // The triangulation is not needed past here: its memory goes.
     drop(sides);
-    let (repaired, changed) = crate::volume::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params.keep_outside * params.h, 20);
+    let (repaired, changed) = crate::volume::boundary::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params.keep_outside * params.h, 20);
     if changed > 0 {
         log::info!("boundary repair: {changed} tets changed side");
         t = repaired;
@@ -645,17 +566,17 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // surface, where no snap could take it; the checks failed, and the mesh was made again
     // from the next seed).
     for _ in 0..4 {
-        if crate::volume::manifold::carve_bridges(&level_set, &p, &mut t, 0.08 * params.h, &|i| params.fixed_surface && i as usize >= spring.fixed) == 0 {
+        if crate::volume::boundary::manifold::carve_bridges(&level_set, &p, &mut t, 0.08 * params.h, &|i| params.fixed_surface && i as usize >= spring.fixed) == 0 {
             break;
         }
         let sorted = |x: &[u32; 4]| { let mut y = *x; y.sort_unstable(); y };
         let mut kept: Vec<[u32; 4]> = t.iter().map(sorted).collect();
         rayon::slice::ParallelSliceMut::par_sort_unstable(&mut kept[..]);
-        let (repaired, _) = crate::volume::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params.keep_outside * params.h, 20);
+        let (repaired, _) = crate::volume::boundary::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params.keep_outside * params.h, 20);
         // Keep the carving: a repaired tet comes back only if it was kept before.
         t = repaired.into_iter().filter(|x| kept.binary_search(&sorted(x)).is_ok()).collect();
     }
-    let snapped = crate::volume::manifold::snap_boundary(&level_set, &mut p, &t, spring.fixed, 0.02 * params.h);
+    let snapped = crate::volume::boundary::manifold::snap_boundary(&level_set, &mut p, &t, spring.fixed, 0.02 * params.h);
     if snapped > 0 {
         log::info!("boundary: {snapped} nodes moved onto the surface");
     }
@@ -678,7 +599,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
         log::info!("boundary: {peeled} flat tets between surface nodes peeled off");
     }
     // An edge still with other than two boundary faces round it: the shallowest tet there goes.
-    let trimmed = crate::volume::manifold::trim_bad_edges(&level_set, &p, &mut t, 10);
+    let trimmed = crate::volume::boundary::manifold::trim_bad_edges(&level_set, &p, &mut t, 10);
     if trimmed > 0 {
         log::info!("boundary: {trimmed} tets at non-manifold edges removed");
     }
@@ -687,28 +608,28 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // 10 needed 9.4°, and the later stages lifted it past 18°): without it
     // a triangle's area (about 0.5 % of an electrode's) crosses the outline.
     let outline = match (&drawn, params.fixed_surface) {
-        (Some(d), true) => crate::volume::contour_snap::outline_edges(&d.surface.f, &d.face_electrode),
+        (Some(d), true) => crate::outlines::contour_snap::outline_edges(&d.surface.f, &d.face_electrode),
         _ => Default::default(),
     };
     if params.fixed_surface {
         let floor = |e: [u32; 2]| if outline.contains_key(&e) { OUTLINE_MIN_DIHEDRAL } else { params.min_dihedral };
-        let flipped = crate::volume::boundary_flip::restore_own_triangles(&p, &mut t, &surface.f, &floor, 4);
+        let flipped = crate::volume::boundary::boundary_flip::restore_own_triangles(&p, &mut t, &surface.f, &floor, 4);
         if flipped > 0 {
             log::info!("boundary: {flipped} pairs of the surface's own triangles restored (2-2 and 3-4 flips)");
         }
         // Flat tets on two of the surface's own triangles that no 3-2 flip removed (the
         // restored outline edges make some): a node in the ring round their inner edge.
-        let inserted = crate::volume::flat_tet_insertion::insert_at_flat_tets(&mut p, &mut t, params.min_dihedral);
+        let inserted = crate::volume::improve::flat_tet_insertion::insert_at_flat_tets(&mut p, &mut t, params.min_dihedral);
         if inserted > 0 {
             on_surface.resize(p.len(), false);
             log::info!("boundary: {inserted} flat tets on the surface replaced by a node in the ring round their inner edge");
         }
     }
-    let flips = crate::volume::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
-    let removed = crate::volume::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
+    let flips = crate::volume::improve::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
+    let removed = crate::volume::improve::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
     // A node wedged against the boundary (a cap over a boundary triangle: radius ratio 0.09
     // on phantom seed 8) goes into a neighbour; the smoothing then mends round it.
-    let collapsed = crate::volume::vertex_collapse::collapse_vertices(&p, &mut t, spring.fixed, params.min_dihedral, 1e-3, 3);
+    let collapsed = crate::volume::improve::vertex_collapse::collapse_vertices(&p, &mut t, spring.fixed, params.min_dihedral, 1e-3, 3);
     log::info!("volume: {} 2-3 and {} 3-2 flips, {removed} edge removals and {collapsed} node collapses raised the worst tet where they acted", flips.two_three, flips.three_two);
     lap("boundary and flips", &mut clock);
     // The tets are final; the nodes move once more, each to raise its star's radius ratios
@@ -721,39 +642,39 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let mobility = smoothing_mobility(&p, &t, spring.fixed, params.fixed_surface, &keep_line, &on_surface);
     // A surface node's faces keep within 0.05 h(x) of the surface (the checks allow 0.1):
     // sliding over a rounded ridge would cut it off.
-    let rule = crate::volume::star_smoothing::SurfaceRule {
+    let rule = crate::volume::improve::star_smoothing::SurfaceRule {
         project: &|q: P3, within: f64| level_set.query_within(q, within).1,
         stray: &|x: P3| level_set.distance(x).abs() / sizing.at(x),
         near: &|x: P3| level_set.is_within(x, 0.05 * sizing.at(x)),
     };
-    let smoothing = crate::volume::star_smoothing::smooth_stars(&mut p, &t, &mobility, &rule, params.min_dihedral, 8, 2e-4);
-    let more = crate::volume::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
-    let more_removed = crate::volume::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
+    let smoothing = crate::volume::improve::star_smoothing::smooth_stars(&mut p, &t, &mobility, &rule, params.min_dihedral, 8, 2e-4);
+    let more = crate::volume::improve::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
+    let more_removed = crate::volume::improve::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
     // And the caps the smoothing leaves (phantom seed 1: one of radius ratio 0.11).
-    let more_collapsed = crate::volume::vertex_collapse::collapse_vertices(&p, &mut t, spring.fixed, params.min_dihedral, 1e-3, 3);
+    let more_collapsed = crate::volume::improve::vertex_collapse::collapse_vertices(&p, &mut t, spring.fixed, params.min_dihedral, 1e-3, 3);
     log::info!(
         "volume: {} smoothing passes moved nodes {} times, mean radius ratio {:.4} → {:.4}; then {} 2-3 and {} 3-2 flips, {more_removed} edge removals and {more_collapsed} node collapses",
         smoothing.passes, smoothing.moves, smoothing.mean_before, smoothing.mean_after, more.two_three, more.three_two
     );
     // Last, the slivers' own nodes (on the phantom, the one or two slivers the rest leaves).
-    let mut lifted = crate::volume::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
+    let mut lifted = crate::volume::improve::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
     // Moved nodes may make a flip worth it where it was not; then the lift again.
     let under = |p: &[P3], t: &[[u32; 4]]| t.par_iter().filter(|x| min_dihedral_of(p, **x) < params.min_dihedral).count();
     for _ in 0..2 {
         if under(&p, &t) == 0 {
             break;
         }
-        let flipped = crate::volume::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
-        let removed = crate::volume::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
+        let flipped = crate::volume::improve::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
+        let removed = crate::volume::improve::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
         if flipped.two_three + flipped.three_two + removed == 0 {
             break;
         }
-        lifted += crate::volume::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
+        lifted += crate::volume::improve::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
     }
     log::info!("volume: {lifted} moves of the slivers' nodes (fewer tets under the floor round them, then a larger least angle)");
     // Then the caps and needles the rest leaves (the sliver lift's max-min of angles may
     // make one: phantom seed 6, of radius ratio 0.22); this makes no tet under the floor.
-    let capped = crate::volume::star_smoothing::lift_caps(&mut p, &t, &mobility, &rule, params.min_dihedral, CAP_UNDER, 3);
+    let capped = crate::volume::improve::star_smoothing::lift_caps(&mut p, &t, &mobility, &rule, params.min_dihedral, CAP_UNDER, 3);
     log::info!("volume: {capped} moves of the nodes of tets under radius ratio {CAP_UNDER} (to raise their star's least)");
     lap("smoothing", &mut clock);
     if log::log_enabled!(log::Level::Debug) {
@@ -811,7 +732,7 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             }
         }
         let mut missing: std::collections::BTreeMap<u32, (usize, usize)> = std::collections::BTreeMap::new();
-        for (&[a, b], &e) in &crate::volume::contour_snap::outline_edges(&d.surface.f, &d.face_electrode) {
+        for (&[a, b], &e) in &crate::outlines::contour_snap::outline_edges(&d.surface.f, &d.face_electrode) {
             let m = missing.entry(e).or_insert((0, 0));
             m.1 += 1;
             let (ia, ib) = (index[a as usize], index[b as usize]);
@@ -899,7 +820,7 @@ fn too_large(surface: &SurfaceMesh, params: &MeshParams, bbox: (P3, P3)) -> Resu
 /// electrode outlines drawn into the surface first), its bounding box and sharp creases,
 /// the sizing h(x), and the nodes that never move.
 struct Domain {
-    drawn: Option<crate::volume::contour_snap::Drawn>,
+    drawn: Option<TaggedSurface>,
     level_set: LevelSet,
     bbox: (P3, P3),
     creases: Vec<(u32, u32)>,
@@ -919,12 +840,7 @@ fn domain(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams) 
     }
     // On a fixed surface the electrode contours are drawn with the surface's own vertices.
     let drawn = (params.fixed_surface && !electrodes.is_empty()).then(|| {
-        let mut d = crate::volume::contour_snap::draw_contours(surface, &contours(&level_set, electrodes, params.h), 0.7 * params.h);
-        log::info!("volume: {} of {} electrode outlines drawn with the surface's vertices and edges (the others tagged by distance from the centre)", d.exact.iter().filter(|x| **x).count(), d.exact.len());
-        // Drawing leaves thin triangles along the outlines, each the foot of a poor tet.
-        let creases = crate::geometry::features::sharp_edges(&d.surface.v, &d.surface.f, 60.0);
-        let mended = crate::volume::outline_smoothing::mend_round_outlines(&mut d.surface, &d.face_electrode, &creases, &|q: P3| level_set.query(q).1);
-        log::info!("volume: triangles round the outlines mended: {} flips, {} vertex moves", mended.flips, mended.moves);
+        let d = crate::outlines::draw_outlines(surface, &level_set, electrodes, params.h);
         if log::log_enabled!(log::Level::Debug) {
             let tags: Vec<i32> = d.face_electrode.iter().map(|&x| x as i32).collect();
             let areas = electrode_areas(&d.surface.v, &d.surface.f, &tags, electrodes);
@@ -958,7 +874,7 @@ fn domain(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams) 
     // its edges.
     let own: Vec<(P3, f64, f64)> = if params.fixed_surface { surface_edge_sizes(surface).into_iter().map(|(x, d, l)| (x, d, OWN_SIZE * l)).collect() } else { Vec::new() };
     let sizing = Sizing::new(params.h, params.ratio, sources).with_gradient(params.gradient).with_sources(curved).with_sources(own).tabulated(bbox);
-    let mut fixed: Vec<P3> = if params.fixed_surface { Vec::new() } else { contours(&level_set, electrodes, params.h).into_iter().flat_map(|o| o.points).collect() };
+    let mut fixed: Vec<P3> = if params.fixed_surface { Vec::new() } else { crate::outlines::rings::outline_rings(&level_set, electrodes, params.h).into_iter().flat_map(|o| o.points).collect() };
     let grid = PointGrid::new(&fixed, 0.5 * params.h);
     let extra = if params.fixed_surface { surface.v.clone() } else { along };
     fixed.extend(extra.into_iter().filter(|x| grid.clear(*x)));

@@ -1,24 +1,14 @@
-//! Volume stage: the exact 3D Delaunay kernel, the spring mesher and what it needs (level
-//! set, sizing, electrode contours, sliver removal, boundary repair, checks, quality).
+//! Volume stage: the inside of a closed (tagged) surface meshed with tets. `mesher` is the
+//! driver; the passes it calls live in sub-stages: the exact Delaunay kernel, the spring,
+//! the boundary's repair and the improvement passes.
 
 pub mod boundary;
-pub mod boundary_flip;
-pub mod contour_snap;
 pub mod delaunay;
-pub mod edge_removal;
-pub mod flat_tet_insertion;
-pub mod manifold;
-pub mod mesher;
-pub mod odt;
-pub mod pair_repulsion;
-pub mod outline_smoothing;
-pub mod quality;
+pub mod improve;
 pub mod incidence;
-pub mod quality_flips;
+pub mod mesher;
+pub mod quality;
 pub mod sizing;
-pub mod slivers;
-pub mod spatial_sort;
 pub mod spring;
-pub mod star_smoothing;
+pub mod tets;
 pub mod validate;
-pub mod vertex_collapse;

@@ -22,8 +22,9 @@
 //! ```
 
 use crate::geometry::predicates::{in_circle_coplanar_perturbed, in_sphere, in_sphere_perturbed, orient, projection_axis, P3};
-use crate::volume::spatial_sort::{brio_order, hilbert_keys, order_by};
+use crate::volume::delaunay::spatial_sort::{brio_order, hilbert_keys, order_by};
 
+pub mod spatial_sort;
 mod repair;
 pub use repair::Repair;
 

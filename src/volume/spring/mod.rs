@@ -13,7 +13,12 @@ use rand_chacha::ChaCha8Rng;
 use rayon::iter::Either;
 use rayon::prelude::*;
 
+pub mod force;
+pub mod pair_repulsion;
+
 use crate::volume::delaunay::{Delaunay, DelaunayError};
+use crate::volume::spring::force::push;
+use crate::volume::tets::retain_unless;
 use crate::geometry::level_set::{LevelSet, Nearby};
 use crate::volume::sizing::Sizing;
 use crate::geometry::vec3::{sq, sub};
@@ -150,7 +155,7 @@ pub fn spring_mesh(
     let nfix = fixed.len();
     // The free nodes along the Hilbert curve: the edges' and the sizing table's memory is
     // then read nearly in order (the lattice came in rows).
-    let order = crate::volume::spatial_sort::hilbert_order(&p[nfix..]);
+    let order = crate::volume::delaunay::spatial_sort::hilbert_order(&p[nfix..]);
     let free: Vec<P3> = order.iter().map(|&i| p[nfix + i as usize]).collect();
     let free_known: Vec<Option<f64>> = order.iter().map(|&i| known[nfix + i as usize]).collect();
     p.truncate(nfix);
@@ -278,7 +283,7 @@ pub fn spring_mesh(
             // h at each node, as found above; an edge's is the mean of its ends' (a sixth of
             // the lookups of h at the edges' midpoints, which were a tenth of the mesher's time).
             std::mem::swap(&mut node_h, &mut fresh_h);
-            let force = if it < PAIR_ITERATIONS { crate::volume::pair_repulsion::pair_forces(&p, &node_h, &escaped, PAIR_REST, nfix) } else { edges.forces(&p, &node_h, &escaped) };
+            let force = if it < PAIR_ITERATIONS { crate::volume::spring::pair_repulsion::pair_forces(&p, &node_h, &escaped, PAIR_REST, nfix) } else { edges.forces(&p, &node_h, &escaped) };
             pushing += clock.elapsed().as_secs_f64();
             // Interior moves, kept only for the debug log's percentile.
             let log_moves = it % 10 == 0 && log::log_enabled!(log::Level::Debug);
@@ -852,14 +857,6 @@ fn renumber_edges(edges: &[[u32; 2]], gone: &[bool]) -> Vec<[u32; 2]> {
     edges.iter().filter(|e| !gone[e[0] as usize] && !gone[e[1] as usize]).map(|e| e.map(|v| index[v as usize])).collect()
 }
 
-/// Drops the entries marked `gone`, keeping the order.
-pub fn retain_unless<T>(v: &mut Vec<T>, gone: &[bool]) {
-    let mut k = 0;
-    v.retain(|_| {
-        k += 1;
-        !gone[k - 1]
-    });
-}
 
 pub fn depth(dist: &[f64], moved_since: &[f64]) -> Vec<f64> {
     dist.iter().zip(moved_since).map(|(d, m)| (-d - m).max(0.0)).collect()
@@ -1002,17 +999,6 @@ impl Springs {
     }
 }
 
-/// The spring's force law: a spring of rest length `l0` whose ends are `l` apart along `d`
-/// (from the other end) adds (l0 − l) d / l to the force, if compressed.
-pub fn push(f: &mut P3, d: P3, l: f64, l0: f64) {
-    if l < l0 && l > 0.0 {
-        let s = (l0 - l) / l;
-        for k in 0..3 {
-            f[k] += s * d[k];
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1147,7 +1133,7 @@ mod tests {
         for round in 0..3 {
             let depth = vec![0.0; p.len()];
             let t = sides.inside_tets(&level_set, &p, &depth, 0.0).expect("a triangulation");
-            let want = crate::volume::boundary::on_boundary(p.len(), &t, &crate::volume::incidence::Stars::new(p.len(), &t));
+            let want = crate::volume::boundary::faces::on_boundary(p.len(), &t, &crate::volume::incidence::Stars::new(p.len(), &t));
             assert!(want.iter().filter(|b| **b).count() > 100, "round {round}: a boundary");
             assert_eq!(sides.boundary_nodes(p.len()), Some(want), "round {round}");
             // The nodes move a little and the triangulation is repaired.

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use crate::hash::HashMap;
 use crate::geometry::topology::edge_key;
 
-use crate::volume::manifold::{sorted_edges, sorted_faces};
+use crate::volume::tets::{sorted_edges, sorted_faces};
 use crate::volume::incidence::{keyed, run_of};
 use crate::volume::quality::{fills_the_same, min_dihedral, positively, volume};
 
@@ -108,7 +108,7 @@ pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3
             break;
         }
         total += flips;
-        crate::volume::spring::retain_unless(t, &gone);
+        crate::volume::tets::retain_unless(t, &gone);
         t.extend(added);
     }
     total
@@ -155,7 +155,7 @@ mod tests {
             assert!(!(x.contains(&2) && x.contains(&3)), "edge 2-3 is still there: {x:?}");
         }
         // The top faces are the surface's triangles now.
-        let faces = crate::volume::boundary::boundary_faces(&p, &t);
+        let faces = crate::volume::boundary::faces::boundary_faces(&p, &t);
         let top: Vec<[u32; 3]> = faces.iter().map(|f| sorted3(*f)).filter(|f| f.iter().all(|&i| i < 4)).collect();
         assert_eq!(top.len(), 2);
         assert!(top.contains(&[0, 1, 2]) && top.contains(&[0, 1, 3]), "{top:?}");

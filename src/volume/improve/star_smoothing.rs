@@ -119,7 +119,7 @@ fn star_angles(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, q: P3, floor: f
 fn surface_faces(p: &[P3], t: &[[u32; 4]], mobility: &[Mobility]) -> Vec<Vec<[u32; 3]>> {
     let mut faces: Vec<Vec<[u32; 3]>> = vec![Vec::new(); p.len()];
     if mobility.contains(&Mobility::OnSurface) {
-        for f in crate::volume::boundary::boundary_faces(p, t) {
+        for f in crate::volume::boundary::faces::boundary_faces(p, t) {
             for &k in &f {
                 if mobility[k as usize] == Mobility::OnSurface {
                     faces[k as usize].push(f);
@@ -640,7 +640,7 @@ mod tests {
         let bottom: Vec<bool> = p.iter().map(|x| x[2] == 0.0 && (1.0..=4.0).contains(&x[0]) && (1.0..=4.0).contains(&x[1])).collect();
         let t: Vec<[u32; 4]> = crate::volume::delaunay::Delaunay::new(&p).expect("delaunay").finite_tets().map(|x| crate::volume::quality::positively(&p, x)).collect();
         let mobility: Vec<Mobility> = (0..p.len()).map(|i| if inner[i] { Mobility::Inside } else if bottom[i] { Mobility::OnSurface } else { Mobility::Fixed }).collect();
-        let faces: Vec<[u32; 3]> = crate::volume::boundary::boundary_faces(&p, &t).into_iter().filter(|f| f.iter().any(|&i| bottom[i as usize])).collect();
+        let faces: Vec<[u32; 3]> = crate::volume::boundary::faces::boundary_faces(&p, &t).into_iter().filter(|f| f.iter().any(|&i| bottom[i as usize])).collect();
         let centre_x = |p: &[P3], f: &[u32; 3]| f.iter().map(|&i| p[i as usize][0]).sum::<f64>() / 3.0;
         let before: Vec<f64> = faces.iter().map(|f| centre_x(&p, f)).collect();
         let rule = SurfaceRule { project: &|q, _| [q[0], q[1], 0.0], stray: &|x| x[0], near: &|x| x[0] <= 0.0 };

@@ -8,7 +8,7 @@
 
 use rayon::prelude::*;
 
-use crate::volume::boundary::on_boundary;
+use crate::volume::boundary::faces::on_boundary;
 use crate::volume::incidence::Stars;
 use crate::geometry::level_set::LevelSet;
 use crate::volume::sizing::Sizing;

@@ -8,7 +8,7 @@
 use rayon::prelude::*;
 
 use crate::volume::incidence::Stars;
-use crate::volume::manifold::{sorted_edges, sorted_faces};
+use crate::volume::tets::{sorted_edges, sorted_faces};
 use crate::volume::quality::{fills_the_same, positively, radius_ratio};
 
 type P3 = [f64; 3];
@@ -54,7 +54,7 @@ pub fn improve_by_flips(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usiz
         if (report.two_three, report.three_two) == before {
             break;
         }
-        crate::volume::spring::retain_unless(t, &gone);
+        crate::volume::tets::retain_unless(t, &gone);
         made_last = Some((t.len()..t.len() + added.len()).collect());
         t.extend(added);
     }

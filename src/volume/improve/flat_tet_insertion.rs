@@ -42,7 +42,7 @@ pub fn insert_at_flat_tets(p: &mut Vec<P3>, t: &mut Vec<[u32; 4]>, floor: f64) -
             continue;
         }
         let x = t[j];
-        let faces = crate::volume::manifold::sorted_faces(&x);
+        let faces = crate::volume::tets::sorted_faces(&x);
         // Face k is opposite vertex k: the inner faces' shared edge is the two vertices
         // whose opposite faces are the outer ones.
         let outer: Vec<usize> = (0..4).filter(|&k| stars.holding(t, &faces[k]).count() == 1).collect();
@@ -78,7 +78,7 @@ pub fn insert_at_flat_tets(p: &mut Vec<P3>, t: &mut Vec<[u32; 4]>, floor: f64) -
             log::debug!("flat tet {x:?} ({old_worst:.1}°): a node in the ring of {} tets round {a}-{b}, least angle now {worst:.1}°", ring.len());
         }
     }
-    crate::volume::spring::retain_unless(t, &gone);
+    crate::volume::tets::retain_unless(t, &gone);
     t.extend(added);
     nodes
 }
@@ -87,7 +87,7 @@ pub fn insert_at_flat_tets(p: &mut Vec<P3>, t: &mut Vec<[u32; 4]>, floor: f64) -
 fn closed(t: &[[u32; 4]], ring: &[usize], a: u32, b: u32, stars: &Stars) -> bool {
     ring.len() >= 3
         && ring.iter().all(|&o| {
-            crate::volume::manifold::sorted_faces(&t[o]).iter().filter(|f| f.contains(&a) && f.contains(&b)).all(|f| {
+            crate::volume::tets::sorted_faces(&t[o]).iter().filter(|f| f.contains(&a) && f.contains(&b)).all(|f| {
                 let users: Vec<usize> = stars.holding(t, f).collect();
                 users.len() == 2 && users.iter().all(|u| ring.contains(u))
             })
@@ -139,7 +139,7 @@ mod tests {
         assert!(worst(&p, &t) > old + 5.0, "{} against {old}", worst(&p, &t));
         // The boundary faces are the same.
         let outer = |t: &[[u32; 4]]| {
-            let mut f: Vec<[u32; 3]> = t.iter().flat_map(crate::volume::manifold::sorted_faces).collect();
+            let mut f: Vec<[u32; 3]> = t.iter().flat_map(crate::volume::tets::sorted_faces).collect();
             f.sort_unstable();
             let mut once: Vec<[u32; 3]> = f.chunk_by(|x, y| x == y).filter(|g| g.len() == 1).map(|g| g[0]).collect();
             once.sort_unstable();

@@ -82,7 +82,7 @@ pub fn pair_forces(p: &[P3], node_h: &[f64], out: &[bool], rest: f64, from: usiz
                         let l2 = sq(d);
                         let l0 = 0.5 * (h + hy) * rest;
                         if l2 < l0 * l0 && l2 <= within {
-                            crate::volume::spring::push(&mut f, d, l2.sqrt(), l0);
+                            crate::volume::spring::force::push(&mut f, d, l2.sqrt(), l0);
                         }
                     }
                 }

@@ -11,7 +11,7 @@
 
 use crate::hash::HashMap;
 
-use crate::mesh::SurfaceMesh;
+use crate::mesh::{SurfaceMesh, TaggedSurface};
 use crate::geometry::vec3::{cross, dot, norm, sub, P3};
 
 /// One electrode's outline: its ID, centre, radius and the contour points in order.
@@ -26,15 +26,6 @@ pub struct Outline {
     pub shifted: Vec<P3>,
 }
 
-/// The surface with the outlines drawn in, and which electrode each triangle lies under
-/// (0: skin). `exact[k]` says whether outline k was drawn edge for edge; the others are
-/// tagged by the centroid rule (within the radius of the centre).
-#[derive(Debug, Clone)]
-pub struct Drawn {
-    pub surface: SurfaceMesh,
-    pub face_electrode: Vec<u32>,
-    pub exact: Vec<bool>,
-}
 
 /// The edges of `f` between triangles of different electrodes (`face_electrode`, 0 for
 /// skin), each (smaller vertex first) with the electrode it bounds.
@@ -357,20 +348,20 @@ fn draw_side(w: &mut Work, a: u32, b: u32, locked: &crate::hash::HashSet<(u32, u
 /// outline's `shifted`), and the drawing with more outlines drawn is kept (phantom seed 1's
 /// electrode 24 and seed 10's 22: a side passed next to a vertex it may not use, on seed 1
 /// one its own outline had taken, and the electrode was tagged by distance).
-pub fn draw_contours(surface: &SurfaceMesh, outlines: &[Outline], reach: f64) -> Drawn {
+pub fn draw_contours(surface: &SurfaceMesh, outlines: &[Outline], reach: f64) -> TaggedSurface {
     let first = draw_with(surface, outlines, reach, &vec![false; outlines.len()]);
     let again: Vec<bool> = outlines.iter().zip(&first.exact).map(|(o, &e)| !e && !o.shifted.is_empty()).collect();
     if !again.contains(&true) {
         return first;
     }
     let second = draw_with(surface, outlines, reach, &again);
-    let drawn = |d: &Drawn| d.exact.iter().filter(|e| **e).count();
+    let drawn = |d: &TaggedSurface| d.exact.iter().filter(|e| **e).count();
     log::debug!("outlines drawn half a side on where they were not: {} of {} drawn, {} before", drawn(&second), outlines.len(), drawn(&first));
     if drawn(&second) > drawn(&first) { second } else { first }
 }
 
 /// `draw_contours` with the `shifted` points of the outlines marked.
-fn draw_with(surface: &SurfaceMesh, outlines: &[Outline], reach: f64, shifted: &[bool]) -> Drawn {
+fn draw_with(surface: &SurfaceMesh, outlines: &[Outline], reach: f64, shifted: &[bool]) -> TaggedSurface {
     let mut w = Work::new(surface, CLOSE_SHARE * reach);
     let cell = |x: &P3| x.map(|c| (c / reach).floor() as i64);
     let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::default();
@@ -488,7 +479,7 @@ fn draw_with(surface: &SurfaceMesh, outlines: &[Outline], reach: f64, shifted: &
     let mut out = surface.clone();
     out.v = w.v;
     out.f = w.f;
-    Drawn { surface: out, face_electrode, exact }
+    TaggedSurface { surface: out, face_electrode, exact }
 }
 
 #[cfg(test)]

@@ -66,7 +66,7 @@ pub fn collapse_vertices(p: &[P3], t: &mut Vec<[u32; 4]>, keep: usize, min_dihed
         if added.is_empty() {
             break;
         }
-        crate::volume::spring::retain_unless(t, &gone);
+        crate::volume::tets::retain_unless(t, &gone);
         t.extend(added);
     }
     collapsed
@@ -75,7 +75,7 @@ pub fn collapse_vertices(p: &[P3], t: &mut Vec<[u32; 4]>, keep: usize, min_dihed
 /// Whether node `a`, whose tets are `star`, lies on a boundary face: a face through it that
 /// only one of them holds (every tet holding a face through `a` is in its star).
 fn on_boundary(t: &[[u32; 4]], star: &[u32], a: u32) -> bool {
-    let mut faces: Vec<[u32; 3]> = star.iter().flat_map(|&j| crate::volume::manifold::sorted_faces(&t[j as usize])).filter(|f| f.contains(&a)).collect();
+    let mut faces: Vec<[u32; 3]> = star.iter().flat_map(|&j| crate::volume::tets::sorted_faces(&t[j as usize])).filter(|f| f.contains(&a)).collect();
     faces.sort_unstable();
     faces.chunk_by(|a, b| a == b).any(|run| run.len() == 1)
 }
@@ -121,7 +121,7 @@ fn best_collapse(p: &[P3], t: &[[u32; 4]], star: &[u32], a: u32, min_dihedral: f
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::volume::boundary::boundary_faces;
+    use crate::volume::boundary::faces::boundary_faces;
     use crate::volume::quality::{least_dihedral, volume};
 
     fn total_volume(p: &[P3], t: &[[u32; 4]]) -> f64 {

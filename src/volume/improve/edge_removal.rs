@@ -37,7 +37,7 @@ pub fn remove_edges(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usize) -
     let mut removed = 0;
     for _ in 0..rounds {
         let stars = Stars::new(p.len(), t);
-        let mut edges: Vec<[u32; 2]> = t.par_iter().filter(|x| rr(x) < TRY_UNDER).flat_map_iter(crate::volume::manifold::sorted_edges).collect();
+        let mut edges: Vec<[u32; 2]> = t.par_iter().filter(|x| rr(x) < TRY_UNDER).flat_map_iter(crate::volume::tets::sorted_edges).collect();
         edges.par_sort_unstable();
         edges.dedup();
         let tets: &[[u32; 4]] = t;
@@ -67,7 +67,7 @@ pub fn remove_edges(p: &[P3], t: &mut Vec<[u32; 4]>, gain: f64, rounds: usize) -
         if added.is_empty() {
             break;
         }
-        crate::volume::spring::retain_unless(t, &gone);
+        crate::volume::tets::retain_unless(t, &gone);
         t.extend(added);
     }
     removed

@@ -5,24 +5,12 @@
 use crate::hash::{HashMap, HashSet};
 
 use crate::volume::incidence::{keyed, run_of};
+use crate::volume::tets::{sorted_edges, sorted_faces};
 
 use crate::geometry::level_set::LevelSet;
 
 type P3 = [f64; 3];
 
-/// The six edges of a tet, each smaller vertex first.
-pub fn sorted_edges(tet: &[u32; 4]) -> [[u32; 2]; 6] {
-    [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| [tet[a].min(tet[b]), tet[a].max(tet[b])])
-}
-
-/// The four faces of a tet, each with its vertices sorted (a key shared by both sides).
-pub fn sorted_faces(tet: &[u32; 4]) -> [[u32; 3]; 4] {
-    let mut f = [[tet[1], tet[2], tet[3]], [tet[0], tet[2], tet[3]], [tet[0], tet[1], tet[3]], [tet[0], tet[1], tet[2]]];
-    for x in f.iter_mut() {
-        x.sort_unstable();
-    }
-    f
-}
 
 /// The edges of the boundary of the tets marked `inside` with other than two boundary
 /// faces round them, sorted. With `neighbours` (each tet's across the faces opposite its
@@ -42,7 +30,7 @@ fn bad_boundary_edges(p: &[P3], t: &[[u32; 4]], inside: &[bool], neighbours: Opt
             .collect(),
         None => {
             let kept: Vec<[u32; 4]> = t.iter().zip(inside).filter(|(_, &k)| k).map(|(x, _)| *x).collect();
-            crate::volume::boundary::boundary_faces(p, &kept)
+            crate::volume::boundary::faces::boundary_faces(p, &kept)
                 .into_iter()
                 .flat_map(|mut f| { f.sort_unstable(); [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])] })
                 .collect()
@@ -103,7 +91,7 @@ pub fn manifold_inside(level_set: &LevelSet, p: &[P3], t: &[[u32; 4]], neighbour
 /// Moves boundary nodes that are off the surface (more than `tolerance`) onto it, when no
 /// tet round them turns over; returns how many moved. The first `fixed` nodes stay.
 pub fn snap_boundary(level_set: &LevelSet, p: &mut [P3], t: &[[u32; 4]], fixed: usize, tolerance: f64) -> usize {
-    let faces = crate::volume::boundary::boundary_faces(p, t);
+    let faces = crate::volume::boundary::faces::boundary_faces(p, t);
     let mut on: Vec<u32> = faces.iter().flatten().copied().filter(|&i| i as usize >= fixed).collect();
     on.sort_unstable();
     on.dedup();
@@ -144,7 +132,7 @@ pub fn carve_bridges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, tole
     let centre = |idx: &[u32]| [0, 1, 2].map(|k| idx.iter().map(|&i| p[i as usize][k]).sum::<f64>() / idx.len() as f64);
     // The boundary faces (each's centre from its nodes in sorted order) and whether they lie
     // within the tolerance (a search bounded by it), in parallel.
-    let once: Vec<([u32; 3], u32)> = crate::volume::boundary::boundary_faces_and_tets(p, t).into_iter().map(|(mut f, j)| { f.sort_unstable(); (f, j) }).collect();
+    let once: Vec<([u32; 3], u32)> = crate::volume::boundary::faces::boundary_faces_and_tets(p, t).into_iter().map(|(mut f, j)| { f.sort_unstable(); (f, j) }).collect();
     let mut gone: Vec<usize> = {
         use rayon::prelude::*;
         once.par_iter()
