@@ -311,6 +311,25 @@ pub struct RunJob {
     pub max_hole: Option<f64>,
 }
 
+impl RunJob {
+    /// `run`'s defaults (as the command line's): 10 mm markers, none required, h from the
+    /// markers, ratio 3, the default gradient, the base plane found, holes up to 6 h filled.
+    pub fn new(scan: impl Into<PathBuf>, out: impl Into<PathBuf>) -> RunJob {
+        RunJob {
+            scan: scan.into(),
+            texture: None,
+            out: out.into(),
+            diameter: 10.0,
+            expect: Expect::Anything,
+            h: None,
+            ratio: 3.0,
+            gradient: crate::volume::sizing::GRADIENT,
+            plane: crate::surface::fix::PlaneChoice::Auto,
+            max_hole: None,
+        }
+    }
+}
+
 /// What `run` made.
 #[derive(Debug, Clone)]
 pub struct RunSummary {

@@ -55,6 +55,7 @@ pub fn boundary_loops(v: &[P3], f: &[[u32; 3]]) -> Vec<Vec<u32>> {
     loops
 }
 
+/// Perimeter of the closed loop `l` of vertices of `v`.
 pub fn loop_length(v: &[P3], l: &[u32]) -> f64 {
     (0..l.len()).map(|k| norm(sub(v[l[k] as usize], v[l[(k + 1) % l.len()] as usize]))).sum()
 }

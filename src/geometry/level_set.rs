@@ -10,12 +10,22 @@ use parry3d_f64::shape::{TriMesh, TriMeshFlags, TrianglePointLocation};
 
 use crate::geometry::orient::signed_volume;
 
+/// Why a signed distance cannot be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LevelSetError {
+    /// parry refused the triangles (the message says why).
     #[error("the surface cannot serve as a level set: {0}")]
     Surface(String),
+    /// The surface is not closed: it has open edges (in `loops` loops) or non-manifold ones.
     #[error("the surface is not closed ({}), so it has no inside to mesh. Fix it first (`eitmesh fix SURFACE --out fixed.vtp` clips the base, caps it and fills the holes), then mesh the fixed surface with --fixed-surface, or use `eitmesh run`", what_is_open(*boundary_edges, *loops, *non_manifold))]
-    Open { boundary_edges: usize, loops: usize, non_manifold: usize },
+    Open {
+        /// Edges of one triangle only.
+        boundary_edges: usize,
+        /// The open loops they make.
+        loops: usize,
+        /// Edges of more than two triangles.
+        non_manifold: usize,
+    },
 }
 
 /// "184 edges on 1 open boundary loop", and the edges of more than two triangles if any.
@@ -31,6 +41,7 @@ fn what_is_open(boundary_edges: usize, loops: usize, non_manifold: usize) -> Str
     parts.join(", ")
 }
 
+/// Signed distance to a closed triangle surface: negative inside.
 pub struct LevelSet {
     mesh: TriMesh,
 }
@@ -61,6 +72,7 @@ impl LevelSet {
         signed(self.mesh.project_local_point(q, false), q)
     }
 
+    /// Signed distance from `p` to the surface (negative inside).
     pub fn distance(&self, p: [f64; 3]) -> f64 {
         self.query(p).0
     }
@@ -73,6 +85,7 @@ impl LevelSet {
         self.nearest(p, bound).unwrap_or_else(|| self.query(p))
     }
 
+    /// Signed distance from `p`, exact only within `bound` of the surface; farther, a value beyond `bound` with the right sign.
     pub fn distance_within(&self, p: [f64; 3], bound: f64) -> f64 {
         self.query_within(p, bound).0
     }

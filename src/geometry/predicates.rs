@@ -11,6 +11,7 @@ use robust::{Coord, Coord3D};
 
 use crate::geometry::vec3::sub;
 
+/// A point.
 pub type P3 = [f64; 3];
 
 fn c3(p: P3) -> Coord3D<f64> {

@@ -8,6 +8,7 @@ use parry3d_f64::shape::{Polyline, TriMesh};
 
 use crate::geometry::vec3::{sq, sub, P3};
 
+/// Closest points on a triangle surface (a BVH over its triangles).
 pub struct Projector {
     mesh: TriMesh,
 }
@@ -15,8 +16,11 @@ pub struct Projector {
 /// Where a point lands on the surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Hit {
+    /// The closest point.
     pub point: P3,
+    /// Its distance from the query.
     pub distance: f64,
+    /// The triangle it lies on.
     pub triangle: usize,
     /// Barycentric coordinates of `point` in `triangle` (corner order of `f`).
     pub bary: [f64; 3],
@@ -35,6 +39,7 @@ impl Projector {
         TriMesh::new(verts, f.to_vec()).ok().map(|mesh| Projector { mesh })
     }
 
+    /// The closest point of the surface to `p`.
     pub fn project(&self, p: P3) -> Hit {
         let q = Vector::new(p[0], p[1], p[2]);
         let (proj, (tri, loc)) = self.mesh.project_local_point_and_get_location(q, false);
@@ -50,6 +55,7 @@ pub struct LineProjector {
 }
 
 impl LineProjector {
+    /// Closest points on the segments `segments` of `v`.
     pub fn new(v: &[P3], segments: &[[u32; 2]]) -> LineProjector {
         if segments.is_empty() {
             return LineProjector { line: None };
@@ -58,6 +64,7 @@ impl LineProjector {
         LineProjector { line: Some(Polyline::new(verts, Some(segments.to_vec()))) }
     }
 
+    /// The closest point of the segments to `p`.
     pub fn project(&self, p: P3) -> P3 {
         use parry3d_f64::query::PointQuery;
         match &self.line {

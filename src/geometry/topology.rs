@@ -7,6 +7,7 @@ use crate::hash::HashMap;
 pub struct Topology {
     /// Connected pieces of the boundary (edges used by one triangle).
     pub boundary_loops: usize,
+    /// Edges of one triangle only.
     pub boundary_edges: usize,
     /// Edges used by more than two triangles.
     pub non_manifold_edges: usize,
@@ -46,6 +47,7 @@ pub fn sorted_sides(f: &[[u32; 3]]) -> Vec<(u64, u32)> {
     sides
 }
 
+/// An undirected edge as one number (smaller vertex in the high half).
 pub fn edge_key(a: u32, b: u32) -> u64 {
     ((a.min(b) as u64) << 32) | a.max(b) as u64
 }
@@ -62,6 +64,7 @@ pub fn edge_use(f: &[[u32; 3]]) -> HashMap<(u32, u32), u32> {
     uses
 }
 
+/// Open and non-manifold edges, boundary loops and components of the triangles `f` over `n_vertices` vertices.
 pub fn topology(n_vertices: usize, f: &[[u32; 3]]) -> Topology {
     let uses = edge_use(f);
     let mut boundary = UnionFind::new(n_vertices);
@@ -99,9 +102,11 @@ pub struct UnionFind {
 }
 
 impl UnionFind {
+    /// `n` sets of one element each.
     pub fn new(n: usize) -> Self {
         UnionFind { parent: (0..n).collect() }
     }
+    /// The representative of the set holding `i`.
     pub fn find(&mut self, mut i: usize) -> usize {
         while self.parent[i] != i {
             self.parent[i] = self.parent[self.parent[i]];
@@ -109,6 +114,7 @@ impl UnionFind {
         }
         i
     }
+    /// Joins the sets holding `a` and `b`.
     pub fn union(&mut self, a: usize, b: usize) {
         let (ra, rb) = (self.find(a), self.find(b));
         if ra != rb {

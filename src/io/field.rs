@@ -5,26 +5,35 @@ use vtkio::model::{Attribute, DataArray, ElementType, IOBuffer};
 /// The numbers of a [`Field`], in the type they are written with.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FieldValues {
+    /// Floating-point values.
     F64(Vec<f64>),
+    /// Integers.
     I32(Vec<i32>),
+    /// Bytes (such as RGB colour).
     U8(Vec<u8>),
 }
 
 /// A named data array with `components` numbers per point or cell.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Field {
+    /// The array's name in the file.
     pub name: String,
+    /// Values per point or cell.
     pub components: u32,
+    /// The values, `components` per point or cell.
     pub values: FieldValues,
 }
 
 impl Field {
+    /// An array of floating-point values.
     pub fn f64(name: &str, components: u32, values: Vec<f64>) -> Self {
         Field { name: name.into(), components, values: FieldValues::F64(values) }
     }
+    /// An array of one integer per point or cell.
     pub fn i32(name: &str, values: Vec<i32>) -> Self {
         Field { name: name.into(), components: 1, values: FieldValues::I32(values) }
     }
+    /// An array of bytes.
     pub fn u8(name: &str, components: u32, values: Vec<u8>) -> Self {
         Field { name: name.into(), components, values: FieldValues::U8(values) }
     }

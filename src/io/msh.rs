@@ -14,6 +14,7 @@ pub fn physical_surface(tag: i32) -> i32 {
     if tag == 0 { 1 } else { 100 + tag }
 }
 
+/// Writes Gmsh 4.1 ASCII: the tets in physical volume `volume` (1), the boundary faces in `skin` (1) and `electrode-<id>` (100 + id).
 pub fn write_msh(path: &Path, mesh: &TetMesh) -> Result<(), IoError> {
     let mut groups: Vec<i32> = mesh.face_tag.iter().map(|&t| physical_surface(t)).collect();
     groups.sort_unstable();

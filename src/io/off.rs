@@ -6,6 +6,7 @@ use std::path::Path;
 use crate::io::error::{At, IoError};
 use crate::mesh::SurfaceMesh;
 
+/// Reads an OFF surface.
 pub fn read_off(path: &Path) -> Result<SurfaceMesh, IoError> {
     let text = std::fs::read_to_string(path).map_err(|source| IoError::Open { path: path.into(), source })?;
     let lines: Vec<(usize, Vec<&str>)> = text

@@ -15,6 +15,7 @@ fn histogram(values: &[f64]) -> [f64; 20] {
     h.map(|c| c / n)
 }
 
+/// Writes the radius-ratio histograms of the first and the final mesh.
 pub fn write_quality_png(path: &Path, first: &[f64], last: &[f64]) -> Result<(), IoError> {
     let (w, h) = (820u32, 320u32);
     let mut img = image::RgbImage::from_pixel(w, h, image::Rgb([255, 255, 255]));

@@ -8,6 +8,7 @@ use std::path::Path;
 use crate::io::error::{At, IoError};
 use crate::mesh::SurfaceMesh;
 
+/// Reads an STL surface (ASCII or binary), merging repeated vertices.
 pub fn read_stl(path: &Path) -> Result<SurfaceMesh, IoError> {
     let bytes = std::fs::read(path).map_err(|source| IoError::Open { path: path.into(), source })?;
     let soup = if is_binary(&bytes) { read_binary(path, &bytes)? } else { read_ascii(path, &bytes)? };

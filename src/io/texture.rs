@@ -17,12 +17,16 @@ pub fn read_texture(path: &Path) -> Result<Texture, IoError> {
 /// Image formats a texture can be written in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum ImageFormat {
+    /// PNG.
     Png,
+    /// JPEG.
     Jpeg,
+    /// BMP.
     Bmp,
 }
 
 impl ImageFormat {
+    /// The file extension, without the dot.
     pub fn extension(self) -> &'static str {
         match self {
             ImageFormat::Png => "png",

@@ -2,9 +2,13 @@
 //! exports it (irregular ~1 mm triangles, 0.1 mm noise, a jagged open base, small holes, a
 //! shaded skin texture with the electrode markers), and the truth it was made from.
 
+#[doc(hidden)]
 pub mod layout;
+#[doc(hidden)]
 pub mod shape;
+#[doc(hidden)]
 pub mod texture;
+#[doc(hidden)]
 pub mod triangulate;
 
 use std::f64::consts::TAU;
@@ -25,12 +29,15 @@ use shape::Shape;
 /// What to make. `Default` is the demo's phantom.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Params {
+    /// The seed: the same seed, the same bytes.
     pub seed: u64,
+    /// How many markers.
     pub electrodes: usize,
     /// Electrode (marker) diameter, mm.
     pub diameter: f64,
     /// Target triangle edge length, mm.
     pub resolution: f64,
+    /// Texture width and height, pixels.
     pub texture_size: u32,
     /// Closed surface (breast capped at the chest plane, no holes) instead of a raw scan.
     pub closed: bool,
@@ -45,47 +52,69 @@ impl Default for Params {
     }
 }
 
+/// A marker as drawn.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TruthElectrode {
+    /// Its ID.
     pub id: u32,
+    /// Its sectors' colour letters.
     pub code: String,
+    /// Centre, on the skin.
     pub centre: [f64; 3],
+    /// Outward normal.
     pub normal: [f64; 3],
     /// Marker radius: surface points within this straight-line distance of the centre.
     pub radius: f64,
 }
 
+/// A hole cut in the scan.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TruthHole {
+    /// Its centre.
     pub centre: [f64; 3],
+    /// Its diameter.
     pub diameter: f64,
 }
 
 /// `truth.json`: what the phantom was made from, in the scan's frame and units.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Truth {
+    /// The markers.
     pub electrodes: Vec<TruthElectrode>,
     /// `[nx, ny, nz, d]`: the chest plane at the breast's base, n·x + d = 0, n into the breast.
     pub base_plane: [f64; 4],
+    /// Length units (`mm`).
     pub units: String,
+    /// The seed it was made from.
     pub seed: u64,
+    /// The nipple's tip.
     pub nipple: [f64; 3],
+    /// Diameter of the breast's base.
     pub base_diameter: f64,
+    /// Height of the breast over its base.
     pub projection: f64,
+    /// The holes.
     pub holes: Vec<TruthHole>,
+    /// Whether the scan is closed (capped at the chest plane).
     pub closed: bool,
 }
 
+/// A synthetic scan and what is known about it.
 #[derive(Debug, Clone)]
 pub struct Phantom {
+    /// The scan, as a scanner would export it.
     pub scan: SurfaceMesh,
+    /// Its truth (`truth.json`).
     pub truth: Truth,
 }
 
+/// Why a phantom could not be made or written.
 #[derive(Debug, thiserror::Error)]
 pub enum PhantomError {
+    /// A parameter out of range.
     #[error("invalid phantom parameters: {0}")]
     Params(String),
+    /// Writing failed.
     #[error(transparent)]
     Io(#[from] IoError),
 }
