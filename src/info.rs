@@ -2,8 +2,8 @@
 
 use serde::Serialize;
 
-use crate::mesh::SurfaceMesh;
 use crate::geometry::topology::topology;
+use crate::mesh::SurfaceMesh;
 
 /// The summary `eitmesh info --json` prints; the keys are part of the interface.
 #[derive(Debug, Clone, PartialEq, Serialize)]

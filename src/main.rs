@@ -5,10 +5,10 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use eitmesh::io::texture::ImageFormat;
-use eitmesh::progress::Stage;
 use eitmesh::electrodes::set::parse_ids;
+use eitmesh::io::texture::ImageFormat;
 use eitmesh::mesh::Expect;
+use eitmesh::progress::Stage;
 use eitmesh::{info, io, phantom, pipeline};
 
 #[derive(Parser)]
@@ -266,7 +266,9 @@ enum BenchCommand {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let level = match cli.verbose {
-        0 if matches!(cli.command, Command::Demo { .. } | Command::Electrodes { .. } | Command::Mesh { .. } | Command::Fix { .. } | Command::Run { .. }) => "info",
+        0 if matches!(cli.command, Command::Demo { .. } | Command::Electrodes { .. } | Command::Mesh { .. } | Command::Fix { .. } | Command::Run { .. }) => {
+            "info"
+        }
         0 => "warn",
         1 => "info",
         _ => "debug",
@@ -331,9 +333,15 @@ fn parse_plane(s: &str) -> Result<eitmesh::surface::fix::PlaneChoice, String> {
         "auto" => Ok(PlaneChoice::Auto),
         "none" => Ok(PlaneChoice::None),
         _ => {
-            let c: Vec<f64> = s.split(',').map(|x| x.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| format!("--plane {s}: expected auto, none or nx,ny,nz,d"))?;
+            let c: Vec<f64> = s
+                .split(',')
+                .map(|x| x.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| format!("--plane {s}: expected auto, none or nx,ny,nz,d"))?;
             let c: [f64; 4] = c.try_into().map_err(|_| format!("--plane {s}: expected four numbers nx,ny,nz,d"))?;
-            eitmesh::surface::base_plane::Plane::from_coefficients(c).map(PlaneChoice::Given).ok_or_else(|| format!("--plane {s}: the normal must be non-zero and the numbers finite"))
+            eitmesh::surface::base_plane::Plane::from_coefficients(c)
+                .map(PlaneChoice::Given)
+                .ok_or_else(|| format!("--plane {s}: the normal must be non-zero and the numbers finite"))
         }
     }
 }
@@ -374,7 +382,13 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             let expect = expectation(expect, expect_ids, diameter)?;
             let job = pipeline::ElectrodeJob { scan, texture, out: out.clone(), png, diameter, expect, from };
             let set = pipeline::electrodes(&job)?;
-            println!("{} electrodes identified ({}), {} rejected: {}", set.electrodes.len(), if set.complete { "complete" } else { "incomplete" }, set.rejected.len(), out.display());
+            println!(
+                "{} electrodes identified ({}), {} rejected: {}",
+                set.electrodes.len(),
+                if set.complete { "complete" } else { "incomplete" },
+                set.rejected.len(),
+                out.display()
+            );
             Ok(())
         }
         Command::Run { scan, out, markers, sizes: SizeArgs { h, ratio, gradient }, plane, max_hole, texture } => {
@@ -503,7 +517,16 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
                 println!("  boundary loops      {}", i.boundary_loops);
                 println!("  non-manifold edges  {}", i.non_manifold_edges);
                 println!("  components          {}", i.components);
-                println!("  colour              {}", if i.has_texture { "texture" } else if i.has_colour { "per vertex" } else { "none" });
+                println!(
+                    "  colour              {}",
+                    if i.has_texture {
+                        "texture"
+                    } else if i.has_colour {
+                        "per vertex"
+                    } else {
+                        "none"
+                    }
+                );
                 let [lo, hi] = i.bounding_box;
                 println!("  bounding box        [{:.4}, {:.4}, {:.4}] .. [{:.4}, {:.4}, {:.4}]", lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
             }

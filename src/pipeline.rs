@@ -6,11 +6,11 @@ use std::path::{Path, PathBuf};
 use crate::electrodes::detect::{detect, Options};
 use crate::electrodes::overlay::overlay;
 use crate::electrodes::positions::from_positions;
-use crate::mesh::{ElectrodeSet, Expect};
 use crate::info::{info, Info};
 use crate::io::electrodes_json::write_electrodes;
 use crate::io::texture::ImageFormat;
 use crate::io::{read_surface, Field};
+use crate::mesh::{ElectrodeSet, Expect};
 use crate::phantom::{self, Params};
 use crate::progress::Stage;
 
@@ -137,9 +137,7 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
             }
         }
     }
-    let files = [
-        "mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png",
-    ].map(|f| dir.join(f));
+    let files = ["mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png"].map(|f| dir.join(f));
     // The mesh's two large files are written side by side.
     let (vtu, rest) = rayon::join(
         || -> Result<(), PipelineError> {
@@ -204,7 +202,9 @@ pub fn mesh(job: &MeshJob) -> Result<(crate::volume::mesher::MeshReport, Vec<Pat
         None => ElectrodeSet::new(Vec::new(), Vec::new(), "mm", &Expect::Anything),
     };
     mesh_surface(&surface, &electrodes, job.h, (job.ratio, job.gradient), job.fixed_surface, &job.out).map_err(|e| match e {
-        PipelineError::Mesh(crate::volume::mesher::MeshError::Invalid(source)) if !job.fixed_surface => PipelineError::Sliding { surface: job.surface.clone(), source },
+        PipelineError::Mesh(crate::volume::mesher::MeshError::Invalid(source)) if !job.fixed_surface => {
+            PipelineError::Sliding { surface: job.surface.clone(), source }
+        }
         PipelineError::Mesh(crate::volume::mesher::MeshError::Invalid(source)) => PipelineError::Fixed { surface: job.surface.clone(), source },
         PipelineError::Mesh(source) => PipelineError::MeshOf { surface: job.surface.clone(), source },
         other => other,
@@ -453,7 +453,8 @@ pub fn fix_for_volume(
     if let Some(total_gib) = crate::memory::over_memory(table) {
         return Err(crate::surface::fix::too_fine(h, "a table of sizes too large", table, total_gib));
     }
-    let sizing = crate::volume::sizing::Sizing::new(h, ratio, electrodes.iter().map(|e| (e.centre, e.radius)).collect()).with_gradient(gradient).tabulated(bbox);
+    let sizing =
+        crate::volume::sizing::Sizing::new(h, ratio, electrodes.iter().map(|e| (e.centre, e.radius)).collect()).with_gradient(gradient).tabulated(bbox);
     let size = |x: [f64; 3]| sizing.at(x);
     let (surface, report) = crate::surface::fix::fix(scan, params, Some(&size))?;
     let on_fixed = crate::geometry::projector::Projector::new(&surface.v, &surface.f).ok_or(FixError::Empty)?;

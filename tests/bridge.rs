@@ -3,8 +3,8 @@
 mod common;
 
 use common::{data, icosphere};
-use eitmesh::geometry::orient::signed_volume as volume;
 use eitmesh::bridge::vtk::{clip_plane, fill_holes, ImplicitDistance};
+use eitmesh::geometry::orient::signed_volume as volume;
 use eitmesh::info::info;
 use eitmesh::io::read_surface;
 use eitmesh::mesh::SurfaceMesh;
@@ -12,12 +12,11 @@ use eitmesh::mesh::SurfaceMesh;
 /// A sphere with `centres.len()` small holes: the triangles with a vertex within `r` of a centre removed.
 fn holed_sphere(centres: &[[f64; 3]], r: f64) -> SurfaceMesh {
     let s = icosphere(10.0, 4);
-    let f = s
-        .f
-        .iter()
-        .copied()
-        .filter(|t| t.iter().all(|&i| centres.iter().all(|c| (0..3).map(|k| (s.v[i as usize][k] - c[k]).powi(2)).sum::<f64>() > r * r)))
-        .collect();
+    let f =
+        s.f.iter()
+            .copied()
+            .filter(|t| t.iter().all(|&i| centres.iter().all(|c| (0..3).map(|k| (s.v[i as usize][k] - c[k]).powi(2)).sum::<f64>() > r * r)))
+            .collect();
     SurfaceMesh::new(s.v, f)
 }
 

@@ -112,7 +112,6 @@ fn per_vertex_colour_scans() {
     }
 }
 
-
 #[test]
 fn duplicate_ids_are_refused_with_their_positions() {
     let mut ids: Vec<u32> = (1..=12).collect();

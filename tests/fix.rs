@@ -5,11 +5,11 @@
 mod common;
 
 use common::data;
+use eitmesh::geometry::orient::signed_volume;
+use eitmesh::geometry::topology::topology;
 use eitmesh::mesh::SurfaceMesh;
 use eitmesh::surface::fix::{fix, FixError, FixParams, FixReport, PlaneChoice};
-use eitmesh::geometry::orient::signed_volume;
 use eitmesh::surface::self_intersection::self_intersections;
-use eitmesh::geometry::topology::topology;
 
 /// The goals every fixed surface must meet, checked from the surface itself.
 fn assert_good(name: &str, s: &SurfaceMesh, r: &FixReport) {
@@ -71,7 +71,8 @@ fn the_phantom_is_cut_parallel_to_its_chest_and_keeps_its_colour() {
     };
     let mut differ = 0;
     for e in &ph.truth.electrodes {
-        let (i, _) = s.v.iter().enumerate().map(|(i, p)| (i, (0..3).map(|k| (p[k] - e.centre[k]).powi(2)).sum::<f64>())).min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+        let (i, _) =
+            s.v.iter().enumerate().map(|(i, p)| (i, (0..3).map(|k| (p[k] - e.centre[k]).powi(2)).sum::<f64>())).min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
         let c = colour[i];
         differ += ((c[0] as i64 + c[1] as i64 + c[2] as i64) - skin as i64).abs().min(1000) as usize / 60;
     }
@@ -246,7 +247,14 @@ fn run_takes_the_phantom_scan_to_a_tagged_volume_mesh() {
     let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params::default()).unwrap();
     eitmesh::phantom::write(&ph, dir.path(), eitmesh::io::texture::ImageFormat::Png, false).unwrap();
     let out = dir.path().join("out");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).arg("run").arg(dir.path().join("scan.obj")).arg("--out").arg(&out).args(["--expect", "32"]).output().unwrap();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh"))
+        .arg("run")
+        .arg(dir.path().join("scan.obj"))
+        .arg("--out")
+        .arg(&out)
+        .args(["--expect", "32"])
+        .output()
+        .unwrap();
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     for f in ["mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png", "fixed.vtp", "fix.json", "overlay.png"] {
         assert!(out.join(f).exists(), "{f} missing");
@@ -296,7 +304,14 @@ fn run_on_phantom(params: eitmesh::phantom::Params, args: &[&str]) -> (tempfile:
     let dir = tempfile::tempdir().unwrap();
     let ph = eitmesh::phantom::generate(&params).unwrap();
     eitmesh::phantom::write(&ph, dir.path(), eitmesh::io::texture::ImageFormat::Png, false).unwrap();
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).arg("run").arg(dir.path().join("scan.obj")).arg("--out").arg(dir.path().join("out")).args(args).output().unwrap();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh"))
+        .arg("run")
+        .arg(dir.path().join("scan.obj"))
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .args(args)
+        .output()
+        .unwrap();
     (dir, run)
 }
 
@@ -397,10 +412,14 @@ fn the_rim_is_not_refined_and_the_mean_holds_with_16_electrodes() {
     let height = |x: [f64; 3]| x[0] * plane[0] + x[1] * plane[1] + x[2] * plane[2] - plane[3];
     let on_plane = |i: u32| height(fixed.v[i as usize]).abs() < 1e-3;
     let creases = eitmesh::geometry::features::sharp_edges(&fixed.v, &fixed.f, 60.0);
-    let rim: Vec<f64> = creases.iter().filter(|&&(a, b)| on_plane(a) && on_plane(b)).map(|&(a, b)| {
-        let (p, q) = (fixed.v[a as usize], fixed.v[b as usize]);
-        ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
-    }).collect();
+    let rim: Vec<f64> = creases
+        .iter()
+        .filter(|&&(a, b)| on_plane(a) && on_plane(b))
+        .map(|&(a, b)| {
+            let (p, q) = (fixed.v[a as usize], fixed.v[b as usize]);
+            ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+        })
+        .collect();
     assert!(rim.len() > 100, "{} rim edges", rim.len());
     let mean_rim = rim.iter().sum::<f64>() / rim.len() as f64;
     let h = report["h"].as_f64().unwrap();
@@ -456,10 +475,15 @@ fn a_capped_sphere_meshes_to_the_quality_goals_with_its_surface_fixed() {
     assert!(q.radius_ratio_mean >= 0.90, "radius ratio mean {:.3}", q.radius_ratio_mean);
     assert!(q.dihedral_min >= 17.0, "min dihedral {:.1}°", q.dihedral_min);
     let v: f64 = signed_volume(&surface.v, &surface.f);
-    let mesh_volume: f64 = vm.mesh.t.iter().map(|t| {
-        let [a, b, c, d] = t.map(|i| vm.mesh.p[i as usize]);
-        eitmesh::volume::quality::volume(a, b, c, d)
-    }).sum();
+    let mesh_volume: f64 = vm
+        .mesh
+        .t
+        .iter()
+        .map(|t| {
+            let [a, b, c, d] = t.map(|i| vm.mesh.p[i as usize]);
+            eitmesh::volume::quality::volume(a, b, c, d)
+        })
+        .sum();
     assert!((mesh_volume - v).abs() < 0.005 * v, "{mesh_volume} vs {v}");
 }
 
@@ -471,6 +495,8 @@ fn an_h_needing_more_memory_than_the_machine_has_is_refused_at_once() {
     assert!(matches!(err, FixError::Params(_)), "{err}");
     assert!(err.to_string().contains("triangles") && err.to_string().contains("larger --h"), "{err}");
     // As `run` fixes it, to the volume's sizes: their table is refused first.
-    let err = eitmesh::pipeline::fix_for_volume(&scan, Vec::new(), 0.001, (3.0, 0.25), &FixParams { h: Some(0.001), ..FixParams::default() }).map(|_| ()).unwrap_err();
+    let err = eitmesh::pipeline::fix_for_volume(&scan, Vec::new(), 0.001, (3.0, 0.25), &FixParams { h: Some(0.001), ..FixParams::default() })
+        .map(|_| ())
+        .unwrap_err();
     assert!(err.to_string().contains("table of sizes") && err.to_string().contains("larger --h"), "{err}");
 }

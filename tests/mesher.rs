@@ -30,12 +30,17 @@ fn ball_is_valid_good_and_sliver_free() {
     assert!(r.quality.radius_ratio_mean >= 0.90, "mean radius ratio {:.3}", r.quality.radius_ratio_mean);
     assert!(r.quality.dihedral_min >= 18.0, "min dihedral {:.2}°", r.quality.dihedral_min);
     // Every tet positive by its own volume too, and the tets fill the ball.
-    let total: f64 = vm.mesh.t.iter().map(|t| {
-        let [a, b, c, d] = t.map(|i| vm.mesh.p[i as usize]);
-        let v = volume(a, b, c, d);
-        assert!(v > 0.0);
-        v
-    }).sum();
+    let total: f64 = vm
+        .mesh
+        .t
+        .iter()
+        .map(|t| {
+            let [a, b, c, d] = t.map(|i| vm.mesh.p[i as usize]);
+            let v = volume(a, b, c, d);
+            assert!(v > 0.0);
+            v
+        })
+        .sum();
     assert!((total - r.validation.volume).abs() < 1e-6 * total);
     // Boundary nodes lie on the sphere.
     for f in &vm.mesh.faces {
@@ -55,9 +60,18 @@ fn ball_is_valid_good_and_sliver_free() {
 fn a_step_too_large_is_halved_and_the_mesh_stays_good() {
     use eitmesh::volume::spring::SpringParams;
     let s = icosphere(50.0, 5);
-    let at = |delta_t: f64| mesh_volume(&s, &[], &MeshParams { spring: SpringParams { delta_t, ..SpringParams::default() }, ..MeshParams::new(4.0, 1.0) }, &|_, _| {}).unwrap().report;
+    let at = |delta_t: f64| {
+        mesh_volume(&s, &[], &MeshParams { spring: SpringParams { delta_t, ..SpringParams::default() }, ..MeshParams::new(4.0, 1.0) }, &|_, _| {})
+            .unwrap()
+            .report
+    };
     let (usual, large) = (at(SpringParams::default().delta_t), at(0.45));
-    assert!(large.quality.radius_ratio_mean >= usual.quality.radius_ratio_mean - 0.07, "mean radius ratio {:.3} at step 0.45, {:.3} at the default", large.quality.radius_ratio_mean, usual.quality.radius_ratio_mean);
+    assert!(
+        large.quality.radius_ratio_mean >= usual.quality.radius_ratio_mean - 0.07,
+        "mean radius ratio {:.3} at step 0.45, {:.3} at the default",
+        large.quality.radius_ratio_mean,
+        usual.quality.radius_ratio_mean
+    );
     assert!(large.nodes as f64 >= 0.9 * usual.nodes as f64, "{} nodes at step 0.45, {} at the default", large.nodes, usual.nodes);
 }
 
@@ -120,7 +134,8 @@ fn a_gentler_gradient_gives_more_nodes_and_the_same_size_under_the_electrodes() 
     let electrodes = ball_electrodes();
     // The sphere's own vertices as the boundary (its edges are about 4.6 long): the
     // gradient shows inside.
-    let at = |gradient: f64| mesh_volume(&s, &electrodes, &MeshParams { gradient, fixed_surface: true, ..MeshParams::new(4.6, 3.0) }, &|_, _| {}).unwrap().report;
+    let at =
+        |gradient: f64| mesh_volume(&s, &electrodes, &MeshParams { gradient, fixed_surface: true, ..MeshParams::new(4.6, 3.0) }, &|_, _| {}).unwrap().report;
     let (steep, gentle) = (at(0.6), at(0.15));
     assert!(gentle.nodes as f64 > 1.3 * steep.nodes as f64, "nodes {} at 0.15 against {} at 0.6", gentle.nodes, steep.nodes);
     let under = (steep.edge_under_electrodes.unwrap(), gentle.edge_under_electrodes.unwrap());
@@ -170,7 +185,11 @@ fn outputs_are_read_by_vtk_and_as_gmsh_4_1() {
             assert_eq!(ids.len(), if etype == 4 { 5 } else { 4 });
             assert!(ids[1..].iter().all(|&k| (1..=nodes).contains(&k)));
         }
-        if dim == 3 { tets += count } else { tris += count }
+        if dim == 3 {
+            tets += count
+        } else {
+            tris += count
+        }
         i += count + 1;
     }
     assert_eq!((tets, tris), (vm.mesh.t.len(), vm.mesh.faces.len()));
@@ -188,7 +207,10 @@ fn an_open_surface_is_refused_without_output() {
     let mut open = s.clone();
     open.f.truncate(open.f.len() - 10);
     let err = mesh_volume(&open, &[], &MeshParams::new(8.0, 1.0), &|_, _| {}).map(|_| ()).unwrap_err();
-    assert!(matches!(err, eitmesh::volume::mesher::MeshError::LevelSet(eitmesh::geometry::level_set::LevelSetError::Open { loops: 1, non_manifold: 0, .. })), "{err}");
+    assert!(
+        matches!(err, eitmesh::volume::mesher::MeshError::LevelSet(eitmesh::geometry::level_set::LevelSetError::Open { loops: 1, non_manifold: 0, .. })),
+        "{err}"
+    );
 }
 
 #[test]
@@ -217,8 +239,16 @@ fn electrodes_off_the_surface_are_refused_before_meshing() {
 fn same_volume_as_tetgen() {
     let s = icosphere(50.0, 5);
     let vm = mesh_volume(&s, &[], &MeshParams::new(4.0, 1.0), &|_, _| {}).unwrap();
-    let (p, t) = eitmesh::bridge::tetgen::mesh_surface(&s.v, &s.f, eitmesh::bridge::tetgen::Quality { radius_edge: 1.414, max_volume: Some(8.0), keep_surface: true }).unwrap();
-    let theirs: f64 = t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); volume(a, b, c, d) }).sum();
+    let (p, t) =
+        eitmesh::bridge::tetgen::mesh_surface(&s.v, &s.f, eitmesh::bridge::tetgen::Quality { radius_edge: 1.414, max_volume: Some(8.0), keep_surface: true })
+            .unwrap();
+    let theirs: f64 = t
+        .iter()
+        .map(|x| {
+            let [a, b, c, d] = x.map(|i| p[i as usize]);
+            volume(a, b, c, d)
+        })
+        .sum();
     let ours = vm.report.validation.volume;
     assert!((ours - theirs).abs() / theirs < 0.005, "ours {ours}, TetGen {theirs}");
 }

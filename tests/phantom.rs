@@ -91,7 +91,9 @@ fn check_markers(ph: &Phantom) {
     let img = &ph.scan.texture.as_ref().unwrap().image;
     for e in &ph.truth.electrodes {
         let near: Vec<usize> = (0..ph.scan.f.len())
-            .filter(|&t| ph.scan.f[t].iter().any(|&i| dot(sub(ph.scan.v[i as usize], e.centre), sub(ph.scan.v[i as usize], e.centre)) < (2.0 * e.radius).powi(2)))
+            .filter(|&t| {
+                ph.scan.f[t].iter().any(|&i| dot(sub(ph.scan.v[i as usize], e.centre), sub(ph.scan.v[i as usize], e.centre)) < (2.0 * e.radius).powi(2))
+            })
             .collect();
         let n = unit(e.normal);
         let t1 = unit(cross(n, if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] }));

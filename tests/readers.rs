@@ -32,12 +32,7 @@ fn counts_match_sources() {
     for e in EXPECTED {
         let mesh = read_surface(&data(e.file), None).unwrap_or_else(|err| panic!("{}: {err}", e.file));
         let i = info(&mesh);
-        assert_eq!(
-            (i.vertices, i.triangles, i.boundary_loops, i.non_manifold_edges),
-            (e.vertices, e.triangles, e.loops, e.non_manifold),
-            "{}",
-            e.file
-        );
+        assert_eq!((i.vertices, i.triangles, i.boundary_loops, i.non_manifold_edges), (e.vertices, e.triangles, e.loops, e.non_manifold), "{}", e.file);
     }
 }
 

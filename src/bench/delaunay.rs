@@ -68,7 +68,8 @@ pub fn run_moves(n: usize, dist: Distribution, repeats: usize, share: f64) -> Re
     use rand::{Rng, SeedableRng};
     let pts = points(n, dist, 1);
     let built = Delaunay::new(&pts).map_err(|e| e.to_string())?;
-    let (lo, hi) = pts.iter().fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), p| (std::array::from_fn(|k| lo[k].min(p[k])), std::array::from_fn(|k| hi[k].max(p[k]))));
+    let (lo, hi) =
+        pts.iter().fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), p| (std::array::from_fn(|k| lo[k].min(p[k])), std::array::from_fn(|k| hi[k].max(p[k]))));
     let spacing = ((0..3).map(|k| (hi[k] - lo[k]).max(1e-9)).product::<f64>() / n as f64).cbrt();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
     let gone: Vec<bool> = (0..pts.len()).map(|_| rng.random::<f64>() < 1e-3).collect();

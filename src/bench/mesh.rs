@@ -6,10 +6,10 @@
 
 use std::time::Instant;
 
+use crate::geometry::level_set::LevelSet;
 use crate::mesh::Electrode;
 use crate::mesh::SurfaceMesh;
 use crate::volume::boundary::faces::{boundary_faces, electrode_tags};
-use crate::geometry::level_set::LevelSet;
 use crate::volume::mesher::{electrode_areas, first_node_count, mesh_volume_retrying, MeshParams};
 use crate::volume::quality::quality;
 
@@ -63,7 +63,11 @@ fn expected_nodes(ls: &LevelSet, bbox: ([f64; 3], [f64; 3]), size: &(dyn Fn([f64
         .map(|i| {
             let x = [i % n, i / n % n, i / (n * n)];
             let p: [f64; 3] = std::array::from_fn(|k| bbox.0[k] + (x[k] as f64 + 0.5) * step[k]);
-            if ls.distance(p) < 0.0 { cell / (0.63 * size(p).powi(3)) } else { 0.0 }
+            if ls.distance(p) < 0.0 {
+                cell / (0.63 * size(p).powi(3))
+            } else {
+                0.0
+            }
         })
         .sum()
 }
@@ -114,14 +118,19 @@ fn params(case: &Case) -> MeshParams {
 
 /// The phantom's truth electrodes as detected ones.
 fn truth_electrodes(truth: &crate::phantom::Truth) -> Vec<Electrode> {
-    truth.electrodes.iter().map(|e| Electrode { id: e.id, code: e.code.clone(), centre: e.centre, normal: e.normal, radius: e.radius, confidence: 1.0 }).collect()
+    truth
+        .electrodes
+        .iter()
+        .map(|e| Electrode { id: e.id, code: e.code.clone(), centre: e.centre, normal: e.normal, radius: e.radius, confidence: 1.0 })
+        .collect()
 }
 
 /// Fixes `scan` at h (with sizing from `electrodes`), shortening h by 0.85 up to six
 /// times if the fixed surface strays from the scan.
 fn fixed(scan: &SurfaceMesh, electrodes: Vec<Electrode>, h: f64, ratio: f64, max_hole: Option<f64>) -> Result<(crate::pipeline::FixedForVolume, f64), String> {
     let params = crate::surface::fix::FixParams { max_hole, ..Default::default() };
-    crate::pipeline::fix_for_volume_shortening(scan, electrodes, h, (ratio, crate::volume::sizing::GRADIENT), &params, 6).map_err(|e| format!("fixing the surface from h = {h:.3}: {e}"))
+    crate::pipeline::fix_for_volume_shortening(scan, electrodes, h, (ratio, crate::volume::sizing::GRADIENT), &params, 6)
+        .map_err(|e| format!("fixing the surface from h = {h:.3}: {e}"))
 }
 
 /// A suite's surface at about `nodes` nodes. `data` is the folder with NNscalp.stl and
@@ -136,7 +145,18 @@ pub fn suite(name: &str, nodes: usize, data: &std::path::Path) -> Result<Case, S
             counted(nodes, h, &|h| {
                 // Level 5 has edges of about 2.3 mm, level 6 about 1.2 mm: a level finer than h.
                 let surface = crate::geometry::icosphere::icosphere(BALL_RADIUS, if h >= 2.5 { 5 } else { 6 });
-                Ok((Case { name: format!("ball r = {BALL_RADIUS} mm, h = {h:.2}"), surface, electrodes: Vec::new(), h, ratio: 1.0, fixed_surface: false, ball: Some(BALL_RADIUS) }, true))
+                Ok((
+                    Case {
+                        name: format!("ball r = {BALL_RADIUS} mm, h = {h:.2}"),
+                        surface,
+                        electrodes: Vec::new(),
+                        h,
+                        ratio: 1.0,
+                        fixed_surface: false,
+                        ball: Some(BALL_RADIUS),
+                    },
+                    true,
+                ))
             })
         }
         "phantom" => {
@@ -155,7 +175,15 @@ pub fn suite(name: &str, nodes: usize, data: &std::path::Path) -> Result<Case, S
                 // The scan's holes are filled at every h, as the other scans' (at 200k nodes
                 // the default allowance, 6 h, was under its 4.8 mm hole).
                 let (f, got) = fixed(&ph.scan, electrodes.clone(), h, 3.0, Some(report.max_hole))?;
-                let case = Case { name: format!("phantom seed 1, {} electrodes, h = {got:.2} (ratio 3)", f.electrodes.len()), surface: f.surface, electrodes: f.electrodes, h: got, ratio: 3.0, fixed_surface: true, ball: None };
+                let case = Case {
+                    name: format!("phantom seed 1, {} electrodes, h = {got:.2} (ratio 3)", f.electrodes.len()),
+                    surface: f.surface,
+                    electrodes: f.electrodes,
+                    h: got,
+                    ratio: 3.0,
+                    fixed_surface: true,
+                    ball: None,
+                };
                 Ok((case, got == h))
             })
         }
@@ -172,7 +200,18 @@ pub fn suite(name: &str, nodes: usize, data: &std::path::Path) -> Result<Case, S
                 // The holes the default fix filled are filled at every h (by default a finer
                 // h allows only smaller holes: the bunny's 12 mm ones fail under h = 2).
                 let (f, got) = fixed(&scan, Vec::new(), h, 1.0, Some(report.max_hole))?;
-                Ok((Case { name: format!("{file} fixed, h = {got:.2}"), surface: f.surface, electrodes: Vec::new(), h: got, ratio: 1.0, fixed_surface: true, ball: None }, got == h))
+                Ok((
+                    Case {
+                        name: format!("{file} fixed, h = {got:.2}"),
+                        surface: f.surface,
+                        electrodes: Vec::new(),
+                        h: got,
+                        ratio: 1.0,
+                        fixed_surface: true,
+                        ball: None,
+                    },
+                    got == h,
+                ))
             })
         }
         other => Err(format!("no suite {other:?}: the suites are {}", SUITES.join(", "))),
@@ -186,10 +225,8 @@ fn row(name: &str, seconds: f64, p: &[[f64; 3]], t: &[[u32; 4]], ls: &LevelSet, 
         let tags = electrode_tags(p, &faces, &electrodes.iter().map(|e| (e.id, e.centre, e.normal, e.radius)).collect::<Vec<_>>());
         electrode_areas(p, &faces, &tags, electrodes).iter().map(|a| a.error_percent.abs()).fold(0.0, f64::max)
     });
-    let boundary_distance = faces
-        .iter()
-        .map(|f| ls.distance([0, 1, 2].map(|k| f.iter().map(|&i| p[i as usize][k]).sum::<f64>() / 3.0)).abs())
-        .fold(0.0, f64::max);
+    let boundary_distance =
+        faces.iter().map(|f| ls.distance([0, 1, 2].map(|k| f.iter().map(|&i| p[i as usize][k]).sum::<f64>() / 3.0)).abs()).fold(0.0, f64::max);
     let used: crate::hash::HashSet<u32> = t.iter().flatten().copied().collect();
     Row {
         mesher: name.into(),
@@ -251,7 +288,11 @@ pub fn run(case: &Case, pyeit: bool) -> Result<Vec<Row>, String> {
             .into_iter()
             .map(|x| {
                 let [a, b, c, d] = x.map(|i| p[i as usize]);
-                if crate::volume::quality::volume(a, b, c, d) < 0.0 { [x[0], x[2], x[1], x[3]] } else { x }
+                if crate::volume::quality::volume(a, b, c, d) < 0.0 {
+                    [x[0], x[2], x[1], x[3]]
+                } else {
+                    x
+                }
             })
             .collect();
         rows.push(row("cgal mesh_3", start.elapsed().as_secs_f64(), &p, &t, &ls, electrodes));

@@ -28,7 +28,11 @@ fn python() -> String {
 /// Whether the interpreter can import pyeit (checked before any meshing starts).
 pub fn check() -> Result<(), String> {
     let python = python();
-    let ran = std::process::Command::new(&python).args(["-c", "import pyeit, numpy"]).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).status();
+    let ran = std::process::Command::new(&python)
+        .args(["-c", "import pyeit, numpy"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status();
     match ran {
         Ok(status) if status.success() => Ok(()),
         Ok(_) => Err(format!("pyEIT: {python} cannot import pyeit; {INSTALL}")),
@@ -47,7 +51,12 @@ pub fn mesh_ball(radius: f64, nodes: usize) -> Result<PyEitMesh, String> {
     let (script, out) = (dir.join("pyeit_distmesh.py"), dir.join("mesh.txt"));
     let ran = std::fs::write(&script, SCRIPT).map_err(|e| format!("pyEIT: cannot write {}: {e}", script.display())).and_then(|_| {
         log::info!("bench: pyEIT's DistMesh on the unit ball at h0 = {h0:.4} ({python})");
-        let status = std::process::Command::new(&python).arg(&script).arg(format!("{h0}")).arg(&out).status().map_err(|e| format!("pyEIT: cannot run {python}: {e}; {INSTALL}"))?;
+        let status = std::process::Command::new(&python)
+            .arg(&script)
+            .arg(format!("{h0}"))
+            .arg(&out)
+            .status()
+            .map_err(|e| format!("pyEIT: cannot run {python}: {e}; {INSTALL}"))?;
         if !status.success() {
             return Err(format!("pyEIT: {python} {} failed ({status}): is pyeit installed? {INSTALL}", script.display()));
         }
@@ -69,8 +78,17 @@ fn parse(text: &str) -> Result<PyEitMesh, String> {
     let seconds: f64 = seconds.parse().map_err(|_| bad("seconds is not a number"))?;
     let (nodes, tets): (usize, usize) = (nodes.parse().map_err(|_| bad("nodes is not a count"))?, tets.parse().map_err(|_| bad("tets is not a count"))?);
     let numbers = |line: Option<&str>, k: usize| -> Result<Vec<f64>, String> {
-        let v: Vec<f64> = line.ok_or_else(|| bad("fewer lines than it says"))?.split_whitespace().map(|x| x.parse::<f64>()).collect::<Result<_, _>>().map_err(|_| bad("a line that is not numbers"))?;
-        if v.len() == k { Ok(v) } else { Err(bad(&format!("a line of {} numbers, not {k}", v.len()))) }
+        let v: Vec<f64> = line
+            .ok_or_else(|| bad("fewer lines than it says"))?
+            .split_whitespace()
+            .map(|x| x.parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| bad("a line that is not numbers"))?;
+        if v.len() == k {
+            Ok(v)
+        } else {
+            Err(bad(&format!("a line of {} numbers, not {k}", v.len())))
+        }
     };
     let p: Vec<P3> = (0..nodes).map(|_| numbers(lines.next(), 3).map(|v| [v[0], v[1], v[2]])).collect::<Result<_, _>>()?;
     let mut t = Vec::with_capacity(tets);
@@ -106,7 +124,13 @@ mod tests {
             let [a, b, c, d] = t.map(|i| m.p[i as usize]);
             assert!(crate::volume::quality::volume(a, b, c, d) > 0.0, "{t:?}");
         }
-        for (broken, says) in [("", "empty"), ("1.5 5 2\n", "first line"), ("1.5 5 2 1.2.4\n0 0 0\n", "fewer lines"), (&text.replace("0 2 1 4", "0 2 1 9"), "not a node"), (&text.replace("1 1 1", "1 1"), "2 numbers")] {
+        for (broken, says) in [
+            ("", "empty"),
+            ("1.5 5 2\n", "first line"),
+            ("1.5 5 2 1.2.4\n0 0 0\n", "fewer lines"),
+            (&text.replace("0 2 1 4", "0 2 1 9"), "not a node"),
+            (&text.replace("1 1 1", "1 1"), "2 numbers"),
+        ] {
             let err = parse(broken).expect_err(broken);
             assert!(err.contains(says), "{err}");
         }

@@ -60,8 +60,5 @@ pub fn delaunay(points: &[[f64; 3]]) -> Result<Vec<[u32; 4]>, CgalError> {
 /// Mesh_3 (with perturb and exude) of the closed surface `(v, f)`: points and tets.
 pub fn mesh3(v: &[[f64; 3]], f: &[[u32; 3]], criteria: Mesh3Criteria) -> Result<(Vec<[f64; 3]>, Vec<[u32; 4]>), CgalError> {
     let r = ffi::mesh3(v.as_flattened(), f.as_flattened(), &criteria)?;
-    Ok((
-        r.points.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
-        r.tets.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect(),
-    ))
+    Ok((r.points.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(), r.tets.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect()))
 }

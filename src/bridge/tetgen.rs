@@ -56,10 +56,7 @@ impl Quality {
 }
 
 fn split(a: ffi::TetArrays) -> (Vec<[f64; 3]>, Vec<[u32; 4]>) {
-    (
-        a.points.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
-        a.tets.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect(),
-    )
+    (a.points.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(), a.tets.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect())
 }
 
 /// Delaunay tetrahedralisation of a point set (TetGen's default, no switches but quiet).

@@ -38,12 +38,7 @@ mod ffi {
         type Distance;
 
         fn fill_holes(points: &[f64], tris: &[u32], max_hole_size: f64) -> Result<PolyArrays>;
-        fn clip_plane(
-            points: &[f64],
-            tris: &[u32],
-            origin: &[f64],
-            normal: &[f64],
-        ) -> Result<PolyArrays>;
+        fn clip_plane(points: &[f64], tris: &[u32], origin: &[f64], normal: &[f64]) -> Result<PolyArrays>;
         fn read_file(path: &str) -> Result<VtkData>;
         fn new_distance(points: &[f64], tris: &[u32]) -> Result<UniquePtr<Distance>>;
         fn evaluate_distance(d: Pin<&mut Distance>, xyz: &[f64], out: &mut [f64]) -> Result<()>;
@@ -79,31 +74,20 @@ fn unflatten(p: ffi::PolyArrays) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
 
 /// Fills every hole whose bounding sphere is at most `max_hole_size` across
 /// (`vtkFillHolesFilter`), returning the surface with the patches added.
-pub fn fill_holes(
-    v: &[[f64; 3]],
-    f: &[[u32; 3]],
-    max_hole_size: f64,
-) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>), VtkError> {
+pub fn fill_holes(v: &[[f64; 3]], f: &[[u32; 3]], max_hole_size: f64) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>), VtkError> {
     Ok(unflatten(ffi::fill_holes(flat_points(v), flat_tris(f), max_hole_size)?))
 }
 
 /// Keeps the part of the surface on the side of the plane that `normal` points to
 /// (`vtkClipPolyData` with a `vtkPlane`); cut triangles are split along the plane.
-pub fn clip_plane(
-    v: &[[f64; 3]],
-    f: &[[u32; 3]],
-    origin: [f64; 3],
-    normal: [f64; 3],
-) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>), VtkError> {
+pub fn clip_plane(v: &[[f64; 3]], f: &[[u32; 3]], origin: [f64; 3], normal: [f64; 3]) -> Result<(Vec<[f64; 3]>, Vec<[u32; 3]>), VtkError> {
     Ok(unflatten(ffi::clip_plane(flat_points(v), flat_tris(f), &origin, &normal)?))
 }
 
 /// Reads a file with VTK's own reader for its extension (.vtp, .vtu, .obj, .ply, .stl,
 /// .png, .jpg, .bmp): what ParaView would see.
 pub fn read_file(path: &std::path::Path) -> Result<VtkData, VtkError> {
-    let s = path
-        .to_str()
-        .ok_or_else(|| VtkError(format!("path is not UTF-8: {}", path.display())))?;
+    let s = path.to_str().ok_or_else(|| VtkError(format!("path is not UTF-8: {}", path.display())))?;
     Ok(ffi::read_file(s)?)
 }
 

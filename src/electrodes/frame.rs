@@ -4,8 +4,8 @@
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
-use crate::mesh::SurfaceMesh;
 use crate::geometry::topology::edge_use;
+use crate::mesh::SurfaceMesh;
 
 type P3 = [f64; 3];
 
@@ -63,7 +63,9 @@ pub fn breast_frame(mesh: &SurfaceMesh) -> Option<Frame> {
         (g, if reach(n) >= reach(-n) { n } else { -n })
     };
     n.normalize_mut();
-    let base = if loop_vertices.len() >= 3 { base } else {
+    let base = if loop_vertices.len() >= 3 {
+        base
+    } else {
         // The lowest point along the axis stands for the base plane.
         let low = all.iter().map(|p| (p - base).dot(&n)).fold(f64::MAX, f64::min);
         base + n * low

@@ -3,7 +3,11 @@
 /// sRGB byte to linear intensity in [0, 1].
 pub fn to_linear(c: u8) -> f32 {
     let x = c as f32 / 255.0;
-    if x <= 0.04045 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) }
+    if x <= 0.04045 {
+        x / 12.92
+    } else {
+        ((x + 0.055) / 1.055).powf(2.4)
+    }
 }
 
 /// A 256-entry table of [`to_linear`], for per-pixel use.

@@ -3,9 +3,9 @@
 //! and radius (√(area/π): a disc of chord radius r on a sphere has area exactly πr²).
 
 use crate::electrodes::projection::Projected;
-use crate::mesh::SurfaceMesh;
 use crate::geometry::closest_point::closest_point;
 use crate::geometry::vec3::{cross, norm, sub};
+use crate::mesh::SurfaceMesh;
 
 type P3 = [f64; 3];
 
@@ -22,9 +22,6 @@ pub struct Disc {
 fn f64p(p: [f32; 3]) -> P3 {
     p.map(f64::from)
 }
-
-
-
 
 /// Surface area a pixel shows, from its neighbours' 3D points (mean of the four
 /// one-sided estimates that exist); with `onto`, the area projected onto the plane of that
@@ -52,7 +49,11 @@ pub fn pixel_area(img: &Projected, i: usize, onto: Option<P3>) -> f64 {
             n += 1;
         }
     }
-    if n == 0 { 0.0 } else { sum / n as f64 }
+    if n == 0 {
+        0.0
+    } else {
+        sum / n as f64
+    }
 }
 
 pub fn disc(mesh: &SurfaceMesh, img: &Projected, pixels: &[usize], origin: P3) -> Disc {

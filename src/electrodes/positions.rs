@@ -4,11 +4,11 @@
 
 use std::path::Path;
 
-use crate::mesh::Electrode;
-use crate::io::{At, IoError};
-use crate::mesh::SurfaceMesh;
 use crate::geometry::closest_point::closest_point;
 use crate::geometry::orient::signed_volume;
+use crate::io::{At, IoError};
+use crate::mesh::Electrode;
+use crate::mesh::SurfaceMesh;
 
 /// Reads `path` and snaps each centre to `mesh`. IDs are the fourth column or 1, 2, ...
 pub fn from_positions(mesh: &SurfaceMesh, path: &Path, diameter: f64) -> Result<Vec<Electrode>, IoError> {
@@ -46,8 +46,7 @@ pub fn from_positions(mesh: &SurfaceMesh, path: &Path, diameter: f64) -> Result<
     let r = diameter / 2.0;
     let mut out = Vec::with_capacity(rows.len());
     for (k, (p, id)) in rows.iter().enumerate() {
-        let (q, _) = closest_point(*p, &mesh.v, &mesh.f, 0..mesh.f.len())
-            .ok_or_else(|| IoError::malformed(path, At::Whole, "the surface has no triangles"))?;
+        let (q, _) = closest_point(*p, &mesh.v, &mesh.f, 0..mesh.f.len()).ok_or_else(|| IoError::malformed(path, At::Whole, "the surface has no triangles"))?;
         let mut n = [0.0; 3];
         for t in &mesh.f {
             let [a, b, c] = t.map(|i| mesh.v[i as usize]);

@@ -5,8 +5,8 @@
 //! so measurements are made on the surface, not in the picture. Seen from outside: `e1` to
 //! the right, `e2` up, so counter-clockwise in the image is counter-clockwise on the skin.
 
-use crate::geometry::colour_transfer::colour_at;
 use crate::electrodes::frame::Frame;
+use crate::geometry::colour_transfer::colour_at;
 use crate::mesh::SurfaceMesh;
 
 pub const NO_TRIANGLE: u32 = u32::MAX;

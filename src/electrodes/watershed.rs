@@ -94,10 +94,18 @@ pub fn regions(mask: &[bool], width: usize, height: usize, core: f32) -> (Vec<u3
     let neighbours = |i: usize| {
         let (x, y) = (i % width, i / width);
         let mut n = [usize::MAX; 4];
-        if x > 0 { n[0] = i - 1; }
-        if x + 1 < width { n[1] = i + 1; }
-        if y > 0 { n[2] = i - width; }
-        if y + 1 < height { n[3] = i + width; }
+        if x > 0 {
+            n[0] = i - 1;
+        }
+        if x + 1 < width {
+            n[1] = i + 1;
+        }
+        if y > 0 {
+            n[2] = i - width;
+        }
+        if y + 1 < height {
+            n[3] = i + width;
+        }
         n
     };
     // Seeds: connected pieces of the cores.

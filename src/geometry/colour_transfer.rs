@@ -5,8 +5,8 @@
 use rayon::prelude::*;
 
 use crate::geometry::projector::Projector;
-use crate::mesh::SurfaceMesh;
 use crate::geometry::vec3::P3;
+use crate::mesh::SurfaceMesh;
 
 /// Per-vertex colours for `points` from the scan's colour at their closest points;
 /// `None` if the scan has no colour.
@@ -15,10 +15,15 @@ pub fn transfer_colour(scan: &SurfaceMesh, on_scan: &Projector, points: &[P3]) -
         return None;
     }
     let texture = scan.texture.as_ref().map(|t| &t.image);
-    Some(points.par_iter().map(|&p| {
-        let hit = on_scan.project(p);
-        colour_at(scan, texture, hit.triangle, scan.f[hit.triangle], hit.bary)
-    }).collect())
+    Some(
+        points
+            .par_iter()
+            .map(|&p| {
+                let hit = on_scan.project(p);
+                colour_at(scan, texture, hit.triangle, scan.f[hit.triangle], hit.bary)
+            })
+            .collect(),
+    )
 }
 
 /// Colour at barycentric `w` in triangle `t` (vertices `tri`) of `mesh`; grey without colour.

@@ -123,48 +123,51 @@ pub fn curvature_sizes(v: &[P3], f: &[[u32; 3]], scale: f64, tolerance: f64) -> 
     let reps: Vec<u32> = (0..v.len() as u32).filter(|&i| rep[i as usize] == i).collect();
     let at_reps: Vec<f64> = reps
         .par_iter()
-        .map_init(|| vec![u32::MAX; v.len()], |mark, &i| {
-            let i = i as usize;
-            if adj[i].is_empty() {
-                return f64::INFINITY;
-            }
-            let c = v[i];
-            let d2 = |p: P3| (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
-            // (mark[n] == i: n is in this neighbourhood already.)
-            let mut near = vec![i as u32];
-            mark[i] = i as u32;
-            let mut k = 0;
-            while k < near.len() && near.len() < 400 {
-                for &n in &adj[near[k] as usize] {
-                    if mark[n as usize] != i as u32 && d2(v[n as usize]) <= scale * scale {
-                        mark[n as usize] = i as u32;
-                        near.push(n);
-                    }
+        .map_init(
+            || vec![u32::MAX; v.len()],
+            |mark, &i| {
+                let i = i as usize;
+                if adj[i].is_empty() {
+                    return f64::INFINITY;
                 }
-                k += 1;
-            }
-            if near.len() < 6 {
-                return f64::INFINITY;
-            }
-            let g = [0, 1, 2].map(|j| near.iter().map(|&n| v[n as usize][j]).sum::<f64>() / near.len() as f64);
-            let mut cov = nalgebra::Matrix3::<f64>::zeros();
-            for &n in &near {
-                let d = nalgebra::Vector3::new(v[n as usize][0] - g[0], v[n as usize][1] - g[1], v[n as usize][2] - g[2]);
-                cov += d * d.transpose();
-            }
-            let eig = nalgebra::SymmetricEigen::new(cov);
-            let m = (0..3).min_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b])).unwrap_or(0);
-            let nrm = eig.eigenvectors.column(m);
-            let delta = near
-                .iter()
-                .map(|&n| ((v[n as usize][0] - g[0]) * nrm[0] + (v[n as usize][1] - g[1]) * nrm[1] + (v[n as usize][2] - g[2]) * nrm[2]).abs())
-                .fold(0.0, f64::max);
-            if delta <= tolerance {
-                return f64::INFINITY;
-            }
-            let kappa = 2.0 * delta / (scale * scale);
-            (8.0 * tolerance / kappa).sqrt()
-        })
+                let c = v[i];
+                let d2 = |p: P3| (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
+                // (mark[n] == i: n is in this neighbourhood already.)
+                let mut near = vec![i as u32];
+                mark[i] = i as u32;
+                let mut k = 0;
+                while k < near.len() && near.len() < 400 {
+                    for &n in &adj[near[k] as usize] {
+                        if mark[n as usize] != i as u32 && d2(v[n as usize]) <= scale * scale {
+                            mark[n as usize] = i as u32;
+                            near.push(n);
+                        }
+                    }
+                    k += 1;
+                }
+                if near.len() < 6 {
+                    return f64::INFINITY;
+                }
+                let g = [0, 1, 2].map(|j| near.iter().map(|&n| v[n as usize][j]).sum::<f64>() / near.len() as f64);
+                let mut cov = nalgebra::Matrix3::<f64>::zeros();
+                for &n in &near {
+                    let d = nalgebra::Vector3::new(v[n as usize][0] - g[0], v[n as usize][1] - g[1], v[n as usize][2] - g[2]);
+                    cov += d * d.transpose();
+                }
+                let eig = nalgebra::SymmetricEigen::new(cov);
+                let m = (0..3).min_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b])).unwrap_or(0);
+                let nrm = eig.eigenvectors.column(m);
+                let delta = near
+                    .iter()
+                    .map(|&n| ((v[n as usize][0] - g[0]) * nrm[0] + (v[n as usize][1] - g[1]) * nrm[1] + (v[n as usize][2] - g[2]) * nrm[2]).abs())
+                    .fold(0.0, f64::max);
+                if delta <= tolerance {
+                    return f64::INFINITY;
+                }
+                let kappa = 2.0 * delta / (scale * scale);
+                (8.0 * tolerance / kappa).sqrt()
+            },
+        )
         .collect();
     let mut value = vec![f64::INFINITY; v.len()];
     for (&i, &x) in reps.iter().zip(&at_reps) {
@@ -215,10 +218,12 @@ mod tests {
         let n = 10;
         let mut index: HashMap<[i64; 3], u32> = HashMap::default();
         let (mut v, mut f) = (Vec::new(), Vec::new());
-        let mut at = |g: [i64; 3], v: &mut Vec<P3>| *index.entry(g).or_insert_with(|| {
-            v.push(g.map(|c| 4.0 * c as f64));
-            (v.len() - 1) as u32
-        });
+        let mut at = |g: [i64; 3], v: &mut Vec<P3>| {
+            *index.entry(g).or_insert_with(|| {
+                v.push(g.map(|c| 4.0 * c as f64));
+                (v.len() - 1) as u32
+            })
+        };
         for axis in 0..3 {
             for side in [0, n] {
                 let (u, w) = ((axis + 1) % 3, (axis + 2) % 3);

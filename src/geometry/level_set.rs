@@ -258,7 +258,10 @@ mod tests {
                 let full = ls.query(x);
                 let (answer, around) = ls.query_nearby(x, full.0.abs() + 0.1, 0.1, &nearby);
                 // The same but for triangles equally near (a hair apart).
-                assert!((answer.0 - full.0).abs() < 1e-12 && crate::geometry::vec3::sq(crate::geometry::vec3::sub(answer.1, full.1)) < 1e-24, "at {x:?}: {answer:?} against {full:?}");
+                assert!(
+                    (answer.0 - full.0).abs() < 1e-12 && crate::geometry::vec3::sq(crate::geometry::vec3::sub(answer.1, full.1)) < 1e-24,
+                    "at {x:?}: {answer:?} against {full:?}"
+                );
                 match around {
                     Some(around) => {
                         searched += 1;

@@ -8,10 +8,7 @@ use crate::io::error::IoError;
 
 /// Calls `fill` with a buffered writer on a temporary file next to `path`, then renames it
 /// to `path`. On any error the temporary file is removed and `path` is left untouched.
-pub fn write_atomic(
-    path: &Path,
-    fill: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
-) -> Result<(), IoError> {
+pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>) -> Result<(), IoError> {
     let tmp = temp_path(path);
     let result = (|| {
         let file = File::create(&tmp)?;

@@ -11,7 +11,11 @@ use crate::mesh::TetMesh;
 
 /// Physical surface tag of a boundary face tag (0 = skin, else electrode ID).
 pub fn physical_surface(tag: i32) -> i32 {
-    if tag == 0 { 1 } else { 100 + tag }
+    if tag == 0 {
+        1
+    } else {
+        100 + tag
+    }
 }
 
 /// Writes Gmsh 4.1 ASCII: the tets in physical volume `volume` (1), the boundary faces in `skin` (1) and `electrode-<id>` (100 + id).

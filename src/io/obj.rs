@@ -111,11 +111,7 @@ pub fn read_obj(path: &Path, texture: Option<&Path>) -> Result<SurfaceMesh, IoEr
     Ok(mesh)
 }
 
-fn parse_numbers<'a>(
-    words: impl Iterator<Item = &'a str>,
-    line_no: usize,
-    bad: &impl Fn(usize, String) -> IoError,
-) -> Result<Vec<f64>, IoError> {
+fn parse_numbers<'a>(words: impl Iterator<Item = &'a str>, line_no: usize, bad: &impl Fn(usize, String) -> IoError) -> Result<Vec<f64>, IoError> {
     words
         .map(|w| match w.parse::<f64>() {
             Ok(x) if x.is_finite() => Ok(x),
@@ -126,13 +122,7 @@ fn parse_numbers<'a>(
 }
 
 /// OBJ indices are 1-based; negative ones count back from the last element so far.
-fn resolve_index(
-    s: &str,
-    count: usize,
-    line_no: usize,
-    what: &str,
-    bad: &impl Fn(usize, String) -> IoError,
-) -> Result<u32, IoError> {
+fn resolve_index(s: &str, count: usize, line_no: usize, what: &str, bad: &impl Fn(usize, String) -> IoError) -> Result<u32, IoError> {
     let i: i64 = s.parse().map_err(|_| bad(line_no, format!("expected a {what} index, found '{s}'")))?;
     let idx = if i > 0 { i - 1 } else { count as i64 + i };
     if i == 0 || idx < 0 || idx >= count as i64 {
@@ -151,9 +141,8 @@ fn unit_to_byte(x: f64) -> u8 {
 fn map_kd(obj: &Path, line_no: usize, name: &str) -> Result<Option<PathBuf>, IoError> {
     let dir = obj.parent().unwrap_or(Path::new("."));
     let mtl = dir.join(name);
-    let text = std::fs::read_to_string(&mtl).map_err(|e| {
-        IoError::malformed(obj, At::Line(line_no), format!("material library {} cannot be read: {e}", mtl.display()))
-    })?;
+    let text = std::fs::read_to_string(&mtl)
+        .map_err(|e| IoError::malformed(obj, At::Line(line_no), format!("material library {} cannot be read: {e}", mtl.display())))?;
     for line in text.lines() {
         let line = line.trim();
         if let Some(rest) = line.strip_prefix("map_Kd") {

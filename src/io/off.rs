@@ -25,7 +25,12 @@ pub fn read_off(path: &Path) -> Result<SurfaceMesh, IoError> {
         return Err(bad(*l, format!("expected 'OFF', found '{}'", head[0])));
     }
     // Counts may follow `OFF` on the same line or stand on the next.
-    let (l, counts) = if head.len() >= 3 { (l, &head[1..]) } else { let (l, c) = row("the counts")?; (l, &c[..]) };
+    let (l, counts) = if head.len() >= 3 {
+        (l, &head[1..])
+    } else {
+        let (l, c) = row("the counts")?;
+        (l, &c[..])
+    };
     let count = |k: usize, what: &str| -> Result<usize, IoError> {
         counts.get(k).and_then(|w| w.parse().ok()).ok_or_else(|| bad(*l, format!("expected the {what} count")))
     };

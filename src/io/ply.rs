@@ -139,7 +139,8 @@ fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header, IoError> {
             }
             ["property", ty, name] => {
                 let el = elements.last_mut().ok_or_else(|| bad(line_no, "property before any element".into()))?;
-                let ty = Scalar::parse(ty).ok_or_else(|| bad(line_no, format!("unknown property type '{ty}' (expected char, uchar, short, ushort, int, uint, float, double)")))?;
+                let ty = Scalar::parse(ty)
+                    .ok_or_else(|| bad(line_no, format!("unknown property type '{ty}' (expected char, uchar, short, ushort, int, uint, float, double)")))?;
                 el.properties.push(Property::Scalar { name: name.to_string(), ty });
             }
             ["end_header"] => break,
@@ -183,8 +184,7 @@ impl Body<'_> {
             return Err(IoError::malformed(self.path, At::Line(self.line), format!("file ends while reading {what}")));
         }
         let word = std::str::from_utf8(&self.bytes[start..self.pos]).unwrap_or("?");
-        word.parse::<f64>()
-            .map_err(|_| IoError::malformed(self.path, At::Line(self.line), format!("expected a number for {what}, found '{word}'")))
+        word.parse::<f64>().map_err(|_| IoError::malformed(self.path, At::Line(self.line), format!("expected a number for {what}, found '{word}'")))
     }
 
     fn read_binary(&mut self, ty: Scalar, what: &str) -> Result<f64, IoError> {
@@ -283,10 +283,7 @@ pub fn read_ply(path: &Path, texture: Option<&Path>) -> Result<SurfaceMesh, IoEr
         v.push(p);
     }
 
-    let indices = face
-        .get("vertex_indices")
-        .or_else(|| face.get("vertex_index"))
-        .ok_or_else(|| whole("face element has no 'vertex_indices' list".into()))?;
+    let indices = face.get("vertex_indices").or_else(|| face.get("vertex_index")).ok_or_else(|| whole("face element has no 'vertex_indices' list".into()))?;
     let offsets = indices.offsets.as_ref().ok_or_else(|| whole("'vertex_indices' is not a list".into()))?;
     // Each polygon is fan-triangulated; `corner_of` maps triangle corners back to polygon corners.
     let mut f = Vec::new();
@@ -310,9 +307,7 @@ pub fn read_ply(path: &Path, texture: Option<&Path>) -> Result<SurfaceMesh, IoEr
     mesh.colour = vertex_colour(vertex);
     mesh.uv = corner_uv(path, &cols, vertex, face, &mesh.f, &corner_of, offsets)?;
 
-    let texture_path = texture
-        .map(Path::to_path_buf)
-        .or_else(|| header.texture_file.as_ref().map(|t| path.parent().unwrap_or(Path::new(".")).join(t)));
+    let texture_path = texture.map(Path::to_path_buf).or_else(|| header.texture_file.as_ref().map(|t| path.parent().unwrap_or(Path::new(".")).join(t)));
     if let Some(tp) = texture_path {
         if mesh.uv.is_some() && (texture.is_some() || tp.exists()) {
             mesh.texture = Some(read_texture(&tp)?);
@@ -328,11 +323,7 @@ fn vertex_colour(vertex: &HashMap<String, Column>) -> Option<Vec<[u8; 3]>> {
     names.iter().find_map(|n| {
         let c: Vec<&Column> = n.iter().map(|k| vertex.get(*k)).collect::<Option<_>>()?;
         let scale = if c[0].is_float { 255.0 } else { 1.0 };
-        Some(
-            (0..c[0].values.len())
-                .map(|i| std::array::from_fn(|k| (c[k].values[i] * scale).round().clamp(0.0, 255.0) as u8))
-                .collect(),
-        )
+        Some((0..c[0].values.len()).map(|i| std::array::from_fn(|k| (c[k].values[i] * scale).round().clamp(0.0, 255.0) as u8)).collect())
     })
 }
 

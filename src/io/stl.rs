@@ -58,8 +58,9 @@ fn read_binary(path: &Path, bytes: &[u8]) -> Result<Vec<[[f64; 3]; 3]>, IoError>
 }
 
 fn read_ascii(path: &Path, bytes: &[u8]) -> Result<Vec<[[f64; 3]; 3]>, IoError> {
-    let text = std::str::from_utf8(bytes)
-        .map_err(|e| IoError::malformed(path, At::Byte(e.valid_up_to() as u64), "neither a binary STL (size does not match its triangle count) nor ASCII text"))?;
+    let text = std::str::from_utf8(bytes).map_err(|e| {
+        IoError::malformed(path, At::Byte(e.valid_up_to() as u64), "neither a binary STL (size does not match its triangle count) nor ASCII text")
+    })?;
     if !text.trim_start().starts_with("solid") {
         return Err(IoError::malformed(path, At::Line(1), "ASCII STL must start with 'solid'"));
     }
@@ -83,9 +84,11 @@ fn read_ascii(path: &Path, bytes: &[u8]) -> Result<Vec<[[f64; 3]; 3]>, IoError> 
                 }
                 let mut p = [0.0; 3];
                 for (k, s) in nums.iter().enumerate() {
-                    p[k] = s.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| {
-                        IoError::malformed(path, At::Line(line_no), format!("expected a finite number, found '{s}'"))
-                    })?;
+                    p[k] = s
+                        .parse::<f64>()
+                        .ok()
+                        .filter(|x| x.is_finite())
+                        .ok_or_else(|| IoError::malformed(path, At::Line(line_no), format!("expected a finite number, found '{s}'")))?;
                 }
                 corners.push(p);
             }

@@ -9,8 +9,7 @@ use crate::mesh::Texture;
 /// Reads a texture image; a missing or undecodable file is an error naming it.
 pub fn read_texture(path: &Path) -> Result<Texture, IoError> {
     let bytes = std::fs::read(path).map_err(|source| IoError::Open { path: path.into(), source })?;
-    let img = image::load_from_memory(&bytes)
-        .map_err(|e| IoError::malformed(path, At::Whole, format!("not a readable PNG, JPEG or BMP image: {e}")))?;
+    let img = image::load_from_memory(&bytes).map_err(|e| IoError::malformed(path, At::Whole, format!("not a readable PNG, JPEG or BMP image: {e}")))?;
     Ok(Texture { image: img.to_rgb8(), source: Some(path.to_path_buf()) })
 }
 

@@ -11,8 +11,8 @@
 
 use crate::hash::HashMap;
 
-use crate::mesh::{SurfaceMesh, TaggedSurface};
 use crate::geometry::vec3::{cross, dot, norm, sub, P3};
+use crate::mesh::{SurfaceMesh, TaggedSurface};
 
 /// One electrode's outline: its ID, centre, radius and the contour points in order.
 #[derive(Debug, Clone)]
@@ -25,7 +25,6 @@ pub struct Outline {
     /// be drawn edge for edge.
     pub shifted: Vec<P3>,
 }
-
 
 /// The edges of `f` between triangles of different electrodes (`face_electrode`, 0 for
 /// skin), each (smaller vertex first) with the electrode it bounds.
@@ -43,7 +42,11 @@ fn unit_normal(v: &[P3], t: [u32; 3]) -> P3 {
     let [a, b, c] = t.map(|i| v[i as usize]);
     let n = cross(sub(b, a), sub(c, a));
     let l = norm(n);
-    if l > 0.0 { n.map(|x| x / l) } else { [0.0; 3] }
+    if l > 0.0 {
+        n.map(|x| x / l)
+    } else {
+        [0.0; 3]
+    }
 }
 
 fn key(a: u32, b: u32) -> (u32, u32) {
@@ -357,7 +360,11 @@ pub fn draw_contours(surface: &SurfaceMesh, outlines: &[Outline], reach: f64) ->
     let second = draw_with(surface, outlines, reach, &again);
     let drawn = |d: &TaggedSurface| d.exact.iter().filter(|e| **e).count();
     log::debug!("outlines drawn half a side on where they were not: {} of {} drawn, {} before", drawn(&second), outlines.len(), drawn(&first));
-    if drawn(&second) > drawn(&first) { second } else { first }
+    if drawn(&second) > drawn(&first) {
+        second
+    } else {
+        first
+    }
 }
 
 /// `draw_contours` with the `shifted` points of the outlines marked.
@@ -490,7 +497,8 @@ mod tests {
     fn grid(n: usize) -> SurfaceMesh {
         let v: Vec<P3> = (0..=n).flat_map(|j| (0..=n).map(move |i| [i as f64, j as f64, 0.0])).collect();
         let id = |i: usize, j: usize| (j * (n + 1) + i) as u32;
-        let f = (0..n).flat_map(|j| (0..n).flat_map(move |i| [[id(i, j), id(i + 1, j), id(i + 1, j + 1)], [id(i, j), id(i + 1, j + 1), id(i, j + 1)]])).collect();
+        let f =
+            (0..n).flat_map(|j| (0..n).flat_map(move |i| [[id(i, j), id(i + 1, j), id(i + 1, j + 1)], [id(i, j), id(i + 1, j + 1), id(i, j + 1)]])).collect();
         SurfaceMesh::new(v, f)
     }
 
@@ -525,13 +533,22 @@ mod tests {
             assert!(norm(sub(p, q)) >= 0.15, "edge {pair:?} of length {} (path {line:?})", norm(sub(p, q)));
         }
         // The surface is still a grid's: every triangle facing up, the area the same.
-        let area: f64 = w.f.iter().map(|t| {
-            let [a, b, c] = t.map(|i| w.v[i as usize]);
-            let n = cross(sub(b, a), sub(c, a));
-            assert!(n[2] > 0.0, "{t:?} turned over");
-            0.5 * n[2]
-        }).sum();
-        let before: f64 = s.f.iter().map(|t| { let [a, b, c] = t.map(|i| s.v[i as usize]); 0.5 * cross(sub(b, a), sub(c, a))[2] }).sum();
+        let area: f64 =
+            w.f.iter()
+                .map(|t| {
+                    let [a, b, c] = t.map(|i| w.v[i as usize]);
+                    let n = cross(sub(b, a), sub(c, a));
+                    assert!(n[2] > 0.0, "{t:?} turned over");
+                    0.5 * n[2]
+                })
+                .sum();
+        let before: f64 =
+            s.f.iter()
+                .map(|t| {
+                    let [a, b, c] = t.map(|i| s.v[i as usize]);
+                    0.5 * cross(sub(b, a), sub(c, a))[2]
+                })
+                .sum();
         assert!((area - before).abs() < 1e-9, "{area} against {before}");
     }
 
@@ -540,18 +557,27 @@ mod tests {
         let s = grid(20);
         let (c, r) = ([10.0, 10.0, 0.0], 4.0);
         let n = 24;
-        let points: Vec<P3> = (0..n).map(|k| {
-            let a = std::f64::consts::TAU * k as f64 / n as f64;
-            [c[0] + r * a.cos(), c[1] + r * a.sin(), 0.0]
-        }).collect();
+        let points: Vec<P3> = (0..n)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                [c[0] + r * a.cos(), c[1] + r * a.sin(), 0.0]
+            })
+            .collect();
         let d = draw_contours(&s, &[Outline { id: 7, centre: c, radius: r, points: points.clone(), shifted: Vec::new() }], 0.75);
         assert_eq!(d.exact, vec![true]);
         // The tagged faces are exactly the polygon: their area is the polygon's.
         let polygon = 0.5 * n as f64 * r * r * (std::f64::consts::TAU / n as f64).sin();
-        let tagged: f64 = d.surface.f.iter().zip(&d.face_electrode).filter(|(_, &e)| e == 7).map(|(t, _)| {
-            let [a, b, cc] = t.map(|i| d.surface.v[i as usize]);
-            0.5 * norm(cross(sub(b, a), sub(cc, a)))
-        }).sum();
+        let tagged: f64 = d
+            .surface
+            .f
+            .iter()
+            .zip(&d.face_electrode)
+            .filter(|(_, &e)| e == 7)
+            .map(|(t, _)| {
+                let [a, b, cc] = t.map(|i| d.surface.v[i as usize]);
+                0.5 * norm(cross(sub(b, a), sub(cc, a)))
+            })
+            .sum();
         assert!((tagged - polygon).abs() < 1e-9 * polygon, "{tagged} vs {polygon}");
         // Every contour point is a vertex.
         for p in &points {

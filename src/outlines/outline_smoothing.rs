@@ -8,10 +8,10 @@
 //! triangles, in the tangent plane and back onto the surface, where that raises their
 //! triangles' least angle and turns none over. The outlines' and creases' vertices stay.
 
-use crate::hash::HashSet;
-use crate::mesh::SurfaceMesh;
 use crate::geometry::measures::min_angle;
 use crate::geometry::vec3::{cross, dot, norm, sub, P3};
+use crate::hash::HashSet;
+use crate::mesh::SurfaceMesh;
 
 /// What the mending did.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -201,18 +201,38 @@ mod tests {
     }
 
     fn worst(s: &SurfaceMesh) -> f64 {
-        s.f.iter().map(|t| { let [a, b, c] = t.map(|i| s.v[i as usize]); min_angle(a, b, c) }).fold(180.0, f64::min)
+        s.f.iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| s.v[i as usize]);
+                min_angle(a, b, c)
+            })
+            .fold(180.0, f64::min)
     }
 
     #[test]
     fn a_vertex_pulled_aside_next_to_an_outline_goes_back_and_the_outline_stays() {
         let mut s = grid(6);
         // The "electrode": the cells with x < 3 (an outline along x = 3).
-        let tags: Vec<u32> = s.f.iter().map(|t| { let c = (s.v[t[0] as usize][0] + s.v[t[1] as usize][0] + s.v[t[2] as usize][0]) / 3.0; u32::from(c < 3.0) }).collect();
+        let tags: Vec<u32> =
+            s.f.iter()
+                .map(|t| {
+                    let c = (s.v[t[0] as usize][0] + s.v[t[1] as usize][0] + s.v[t[2] as usize][0]) / 3.0;
+                    u32::from(c < 3.0)
+                })
+                .collect();
         let pulled = 3 * 7 + 4; // (4, 3): one column off the outline
         s.v[pulled] = [4.6, 3.3, 0.0];
         let outline_before: Vec<P3> = (0..=6).map(|y| s.v[y * 7 + 3]).collect();
-        let area = |s: &SurfaceMesh, tags: &[u32]| s.f.iter().zip(tags).filter(|(_, &e)| e == 1).map(|(t, _)| { let [a, b, c] = t.map(|i| s.v[i as usize]); 0.5 * norm(cross(sub(b, a), sub(c, a))) }).sum::<f64>();
+        let area = |s: &SurfaceMesh, tags: &[u32]| {
+            s.f.iter()
+                .zip(tags)
+                .filter(|(_, &e)| e == 1)
+                .map(|(t, _)| {
+                    let [a, b, c] = t.map(|i| s.v[i as usize]);
+                    0.5 * norm(cross(sub(b, a), sub(c, a)))
+                })
+                .sum::<f64>()
+        };
         let before = worst(&s);
         let done = mend_round_outlines(&mut s, &tags, &[], &|p: P3| [p[0], p[1], 0.0]);
         assert!(done.moves > 0, "{done:?}");

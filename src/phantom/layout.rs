@@ -4,8 +4,8 @@ use std::f64::consts::TAU;
 
 use rand::Rng;
 
-use crate::phantom::shape::Shape;
 use crate::geometry::vec3::{cross, dot, normalise, sub};
+use crate::phantom::shape::Shape;
 
 /// A marker placed on the shape (local frame): chart position, centre, normal and the
 /// in-plane direction of its first sector's start edge.
@@ -75,11 +75,18 @@ fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
 
 fn circumference(shape: &Shape, sigma: f64) -> f64 {
     let n = 128;
-    let pts: Vec<[f64; 3]> = (0..n).map(|i| {
-        let a = TAU * i as f64 / n as f64;
-        shape.point(sigma * a.cos(), sigma * a.sin())
-    }).collect();
-    (0..n).map(|i| { let d = sub(pts[(i + 1) % n], pts[i]); dot(d, d).sqrt() }).sum()
+    let pts: Vec<[f64; 3]> = (0..n)
+        .map(|i| {
+            let a = TAU * i as f64 / n as f64;
+            shape.point(sigma * a.cos(), sigma * a.sin())
+        })
+        .collect();
+    (0..n)
+        .map(|i| {
+            let d = sub(pts[(i + 1) % n], pts[i]);
+            dot(d, d).sqrt()
+        })
+        .sum()
 }
 
 /// Places `count` holes (diameters 1-5 mm) on the skin, clear of the markers and each other.
@@ -95,7 +102,10 @@ pub fn place_holes(shape: &Shape, count: usize, markers: &[Placed], marker_radiu
         let diameter = rng.random_range(1.0..5.0);
         let chart = [s * phi.cos(), s * phi.sin()];
         let centre = shape.point(chart[0], chart[1]);
-        let far = |c: [f64; 3], min: f64| { let d = sub(c, centre); dot(d, d).sqrt() > min };
+        let far = |c: [f64; 3], min: f64| {
+            let d = sub(c, centre);
+            dot(d, d).sqrt() > min
+        };
         if markers.iter().all(|m| far(m.centre, marker_radius + diameter / 2.0 + 3.0)) && holes.iter().all(|h| far(h.centre, 10.0)) {
             holes.push(Hole { chart, centre, diameter });
         }

@@ -20,10 +20,10 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::electrodes::codebook::{code_of, code_string};
+use crate::geometry::vec3::{dot, sub};
 use crate::io::texture::{write_image, ImageFormat};
 use crate::io::IoError;
 use crate::mesh::{SurfaceMesh, Texture};
-use crate::geometry::vec3::{dot, sub};
 use shape::Shape;
 
 /// What to make. `Default` is the demo's phantom.
@@ -151,11 +151,8 @@ pub fn generate(params: &Params) -> Result<Phantom, PhantomError> {
     let cut_sigma = shape.sigma_of_tau(1.0);
     let half = if params.closed { cut_sigma } else { rim_start + shape.rim } + 2.0 * params.resolution;
 
-    let skin = if params.closed {
-        closed_mesh(&shape, cut_sigma, params.resolution, &mut rng)
-    } else {
-        open_mesh(&shape, params.resolution, &edge, &holes, &mut rng)
-    };
+    let skin =
+        if params.closed { closed_mesh(&shape, cut_sigma, params.resolution, &mut rng) } else { open_mesh(&shape, params.resolution, &edge, &holes, &mut rng) };
     let SkinMesh { chart, f, on_rim, cap } = skin;
 
     // Geometry: analytic points, 0.1 mm normal noise on the skin, then a rigid motion
@@ -269,11 +266,14 @@ fn open_mesh(shape: &Shape, h: f64, edge: &impl Fn(f64) -> f64, holes: &[layout:
     for hole in holes {
         // Triangles whose centroid lies in the hole go; a hole smaller than the triangles
         // takes the one nearest its centre, so that every hole is really there.
-        let dist: Vec<f64> = tris.iter().map(|t| {
-            let c = centroid(t);
-            let d = sub(shape.point(c[0], c[1]), hole.centre);
-            dot(d, d).sqrt()
-        }).collect();
+        let dist: Vec<f64> = tris
+            .iter()
+            .map(|t| {
+                let c = centroid(t);
+                let d = sub(shape.point(c[0], c[1]), hole.centre);
+                dot(d, d).sqrt()
+            })
+            .collect();
         let nearest = (0..tris.len()).min_by(|&a, &b| dist[a].total_cmp(&dist[b]));
         let mut k = 0;
         tris.retain(|_| {
@@ -305,13 +305,24 @@ fn closed_mesh(shape: &Shape, cut: f64, h: f64, rng: &mut impl Rng) -> SkinMesh 
             .sum()
     };
     let n_rim = (rim_len / h).round().max(12.0) as usize;
-    let mut chart: Vec<[f64; 2]> = (0..n_rim).map(|i| { let a = TAU * i as f64 / n_rim as f64; [cut * a.cos(), cut * a.sin()] }).collect();
+    let mut chart: Vec<[f64; 2]> = (0..n_rim)
+        .map(|i| {
+            let a = TAU * i as f64 / n_rim as f64;
+            [cut * a.cos(), cut * a.sin()]
+        })
+        .collect();
     let chart_step = TAU * cut / n_rim as f64;
     chart.extend(triangulate::hex_points(cut, h, 0.22, rng, |x, y| x.hypot(y) < cut - 0.6 * chart_step.min(h)));
     let f = triangulate::delaunay(&chart);
     let mut on_rim = vec![false; chart.len()];
     on_rim[..n_rim].iter_mut().for_each(|r| *r = true);
-    let ring: Vec<[f64; 2]> = chart[..n_rim].iter().map(|c| { let p = shape.point(c[0], c[1]); [p[0], p[1]] }).collect();
+    let ring: Vec<[f64; 2]> = chart[..n_rim]
+        .iter()
+        .map(|c| {
+            let p = shape.point(c[0], c[1]);
+            [p[0], p[1]]
+        })
+        .collect();
     let cap = triangulate::cap(&ring, h, rng);
     SkinMesh { chart, f, on_rim, cap: Some(cap) }
 }

@@ -6,8 +6,8 @@
 //! angle φ maps to that profile at azimuth φ, scaled by the asymmetric base radius R(φ),
 //! with a nipple bump and a pendant droop. Near σ = 0 the map is smooth (r ≈ σ).
 
-use rand::Rng;
 use crate::geometry::vec3::{cross, normalise, sub};
+use rand::Rng;
 
 type P3 = [f64; 3];
 
@@ -146,7 +146,3 @@ impl Shape {
         normalise(cross(dx, dy))
     }
 }
-
-
-
-

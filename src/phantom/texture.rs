@@ -7,10 +7,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+use crate::electrodes::codebook::Code;
+use crate::geometry::vec3::{dot, sub};
 use crate::phantom::layout::Placed;
 use crate::phantom::shape::Shape;
-use crate::geometry::vec3::{dot, sub};
-use crate::electrodes::codebook::Code;
 
 /// How this scan looks: drawn once per seed.
 #[derive(Debug, Clone)]
@@ -55,16 +55,7 @@ impl Look {
 
 /// Renders the `size`×`size` texture of the chart square [-half, half]² (row 0 at the top,
 /// v = 1). `codes[i]` are the sector colours of `markers[i]`, counter-clockwise from `e1`.
-pub fn render(
-    shape: &Shape,
-    half: f64,
-    size: u32,
-    markers: &[Placed],
-    codes: &[Code],
-    radius: f64,
-    look: &Look,
-    seed: u64,
-) -> image::RgbImage {
+pub fn render(shape: &Shape, half: f64, size: u32, markers: &[Placed], codes: &[Code], radius: f64, look: &Look, seed: u64) -> image::RgbImage {
     let texel = 2.0 * half / size as f64;
     // Coarse chart grid of the markers that may cover each cell.
     let cell = 4.0 * radius;

@@ -154,10 +154,12 @@ mod tests {
     #[test]
     fn a_wavy_rim_gives_a_plane_above_its_highest_point() {
         // A rim round z ≈ 0 with ±1 waves; the bulk is above (z up to 10).
-        let mut v: Vec<P3> = (0..64).map(|i| {
-            let a = i as f64 / 64.0 * std::f64::consts::TAU;
-            [10.0 * a.cos(), 10.0 * a.sin(), (3.0 * a).sin()]
-        }).collect();
+        let mut v: Vec<P3> = (0..64)
+            .map(|i| {
+                let a = i as f64 / 64.0 * std::f64::consts::TAU;
+                [10.0 * a.cos(), 10.0 * a.sin(), (3.0 * a).sin()]
+            })
+            .collect();
         v.push([0.0, 0.0, 10.0]);
         let rim: Vec<u32> = (0..64).collect();
         let p = base_plane(&v, &rim, 0.5);
@@ -214,7 +216,12 @@ mod tests {
     /// A bell: z = 0.1 (20 − r)² for r from 20 down to 10, a brim that steepens from 0° at
     /// z = 0 to 63° at z = 10 (the skin's angle at height z is atan(0.2 √(10 z))).
     fn bell() -> (Vec<P3>, Vec<[u32; 3]>) {
-        let profile: Vec<(f64, f64)> = (0..=80).map(|i| { let r = 20.0 - 10.0 * i as f64 / 80.0; (r, 0.1 * (20.0 - r) * (20.0 - r)) }).collect();
+        let profile: Vec<(f64, f64)> = (0..=80)
+            .map(|i| {
+                let r = 20.0 - 10.0 * i as f64 / 80.0;
+                (r, 0.1 * (20.0 - r) * (20.0 - r))
+            })
+            .collect();
         revolved(&profile, 64)
     }
 

@@ -4,8 +4,8 @@
 
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
-use crate::surface::base_plane::Plane;
 use crate::geometry::vec3::{cross, dot, normalise, P3};
+use crate::surface::base_plane::Plane;
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CapError {

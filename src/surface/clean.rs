@@ -6,11 +6,11 @@ use crate::hash::HashMap;
 
 use serde::Serialize;
 
-use crate::mesh::SurfaceMesh;
 use crate::geometry::measures::{triangle_area, triangle_centroid};
 use crate::geometry::orient::orient_consistently;
 use crate::geometry::topology::UnionFind;
 use crate::geometry::vec3::{norm, sub, P3};
+use crate::mesh::SurfaceMesh;
 
 /// What cleaning did, with the places where it changed the surface.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -152,7 +152,11 @@ pub fn mean_edge(v: &[P3], f: &[[u32; 3]]) -> f64 {
     }
     let s: f64 = f.iter().map(|t| (0..3).map(|k| norm(sub(v[t[k] as usize], v[t[(k + 1) % 3] as usize]))).sum::<f64>()).sum();
     let m = s / (3 * f.len()) as f64;
-    if m > 0.0 { m } else { 1.0 }
+    if m > 0.0 {
+        m
+    } else {
+        1.0
+    }
 }
 
 fn mid(a: P3, b: P3) -> P3 {
@@ -331,7 +335,17 @@ mod tests {
     fn merges_drops_and_keeps_the_big_piece() {
         // Two triangles of a square written with separate vertices, a repeated triangle,
         // a degenerate one, and a small far triangle.
-        let v = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0], [5.0, 5.0, 5.0], [5.1, 5.0, 5.0], [5.0, 5.1, 5.0]];
+        let v = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [5.0, 5.0, 5.0],
+            [5.1, 5.0, 5.0],
+            [5.0, 5.1, 5.0],
+        ];
         let f = vec![[0, 1, 2], [3, 4, 5], [0, 1, 2], [0, 1, 1], [6, 7, 8]];
         let (m, r) = clean(&SurfaceMesh::new(v, f));
         assert_eq!(r.merged_vertices, 2);
@@ -346,7 +360,18 @@ mod tests {
     #[test]
     fn cuts_a_non_manifold_edge_and_splits_a_bowtie_vertex() {
         // Three triangles on edge 0-1; two triangles touching at vertex 5 only.
-        let v = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 1.0, 0.0], [0.5, -1.0, 0.0], [0.5, 0.0, 0.5], [3.0, 0.0, 0.0], [4.0, 0.0, 0.0], [4.0, 1.0, 0.0], [2.0, 0.0, 0.0], [2.0, 1.0, 0.0]];
+        let v = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.5, 1.0, 0.0],
+            [0.5, -1.0, 0.0],
+            [0.5, 0.0, 0.5],
+            [3.0, 0.0, 0.0],
+            [4.0, 0.0, 0.0],
+            [4.0, 1.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [2.0, 1.0, 0.0],
+        ];
         let f = vec![[0, 1, 2], [1, 0, 3], [0, 1, 4], [5, 6, 7], [5, 9, 8], [0, 3, 8]];
         let (m, r) = clean(&SurfaceMesh::new(v, f));
         assert_eq!(r.non_manifold_edges.len(), 1);

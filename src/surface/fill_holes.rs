@@ -8,9 +8,9 @@ use crate::hash::HashSet;
 use serde::Serialize;
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
+use crate::bridge::vtk;
 use crate::geometry::boundary_loops::{boundary_loops, loop_extent, loop_length};
 use crate::geometry::orient::orient_consistently;
-use crate::bridge::vtk;
 use crate::geometry::vec3::{cross, dot, normalise, P3};
 
 /// One hole and how it was closed.
@@ -32,10 +32,8 @@ pub fn fill_holes(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, keep_open: &[u32]) -> 
     if loops.is_empty() {
         return Ok(Vec::new());
     }
-    let mut holes: Vec<Hole> = loops
-        .iter()
-        .map(|l| Hole { centre: loop_extent(v, l).0, perimeter: loop_length(v, l), vertices: l.len(), filled_by: String::new() })
-        .collect();
+    let mut holes: Vec<Hole> =
+        loops.iter().map(|l| Hole { centre: loop_extent(v, l).0, perimeter: loop_length(v, l), vertices: l.len(), filled_by: String::new() }).collect();
     let largest = loops.iter().map(|l| loop_extent(v, l).1).fold(0.0, f64::max);
     let base = base_loops.iter().map(|l| loop_extent(v, l).1).fold(f64::MAX, f64::min);
     // VTK sees only the triangles round the holes. The outer edge of that ring is a loop
@@ -117,10 +115,12 @@ fn plane_patch(v: &[P3], l: &[u32]) -> Option<Vec<[u32; 3]>> {
         return None;
     }
     // Signed area tells which way the loop runs in (u, w).
-    let area2: f64 = (0..l.len()).map(|k| {
-        let (a, b) = (pts[k], pts[(k + 1) % l.len()]);
-        a.x * b.y - b.x * a.y
-    }).sum();
+    let area2: f64 = (0..l.len())
+        .map(|k| {
+            let (a, b) = (pts[k], pts[(k + 1) % l.len()]);
+            a.x * b.y - b.x * a.y
+        })
+        .sum();
     let inside = |p: [f64; 2]| {
         let mut odd = false;
         for k in 0..l.len() {
@@ -140,5 +140,9 @@ fn plane_patch(v: &[P3], l: &[u32]) -> Option<Vec<[u32; 3]>> {
             out.push(if area2 > 0.0 { [l[a], l[c], l[b]] } else { [l[a], l[b], l[c]] });
         }
     }
-    if out.len() + 2 == l.len() { Some(out) } else { None }
+    if out.len() + 2 == l.len() {
+        Some(out)
+    } else {
+        None
+    }
 }

@@ -8,22 +8,22 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::surface::base_plane::{base_plane, Plane};
-use crate::geometry::boundary_loops::{boundary_loops, loop_extent, loop_length};
-use crate::surface::cap::{cap, CapError};
-use crate::surface::clean::{clean, CleanReport};
-use crate::geometry::measures::{min_angle, triangle_area, triangle_centroid};
-use crate::geometry::colour_transfer::transfer_colour;
-use crate::surface::fill_holes::{fill_holes, Hole};
-use crate::geometry::orient::{orient_outward, signed_volume};
-use crate::geometry::projector::{LineProjector, Projector};
-use crate::surface::remesh::{remesh, Reference, RemeshReport};
-use crate::surface::self_intersection::self_intersections;
-use crate::geometry::topology::topology;
 use crate::bridge::vtk::{self, VtkError};
 use crate::format::g;
-use crate::mesh::SurfaceMesh;
+use crate::geometry::boundary_loops::{boundary_loops, loop_extent, loop_length};
+use crate::geometry::colour_transfer::transfer_colour;
+use crate::geometry::measures::{min_angle, triangle_area, triangle_centroid};
+use crate::geometry::orient::{orient_outward, signed_volume};
+use crate::geometry::projector::{LineProjector, Projector};
+use crate::geometry::topology::topology;
 use crate::geometry::vec3::{norm, sub, P3};
+use crate::mesh::SurfaceMesh;
+use crate::surface::base_plane::{base_plane, Plane};
+use crate::surface::cap::{cap, CapError};
+use crate::surface::clean::{clean, CleanReport};
+use crate::surface::fill_holes::{fill_holes, Hole};
+use crate::surface::remesh::{remesh, Reference, RemeshReport};
+use crate::surface::self_intersection::self_intersections;
 
 /// Peak bytes per output triangle of a fix (0.79 KB measured: the phantom at h = 0.3,
 /// 642k triangles, 506 MB).
@@ -208,7 +208,9 @@ fn fix_lifting(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3)
     let mut attempt = params.clone();
     loop {
         match fix_once(scan, &attempt, size) {
-            Err(FixError::Crossing { at, at_rim: true, .. }) if matches!(params.plane, PlaneChoice::Auto) && attempt.lift < params.lift + 1.4 * attempt.h.unwrap_or(0.0) => {
+            Err(FixError::Crossing { at, at_rim: true, .. })
+                if matches!(params.plane, PlaneChoice::Auto) && attempt.lift < params.lift + 1.4 * attempt.h.unwrap_or(0.0) =>
+            {
                 let h = attempt.h.unwrap_or(0.0);
                 log::info!("fix: the skin crosses itself next to the rim at ({:.1}, {:.1}, {:.1}): base plane raised {} more", at[0], at[1], at[2], g(0.5 * h));
                 attempt.lift += 0.5 * h;
@@ -349,7 +351,13 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
                 lap("clip", &mut clock);
                 if let Some(l) = off.first() {
                     let (centre, _) = loop_extent(&v, l);
-                    return Err(FixError::Check(format!("after clipping, an open edge of {} vertices near ({:.1}, {:.1}, {:.1}) is not on the plane", l.len(), centre[0], centre[1], centre[2])));
+                    return Err(FixError::Check(format!(
+                        "after clipping, an open edge of {} vertices near ({:.1}, {:.1}, {:.1}) is not on the plane",
+                        l.len(),
+                        centre[0],
+                        centre[1],
+                        centre[2]
+                    )));
                 }
                 if !on.is_empty() {
                     cap_triangles = cap(&mut v, &mut f, &on, &p, h)?;
@@ -364,13 +372,24 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     orient_outward(&v, &mut f);
     let closed = topology(v.len(), &f);
     if closed.boundary_edges > 0 || closed.non_manifold_edges > 0 {
-        return Err(FixError::Check(format!("after capping and hole filling: {} open edges, {} non-manifold edges", closed.boundary_edges, closed.non_manifold_edges)));
+        return Err(FixError::Check(format!(
+            "after capping and hole filling: {} open edges, {} non-manifold edges",
+            closed.boundary_edges, closed.non_manifold_edges
+        )));
     }
     let volume_closed = signed_volume(&v, &f);
     let angles_before = angle_report(&v, &f);
 
     // Remesh on the closed surface, the rim kept as a line.
-    let mut rim: Vec<[u32; 2]> = rim_loops.iter().flat_map(|l| (0..l.len()).map(move |k| { let (a, b) = (l[k], l[(k + 1) % l.len()]); [a.min(b), a.max(b)] })).collect();
+    let mut rim: Vec<[u32; 2]> = rim_loops
+        .iter()
+        .flat_map(|l| {
+            (0..l.len()).map(move |k| {
+                let (a, b) = (l[k], l[(k + 1) % l.len()]);
+                [a.min(b), a.max(b)]
+            })
+        })
+        .collect();
     if rim.is_empty() {
         // A closed scan's own creases (the cap's rim is the crease of a capped one).
         rim.extend(creases(&v, &f, 3.0 * h));
@@ -401,7 +420,17 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     }
     let at_vertices: Vec<f64> = {
         use rayon::prelude::*;
-        v.par_iter().zip(&ring_curvature).map(|(&x, &ring)| { let s = size.map_or(h, |s| s(x)); if ring >= s { s } else { combined(x) } }).collect()
+        v.par_iter()
+            .zip(&ring_curvature)
+            .map(|(&x, &ring)| {
+                let s = size.map_or(h, |s| s(x));
+                if ring >= s {
+                    s
+                } else {
+                    combined(x)
+                }
+            })
+            .collect()
     };
     let size: &(dyn Fn(P3) -> f64 + Sync) = &combined;
     let (rv, mut rf, feat, remesh_report) = remesh(&v, &f, &rim, size, Some(at_vertices), &reference, params.iterations);
@@ -526,7 +555,8 @@ fn clip_at(v: &[P3], f: &[[u32; 3]], p: &Plane, h: f64, area: f64) -> Result<(Su
     if piece.f.is_empty() {
         return Err(FixError::NothingKept(p.coefficients()));
     }
-    let (on, off): (Vec<Vec<u32>>, Vec<Vec<u32>>) = boundary_loops(&piece.v, &piece.f).into_iter().partition(|l| l.iter().all(|&i| p.height(piece.v[i as usize]).abs() <= tol));
+    let (on, off): (Vec<Vec<u32>>, Vec<Vec<u32>>) =
+        boundary_loops(&piece.v, &piece.f).into_iter().partition(|l| l.iter().all(|&i| p.height(piece.v[i as usize]).abs() <= tol));
     Ok((piece, on, off))
 }
 

@@ -55,7 +55,13 @@ pub fn remesh(
         let flip = clock.elapsed().as_secs_f64();
         m.relax(reference, size);
         let live = m.face_alive.iter().filter(|a| **a).count();
-        log::debug!("remesh iteration {}: {live} triangles; split {split:.2} s, collapse {:.2} s, flip {:.2} s, relax {:.2} s", report.iterations, collapse - split, flip - collapse, clock.elapsed().as_secs_f64() - flip);
+        log::debug!(
+            "remesh iteration {}: {live} triangles; split {split:.2} s, collapse {:.2} s, flip {:.2} s, relax {:.2} s",
+            report.iterations,
+            collapse - split,
+            flip - collapse,
+            clock.elapsed().as_secs_f64() - flip
+        );
     }
     report.flips += m.flip_angles();
     report.collapses += m.collapse_needles();
@@ -107,7 +113,17 @@ impl Work {
             feature_vertex[b as usize] = true;
             feature_edge.insert(key(a, b));
         }
-        Work { v: v.to_vec(), f: f.to_vec(), face_alive: vec![true; f.len()], vf, vertex_alive: vec![true; v.len()], feature_vertex, feature_edge, h, scratch: Default::default() }
+        Work {
+            v: v.to_vec(),
+            f: f.to_vec(),
+            face_alive: vec![true; f.len()],
+            vf,
+            vertex_alive: vec![true; v.len()],
+            feature_vertex,
+            feature_edge,
+            h,
+            scratch: Default::default(),
+        }
     }
 
     fn edges(&self) -> Vec<(u32, u32)> {

@@ -8,10 +8,10 @@
 //! runs edge-on in every view), a cone to a point behind the edge. Every candidate is
 //! checked against the scan exactly.
 
+use crate::geometry::vec3::{dot, normalise, sub, P3};
 use crate::surface::base_plane::fit_plane;
 use crate::surface::cap::{fill_outline, frame, loop_segments, CapError, FillError};
 use crate::surface::self_intersection::crossings_with_new;
-use crate::geometry::vec3::{dot, normalise, sub, P3};
 
 /// Over-relaxation of the Gauss-Seidel sweeps (1 is plain Gauss-Seidel; below 2 converges).
 const OMEGA: f64 = 1.9;
@@ -141,14 +141,28 @@ const APEX_DEPTHS: [f64; 5] = [0.5, 0.75, 1.0, 1.5, 2.0];
 /// about `h` apart; crossing no scan triangle, or `(v, f)` left as they were.
 fn cone(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, rim: &[u32], c: P3, n: P3, depth: f64, h: f64) -> Result<(usize, f64), CapError> {
     let m = rim.len();
-    let radius = rim.iter().map(|&i| { let d = sub(v[i as usize], c); let along = dot(d, n); (dot(d, d) - along * along).max(0.0).sqrt() }).sum::<f64>() / m as f64;
+    let radius = rim
+        .iter()
+        .map(|&i| {
+            let d = sub(v[i as usize], c);
+            let along = dot(d, n);
+            (dot(d, d) - along * along).max(0.0).sqrt()
+        })
+        .sum::<f64>()
+        / m as f64;
     let depth = depth * radius;
     let apex: P3 = [0, 1, 2].map(|k| c[k] - depth * n[k]);
     let reach = rim.iter().map(|&i| crate::geometry::vec3::norm(sub(v[i as usize], apex))).sum::<f64>() / m as f64;
     let rings = ((reach / h).ceil() as usize).max(1);
     let (scan_v, scan_f) = (v.len(), f.len());
     // Ring k (1..rings) of m vertices at share 1 − k/rings of the way from the apex.
-    let at = |k: usize, i: usize| -> u32 { if k == 0 { rim[i % m] } else { (scan_v + (k - 1) * m + i % m) as u32 } };
+    let at = |k: usize, i: usize| -> u32 {
+        if k == 0 {
+            rim[i % m]
+        } else {
+            (scan_v + (k - 1) * m + i % m) as u32
+        }
+    };
     for k in 1..rings {
         let s = 1.0 - k as f64 / rings as f64;
         for &i in rim {
@@ -217,7 +231,11 @@ fn membrane_along(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, rim: &[u32], c: P3, n:
         match crossings_with_new(v, f, scan_f).first().copied() {
             None => {
                 if depth > 0.0 {
-                    log::info!("fix: the membrane over the open edge bulges {} ({:.0} % of its radius) to clear the scan", crate::format::g(depth), 100.0 * depth / radius);
+                    log::info!(
+                        "fix: the membrane over the open edge bulges {} ({:.0} % of its radius) to clear the scan",
+                        crate::format::g(depth),
+                        100.0 * depth / radius
+                    );
                 }
                 return Ok((triangles.len(), depth));
             }
@@ -329,8 +347,8 @@ fn solve(pts: &[[f64; 2]], triangles: &[[usize; 3]], boundary: Vec<f64>, load: &
 mod tests {
     use super::*;
     use crate::geometry::orient::signed_volume;
-    use crate::surface::self_intersection::self_intersections;
     use crate::geometry::topology::topology;
+    use crate::surface::self_intersection::self_intersections;
 
     #[test]
     fn a_tilted_open_edge_is_spanned_by_the_plane_through_it() {
@@ -433,7 +451,13 @@ mod tests {
         // The cone's triangles all pass through its apex's lines: the enclosed volume is the
         // sum of the tets from the apex to the scan's triangles alone.
         let apex = v[v.len() - 1];
-        let from_apex: f64 = scan.iter().map(|t| { let [a, b, c] = t.map(|i| sub(v[i as usize], apex)); crate::geometry::vec3::dot(a, crate::geometry::vec3::cross(b, c)) / 6.0 }).sum();
+        let from_apex: f64 = scan
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| sub(v[i as usize], apex));
+                crate::geometry::vec3::dot(a, crate::geometry::vec3::cross(b, c)) / 6.0
+            })
+            .sum();
         let vol = signed_volume(&v, &f);
         assert!(vol > 0.0 && (vol - from_apex).abs() < 1e-9 * vol, "{vol} vs {from_apex}: the cone turns with the scan");
     }
@@ -442,7 +466,8 @@ mod tests {
     fn an_edge_that_crosses_itself_seen_from_its_plane_is_refused_with_a_place() {
         // A figure of eight in the plane z = 0.
         let m = 64;
-        let mut v: Vec<P3> = (0..m).map(|i| i as f64 / m as f64 * std::f64::consts::TAU).map(|a| [10.0 * a.sin(), 5.0 * (2.0 * a).sin(), 0.1 * a.cos()]).collect();
+        let mut v: Vec<P3> =
+            (0..m).map(|i| i as f64 / m as f64 * std::f64::consts::TAU).map(|a| [10.0 * a.sin(), 5.0 * (2.0 * a).sin(), 0.1 * a.cos()]).collect();
         v.push([0.0, 0.0, 10.0]);
         let rim: Vec<u32> = (0..m as u32).collect();
         let mut f = Vec::new();

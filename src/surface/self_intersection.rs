@@ -48,7 +48,11 @@ pub fn segment_meets_triangle(p: P3, q: P3, a: P3, b: P3, c: P3) -> bool {
     if sp == 0 && sq == 0 {
         let axis = drop_axis(a, b, c);
         let [p2, q2, a2, b2, c2] = [p, q, a, b, c].map(|x| flat(x, axis));
-        return point_in_triangle_2d(p2, a2, b2, c2) || point_in_triangle_2d(q2, a2, b2, c2) || segments_meet_2d(p2, q2, a2, b2) || segments_meet_2d(p2, q2, b2, c2) || segments_meet_2d(p2, q2, c2, a2);
+        return point_in_triangle_2d(p2, a2, b2, c2)
+            || point_in_triangle_2d(q2, a2, b2, c2)
+            || segments_meet_2d(p2, q2, a2, b2)
+            || segments_meet_2d(p2, q2, b2, c2)
+            || segments_meet_2d(p2, q2, c2, a2);
     }
     let (x, y, z) = (orient(p, q, a, b), orient(p, q, b, c), orient(p, q, c, a));
     (x >= 0 && y >= 0 && z >= 0) || (x <= 0 && y <= 0 && z <= 0)
@@ -59,8 +63,10 @@ pub fn triangles_intersect(v: &[P3], s: [u32; 3], t: [u32; 3]) -> bool {
     let shared: Vec<u32> = s.iter().copied().filter(|x| t.contains(x)).collect();
     let p = |i: u32| v[i as usize];
     match shared.len() {
-        0 => (0..3).any(|k| segment_meets_triangle(p(s[k]), p(s[(k + 1) % 3]), p(t[0]), p(t[1]), p(t[2])))
-            || (0..3).any(|k| segment_meets_triangle(p(t[k]), p(t[(k + 1) % 3]), p(s[0]), p(s[1]), p(s[2]))),
+        0 => {
+            (0..3).any(|k| segment_meets_triangle(p(s[k]), p(s[(k + 1) % 3]), p(t[0]), p(t[1]), p(t[2])))
+                || (0..3).any(|k| segment_meets_triangle(p(t[k]), p(t[(k + 1) % 3]), p(s[0]), p(s[1]), p(s[2])))
+        }
         1 => {
             let far = |x: [u32; 3]| {
                 let r: Vec<u32> = x.iter().copied().filter(|&i| i != shared[0]).collect();
@@ -98,7 +104,11 @@ fn triangle_boxes(v: &[P3], f: &[[u32; 3]]) -> Vec<(P3, P3)> {
 /// The grid's cell: twice the boxes' mean largest side.
 fn cell_size(boxes: &[(P3, P3)]) -> f64 {
     let cell = 2.0 * boxes.iter().map(|(lo, hi)| (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max)).sum::<f64>() / boxes.len().max(1) as f64;
-    if cell > 0.0 { cell } else { 1.0 }
+    if cell > 0.0 {
+        cell
+    } else {
+        1.0
+    }
 }
 
 /// The boxes bucketed by the grid cells they cover; box `j` is listed as `first + j`.
@@ -173,7 +183,8 @@ pub fn crossings_with_new(v: &[P3], f: &[[u32; 3]], from: usize) -> Vec<(u32, u3
     let cell = cell_size(new);
     let idx = |x: f64| (x / cell).floor() as i64;
     let grid = box_grid(new, from, cell);
-    let (lo_all, hi_all) = new.iter().fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), b| ([0, 1, 2].map(|k| lo[k].min(b.0[k])), [0, 1, 2].map(|k| hi[k].max(b.1[k]))));
+    let (lo_all, hi_all) =
+        new.iter().fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), b| ([0, 1, 2].map(|k| lo[k].min(b.0[k])), [0, 1, 2].map(|k| hi[k].max(b.1[k]))));
     let mut hits: Vec<(u32, u32)> = (0..f.len() as u32)
         .into_par_iter()
         .flat_map_iter(|i| {

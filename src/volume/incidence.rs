@@ -107,7 +107,8 @@ impl Stars {
     /// The stars of the `n` nodes flagged in `wanted` alone (the others' are empty), as
     /// `new` gives them: for a few nodes, one scan of the tets instead of every star.
     pub fn of_some(n: usize, t: &[[u32; 4]], wanted: &[bool]) -> Stars {
-        let mut pairs: Vec<u64> = t.par_iter().enumerate().flat_map_iter(|(j, x)| x.iter().filter(|&&v| wanted[v as usize]).map(move |&v| (v as u64) << 32 | j as u64)).collect();
+        let mut pairs: Vec<u64> =
+            t.par_iter().enumerate().flat_map_iter(|(j, x)| x.iter().filter(|&&v| wanted[v as usize]).map(move |&v| (v as u64) << 32 | j as u64)).collect();
         pairs.par_sort_unstable();
         let mut start = vec![0usize; n + 1];
         pairs.iter().for_each(|&x| start[(x >> 32) as usize + 1] += 1);

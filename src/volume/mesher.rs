@@ -6,18 +6,18 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::volume::boundary::faces::{area, boundary_faces, electrode_tags};
 use crate::geometry::level_set::{LevelSet, LevelSetError};
-use crate::volume::improve::odt::OdtReport;
-use crate::volume::quality::{min_dihedral as min_dihedral_of, quality, QualityReport};
-use crate::volume::sizing::Sizing;
-use crate::volume::improve::slivers::{remove_slivers, SliverReport};
-use crate::volume::improve::star_smoothing::SmoothingReport;
-use crate::volume::spring::{spring_mesh, SpringError, SpringParams};
-use crate::volume::validate::{validate, Validation, ValidationError};
+use crate::geometry::orient::signed_volume;
 use crate::mesh::Electrode;
 use crate::mesh::{bounding_box, SurfaceMesh, TaggedSurface, TetMesh};
-use crate::geometry::orient::signed_volume;
+use crate::volume::boundary::faces::{area, boundary_faces, electrode_tags};
+use crate::volume::improve::odt::OdtReport;
+use crate::volume::improve::slivers::{remove_slivers, SliverReport};
+use crate::volume::improve::star_smoothing::SmoothingReport;
+use crate::volume::quality::{min_dihedral as min_dihedral_of, quality, QualityReport};
+use crate::volume::sizing::Sizing;
+use crate::volume::spring::{spring_mesh, SpringError, SpringParams};
+use crate::volume::validate::{validate, Validation, ValidationError};
 
 type P3 = [f64; 3];
 
@@ -42,7 +42,15 @@ pub struct MeshParams {
 
 impl MeshParams {
     pub fn new(h: f64, ratio: f64) -> MeshParams {
-        MeshParams { h, ratio, gradient: crate::volume::sizing::GRADIENT, spring: SpringParams::default(), min_dihedral: 18.0, fixed_surface: false, odt_iterations: 10 }
+        MeshParams {
+            h,
+            ratio,
+            gradient: crate::volume::sizing::GRADIENT,
+            spring: SpringParams::default(),
+            min_dihedral: 18.0,
+            fixed_surface: false,
+            odt_iterations: 10,
+        }
     }
 }
 
@@ -77,7 +85,12 @@ pub fn area_warning(areas: &[ElectrodeArea], limit: f64) -> Option<String> {
     off.sort_by(|a, b| b.error_percent.abs().total_cmp(&a.error_percent.abs()).then(a.id.cmp(&b.id)));
     let names: Vec<String> = off.iter().map(|a| format!("{} ({:+.2} %)", a.id, a.error_percent)).collect();
     let (noun, verb) = if off.len() == 1 { ("electrode", "has") } else { ("electrodes", "have") };
-    (!off.is_empty()).then(|| format!("{noun} {} {verb} an area in the mesh more than {limit} % off πr²: see report.json's electrodes (a smaller --h follows the outlines closer)", names.join(", ")))
+    (!off.is_empty()).then(|| {
+        format!(
+            "{noun} {} {verb} an area in the mesh more than {limit} % off πr²: see report.json's electrodes (a smaller --h follows the outlines closer)",
+            names.join(", ")
+        )
+    })
 }
 
 /// What `report.json` says about a volume mesh.
@@ -155,7 +168,14 @@ pub struct VolumeMesh {
 /// boundary skips (the tet lies in the surface), the node's three faces take its place.
 /// Either way only if the faces that come to the boundary lie within `tolerance(x)` of the
 /// surface.
-fn peel_flat_boundary_tets(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, surface_node: &[bool], min_dihedral: f64, tolerance: &dyn Fn(P3) -> f64) -> usize {
+fn peel_flat_boundary_tets(
+    level_set: &LevelSet,
+    p: &[P3],
+    t: &mut Vec<[u32; 4]>,
+    surface_node: &[bool],
+    min_dihedral: f64,
+    tolerance: &dyn Fn(P3) -> f64,
+) -> usize {
     let mut total = 0;
     use crate::volume::incidence::{groups, keyed, run_of};
     for _ in 0..10 {
@@ -275,8 +295,17 @@ fn flip_flat_boundary_tets(p: &[P3], t: &mut Vec<[u32; 4]>, own: &crate::hash::H
         if q1 != q2 || stars.holding(t, &shared).count() != 3 {
             continue;
         }
-        let made: Vec<[u32; 4]> = outer.iter().map(|&k| { let f = faces[k]; crate::volume::quality::positively(p, [f[0], f[1], f[2], q1]) }).collect();
-        let flat = { let [a, b, c, d] = x.map(|i| p[i as usize]); crate::volume::quality::volume(a, b, c, d) };
+        let made: Vec<[u32; 4]> = outer
+            .iter()
+            .map(|&k| {
+                let f = faces[k];
+                crate::volume::quality::positively(p, [f[0], f[1], f[2], q1])
+            })
+            .collect();
+        let flat = {
+            let [a, b, c, d] = x.map(|i| p[i as usize]);
+            crate::volume::quality::volume(a, b, c, d)
+        };
         let positive = crate::volume::quality::fills_the_same(p, &[x, t[nb[0]], t[nb[1]]], &made, flat);
         let worst_before = nb.iter().map(|&o| min_angle(t[o])).fold(min_angle(x), f64::min);
         if !positive || made.iter().map(|y| min_angle(*y)).fold(180.0, f64::min) <= worst_before {
@@ -342,11 +371,19 @@ fn peak_memory() -> Option<String> {
 /// for those that keep a line (`keep_line`: the electrode outlines and the creases); a
 /// surface not fixed keeps its fixed nodes (contours, creases) and slides the rest of its
 /// boundary nodes (`on_surface`); the other nodes are inside.
-fn smoothing_mobility(p: &[P3], t: &[[u32; 4]], fixed: usize, fixed_surface: bool, keep_line: &[u32], on_surface: &[bool]) -> Vec<crate::volume::improve::star_smoothing::Mobility> {
+fn smoothing_mobility(
+    p: &[P3],
+    t: &[[u32; 4]],
+    fixed: usize,
+    fixed_surface: bool,
+    keep_line: &[u32],
+    on_surface: &[bool],
+) -> Vec<crate::volume::improve::star_smoothing::Mobility> {
     use crate::volume::improve::star_smoothing::Mobility;
     let mut keeps = vec![false; p.len()];
     keep_line.iter().for_each(|&i| keeps[i as usize] = true);
-    let mut mobility: Vec<Mobility> = (0..p.len()).map(|i| if i < fixed && (keeps[i] || !fixed_surface) { Mobility::Fixed } else { Mobility::Inside }).collect();
+    let mut mobility: Vec<Mobility> =
+        (0..p.len()).map(|i| if i < fixed && (keeps[i] || !fixed_surface) { Mobility::Fixed } else { Mobility::Inside }).collect();
     for f in boundary_faces(p, t) {
         for &k in &f {
             let k = k as usize;
@@ -418,7 +455,13 @@ impl PointGrid {
 /// time, so the same input still gives the same mesh). Of meshes that all keep such tets,
 /// the one with the largest least angle is given. (The sliver stages leave a few on about
 /// one input in 40: phantom seed 5 at h = 2.1 kept three, the least 13.9°, by the base's rim.)
-pub fn mesh_volume_retrying(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams, retries: u64, progress: &(dyn Fn(&str, usize) + Sync)) -> Result<VolumeMesh, MeshError> {
+pub fn mesh_volume_retrying(
+    surface: &SurfaceMesh,
+    electrodes: &[Electrode],
+    params: &MeshParams,
+    retries: u64,
+    progress: &(dyn Fn(&str, usize) + Sync),
+) -> Result<VolumeMesh, MeshError> {
     let mut attempt = 0;
     let mut best: Option<VolumeMesh> = None;
     let least = |vm: &VolumeMesh| vm.report.quality.dihedral_min;
@@ -430,7 +473,13 @@ pub fn mesh_volume_retrying(surface: &SurfaceMesh, electrodes: &[Electrode], par
             }
             Ok(vm) if least(&vm) < params.min_dihedral && attempt < retries => {
                 let under = vm.min_dihedral.iter().filter(|d| **d < params.min_dihedral).count();
-                log::info!("mesh with seed {} keeps {under} tets under {}° (least {:.1}°); trying seed {}", seeded.spring.seed, params.min_dihedral, least(&vm), seeded.spring.seed + 1);
+                log::info!(
+                    "mesh with seed {} keeps {under} tets under {}° (least {:.1}°); trying seed {}",
+                    seeded.spring.seed,
+                    params.min_dihedral,
+                    least(&vm),
+                    seeded.spring.seed + 1
+                );
                 if best.as_ref().is_none_or(|b| least(&vm) > least(b)) {
                     best = Some(vm);
                 }
@@ -443,7 +492,12 @@ pub fn mesh_volume_retrying(surface: &SurfaceMesh, electrodes: &[Electrode], par
 }
 
 /// Meshes the inside of the closed `surface`, finer under `electrodes`.
-pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams, progress: &(dyn Fn(&str, usize) + Sync)) -> Result<VolumeMesh, MeshError> {
+pub fn mesh_volume(
+    surface: &SurfaceMesh,
+    electrodes: &[Electrode],
+    params: &MeshParams,
+    progress: &(dyn Fn(&str, usize) + Sync),
+) -> Result<VolumeMesh, MeshError> {
     let mut seconds = Vec::new();
     let mut clock = Instant::now();
     let mut lap = |name: &str, clock: &mut Instant| {
@@ -475,7 +529,14 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // with their number (a collapsed ball kept the sliver removal busy for over 17 minutes):
     // refused here, with what was measured.
     let flat = {
-        spring.t.par_iter().filter(|x| { let [a, b, c, d] = x.map(|i| spring.p[i as usize]); crate::volume::quality::radius_ratio(a, b, c, d) < UNSETTLED_RADIUS_RATIO }).count()
+        spring
+            .t
+            .par_iter()
+            .filter(|x| {
+                let [a, b, c, d] = x.map(|i| spring.p[i as usize]);
+                crate::volume::quality::radius_ratio(a, b, c, d) < UNSETTLED_RADIUS_RATIO
+            })
+            .count()
     };
     let flat_share = flat as f64 / spring.t.len().max(1) as f64;
     log::debug!("volume: {flat} of the spring's {} tets ({:.2} %) have a radius ratio under {UNSETTLED_RADIUS_RATIO}", spring.t.len(), 100.0 * flat_share);
@@ -506,7 +567,15 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             .par_iter()
             .zip(&spring.depth)
             .enumerate()
-            .map(|(i, (&x, &bound))| if i < spring.fixed { 0.0 } else if bound > near(x) { bound } else { (-level_set.distance(x)).max(0.0) })
+            .map(|(i, (&x, &bound))| {
+                if i < spring.fixed {
+                    0.0
+                } else if bound > near(x) {
+                    bound
+                } else {
+                    (-level_set.distance(x)).max(0.0)
+                }
+            })
             .collect();
         let keep: Vec<bool> = p.par_iter().zip(&depth).enumerate().map(|(i, (&x, &d))| i < spring.fixed || d > near(x)).collect();
         let dropped = keep.iter().filter(|k| !**k).count();
@@ -538,7 +607,17 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // radius ratio from 0.836 to 0.861, most of it in the interior and where h grows.
     let odt = if params.odt_iterations > 0 {
         let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed || on_surface[i]).collect();
-        let r = crate::volume::improve::odt::odt_smooth(&level_set, &sizing, &mut p, &mut t, &frozen, params.odt_iterations, on_boundary_now, depth_now, &mut retriangulate)?;
+        let r = crate::volume::improve::odt::odt_smooth(
+            &level_set,
+            &sizing,
+            &mut p,
+            &mut t,
+            &frozen,
+            params.odt_iterations,
+            on_boundary_now,
+            depth_now,
+            &mut retriangulate,
+        )?;
         lap("odt", &mut clock);
         Some(r)
     } else {
@@ -547,7 +626,10 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed).collect();
     // (Twelve rounds, before the star smoothing took the mesh on, ended in the same quality
     // and the same tets under 18° as four, 0.6-1.5 s later.)
-    let slivers = remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, SLIVER_ROUNDS, params.spring.seed, &mut |pp| retriangulate(pp).map(|r| r.0).unwrap_or_default());
+    let slivers =
+        remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, SLIVER_ROUNDS, params.spring.seed, &mut |pp| {
+            retriangulate(pp).map(|r| r.0).unwrap_or_default()
+        });
     lap("slivers", &mut clock);
     let (all, neighbours) = sides.delaunay_tets(&p)?;
     // The nodes' depths as the last triangulation found them (`manifold_inside` wants only
@@ -555,7 +637,8 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let depth = known_depths(&level_set, &sizing, &asked, &p);
     // The triangulation is not needed past here: its memory goes.
     drop(sides);
-    let (repaired, changed) = crate::volume::boundary::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params.keep_outside * params.h, 20);
+    let (repaired, changed) =
+        crate::volume::boundary::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params.keep_outside * params.h, 20);
     if changed > 0 {
         log::info!("boundary repair: {changed} tets changed side");
         t = repaired;
@@ -566,13 +649,20 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // surface, where no snap could take it; the checks failed, and the mesh was made again
     // from the next seed).
     for _ in 0..4 {
-        if crate::volume::boundary::manifold::carve_bridges(&level_set, &p, &mut t, 0.08 * params.h, &|i| params.fixed_surface && i as usize >= spring.fixed) == 0 {
+        if crate::volume::boundary::manifold::carve_bridges(&level_set, &p, &mut t, 0.08 * params.h, &|i| params.fixed_surface && i as usize >= spring.fixed)
+            == 0
+        {
             break;
         }
-        let sorted = |x: &[u32; 4]| { let mut y = *x; y.sort_unstable(); y };
+        let sorted = |x: &[u32; 4]| {
+            let mut y = *x;
+            y.sort_unstable();
+            y
+        };
         let mut kept: Vec<[u32; 4]> = t.iter().map(sorted).collect();
         rayon::slice::ParallelSliceMut::par_sort_unstable(&mut kept[..]);
-        let (repaired, _) = crate::volume::boundary::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params.keep_outside * params.h, 20);
+        let (repaired, _) =
+            crate::volume::boundary::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params.keep_outside * params.h, 20);
         // Keep the carving: a repaired tet comes back only if it was kept before.
         t = repaired.into_iter().filter(|x| kept.binary_search(&sorted(x)).is_ok()).collect();
     }
@@ -587,7 +677,17 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // tets lying on them are flipped away first; peeling the rest would trade the surface's
     // triangles for the other diagonal's (on the phantom, half the faces that were not the
     // surface's near the electrodes, and most of their area error).
-    let own_triangles: Option<crate::hash::HashSet<[u32; 3]>> = params.fixed_surface.then(|| surface.f.iter().map(|f| { let mut s = *f; s.sort_unstable(); s }).collect());
+    let own_triangles: Option<crate::hash::HashSet<[u32; 3]>> = params.fixed_surface.then(|| {
+        surface
+            .f
+            .iter()
+            .map(|f| {
+                let mut s = *f;
+                s.sort_unstable();
+                s
+            })
+            .collect()
+    });
     if let Some(own) = &own_triangles {
         let flipped = flip_flat_boundary_tets(&p, &mut t, own, params.min_dihedral);
         if flipped > 0 {
@@ -630,7 +730,11 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     // A node wedged against the boundary (a cap over a boundary triangle: radius ratio 0.09
     // on phantom seed 8) goes into a neighbour; the smoothing then mends round it.
     let collapsed = crate::volume::improve::vertex_collapse::collapse_vertices(&p, &mut t, spring.fixed, params.min_dihedral, 1e-3, 3);
-    log::info!("volume: {} 2-3 and {} 3-2 flips, {removed} edge removals and {collapsed} node collapses raised the worst tet where they acted", flips.two_three, flips.three_two);
+    log::info!(
+        "volume: {} 2-3 and {} 3-2 flips, {removed} edge removals and {collapsed} node collapses raised the worst tet where they acted",
+        flips.two_three,
+        flips.three_two
+    );
     lap("boundary and flips", &mut clock);
     // The tets are final; the nodes move once more, each to raise its star's radius ratios
     // (on the phantom, mean 0.869 to 0.881 for the interior nodes, 0.888 with the surface's
@@ -680,13 +784,26 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     if log::log_enabled!(log::Level::Debug) {
         // Where the slivers left are: how many of their nodes are fixed, how many faces on
         // the boundary (on a fixed surface, nearly all are tets of four surface nodes).
-        let faces: crate::hash::HashSet<[u32; 3]> = boundary_faces(&p, &t).into_iter().map(|mut f| { f.sort_unstable(); f }).collect();
+        let faces: crate::hash::HashSet<[u32; 3]> = boundary_faces(&p, &t)
+            .into_iter()
+            .map(|mut f| {
+                f.sort_unstable();
+                f
+            })
+            .collect();
         // And the mean radius ratio by the same classes, over all tets.
         let (mut hist, mut by_fixed) = (std::collections::BTreeMap::new(), std::collections::BTreeMap::new());
         for tet in &t {
             let [a, b, c, d] = tet.map(|i| p[i as usize]);
             let nfix = tet.iter().filter(|&&i| (i as usize) < spring.fixed).count();
-            let nb = [[tet[1], tet[2], tet[3]], [tet[0], tet[2], tet[3]], [tet[0], tet[1], tet[3]], [tet[0], tet[1], tet[2]]].iter().filter(|f| { let mut k = **f; k.sort_unstable(); faces.contains(&k) }).count();
+            let nb = [[tet[1], tet[2], tet[3]], [tet[0], tet[2], tet[3]], [tet[0], tet[1], tet[3]], [tet[0], tet[1], tet[2]]]
+                .iter()
+                .filter(|f| {
+                    let mut k = **f;
+                    k.sort_unstable();
+                    faces.contains(&k)
+                })
+                .count();
             let e = by_fixed.entry((nfix, nb)).or_insert((0usize, 0.0f64));
             e.0 += 1;
             e.1 += crate::volume::quality::radius_ratio(a, b, c, d);
@@ -695,7 +812,10 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
             }
         }
         log::debug!("slivers by (fixed nodes, boundary faces): {hist:?}");
-        log::debug!("radius ratio mean by (fixed nodes, boundary faces): {:?}", by_fixed.iter().map(|(k, (n, s))| (*k, *n, (s / *n as f64 * 1000.0).round() / 1000.0)).collect::<Vec<_>>());
+        log::debug!(
+            "radius ratio mean by (fixed nodes, boundary faces): {:?}",
+            by_fixed.iter().map(|(k, (n, s))| (*k, *n, (s / *n as f64 * 1000.0).round() / 1000.0)).collect::<Vec<_>>()
+        );
     }
 
     // Keep the nodes the tets use, in order.
@@ -719,7 +839,10 @@ pub fn mesh_volume(surface: &SurfaceMesh, electrodes: &[Electrode], params: &Mes
     let face_tag = match &drawn {
         Some(d) => {
             let on = crate::geometry::projector::Projector::new(&d.surface.v, &d.surface.f).ok_or_else(|| MeshError::Params("empty surface".into()))?;
-            faces.iter().map(|f| d.face_electrode[on.project([0, 1, 2].map(|k| f.iter().map(|&i| pts[i as usize][k]).sum::<f64>() / 3.0)).triangle] as i32).collect()
+            faces
+                .iter()
+                .map(|f| d.face_electrode[on.project([0, 1, 2].map(|k| f.iter().map(|&i| pts[i as usize][k]).sum::<f64>() / 3.0)).triangle] as i32)
+                .collect()
         }
         None => electrode_tags(&pts, &faces, &discs),
     };
@@ -831,7 +954,10 @@ struct Domain {
 /// The volume stage's first step (its "level set" lap): `Domain` for `surface`.
 fn domain(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams) -> Result<Domain, MeshError> {
     if !(params.h > 0.0 && params.h.is_finite()) || params.ratio < 1.0 || !(params.gradient > 0.0 && params.gradient.is_finite()) {
-        return Err(MeshError::Params(format!("h = {} must be positive, ratio = {} at least 1 and gradient = {} positive", params.h, params.ratio, params.gradient)));
+        return Err(MeshError::Params(format!(
+            "h = {} must be positive, ratio = {} at least 1 and gradient = {} positive",
+            params.h, params.ratio, params.gradient
+        )));
     }
     let mut level_set = LevelSet::new(&surface.v, &surface.f)?;
     too_large(surface, params, bounding_box(&surface.v).ok_or_else(|| MeshError::Params("empty surface".into()))?)?;
@@ -844,7 +970,10 @@ fn domain(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams) 
         if log::log_enabled!(log::Level::Debug) {
             let tags: Vec<i32> = d.face_electrode.iter().map(|&x| x as i32).collect();
             let areas = electrode_areas(&d.surface.v, &d.surface.f, &tags, electrodes);
-            log::debug!("electrode areas on the drawn surface, error %: {:?}", areas.iter().map(|a| (a.id, (a.error_percent * 100.0).round() / 100.0)).collect::<Vec<_>>());
+            log::debug!(
+                "electrode areas on the drawn surface, error %: {:?}",
+                areas.iter().map(|a| (a.id, (a.error_percent * 100.0).round() / 100.0)).collect::<Vec<_>>()
+            );
         }
         d
     });
@@ -872,9 +1001,14 @@ fn domain(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams) 
     let curved = surface.v.iter().zip(&want).filter(|(_, w)| **w < params.ratio * params.h).map(|(x, w)| (*x, 0.0, *w));
     // A fixed surface brings its own sizes: each vertex wants OWN_SIZE of the mean length of
     // its edges.
-    let own: Vec<(P3, f64, f64)> = if params.fixed_surface { surface_edge_sizes(surface).into_iter().map(|(x, d, l)| (x, d, OWN_SIZE * l)).collect() } else { Vec::new() };
+    let own: Vec<(P3, f64, f64)> =
+        if params.fixed_surface { surface_edge_sizes(surface).into_iter().map(|(x, d, l)| (x, d, OWN_SIZE * l)).collect() } else { Vec::new() };
     let sizing = Sizing::new(params.h, params.ratio, sources).with_gradient(params.gradient).with_sources(curved).with_sources(own).tabulated(bbox);
-    let mut fixed: Vec<P3> = if params.fixed_surface { Vec::new() } else { crate::outlines::rings::outline_rings(&level_set, electrodes, params.h).into_iter().flat_map(|o| o.points).collect() };
+    let mut fixed: Vec<P3> = if params.fixed_surface {
+        Vec::new()
+    } else {
+        crate::outlines::rings::outline_rings(&level_set, electrodes, params.h).into_iter().flat_map(|o| o.points).collect()
+    };
     let grid = PointGrid::new(&fixed, 0.5 * params.h);
     let extra = if params.fixed_surface { surface.v.clone() } else { along };
     fixed.extend(extra.into_iter().filter(|x| grid.clear(*x)));

@@ -1,8 +1,8 @@
 //! Tet quality, the same measure for every mesher: radius ratio 3·r_in/R_circ (1 for the
 //! regular tet, 0 for a flat one) and the six dihedral angles.
 
-use serde::Serialize;
 use crate::geometry::vec3::{cross, dot, norm, sub};
+use serde::Serialize;
 
 pub use crate::geometry::measures::{circumcentre_numerator, volume};
 
@@ -140,7 +140,18 @@ pub fn radius_ratio_gradients(a: [Lanes; 3], b: [Lanes; 3], c: [Lanes; 3], d: [L
         })
     });
     // As `radius_ratio_gradient`: 0 if not positive, and `min(1.0)` (1 for NaN).
-    (lanes(|l| if f[l] <= 0.0 { 0.0 } else if rr[l] < 1.0 { rr[l] } else { 1.0 }), grad)
+    (
+        lanes(|l| {
+            if f[l] <= 0.0 {
+                0.0
+            } else if rr[l] < 1.0 {
+                rr[l]
+            } else {
+                1.0
+            }
+        }),
+        grad,
+    )
 }
 
 /// The radius ratio of tet (a, b, c, d) and its gradient with respect to corner `a`
@@ -167,7 +178,10 @@ pub fn radius_ratio_gradient(a: P3, b: P3, c: P3, d: P3) -> (f64, P3) {
     let nn = dot(n, n);
     let rr = 6.0 * f * f / (two_s * nn.sqrt());
     // The doubled areas of the faces through a: acd (vw), adb (wu), abc (uv).
-    let area_grad = |p_q: P3, face: P3, len: f64| -> P3 { let g = cross(p_q, face); g.map(|x| x / len) };
+    let area_grad = |p_q: P3, face: P3, len: f64| -> P3 {
+        let g = cross(p_q, face);
+        g.map(|x| x / len)
+    };
     let (g1, g2, g3) = (area_grad(sub(v, w), vw, avw), area_grad(sub(w, u), wu, awu), area_grad(sub(u, v), uv, auv));
     let eta = dot(n, m) / (2.0 * f) - f;
     let grad: P3 = std::array::from_fn(|k| {

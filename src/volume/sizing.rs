@@ -243,13 +243,21 @@ impl Sizing {
 
     /// The smallest and largest target lengths.
     pub fn range(&self) -> (f64, f64) {
-        if self.sources.is_empty() { (self.h, self.h) } else { (self.h, self.ratio * self.h) }
+        if self.sources.is_empty() {
+            (self.h, self.h)
+        } else {
+            (self.h, self.ratio * self.h)
+        }
     }
 }
 
 /// The lesser of two sizes (never NaN: a plain comparison, without `f64::min`'s care for NaN).
 fn least(a: f64, b: f64) -> f64 {
-    if a < b { a } else { b }
+    if a < b {
+        a
+    } else {
+        b
+    }
 }
 
 #[cfg(test)]
@@ -285,7 +293,13 @@ mod tests {
     #[test]
     fn the_wavefront_sweeps_give_the_table_that_sweeping_cell_after_cell_gives() {
         // Sources of several sizes and radii, two of them by the box's faces.
-        let sources = vec![([1.0, 2.0, 3.0], 0.5, 1.0), ([-7.0, 4.0, -2.0], 2.0, 1.5), ([9.5, 9.5, 5.5], 0.0, 0.8), ([9.0, -9.5, -9.5], 0.5, 0.9), ([-9.8, 0.0, 0.0], 1.0, 1.2)];
+        let sources = vec![
+            ([1.0, 2.0, 3.0], 0.5, 1.0),
+            ([-7.0, 4.0, -2.0], 2.0, 1.5),
+            ([9.5, 9.5, 5.5], 0.0, 0.8),
+            ([9.0, -9.5, -9.5], 0.5, 0.9),
+            ([-9.8, 0.0, 0.0], 1.0, 1.2),
+        ];
         let sizing = Sizing::new(1.0, 3.0, Vec::new()).with_gradient(0.3).with_sources(sources.clone());
         let table = sizing.clone().tabulated(([-10.0; 3], [10.0, 10.0, 6.0]));
         let g = table.grid.as_ref().expect("tabulated");

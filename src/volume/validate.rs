@@ -5,8 +5,8 @@ use crate::hash::HashMap;
 
 use crate::geometry::level_set::LevelSet;
 use crate::geometry::predicates::orient;
-use crate::volume::quality::volume;
 use crate::mesh::TetMesh;
+use crate::volume::quality::volume;
 
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Validation {
@@ -30,12 +30,22 @@ pub enum ValidationError {
 /// Measures `mesh` against the level set of its surface; `expected` electrode IDs must each
 /// have boundary faces; the target length `h(x)` sets the boundary tolerance (0.1 h(x), so
 /// a coarse face far from the electrodes is held to its own size, not the finest).
-pub fn validate(mesh: &TetMesh, level_set: &LevelSet, surface_volume: f64, expected: &[u32], h: &(dyn Fn([f64; 3]) -> f64 + Sync)) -> (Validation, Result<(), ValidationError>) {
+pub fn validate(
+    mesh: &TetMesh,
+    level_set: &LevelSet,
+    surface_volume: f64,
+    expected: &[u32],
+    h: &(dyn Fn([f64; 3]) -> f64 + Sync),
+) -> (Validation, Result<(), ValidationError>) {
     use rayon::prelude::*;
-    let negative_tets = mesh.t.par_iter().filter(|t| {
-        let [a, b, c, d] = t.map(|i| mesh.p[i as usize]);
-        orient(a, b, c, d) <= 0
-    }).count();
+    let negative_tets = mesh
+        .t
+        .par_iter()
+        .filter(|t| {
+            let [a, b, c, d] = t.map(|i| mesh.p[i as usize]);
+            orient(a, b, c, d) <= 0
+        })
+        .count();
     let mut edge_use: HashMap<(u32, u32), u32> = HashMap::default();
     for f in &mesh.faces {
         for k in 0..3 {
@@ -58,17 +68,22 @@ pub fn validate(mesh: &TetMesh, level_set: &LevelSet, surface_volume: f64, expec
         })
         .collect();
     let boundary_distance_max = measured.iter().map(|m| m.0).fold(0.0, f64::max);
-    let (boundary_distance_over_h, worst_distance, worst_at, worst_face) = measured.iter().fold((0.0, 0.0, [0.0; 3], [0u32; 3]), |a, b| if b.1 > a.0 { (b.1, b.0, b.2, b.3) } else { a });
+    let (boundary_distance_over_h, worst_distance, worst_at, worst_face) =
+        measured.iter().fold((0.0, 0.0, [0.0; 3], [0u32; 3]), |a, b| if b.1 > a.0 { (b.1, b.0, b.2, b.3) } else { a });
     log::debug!(
         "farthest boundary face {:?}: vertex distances {:?}, corners {:?}",
         worst_face,
         worst_face.map(|i| level_set.distance(mesh.p[i as usize])),
         worst_face.map(|i| mesh.p[i as usize])
     );
-    let vol: f64 = mesh.t.iter().map(|t| {
-        let [a, b, c, d] = t.map(|i| mesh.p[i as usize]);
-        volume(a, b, c, d)
-    }).sum();
+    let vol: f64 = mesh
+        .t
+        .iter()
+        .map(|t| {
+            let [a, b, c, d] = t.map(|i| mesh.p[i as usize]);
+            volume(a, b, c, d)
+        })
+        .sum();
     let missing: Vec<u32> = expected.iter().copied().filter(|id| !mesh.face_tag.contains(&(*id as i32))).collect();
     let v = Validation {
         negative_tets,
@@ -90,7 +105,10 @@ pub fn validate(mesh: &TetMesh, level_set: &LevelSet, surface_volume: f64, expec
     if boundary_distance_over_h > 0.1 {
         why.push(format!(
             "the boundary lies {worst_distance:.3} from the surface at [{:.1}, {:.1}, {:.1}] (limit 0.1 h = {:.3} there)",
-            worst_at[0], worst_at[1], worst_at[2], 0.1 * h(worst_at)
+            worst_at[0],
+            worst_at[1],
+            worst_at[2],
+            0.1 * h(worst_at)
         ));
     }
     if v.volume_error_percent.abs() > 0.5 {

@@ -8,12 +8,12 @@
 
 use rayon::prelude::*;
 
-use crate::hash::HashMap;
 use crate::geometry::topology::edge_key;
+use crate::hash::HashMap;
 
-use crate::volume::tets::{sorted_edges, sorted_faces};
 use crate::volume::incidence::{keyed, run_of};
 use crate::volume::quality::{fills_the_same, min_dihedral, positively, volume};
+use crate::volume::tets::{sorted_edges, sorted_faces};
 
 type P3 = [f64; 3];
 
@@ -49,7 +49,8 @@ pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3
         // Each face's tets and the edges, in sorted lists.
         let faces = keyed(t, |x| sorted_faces(x).into_iter().filter(|f| f.iter().filter(|i| on(i)).count() >= 2));
         // (Packed in one number each: a sort of numbers is the quicker.)
-        let mut edges: Vec<u64> = t.par_iter().flat_map_iter(|x| sorted_edges(x).into_iter().filter(|e| e.iter().any(on)).map(|e| edge_key(e[0], e[1]))).collect();
+        let mut edges: Vec<u64> =
+            t.par_iter().flat_map_iter(|x| sorted_edges(x).into_iter().filter(|e| e.iter().any(on)).map(|e| edge_key(e[0], e[1]))).collect();
         edges.par_sort_unstable();
         edges.dedup();
         let has_edge = |e: &[u32; 2]| edges.binary_search(&edge_key(e[0], e[1])).is_ok();
@@ -88,11 +89,19 @@ pub fn restore_own_triangles(p: &[P3], t: &mut Vec<[u32; 4]>, surface: &[[u32; 3
                 if gone[m] || !t[m].contains(&x2) || !Some(users([c, d, x2])).is_some_and(|u| u.contains(&m) && u.contains(&t2)) {
                     continue;
                 }
-                let cut = |[u, v]: [u32; 2], [w, z]: [u32; 2]| [c, d].into_iter().flat_map(|apex| [positively(p, [apex, u, v, w]), positively(p, [apex, u, w, z])]).collect::<Vec<_>>();
+                let cut = |[u, v]: [u32; 2], [w, z]: [u32; 2]| {
+                    [c, d].into_iter().flat_map(|apex| [positively(p, [apex, u, v, w]), positively(p, [apex, u, w, z])]).collect::<Vec<_>>()
+                };
                 // Diagonal a-x2: triangles (a, x1, x2), (a, x2, b); diagonal x1-b: (a, x1, b), (x1, x2, b).
                 let choices = [(edge(a, x2), cut([a, x1], [x2, b])), (edge(x1, b), cut([x1, x2], [b, a]))];
                 let old = [t[t1], t[m], t[t2]];
-                let Some((_, made)) = choices.into_iter().filter(|(diagonal, made)| !has_edge(diagonal) && fills_the_same(p, &old, made, flat)).max_by(|x, y| worst(&x.1).total_cmp(&worst(&y.1))) else { continue };
+                let Some((_, made)) = choices
+                    .into_iter()
+                    .filter(|(diagonal, made)| !has_edge(diagonal) && fills_the_same(p, &old, made, flat))
+                    .max_by(|x, y| worst(&x.1).total_cmp(&worst(&y.1)))
+                else {
+                    continue;
+                };
                 (vec![t1, m, t2], made)
             };
             let before = old.iter().map(|&j| min_dihedral(p, t[j])).fold(180.0, f64::min);
@@ -126,7 +135,14 @@ mod tests {
         let mut t = vec![positively(&p, [0, 2, 3, 4]), positively(&p, [1, 2, 3, 4])];
         let surface = [[0, 1, 2], [0, 3, 1]];
         assert_eq!(restore_own_triangles(&p, &mut t, &surface, &|_| 0.0, 3), 1);
-        let mut got: Vec<[u32; 4]> = t.iter().map(|x| { let mut y = *x; y.sort_unstable(); y }).collect();
+        let mut got: Vec<[u32; 4]> = t
+            .iter()
+            .map(|x| {
+                let mut y = *x;
+                y.sort_unstable();
+                y
+            })
+            .collect();
         got.sort_unstable();
         assert_eq!(got, vec![[0, 1, 2, 4], [0, 1, 3, 4]]);
         for x in &t {
@@ -134,7 +150,13 @@ mod tests {
             assert!(volume(a, b, c, d) > 0.0);
         }
         // The same total volume: the flip stays inside the square pyramid.
-        let total: f64 = t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); volume(a, b, c, d) }).sum();
+        let total: f64 = t
+            .iter()
+            .map(|x| {
+                let [a, b, c, d] = x.map(|i| p[i as usize]);
+                volume(a, b, c, d)
+            })
+            .sum();
         assert!((total - 0.7 / 3.0).abs() < 1e-12, "{total}");
     }
 
@@ -144,7 +166,14 @@ mod tests {
         // tets (0, 2, 3, 4), (2, 3, 4, 5), (1, 2, 3, 5) round the wrong diagonal 2-3.
         let p = [[0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.3, 0.3, -0.6], [0.7, 0.7, -0.6]];
         let mut t = vec![positively(&p, [0, 2, 3, 4]), positively(&p, [2, 3, 4, 5]), positively(&p, [1, 2, 3, 5])];
-        let vol = |t: &[[u32; 4]]| t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); volume(a, b, c, d) }).sum::<f64>();
+        let vol = |t: &[[u32; 4]]| {
+            t.iter()
+                .map(|x| {
+                    let [a, b, c, d] = x.map(|i| p[i as usize]);
+                    volume(a, b, c, d)
+                })
+                .sum::<f64>()
+        };
         let before = vol(&t);
         assert_eq!(restore_own_triangles(&p, &mut t, &[[0, 1, 2], [0, 3, 1]], &|_| 0.0, 3), 1);
         assert_eq!(t.len(), 4);

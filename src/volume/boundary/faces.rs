@@ -166,12 +166,16 @@ mod tests {
         };
         let p: Vec<P3> = (0..400).map(|_| [rand(), rand(), rand()]).collect();
         let all: Vec<[u32; 4]> = crate::volume::delaunay::Delaunay::new(&p).expect("delaunay").finite_tets().collect();
-        let mut t: Vec<[u32; 4]> = all.iter().enumerate().filter(|(j, _)| j % 7 != 3).map(|(j, x)| if j % 5 == 0 { [x[1], x[0], x[2], x[3]] } else { *x }).collect();
+        let mut t: Vec<[u32; 4]> =
+            all.iter().enumerate().filter(|(j, _)| j % 7 != 3).map(|(j, x)| if j % 5 == 0 { [x[1], x[0], x[2], x[3]] } else { *x }).collect();
         // A face used by three tets (its third tet repeated) is not on the boundary.
         t.push(t[10]);
         let mut count: std::collections::HashMap<[u32; 3], (usize, [u32; 3])> = Default::default();
         for x in &t {
-            let positive = { let [a, b, c, d] = x.map(|i| p[i as usize]); volume(a, b, c, d) > 0.0 };
+            let positive = {
+                let [a, b, c, d] = x.map(|i| p[i as usize]);
+                volume(a, b, c, d) > 0.0
+            };
             for face in OUTWARD {
                 let f = face.map(|c| x[c]);
                 let f = if positive { f } else { [f[0], f[2], f[1]] };

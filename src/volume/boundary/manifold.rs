@@ -11,7 +11,6 @@ use crate::geometry::level_set::LevelSet;
 
 type P3 = [f64; 3];
 
-
 /// The edges of the boundary of the tets marked `inside` with other than two boundary
 /// faces round them, sorted. With `neighbours` (each tet's across the faces opposite its
 /// corners, `u32::MAX` for none; every face shared by two tets or on the hull, as in a
@@ -25,14 +24,20 @@ fn bad_boundary_edges(p: &[P3], t: &[[u32; 4]], inside: &[bool], neighbours: Opt
             .filter(|&i| inside[i])
             .flat_map_iter(|i| {
                 let faces = sorted_faces(&t[i]);
-                (0..4).filter(move |&k| across[i][k] == u32::MAX || !inside[across[i][k] as usize]).flat_map(move |k| { let f = faces[k]; [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])] })
+                (0..4).filter(move |&k| across[i][k] == u32::MAX || !inside[across[i][k] as usize]).flat_map(move |k| {
+                    let f = faces[k];
+                    [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])]
+                })
             })
             .collect(),
         None => {
             let kept: Vec<[u32; 4]> = t.iter().zip(inside).filter(|(_, &k)| k).map(|(x, _)| *x).collect();
             crate::volume::boundary::faces::boundary_faces(p, &kept)
                 .into_iter()
-                .flat_map(|mut f| { f.sort_unstable(); [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])] })
+                .flat_map(|mut f| {
+                    f.sort_unstable();
+                    [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])]
+                })
                 .collect()
         }
     };
@@ -44,7 +49,15 @@ fn bad_boundary_edges(p: &[P3], t: &[[u32; 4]], inside: &[bool], neighbours: Opt
 /// `TetSides::delaunay_tets` gives them), on the inside (centroid at most `keep_outside`
 /// outside), with the boundary repaired; returns them and the number of tets that changed
 /// side. `depth` is a lower bound of each node's depth inside (0 or less if not known).
-pub fn manifold_inside(level_set: &LevelSet, p: &[P3], t: &[[u32; 4]], neighbours: &[[u32; 4]], depth: &[f64], keep_outside: f64, rounds: usize) -> (Vec<[u32; 4]>, usize) {
+pub fn manifold_inside(
+    level_set: &LevelSet,
+    p: &[P3],
+    t: &[[u32; 4]],
+    neighbours: &[[u32; 4]],
+    depth: &[f64],
+    keep_outside: f64,
+    rounds: usize,
+) -> (Vec<[u32; 4]>, usize) {
     use rayon::prelude::*;
     // A tet whose centroid is nearer a corner than that corner's depth, less the margins
     // `keeps` judges by, is inside without asking the level set at its centroid (the
@@ -56,8 +69,15 @@ pub fn manifold_inside(level_set: &LevelSet, p: &[P3], t: &[[u32; 4]], neighbour
         .map(|tet| {
             let x = tet.map(|i| p[i as usize]);
             let centre = [0, 1, 2].map(|k| (x[0][k] + x[1][k] + x[2][k] + x[3][k]) / 4.0);
-            let bound = tet.iter().zip(x).map(|(&i, c)| crate::geometry::vec3::norm(crate::geometry::vec3::sub(centre, c)) - depth[i as usize]).fold(f64::MAX, f64::min);
-            let longest = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].iter().map(|&(a, b)| crate::geometry::vec3::norm(crate::geometry::vec3::sub(x[a], x[b]))).fold(0.0, f64::max);
+            let bound = tet
+                .iter()
+                .zip(x)
+                .map(|(&i, c)| crate::geometry::vec3::norm(crate::geometry::vec3::sub(centre, c)) - depth[i as usize])
+                .fold(f64::MAX, f64::min);
+            let longest = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
+                .iter()
+                .map(|&(a, b)| crate::geometry::vec3::norm(crate::geometry::vec3::sub(x[a], x[b])))
+                .fold(0.0, f64::max);
             if bound < keep_outside.min(-0.1 * longest) {
                 return (true, None);
             }
@@ -78,7 +98,8 @@ pub fn manifold_inside(level_set: &LevelSet, p: &[P3], t: &[[u32; 4]], neighbour
         let around = around.get_or_insert_with(|| keyed(t, sorted_edges));
         for (a, b) in bad {
             let ring = run_of(around, &[a, b]).iter().map(|x| x.1 as usize);
-            if let Some(i) = ring.filter(|i| !toggled.contains(i)).min_by(|&a, &b| (exact(a) - keep_outside).abs().total_cmp(&(exact(b) - keep_outside).abs())) {
+            if let Some(i) = ring.filter(|i| !toggled.contains(i)).min_by(|&a, &b| (exact(a) - keep_outside).abs().total_cmp(&(exact(b) - keep_outside).abs()))
+            {
                 inside[i] = !inside[i];
                 toggled.insert(i);
             }
@@ -132,7 +153,13 @@ pub fn carve_bridges(level_set: &LevelSet, p: &[P3], t: &mut Vec<[u32; 4]>, tole
     let centre = |idx: &[u32]| [0, 1, 2].map(|k| idx.iter().map(|&i| p[i as usize][k]).sum::<f64>() / idx.len() as f64);
     // The boundary faces (each's centre from its nodes in sorted order) and whether they lie
     // within the tolerance (a search bounded by it), in parallel.
-    let once: Vec<([u32; 3], u32)> = crate::volume::boundary::faces::boundary_faces_and_tets(p, t).into_iter().map(|(mut f, j)| { f.sort_unstable(); (f, j) }).collect();
+    let once: Vec<([u32; 3], u32)> = crate::volume::boundary::faces::boundary_faces_and_tets(p, t)
+        .into_iter()
+        .map(|(mut f, j)| {
+            f.sort_unstable();
+            (f, j)
+        })
+        .collect();
     let mut gone: Vec<usize> = {
         use rayon::prelude::*;
         once.par_iter()
@@ -255,7 +282,13 @@ mod tests {
         // The edges of the faces a sort of all the inside tets' faces finds once.
         let kept: Vec<[u32; 4]> = t.iter().zip(&inside).filter(|(_, &k)| k).map(|(x, _)| *x).collect();
         let faces = keyed(&kept, sorted_faces);
-        let mut edges: Vec<(u32, u32)> = crate::volume::incidence::groups(&faces).filter(|g| g.len() == 1).flat_map(|g| { let f = g[0].0; [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])] }).collect();
+        let mut edges: Vec<(u32, u32)> = crate::volume::incidence::groups(&faces)
+            .filter(|g| g.len() == 1)
+            .flat_map(|g| {
+                let f = g[0].0;
+                [(f[0], f[1]), (f[0], f[2]), (f[1], f[2])]
+            })
+            .collect();
         edges.sort_unstable();
         let want: Vec<(u32, u32)> = edges.chunk_by(|a, b| a == b).filter(|g| g.len() != 2).map(|g| g[0]).collect();
         assert!(!want.is_empty(), "a ragged boundary has bad edges");

@@ -24,8 +24,8 @@
 use crate::geometry::predicates::{in_circle_coplanar_perturbed, in_sphere, in_sphere_perturbed, orient, projection_axis, P3};
 use crate::volume::delaunay::spatial_sort::{brio_order, hilbert_keys, order_by};
 
-pub mod spatial_sort;
 mod repair;
+pub mod spatial_sort;
 pub use repair::Repair;
 
 /// The vertex at infinity: every hull face has one tet on it.
@@ -53,7 +53,9 @@ pub enum DelaunayError {
 pub enum Inserted {
     Vertex,
     /// The point equals vertex `of` and was skipped.
-    Duplicate { of: u32 },
+    Duplicate {
+        of: u32,
+    },
 }
 
 /// Where a point lies, from [`Delaunay::locate`].
@@ -175,7 +177,9 @@ impl Delaunay {
             .tets
             .par_iter()
             .with_min_len(4096)
-            .map(|t| if t[0] == DEAD { u32::MAX } else { t.iter().filter(|&&v| v != INFINITE).map(|&v| rank[v as usize]).min().expect("three finite vertices") })
+            .map(
+                |t| if t[0] == DEAD { u32::MAX } else { t.iter().filter(|&&v| v != INFINITE).map(|&v| rank[v as usize]).min().expect("three finite vertices") },
+            )
             .collect();
         let mut start = vec![0u32; self.points.len() + 1];
         key.iter().filter(|&&k| k != u32::MAX).for_each(|&k| start[k as usize + 1] += 1);
@@ -285,7 +289,11 @@ impl Delaunay {
     /// Finds the tet containing `p`, walking from the last tet made.
     pub fn locate(&mut self, p: [f64; 3]) -> Location {
         let t = self.walk(p);
-        if self.is_finite(t) { Location::Inside(t) } else { Location::Outside(t) }
+        if self.is_finite(t) {
+            Location::Inside(t)
+        } else {
+            Location::Outside(t)
+        }
     }
 
     /// The vertex of tet `t`'s neighbour across its face `i` that is not on that face.

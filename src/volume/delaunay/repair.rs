@@ -245,7 +245,9 @@ impl Delaunay {
             .flat_map_iter(|t| {
                 let near = this.tets[t as usize].iter().any(|&v| stirred(v));
                 (0..4u8)
-                    .filter(move |&i| this.adj[t as usize][i as usize] >> 2 > t && (near || stirred(this.far_vertex(t, i as usize))) && this.not_delaunay(t, i as usize))
+                    .filter(move |&i| {
+                        this.adj[t as usize][i as usize] >> 2 > t && (near || stirred(this.far_vertex(t, i as usize))) && this.not_delaunay(t, i as usize)
+                    })
                     .map(move |i| (t, i))
             })
             .collect();

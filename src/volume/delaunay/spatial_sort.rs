@@ -74,7 +74,11 @@ pub fn hilbert_keys(points: &[[f64; 3]]) -> Vec<u64> {
     }
     let scale: [f64; 3] = std::array::from_fn(|k| {
         let extent = hi[k] - lo[k];
-        if extent > 0.0 { ((1u32 << BITS) - 1) as f64 / extent } else { 0.0 }
+        if extent > 0.0 {
+            ((1u32 << BITS) - 1) as f64 / extent
+        } else {
+            0.0
+        }
     });
     points.par_iter().with_min_len(1024).map(|p| hilbert_key(std::array::from_fn(|k| ((p[k] - lo[k]) * scale[k]) as u32))).collect()
 }

@@ -12,8 +12,8 @@
 
 use rayon::prelude::*;
 
-use crate::volume::incidence::Stars;
 use crate::geometry::predicates::orient;
+use crate::volume::incidence::Stars;
 use crate::volume::quality::radius_ratio;
 
 type P3 = [f64; 3];
@@ -175,11 +175,21 @@ mod tests {
     use crate::volume::quality::{positively, volume};
 
     fn worst(p: &[P3], t: &[[u32; 4]]) -> f64 {
-        t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); radius_ratio(a, b, c, d) }).fold(1.0, f64::min)
+        t.iter()
+            .map(|x| {
+                let [a, b, c, d] = x.map(|i| p[i as usize]);
+                radius_ratio(a, b, c, d)
+            })
+            .fold(1.0, f64::min)
     }
 
     fn total_volume(p: &[P3], t: &[[u32; 4]]) -> f64 {
-        t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); volume(a, b, c, d) }).sum()
+        t.iter()
+            .map(|x| {
+                let [a, b, c, d] = x.map(|i| p[i as usize]);
+                volume(a, b, c, d)
+            })
+            .sum()
     }
 
     /// An edge from (0, 0, −z) to (0, 0, z) with a ring of n points round it, of radius 1:
@@ -203,7 +213,10 @@ mod tests {
         let (w0, v0) = (worst(&p, &t), total_volume(&p, &t));
         assert_eq!(remove_edges(&p, &mut t, 1e-3, 3), 1);
         assert_eq!(t.len(), 6);
-        assert!(t.iter().all(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); orient(a, b, c, d) > 0 }));
+        assert!(t.iter().all(|x| {
+            let [a, b, c, d] = x.map(|i| p[i as usize]);
+            orient(a, b, c, d) > 0
+        }));
         assert!(worst(&p, &t) > w0 + 0.1, "{w0} -> {}", worst(&p, &t));
         assert!((total_volume(&p, &t) - v0).abs() < 1e-12 * v0);
         // No tet keeps the removed edge.
@@ -235,10 +248,16 @@ mod tests {
         // wrong way, so the only triangulation of this ring of four uses the chord 1-3.
         // The wrong one would score better (its tets, turned over, are fatter).
         let (p, mut t) = spindle_round(&[[1.0, 0.0], [0.1, 0.1], [0.0, 1.0], [-1.0, -1.0]], 2.0);
-        assert!(t.iter().all(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); orient(a, b, c, d) > 0 }));
+        assert!(t.iter().all(|x| {
+            let [a, b, c, d] = x.map(|i| p[i as usize]);
+            orient(a, b, c, d) > 0
+        }));
         let (w0, v0) = (worst(&p, &t), total_volume(&p, &t));
         assert_eq!(remove_edges(&p, &mut t, 1e-3, 3), 1);
-        assert!(t.iter().all(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); orient(a, b, c, d) > 0 }));
+        assert!(t.iter().all(|x| {
+            let [a, b, c, d] = x.map(|i| p[i as usize]);
+            orient(a, b, c, d) > 0
+        }));
         assert!((total_volume(&p, &t) - v0).abs() < 1e-12 * v0);
         assert!(worst(&p, &t) > w0);
         // The chord 0-2 (nodes 2 and 4) is in no tet; 1-3 (nodes 3 and 5) is.

@@ -10,8 +10,8 @@
 
 use rayon::prelude::*;
 
-use crate::volume::incidence::Stars;
 use crate::geometry::predicates::orient;
+use crate::volume::incidence::Stars;
 use crate::volume::quality::least_dihedral;
 
 type P3 = [f64; 3];
@@ -63,7 +63,10 @@ pub fn insert_at_flat_tets(p: &mut Vec<P3>, t: &mut Vec<[u32; 4]>, floor: f64) -
         for share in PLACES {
             let q: P3 = std::array::from_fn(|k| centre[k] + share * (far[k] - centre[k]));
             p.push(q);
-            let positive = made.iter().all(|y| { let [e, f, g, h] = y.map(|i| p[i as usize]); orient(e, f, g, h) > 0 });
+            let positive = made.iter().all(|y| {
+                let [e, f, g, h] = y.map(|i| p[i as usize]);
+                orient(e, f, g, h) > 0
+            });
             let worst = made.iter().map(|y| angle(p, y)).fold(f64::INFINITY, f64::min);
             p.pop();
             if positive && best.is_none_or(|(w, _)| worst > w) {
@@ -126,15 +129,32 @@ mod tests {
     #[test]
     fn the_flat_tet_goes_and_the_new_tets_fill_its_ring_with_a_larger_least_angle() {
         let (mut p, mut t) = folded();
-        let volume = |p: &[P3], t: &[[u32; 4]]| t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); crate::volume::quality::volume(a, b, c, d) }).sum::<f64>();
+        let volume = |p: &[P3], t: &[[u32; 4]]| {
+            t.iter()
+                .map(|x| {
+                    let [a, b, c, d] = x.map(|i| p[i as usize]);
+                    crate::volume::quality::volume(a, b, c, d)
+                })
+                .sum::<f64>()
+        };
         let before = volume(&p, &t);
-        let worst = |p: &[P3], t: &[[u32; 4]]| t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); least_dihedral(a, b, c, d) }).fold(180.0, f64::min);
+        let worst = |p: &[P3], t: &[[u32; 4]]| {
+            t.iter()
+                .map(|x| {
+                    let [a, b, c, d] = x.map(|i| p[i as usize]);
+                    least_dihedral(a, b, c, d)
+                })
+                .fold(180.0, f64::min)
+        };
         let old = worst(&p, &t);
         assert!(old < 10.0, "the flat tet is flat: {old}");
         assert_eq!(insert_at_flat_tets(&mut p, &mut t, 18.0), 1);
         assert_eq!(p.len(), 7);
         assert_eq!(t.len(), 8);
-        assert!(t.iter().all(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); orient(a, b, c, d) > 0 }));
+        assert!(t.iter().all(|x| {
+            let [a, b, c, d] = x.map(|i| p[i as usize]);
+            orient(a, b, c, d) > 0
+        }));
         assert!((volume(&p, &t) - before).abs() < 1e-12, "the same place");
         assert!(worst(&p, &t) > old + 5.0, "{} against {old}", worst(&p, &t));
         // The boundary faces are the same.

@@ -8,12 +8,12 @@
 
 use rayon::prelude::*;
 
+use crate::geometry::level_set::LevelSet;
+use crate::geometry::vec3::{sq, sub};
 use crate::volume::boundary::faces::on_boundary;
 use crate::volume::incidence::Stars;
-use crate::geometry::level_set::LevelSet;
-use crate::volume::sizing::Sizing;
 use crate::volume::quality::{circumcentre_numerator, volume};
-use crate::geometry::vec3::{sq, sub};
+use crate::volume::sizing::Sizing;
 
 type P3 = [f64; 3];
 
@@ -129,7 +129,12 @@ pub fn odt_smooth<E>(
         // triangulations instead of 4 at 50k nodes (ODT 0.53 s against 0.32 s; every
         // iteration took 25-30 % more than every other, for the same mean). The ball's mean
         // is the same.
-        let turned = || t.par_iter().any(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); crate::geometry::predicates::orient(a, b, c, d) <= 0 });
+        let turned = || {
+            t.par_iter().any(|x| {
+                let [a, b, c, d] = x.map(|i| p[i as usize]);
+                crate::geometry::predicates::orient(a, b, c, d) <= 0
+            })
+        };
         if done == iterations || turned() {
             let (tets, on) = retriangulate(p)?;
             *t = tets;

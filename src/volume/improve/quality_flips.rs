@@ -8,8 +8,8 @@
 use rayon::prelude::*;
 
 use crate::volume::incidence::Stars;
-use crate::volume::tets::{sorted_edges, sorted_faces};
 use crate::volume::quality::{fills_the_same, positively, radius_ratio};
+use crate::volume::tets::{sorted_edges, sorted_faces};
 
 type P3 = [f64; 3];
 
@@ -94,7 +94,15 @@ fn three_two(p: &[P3], t: &[[u32; 4]], [a, b]: [u32; 2], users: [usize; 3], wors
 
 /// The 2-3 flip of face abc between tets j1 and j2, if the edge between their apexes is
 /// not there already (`has_edge`) and the flip raises their worst by `gain`.
-fn two_three(p: &[P3], t: &[[u32; 4]], [a, b, c]: [u32; 3], [j1, j2]: [usize; 2], worst: f64, gain: f64, has_edge: impl Fn([u32; 2]) -> bool) -> Option<TwoThree> {
+fn two_three(
+    p: &[P3],
+    t: &[[u32; 4]],
+    [a, b, c]: [u32; 3],
+    [j1, j2]: [usize; 2],
+    worst: f64,
+    gain: f64,
+    has_edge: impl Fn([u32; 2]) -> bool,
+) -> Option<TwoThree> {
     let apex = |j: usize| t[j].into_iter().find(|v| ![a, b, c].contains(v));
     let (d, e) = (apex(j1)?, apex(j2)?);
     let made = [positively(p, [a, b, d, e]), positively(p, [b, c, d, e]), positively(p, [c, a, d, e])];
@@ -209,8 +217,20 @@ mod tests {
         let worst = |users: &[usize]| users.iter().map(|&j| rr_of[j]).fold(f64::INFINITY, f64::min);
         let (faces, edges) = (keyed(&t, sorted_faces), keyed(&t, sorted_edges));
         let has_edge = |e: [u32; 2]| edges.binary_search_by(|(k, _)| k.cmp(&e)).is_ok();
-        let want_32: Vec<ThreeTwo> = groups(&edges).filter(|g| g.len() == 3).filter_map(|g| { let u = [0, 1, 2].map(|k| g[k].1 as usize); three_two(&p, &t, g[0].0, u, worst(&u), gain) }).collect();
-        let want_23: Vec<TwoThree> = groups(&faces).filter(|g| g.len() == 2).filter_map(|g| { let u = [g[0].1 as usize, g[1].1 as usize]; two_three(&p, &t, g[0].0, u, worst(&u), gain, has_edge) }).collect();
+        let want_32: Vec<ThreeTwo> = groups(&edges)
+            .filter(|g| g.len() == 3)
+            .filter_map(|g| {
+                let u = [0, 1, 2].map(|k| g[k].1 as usize);
+                three_two(&p, &t, g[0].0, u, worst(&u), gain)
+            })
+            .collect();
+        let want_23: Vec<TwoThree> = groups(&faces)
+            .filter(|g| g.len() == 2)
+            .filter_map(|g| {
+                let u = [g[0].1 as usize, g[1].1 as usize];
+                two_three(&p, &t, g[0].0, u, worst(&u), gain, has_edge)
+            })
+            .collect();
         let (got_32, got_23) = everywhere(&p, &t, gain);
         assert!(!want_32.is_empty() && !want_23.is_empty(), "{} and {} flips worth making", want_32.len(), want_23.len());
         assert_eq!(got_32, want_32);
@@ -218,11 +238,21 @@ mod tests {
     }
 
     fn total_volume(p: &[P3], t: &[[u32; 4]]) -> f64 {
-        t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); volume(a, b, c, d) }).sum()
+        t.iter()
+            .map(|x| {
+                let [a, b, c, d] = x.map(|i| p[i as usize]);
+                volume(a, b, c, d)
+            })
+            .sum()
     }
 
     fn worst(p: &[P3], t: &[[u32; 4]]) -> f64 {
-        t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); radius_ratio(a, b, c, d) }).fold(1.0, f64::min)
+        t.iter()
+            .map(|x| {
+                let [a, b, c, d] = x.map(|i| p[i as usize]);
+                radius_ratio(a, b, c, d)
+            })
+            .fold(1.0, f64::min)
     }
 
     /// A unit equilateral triangle (0, 1, 2) with apexes 3 and 4 at ±z over its centre.

@@ -9,8 +9,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use crate::volume::incidence::Stars;
 use crate::geometry::level_set::LevelSet;
+use crate::volume::incidence::Stars;
 use crate::volume::quality::{least_dihedral, min_dihedral};
 use crate::volume::sizing::Sizing;
 

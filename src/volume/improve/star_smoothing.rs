@@ -8,8 +8,8 @@
 
 use rayon::prelude::*;
 
-use crate::volume::incidence::Stars;
 use crate::geometry::predicates::orient;
+use crate::volume::incidence::Stars;
 use crate::volume::quality::{dihedral_of_cosine, least_dihedral, least_normals_cosine, radius_ratio, radius_ratio_gradients, radius_ratios, Lanes};
 
 type P3 = [f64; 3];
@@ -165,7 +165,16 @@ const STEPS: usize = 6;
 /// `floor` (`len` is the star's mean edge from v).
 /// On the surface (`faces`: the boundary faces round v), the gradient is taken in the
 /// faces' tangent plane and each trial point is put back and checked by `rule`.
-fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, faces: Option<&[[u32; 3]]>, rule: &SurfaceRule, first: usize) -> Option<(P3, usize)> {
+fn better_place(
+    p: &[P3],
+    t: &[[u32; 4]],
+    star: &[u32],
+    v: usize,
+    floor: f64,
+    faces: Option<&[[u32; 3]]>,
+    rule: &SurfaceRule,
+    first: usize,
+) -> Option<(P3, usize)> {
     let x = p[v];
     let len = mean_edge(p, t, star, v);
     if len <= 0.0 {
@@ -224,7 +233,10 @@ fn better_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, fa
 /// Whether the boundary faces `faces` round node `v`, with v at `q`, keep within the rule's
 /// limit of the surface (or no farther than with v where it is).
 fn stays_near(p: &[P3], faces: &[[u32; 3]], v: usize, q: P3, rule: &SurfaceRule) -> bool {
-    let centroid = |f: &[u32; 3], at: P3| -> P3 { let c = f.map(|i| if i as usize == v { at } else { p[i as usize] }); [0, 1, 2].map(|k| (c[0][k] + c[1][k] + c[2][k]) / 3.0) };
+    let centroid = |f: &[u32; 3], at: P3| -> P3 {
+        let c = f.map(|i| if i as usize == v { at } else { p[i as usize] });
+        [0, 1, 2].map(|k| (c[0][k] + c[1][k] + c[2][k]) / 3.0)
+    };
     faces.iter().all(|f| {
         let c = centroid(f, q);
         (rule.near)(c) || (rule.stray)(c) <= (rule.stray)(centroid(f, p[v]))
@@ -258,7 +270,17 @@ pub fn smooth_stars(p: &mut [P3], t: &[[u32; 4]], mobility: &[Mobility], rule: &
     // Summed by fixed chunks, in order: the same mean whatever the threads (a parallel sum's
     // order follows the work stealing, and the report's means changed in the last digits).
     let mean = |p: &[P3]| {
-        let parts: Vec<f64> = t.par_chunks(1 << 12).map(|c| c.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); radius_ratio(a, b, c, d) }).sum::<f64>()).collect();
+        let parts: Vec<f64> = t
+            .par_chunks(1 << 12)
+            .map(|c| {
+                c.iter()
+                    .map(|x| {
+                        let [a, b, c, d] = x.map(|i| p[i as usize]);
+                        radius_ratio(a, b, c, d)
+                    })
+                    .sum::<f64>()
+            })
+            .collect();
         parts.iter().sum::<f64>() / t.len().max(1) as f64
     };
     let mut report = SmoothingReport { mean_before: mean(p), ..Default::default() };
@@ -395,7 +417,14 @@ fn max_min_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, f
 fn max_min_radius_ratio_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, floor: f64, faces: Option<&[[u32; 3]]>, rule: &SurfaceRule) -> Option<P3> {
     let (least, under) = star_angles(p, t, star, v, p[v], floor)?;
     let keep = least.min(floor);
-    let least_ratio = |q: P3| star.iter().map(|&j| { let [a, b, c, d] = corners(p, t[j as usize], v, q); radius_ratio(a, b, c, d) }).fold(f64::INFINITY, f64::min);
+    let least_ratio = |q: P3| {
+        star.iter()
+            .map(|&j| {
+                let [a, b, c, d] = corners(p, t[j as usize], v, q);
+                radius_ratio(a, b, c, d)
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
     let score = |q: P3| match star_angles(p, t, star, v, q, floor) {
         Some((m, u)) if u <= under && m >= keep => Some(least_ratio(q)),
         _ => None,
@@ -410,18 +439,40 @@ fn max_min_radius_ratio_place(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, 
 /// must allow it), halving the step when none is. Where it ends if that is better than the
 /// start, else `None`.
 #[allow(clippy::too_many_arguments)]
-fn compass_search<S: Copy>(p: &[P3], t: &[[u32; 4]], star: &[u32], v: usize, faces: Option<&[[u32; 3]]>, rule: &SurfaceRule, start: S, score: &dyn Fn(P3) -> Option<S>, better: &dyn Fn(S, S) -> bool) -> Option<P3> {
+fn compass_search<S: Copy>(
+    p: &[P3],
+    t: &[[u32; 4]],
+    star: &[u32],
+    v: usize,
+    faces: Option<&[[u32; 3]]>,
+    rule: &SurfaceRule,
+    start: S,
+    score: &dyn Fn(P3) -> Option<S>,
+    better: &dyn Fn(S, S) -> bool,
+) -> Option<P3> {
     let x = p[v];
     let len = mean_edge(p, t, star, v);
     let directions: Vec<P3> = match faces {
-        None => (0..27).filter(|&k| k != 13).map(|k| [(k % 3) as f64 - 1.0, ((k / 3) % 3) as f64 - 1.0, (k / 9) as f64 - 1.0]).map(|d| { let l = crate::geometry::vec3::norm(d); d.map(|c| c / l) }).collect(),
+        None => (0..27)
+            .filter(|&k| k != 13)
+            .map(|k| [(k % 3) as f64 - 1.0, ((k / 3) % 3) as f64 - 1.0, (k / 9) as f64 - 1.0])
+            .map(|d| {
+                let l = crate::geometry::vec3::norm(d);
+                d.map(|c| c / l)
+            })
+            .collect(),
         Some(f) => {
             let nrm = normal(p, f)?;
             let seed = if nrm[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
             let u = crate::geometry::vec3::cross(nrm, seed);
             let u = u.map(|c| c / crate::geometry::vec3::norm(u));
             let w = crate::geometry::vec3::cross(nrm, u);
-            (0..8).map(|k| { let a = std::f64::consts::TAU * k as f64 / 8.0; [0, 1, 2].map(|i| a.cos() * u[i] + a.sin() * w[i]) }).collect()
+            (0..8)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / 8.0;
+                    [0, 1, 2].map(|i| a.cos() * u[i] + a.sin() * w[i])
+                })
+                .collect()
         }
     };
     let (mut at, mut best) = (x, start);
@@ -499,7 +550,13 @@ mod tests {
         let mut checked = 0;
         for v in (0..p.len()).filter(|&v| inner[v]) {
             let star = stars.of(v);
-            let own: Vec<f64> = star.iter().map(|&j| { let [a, b, c, d] = t[j as usize].map(|i| p[i as usize]); least_dihedral(a, b, c, d) }).collect();
+            let own: Vec<f64> = star
+                .iter()
+                .map(|&j| {
+                    let [a, b, c, d] = t[j as usize].map(|i| p[i as usize]);
+                    least_dihedral(a, b, c, d)
+                })
+                .collect();
             for floor in [18.0, own[0], own[own.len() / 2]] {
                 let want = (own.iter().cloned().fold(180.0, f64::min), own.iter().filter(|&&m| m < floor).count());
                 assert_eq!(star_angles(&p, &t, star, v, p[v], floor), Some(want), "node {v}, floor {floor}");
@@ -545,7 +602,10 @@ mod tests {
         assert!(moves > 0);
         assert!(least(&p) > l0 + 1.0, "least angle {l0} -> {}", least(&p));
         assert!(under(&p) <= u0, "{u0} -> {} tets under 18°", under(&p));
-        assert!(t.iter().all(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); orient(a, b, c, d) > 0 }));
+        assert!(t.iter().all(|x| {
+            let [a, b, c, d] = x.map(|i| p[i as usize]);
+            orient(a, b, c, d) > 0
+        }));
         assert_eq!(fixed, (0..p.len()).filter(|&i| !inner[i]).map(|i| p[i]).collect::<Vec<P3>>());
     }
 
@@ -557,7 +617,15 @@ mod tests {
         let mobility: Vec<Mobility> = inner.iter().map(|&i| if i { Mobility::Inside } else { Mobility::Fixed }).collect();
         smooth_stars(&mut p, &t, &mobility, &ANYWHERE, 18.0, 8, 1e-5);
         let movable: Vec<[u32; 4]> = t.iter().copied().filter(|x| x.iter().any(|&i| inner[i as usize])).collect();
-        let least_ratio = |p: &[P3]| movable.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); radius_ratio(a, b, c, d) }).fold(f64::INFINITY, f64::min);
+        let least_ratio = |p: &[P3]| {
+            movable
+                .iter()
+                .map(|x| {
+                    let [a, b, c, d] = x.map(|i| p[i as usize]);
+                    radius_ratio(a, b, c, d)
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
         let least = |p: &[P3]| t.iter().map(|&x| min_dihedral(p, x)).fold(180.0, f64::min);
         let under = |p: &[P3]| t.iter().filter(|&&x| min_dihedral(p, x) < 18.0).count();
         let (r0, l0, u0) = (least_ratio(&p), least(&p), under(&p));
@@ -568,7 +636,10 @@ mod tests {
         assert!(least_ratio(&p) > r0 + 0.02, "least radius ratio {r0} -> {}", least_ratio(&p));
         assert!(under(&p) <= u0, "{u0} -> {} tets under 18°", under(&p));
         assert!(least(&p) >= l0.min(18.0), "least angle {l0} -> {}", least(&p));
-        assert!(t.iter().all(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); orient(a, b, c, d) > 0 }));
+        assert!(t.iter().all(|x| {
+            let [a, b, c, d] = x.map(|i| p[i as usize]);
+            orient(a, b, c, d) > 0
+        }));
         assert_eq!(fixed, (0..p.len()).filter(|&i| !inner[i]).map(|i| p[i]).collect::<Vec<P3>>());
     }
 
@@ -622,14 +693,36 @@ mod tests {
                 x[1] += 0.5 * rand();
             }
         }
-        let t: Vec<[u32; 4]> = crate::volume::delaunay::Delaunay::new(&p).expect("delaunay").finite_tets().map(|x| crate::volume::quality::positively(&p, x)).collect();
-        let mobility: Vec<Mobility> = (0..p.len()).map(|i| if inner[i] { Mobility::Inside } else if bottom[i] { Mobility::OnSurface } else { Mobility::Fixed }).collect();
+        let t: Vec<[u32; 4]> =
+            crate::volume::delaunay::Delaunay::new(&p).expect("delaunay").finite_tets().map(|x| crate::volume::quality::positively(&p, x)).collect();
+        let mobility: Vec<Mobility> = (0..p.len())
+            .map(|i| {
+                if inner[i] {
+                    Mobility::Inside
+                } else if bottom[i] {
+                    Mobility::OnSurface
+                } else {
+                    Mobility::Fixed
+                }
+            })
+            .collect();
         let start = p.clone();
-        let report = smooth_stars(&mut p, &t, &mobility, &SurfaceRule { project: &|q, _| [q[0], q[1], 0.0], stray: &|x| x[2].abs(), near: &|x| x[2] == 0.0 }, 18.0, 8, 1e-5);
+        let report = smooth_stars(
+            &mut p,
+            &t,
+            &mobility,
+            &SurfaceRule { project: &|q, _| [q[0], q[1], 0.0], stray: &|x| x[2].abs(), near: &|x| x[2] == 0.0 },
+            18.0,
+            8,
+            1e-5,
+        );
         assert!(report.mean_after > report.mean_before, "{report:?}");
         assert!((0..p.len()).filter(|&i| bottom[i]).all(|i| p[i][2] == 0.0), "a surface node left the surface");
         assert!((0..p.len()).filter(|&i| bottom[i]).any(|i| p[i] != start[i]), "no surface node moved");
-        assert!(t.iter().all(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); orient(a, b, c, d) > 0 }));
+        assert!(t.iter().all(|x| {
+            let [a, b, c, d] = x.map(|i| p[i as usize]);
+            orient(a, b, c, d) > 0
+        }));
     }
 
     #[test]
@@ -638,9 +731,21 @@ mod tests {
         // take the centroid of a face on the moved node farther in x.
         let (mut p, _, inner) = jittered_grid(0.6);
         let bottom: Vec<bool> = p.iter().map(|x| x[2] == 0.0 && (1.0..=4.0).contains(&x[0]) && (1.0..=4.0).contains(&x[1])).collect();
-        let t: Vec<[u32; 4]> = crate::volume::delaunay::Delaunay::new(&p).expect("delaunay").finite_tets().map(|x| crate::volume::quality::positively(&p, x)).collect();
-        let mobility: Vec<Mobility> = (0..p.len()).map(|i| if inner[i] { Mobility::Inside } else if bottom[i] { Mobility::OnSurface } else { Mobility::Fixed }).collect();
-        let faces: Vec<[u32; 3]> = crate::volume::boundary::faces::boundary_faces(&p, &t).into_iter().filter(|f| f.iter().any(|&i| bottom[i as usize])).collect();
+        let t: Vec<[u32; 4]> =
+            crate::volume::delaunay::Delaunay::new(&p).expect("delaunay").finite_tets().map(|x| crate::volume::quality::positively(&p, x)).collect();
+        let mobility: Vec<Mobility> = (0..p.len())
+            .map(|i| {
+                if inner[i] {
+                    Mobility::Inside
+                } else if bottom[i] {
+                    Mobility::OnSurface
+                } else {
+                    Mobility::Fixed
+                }
+            })
+            .collect();
+        let faces: Vec<[u32; 3]> =
+            crate::volume::boundary::faces::boundary_faces(&p, &t).into_iter().filter(|f| f.iter().any(|&i| bottom[i as usize])).collect();
         let centre_x = |p: &[P3], f: &[u32; 3]| f.iter().map(|&i| p[i as usize][0]).sum::<f64>() / 3.0;
         let before: Vec<f64> = faces.iter().map(|f| centre_x(&p, f)).collect();
         let rule = SurfaceRule { project: &|q, _| [q[0], q[1], 0.0], stray: &|x| x[0], near: &|x| x[0] <= 0.0 };

@@ -13,8 +13,8 @@
 
 use rayon::prelude::*;
 
-use crate::volume::incidence::Stars;
 use crate::geometry::predicates::orient;
+use crate::volume::incidence::Stars;
 use crate::volume::quality::{least_dihedral, radius_ratio};
 
 type P3 = [f64; 3];
@@ -125,15 +125,31 @@ mod tests {
     use crate::volume::quality::{least_dihedral, volume};
 
     fn total_volume(p: &[P3], t: &[[u32; 4]]) -> f64 {
-        t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); volume(a, b, c, d) }).sum()
+        t.iter()
+            .map(|x| {
+                let [a, b, c, d] = x.map(|i| p[i as usize]);
+                volume(a, b, c, d)
+            })
+            .sum()
     }
 
     fn worst(p: &[P3], t: &[[u32; 4]]) -> f64 {
-        t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); radius_ratio(a, b, c, d) }).fold(1.0, f64::min)
+        t.iter()
+            .map(|x| {
+                let [a, b, c, d] = x.map(|i| p[i as usize]);
+                radius_ratio(a, b, c, d)
+            })
+            .fold(1.0, f64::min)
     }
 
     fn sorted_faces(p: &[P3], t: &[[u32; 4]]) -> Vec<[u32; 3]> {
-        let mut f: Vec<[u32; 3]> = boundary_faces(p, t).into_iter().map(|mut f| { f.sort_unstable(); f }).collect();
+        let mut f: Vec<[u32; 3]> = boundary_faces(p, t)
+            .into_iter()
+            .map(|mut f| {
+                f.sort_unstable();
+                f
+            })
+            .collect();
         f.sort_unstable();
         f
     }
@@ -167,16 +183,34 @@ mod tests {
     /// The star of node 6 inside the octahedron of nodes 0-5 (+x, −x, +y, −y, +z, −z, each
     /// moved as given), its tets positive.
     fn octahedral_star(p: &[P3]) -> Vec<[u32; 4]> {
-        [[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]].iter().map(|&[a, b, c]| crate::volume::quality::positively(p, [a, b, c, 6])).collect()
+        [[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]]
+            .iter()
+            .map(|&[a, b, c]| crate::volume::quality::positively(p, [a, b, c, 6]))
+            .collect()
     }
 
     #[test]
     fn no_collapse_leaves_a_tet_under_the_floor_angle_even_where_it_would_raise_the_worst_most() {
         // Node 6's star: worst radius ratio 0.151, least angle 24.6°. Onto ±z its tets'
         // worst would be 0.364 at 16.1°, onto ±x 0.308 at 12.9°; onto ±y 0.212 at 28.2°.
-        let p: Vec<P3> = vec![[0.45, -0.17, 0.31], [-2.19, -0.32, -0.16], [-0.17, 2.09, -0.14], [-0.65, -2.96, -0.64], [-0.22, -0.63, 0.69], [0.03, 0.35, -1.95], [-0.65, 0.15, -0.13]];
+        let p: Vec<P3> = vec![
+            [0.45, -0.17, 0.31],
+            [-2.19, -0.32, -0.16],
+            [-0.17, 2.09, -0.14],
+            [-0.65, -2.96, -0.64],
+            [-0.22, -0.63, 0.69],
+            [0.03, 0.35, -1.95],
+            [-0.65, 0.15, -0.13],
+        ];
         let t = octahedral_star(&p);
-        let least = |t: &[[u32; 4]]| t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); least_dihedral(a, b, c, d) }).fold(180.0, f64::min);
+        let least = |t: &[[u32; 4]]| {
+            t.iter()
+                .map(|x| {
+                    let [a, b, c, d] = x.map(|i| p[i as usize]);
+                    least_dihedral(a, b, c, d)
+                })
+                .fold(180.0, f64::min)
+        };
         assert!((worst(&p, &t) - 0.151).abs() < 0.001 && least(&t) > 24.0);
         let star: Vec<u32> = (0..8).collect();
         let (_, made) = best_collapse(&p, &t, &star, 6, 18.0, 1e-3).expect("a collapse onto ±y");
@@ -234,12 +268,25 @@ mod tests {
         }
         let mut t: Vec<[u32; 4]> = crate::volume::delaunay::Delaunay::new(&p).expect("delaunay").finite_tets().collect();
         let (v0, w0, f0) = (total_volume(&p, &t), worst(&p, &t), sorted_faces(&p, &t));
-        let least = |t: &[[u32; 4]]| t.iter().map(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); least_dihedral(a, b, c, d) }).fold(180.0, f64::min);
+        let least = |t: &[[u32; 4]]| {
+            t.iter()
+                .map(|x| {
+                    let [a, b, c, d] = x.map(|i| p[i as usize]);
+                    least_dihedral(a, b, c, d)
+                })
+                .fold(180.0, f64::min)
+        };
         let a0 = least(&t);
         let before: crate::hash::HashSet<[u32; 4]> = t.iter().copied().collect();
         let n = collapse_vertices(&p, &mut t, 0, 18.0, 1e-3, 3);
         assert!(n > 10, "{n} collapses");
-        assert!(t.iter().all(|x| { let [a, b, c, d] = x.map(|i| p[i as usize]); volume(a, b, c, d) > 0.0 }), "every tet positive");
+        assert!(
+            t.iter().all(|x| {
+                let [a, b, c, d] = x.map(|i| p[i as usize]);
+                volume(a, b, c, d) > 0.0
+            }),
+            "every tet positive"
+        );
         assert!((total_volume(&p, &t) - v0).abs() < 1e-9 * v0, "{} against {v0}", total_volume(&p, &t));
         assert_eq!(sorted_faces(&p, &t), f0, "the boundary is as it was");
         assert!(worst(&p, &t) >= w0);
@@ -252,7 +299,14 @@ mod tests {
         assert!(worst(&p, &made) > worst(&p, &gone), "{} against {}", worst(&p, &made), worst(&p, &gone));
         assert!(least(&made) >= least(&gone).min(18.0), "{} against {}", least(&made), least(&gone));
         // Every tet once: no two share all four nodes, and none uses a collapsed node.
-        let mut keys: Vec<[u32; 4]> = t.iter().map(|x| { let mut k = *x; k.sort_unstable(); k }).collect();
+        let mut keys: Vec<[u32; 4]> = t
+            .iter()
+            .map(|x| {
+                let mut k = *x;
+                k.sort_unstable();
+                k
+            })
+            .collect();
         keys.sort_unstable();
         let len = keys.len();
         keys.dedup();

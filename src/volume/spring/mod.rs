@@ -16,12 +16,12 @@ use rayon::prelude::*;
 pub mod force;
 pub mod pair_repulsion;
 
+use crate::geometry::level_set::{LevelSet, Nearby};
+use crate::geometry::vec3::{sq, sub};
 use crate::volume::delaunay::{Delaunay, DelaunayError};
+use crate::volume::sizing::Sizing;
 use crate::volume::spring::force::push;
 use crate::volume::tets::retain_unless;
-use crate::geometry::level_set::{LevelSet, Nearby};
-use crate::volume::sizing::Sizing;
-use crate::geometry::vec3::{sq, sub};
 
 type P3 = [f64; 3];
 
@@ -283,7 +283,11 @@ pub fn spring_mesh(
             // h at each node, as found above; an edge's is the mean of its ends' (a sixth of
             // the lookups of h at the edges' midpoints, which were a tenth of the mesher's time).
             std::mem::swap(&mut node_h, &mut fresh_h);
-            let force = if it < PAIR_ITERATIONS { crate::volume::spring::pair_repulsion::pair_forces(&p, &node_h, &escaped, PAIR_REST, nfix) } else { edges.forces(&p, &node_h, &escaped) };
+            let force = if it < PAIR_ITERATIONS {
+                crate::volume::spring::pair_repulsion::pair_forces(&p, &node_h, &escaped, PAIR_REST, nfix)
+            } else {
+                edges.forces(&p, &node_h, &escaped)
+            };
             pushing += clock.elapsed().as_secs_f64();
             // Interior moves, kept only for the debug log's percentile.
             let log_moves = it % 10 == 0 && log::log_enabled!(log::Level::Debug);
@@ -334,7 +338,8 @@ pub fn spring_mesh(
             }
             queries += need.len();
             // A node is within its last |d| and its movement since of the surface.
-            let answers: Vec<((f64, P3), Option<Nearby>)> = need.par_iter().map(|&i| level_set.query_nearby(p[i], dist[i].abs() + moved_since[i], NEARBY * node_h[i], &nearby[i])).collect();
+            let answers: Vec<((f64, P3), Option<Nearby>)> =
+                need.par_iter().map(|&i| level_set.query_nearby(p[i], dist[i].abs() + moved_since[i], NEARBY * node_h[i], &nearby[i])).collect();
             let mut newly_escaped = 0;
             for (&i, ((d, q), around)) in need.iter().zip(answers) {
                 if let Some(around) = around {
@@ -384,7 +389,9 @@ pub fn spring_mesh(
     if any_escaped {
         drop_nodes(&mut p, &mut dist, &mut moved_since, &mut nearby, &mut escaped, &mut sides);
     }
-    log::debug!("spring: {triangulating:.2} s triangulating ({retriangulations} times), {pushing:.2} s in the forces, {waiting:.2} s waiting for a triangulation");
+    log::debug!(
+        "spring: {triangulating:.2} s triangulating ({retriangulations} times), {pushing:.2} s in the forces, {waiting:.2} s waiting for a triangulation"
+    );
     // The final cut keeps every tet whose centroid is inside or within a twentieth of h
     // outside: flat tets on a scan's noisy surface then close the boundary instead of leaving
     // cracks, and the boundary follows the surface without the dents a margin would leave
@@ -395,7 +402,6 @@ pub fn spring_mesh(
     let on_surface = (0..p.len()).map(|i| i < nfix || dist[i] == 0.0).collect();
     Ok(SpringResult { p, t, fixed: nfix, iterations, retriangulations: retriangulations + 1, first, distance_queries: queries, on_surface, depth, sides })
 }
-
 
 /// Fixed nodes first; then surface points thinned to h(x) (so that thin parts such as the
 /// nipple have boundary nodes from the start); then a body-centred cubic lattice at the
@@ -418,7 +424,11 @@ fn initial_nodes_known(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fi
         for j in 0..n[1] {
             for k in 0..n[2] {
                 // A little jitter keeps the lattice out of exact cospherical ties.
-                let base = [lo[0] + i as f64 * a + 1e-3 * a * ((i * 7 + j * 3 + k) % 11) as f64, lo[1] + j as f64 * a + 1e-3 * a * ((j * 5 + k) % 7) as f64, lo[2] + k as f64 * a + 1e-3 * a * ((k * 3 + i) % 5) as f64];
+                let base = [
+                    lo[0] + i as f64 * a + 1e-3 * a * ((i * 7 + j * 3 + k) % 11) as f64,
+                    lo[1] + j as f64 * a + 1e-3 * a * ((j * 5 + k) % 7) as f64,
+                    lo[2] + k as f64 * a + 1e-3 * a * ((k * 3 + i) % 5) as f64,
+                ];
                 lattice.push(base);
                 lattice.push([base[0] + a / 2.0, base[1] + a / 2.0, base[2] + a / 2.0]);
             }
@@ -481,7 +491,14 @@ fn initial_nodes_known(level_set: &LevelSet, bbox: (P3, P3), sizing: &Sizing, fi
     // The undecided block by block, each split about its points' centre until decided.
     undecided.par_sort_unstable_by_key(|s| (block_of(s.0), s.0));
     let blocks: Vec<&[(usize, P3, f64)]> = undecided.chunk_by(|a, b| block_of(a.0) == block_of(b.0)).collect();
-    let decided: Vec<(usize, P3, f64)> = blocks.into_par_iter().flat_map_iter(|b| { let mut deep = Vec::new(); sides_by_halves(level_set, b, &mut deep); deep }).collect();
+    let decided: Vec<(usize, P3, f64)> = blocks
+        .into_par_iter()
+        .flat_map_iter(|b| {
+            let mut deep = Vec::new();
+            sides_by_halves(level_set, b, &mut deep);
+            deep
+        })
+        .collect();
     // In lattice order (the thinning below takes them in turn).
     kept.extend(decided);
     kept.par_sort_unstable_by_key(|s| s.0);
@@ -781,7 +798,9 @@ fn sides_by_halves(level_set: &LevelSet, points: &[(usize, P3, f64)], kept: &mut
         }
         return;
     }
-    let (lo, hi) = points.iter().fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), s| (std::array::from_fn(|k| lo[k].min(s.1[k])), std::array::from_fn(|k| hi[k].max(s.1[k]))));
+    let (lo, hi) = points
+        .iter()
+        .fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), s| (std::array::from_fn(|k| lo[k].min(s.1[k])), std::array::from_fn(|k| hi[k].max(s.1[k]))));
     let c: P3 = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
     let d = level_set.distance(c);
     let mut octants: [Vec<(usize, P3, f64)>; 8] = Default::default();
@@ -847,7 +866,16 @@ fn reaches(node_h: &[f64]) -> Vec<f64> {
 /// the gone).
 fn kept_index(gone: &[bool]) -> Vec<u32> {
     let mut next = 0;
-    gone.iter().map(|&g| if g { u32::MAX } else { next += 1; next - 1 }).collect()
+    gone.iter()
+        .map(|&g| {
+            if g {
+                u32::MAX
+            } else {
+                next += 1;
+                next - 1
+            }
+        })
+        .collect()
 }
 
 /// The edges without the nodes marked `gone`, the others renumbered as `retain_unless`
@@ -856,7 +884,6 @@ fn renumber_edges(edges: &[[u32; 2]], gone: &[bool]) -> Vec<[u32; 2]> {
     let index = kept_index(gone);
     edges.iter().filter(|e| !gone[e[0] as usize] && !gone[e[1] as usize]).map(|e| e.map(|v| index[v as usize])).collect()
 }
-
 
 pub fn depth(dist: &[f64], moved_since: &[f64]) -> Vec<f64> {
     dist.iter().zip(moved_since).map(|(d, m)| (-d - m).max(0.0)).collect()
@@ -1017,7 +1044,11 @@ mod tests {
             let Some(k) = *k else { continue };
             let d = ls.distance(*x);
             assert!(k < 0.0 && k >= d - 1e-12, "at {x:?}: known {k}, the level set says {d}");
-            if k == d { exact += 1 } else { bounded += 1 }
+            if k == d {
+                exact += 1
+            } else {
+                bounded += 1
+            }
         }
         // The fixed node and the surface's come with nothing known; the lattice's all known,
         // deep ones by a block's or a halving box's bound.
@@ -1031,7 +1062,12 @@ mod tests {
         let ls = LevelSet::new(&ball.v, &ball.f).expect("a closed ball");
         // Random points round the surface, h growing with x.
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let points: Vec<(usize, P3, f64)> = (0..4000).map(|m| { let x: P3 = std::array::from_fn(|_| rng.random_range(-12.0..12.0)); (m, x, 0.5 + 0.05 * (x[0] + 12.0)) }).collect();
+        let points: Vec<(usize, P3, f64)> = (0..4000)
+            .map(|m| {
+                let x: P3 = std::array::from_fn(|_| rng.random_range(-12.0..12.0));
+                (m, x, 0.5 + 0.05 * (x[0] + 12.0))
+            })
+            .collect();
         let want: Vec<usize> = points.iter().filter(|(_, x, h)| ls.distance(*x) < -0.2 * h).map(|s| s.0).collect();
         let mut kept = Vec::new();
         sides_by_halves(&ls, &points, &mut kept);
@@ -1073,7 +1109,8 @@ mod tests {
             ((state >> 33) % n) as u32
         };
         // Tets of four distinct nodes.
-        let t: Vec<[u32; 4]> = (0..3000).map(|_| [next(300), next(300), next(300), next(300)]).filter(|x| (0..4).all(|i| (0..i).all(|j| x[i] != x[j]))).collect();
+        let t: Vec<[u32; 4]> =
+            (0..3000).map(|_| [next(300), next(300), next(300), next(300)]).filter(|x| (0..4).all(|i| (0..i).all(|j| x[i] != x[j]))).collect();
         let edges = edges_of(&t);
         // Node 300 is in no edge.
         let n = 301;
@@ -1098,7 +1135,8 @@ mod tests {
     #[test]
     fn edges_are_each_once_and_sorted_as_a_plain_sort_gives_them() {
         let t = [[0u32, 1, 2, 3], [1, 2, 3, 4], [3, 2, 5, 1], [7, 0, 3, 2]];
-        let mut plain: Vec<[u32; 2]> = t.iter().flat_map(|x| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| [x[a].min(x[b]), x[a].max(x[b])])).collect();
+        let mut plain: Vec<[u32; 2]> =
+            t.iter().flat_map(|x| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| [x[a].min(x[b]), x[a].max(x[b])])).collect();
         plain.sort_unstable();
         plain.dedup();
         assert_eq!(edges_of(&t), plain);
@@ -1109,8 +1147,15 @@ mod tests {
             state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             ((state >> 33) % m) as u32
         };
-        let many: Vec<[u32; 4]> = (0..40_000).map(|_| { let a = next(9_000); [a, a + 1 + next(40), a + 1 + next(40), 9_100 + next(900)] }).filter(|x| x[1] != x[2]).collect();
-        let mut plain: Vec<[u32; 2]> = many.iter().flat_map(|x| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| [x[a].min(x[b]), x[a].max(x[b])])).collect();
+        let many: Vec<[u32; 4]> = (0..40_000)
+            .map(|_| {
+                let a = next(9_000);
+                [a, a + 1 + next(40), a + 1 + next(40), 9_100 + next(900)]
+            })
+            .filter(|x| x[1] != x[2])
+            .collect();
+        let mut plain: Vec<[u32; 2]> =
+            many.iter().flat_map(|x| [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(|(a, b)| [x[a].min(x[b]), x[a].max(x[b])])).collect();
         plain.sort_unstable();
         plain.dedup();
         for threads in [1, 3] {
