@@ -41,7 +41,12 @@ fn main() {
 
 /// TetGen and CGAL, only with `--features reference` (AGPL-3 / GPL-3).
 fn reference() {
-    for (header, package) in [("/usr/include/tetgen.h", "libtet1.5-dev"), ("/usr/include/CGAL/version.h", "libcgal-dev"), ("/usr/include/gmpxx.h", "libgmp-dev"), ("/usr/include/mpfr.h", "libmpfr-dev")] {
+    for (header, package) in [
+        ("/usr/include/tetgen.h", "libtet1.5-dev"),
+        ("/usr/include/CGAL/version.h", "libcgal-dev"),
+        ("/usr/include/gmpxx.h", "libgmp-dev"),
+        ("/usr/include/mpfr.h", "libmpfr-dev"),
+    ] {
         if !Path::new(header).exists() {
             eprintln!("eitmesh: {header} not found (feature `reference`): install it with `apt-get install {package}` (or run `bash .ci/install`)");
             std::process::exit(1);
@@ -64,7 +69,15 @@ fn reference() {
     for lib in ["tet", "mpfr", "gmp"] {
         println!("cargo:rustc-link-lib={lib}");
     }
-    for f in ["cpp/tetgen_bridge.cc", "cpp/tetgen_bridge.h", "cpp/cgal_delaunay.cc", "cpp/cgal_mesh3.cc", "cpp/cgal_bridge.h", "src/bridge/tetgen.rs", "src/bridge/cgal.rs"] {
+    for f in [
+        "cpp/tetgen_bridge.cc",
+        "cpp/tetgen_bridge.h",
+        "cpp/cgal_delaunay.cc",
+        "cpp/cgal_mesh3.cc",
+        "cpp/cgal_bridge.h",
+        "src/bridge/tetgen.rs",
+        "src/bridge/cgal.rs",
+    ] {
         println!("cargo:rerun-if-changed={f}");
     }
 }

@@ -274,9 +274,7 @@ fn run_takes_the_phantom_scan_to_a_tagged_volume_mesh() {
     let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     assert!(report["validation"].is_object());
     // The goals: mean radius ratio 0.90, no tet under 18°, electrode area within 1 %
-    // (measured in session 36: 0.9067, least dihedral 19.0°, 0.19 %; 32 of 32 outlines
-    // drawn with the surface's edges, every outline edge an edge of the mesh's boundary).
-    // The least radius ratio, 0.413, is held at the cap lift's floor of 0.4.
+    // The least radius ratio is held at the cap lift's floor of 0.4.
     let rr = report["quality"]["radius_ratio_mean"].as_f64().unwrap();
     assert!(rr >= 0.90, "mean radius ratio {rr}");
     let least = report["quality"]["radius_ratio_min"].as_f64().unwrap();

@@ -4,7 +4,7 @@
 //! ball is the one suite it meshes as given. The script is `pyeit_distmesh.py`; the
 //! interpreter is `$EITMESH_PYTHON` (a virtual environment holding pyeit), else python3.
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 const SCRIPT: &str = include_str!("pyeit_distmesh.py");
 

@@ -7,7 +7,7 @@ use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use crate::geometry::topology::edge_use;
 use crate::mesh::SurfaceMesh;
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame {

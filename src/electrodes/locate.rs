@@ -7,7 +7,7 @@ use crate::geometry::closest_point::closest_point;
 use crate::geometry::vec3::{cross, norm, sub};
 use crate::mesh::SurfaceMesh;
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Disc {

@@ -2,7 +2,7 @@
 
 use crate::geometry::vec3::{dot, sub};
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 fn add_scaled(a: P3, u: P3, s: f64, v: P3, t: f64) -> P3 {
     [a[0] + s * u[0] + t * v[0], a[1] + s * u[1] + t * v[1], a[2] + s * u[2] + t * v[2]]

@@ -3,7 +3,7 @@
 
 use crate::hash::HashMap;
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 fn normal(v: &[P3], t: [u32; 3]) -> P3 {
     let [a, b, c] = t.map(|i| v[i as usize]);

@@ -12,7 +12,7 @@ use robust::{Coord, Coord3D};
 use crate::geometry::vec3::sub;
 
 /// A point.
-pub type P3 = [f64; 3];
+pub use crate::geometry::vec3::P3;
 
 fn c3(p: P3) -> Coord3D<f64> {
     Coord3D { x: p[0], y: p[1], z: p[2] }

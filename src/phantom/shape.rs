@@ -9,7 +9,7 @@
 use crate::geometry::vec3::{cross, normalise, sub};
 use rand::Rng;
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 #[derive(Debug, Clone)]
 pub struct Shape {

@@ -2,7 +2,7 @@
 //! skin at just its height leaves a rim whose two sides meet at a point, and no remeshing
 //! can make good triangles in a gap of nothing.
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 /// The cut of the surface `(v, f)` by the plane through `origin` with unit `normal`: one
 /// point per edge whose ends lie on opposite sides, chained into outlines (closed where the

@@ -19,7 +19,7 @@ use crate::volume::sizing::Sizing;
 use crate::volume::spring::{spring_mesh, SpringError, SpringParams};
 use crate::volume::validate::{validate, Validation, ValidationError};
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeshParams {
@@ -343,11 +343,8 @@ fn known_depths(level_set: &LevelSet, sizing: &Sizing, asked: &[(P3, f64)], p: &
         .collect()
 }
 
-/// Rounds of sliver perturbation, each followed by a triangulation. The later rounds move
-/// few nodes (the ball at 50k nodes: 160, 26, 4 and 1 of four rounds; the phantom: 194,
-/// 67, 24, 15), and the smoothing's lifts see to what they would: with two rounds instead
-/// of four, phantom seeds 1-10 end within ±0.0001 of the same mean radius ratio, with no
-/// tet under 18°, 50-60 ms sooner.
+/// Rounds of sliver perturbation, each followed by a triangulation; the later rounds move
+/// few nodes and the smoothing's lifts see to them (`eitmesh run` on phantom seeds 1-10).
 const SLIVER_ROUNDS: usize = 2;
 
 /// The least dihedral angle a boundary flip may leave to bring back an electrode's outline
@@ -355,9 +352,7 @@ const SLIVER_ROUNDS: usize = 2;
 const OUTLINE_MIN_DIHEDRAL: f64 = 8.0;
 
 /// Tets under this radius ratio at the end have their nodes moved to raise their star's
-/// least radius ratio (the caps left: at paper size, two of 0.11 by the rim). At 0.4 the
-/// least on phantom seeds 1-13 went from 0.22-0.41 to 0.41-0.44, the mean down by at most
-/// 0.00013; at 0.5, to 0.46-0.51, the mean down by up to 0.0006.
+/// least (caps and needles): a higher bound lowers the mean (`run` on phantom seeds 1-13).
 const CAP_UNDER: f64 = 0.4;
 
 /// The process's peak resident memory as the kernel reports it (Linux), for the log.
@@ -624,8 +619,6 @@ pub fn mesh_volume(
         None
     };
     let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed).collect();
-    // (Twelve rounds, before the star smoothing took the mesh on, ended in the same quality
-    // and the same tets under 18° as four, 0.6-1.5 s later.)
     let slivers =
         remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, SLIVER_ROUNDS, params.spring.seed, &mut |pp| {
             retriangulate(pp).map(|r| r.0).unwrap_or_default()
@@ -919,7 +912,8 @@ pub fn mesh_volume(
     Ok(VolumeMesh { mesh, radius_ratio: rr, min_dihedral: dmin, first_radius_ratio: first_rr, report })
 }
 
-/// Peak bytes per tet of the whole run (0.78 KiB at most measured, session 22).
+/// Peak bytes per tet of the whole run, with a margin over the measured (`/usr/bin/time -v
+/// eitmesh run` at the paper's size: docs/benchmarks.md).
 const BYTES_PER_TET: f64 = 800.0;
 /// Tets per node in the meshes (5.2 at the paper's size).
 const TETS_PER_NODE: f64 = 5.0;

@@ -6,7 +6,7 @@ use serde::Serialize;
 
 pub use crate::geometry::measures::{circumcentre_numerator, volume};
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 /// Tet `t` of nodes `p` with its first two corners swapped if its volume is negative.
 pub fn positively(p: &[P3], mut t: [u32; 4]) -> [u32; 4] {

@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
 use rayon::prelude::*;
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 /// The default growth of h per unit distance from a refined place. On phantom seeds 1-3
 /// (with the spring's step 0.2 and the volume's 0.8 of the surface's edges next to it):

@@ -15,7 +15,7 @@ use crate::volume::incidence::{keyed, run_of};
 use crate::volume::quality::{fills_the_same, min_dihedral, positively, volume};
 use crate::volume::tets::{sorted_edges, sorted_faces};
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 fn sorted3(mut f: [u32; 3]) -> [u32; 3] {
     f.sort_unstable();

@@ -8,7 +8,7 @@ use crate::geometry::topology::edge_key;
 use crate::volume::incidence::Stars;
 use crate::volume::quality::volume;
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 /// The face of a tet opposite each corner, wound outward for a positive tet ((b−a)×(c−a)
 /// of face (a, b, c) points away from the fourth corner).

@@ -9,7 +9,7 @@ use crate::volume::tets::{sorted_edges, sorted_faces};
 
 use crate::geometry::level_set::LevelSet;
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 /// The edges of the boundary of the tets marked `inside` with other than two boundary
 /// faces round them, sorted. With `neighbours` (each tet's across the faces opposite its

@@ -16,7 +16,7 @@ use crate::geometry::predicates::orient;
 use crate::volume::incidence::Stars;
 use crate::volume::quality::radius_ratio;
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 /// Rings longer than this are left (the table grows as n³, and such edges are rare).
 const MAX_RING: usize = 7;

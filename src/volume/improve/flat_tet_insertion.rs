@@ -14,7 +14,7 @@ use crate::geometry::predicates::orient;
 use crate::volume::incidence::Stars;
 use crate::volume::quality::least_dihedral;
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 /// Where s may go: this share of the way from the flat tet's centroid to the mean of the
 /// ring's other vertices (each as often as a tet of the ring holds it).

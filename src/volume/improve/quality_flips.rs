@@ -11,7 +11,7 @@ use crate::volume::incidence::Stars;
 use crate::volume::quality::{fills_the_same, positively, radius_ratio};
 use crate::volume::tets::{sorted_edges, sorted_faces};
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct FlipReport {

@@ -14,7 +14,7 @@ use crate::volume::incidence::Stars;
 use crate::volume::quality::{least_dihedral, min_dihedral};
 use crate::volume::sizing::Sizing;
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SliverReport {

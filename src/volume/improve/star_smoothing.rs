@@ -12,7 +12,7 @@ use crate::geometry::predicates::orient;
 use crate::volume::incidence::Stars;
 use crate::volume::quality::{dihedral_of_cosine, least_dihedral, least_normals_cosine, radius_ratio, radius_ratio_gradients, radius_ratios, Lanes};
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct SmoothingReport {

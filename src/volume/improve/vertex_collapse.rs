@@ -17,7 +17,7 @@ use crate::geometry::predicates::orient;
 use crate::volume::incidence::Stars;
 use crate::volume::quality::{least_dihedral, radius_ratio};
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 /// Nodes of tets under this radius ratio are tried.
 const TRY_UNDER: f64 = 0.3;

@@ -23,7 +23,7 @@ use crate::volume::sizing::Sizing;
 use crate::volume::spring::force::push;
 use crate::volume::tets::retain_unless;
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpringParams {
@@ -84,36 +84,26 @@ pub enum SpringError {
     Delaunay(#[from] DelaunayError),
 }
 
-/// The Euler step (DistMesh's: 0.2 in its 2D examples, 0.1 in 3D). At 0.1 the phantom's
-/// graded spring was still settling after its 200 iterations (300 gave 0.002 more mean
-/// radius ratio); 0.2 settles within them (phantom seeds 1-3, mean radius ratio +0.003-0.004,
-/// the ball and the scalp the same). At 0.25 the moves stop shrinking, at 0.3 they grow until
-/// the mesh falls apart: the step halves when they grow (`STEADY`).
+// The spring's tuned constants. Each was chosen on the mean radius ratio and the time of
+// `eitmesh run` on phantom seeds 1-3 (with the ball and the scalp of `eitmesh bench mesh`
+// as checks); the measurements are in the commits that set them.
+
+/// The Euler step: DistMesh's 2D value. At 0.1 the graded phantom had not settled in 200
+/// iterations; from 0.3 on the moves grow until the mesh falls apart.
 const DELTA_T: f64 = 0.2;
-/// The step halves when the mean interior move (a share of h) exceeds this many times the
-/// least it has been since the step was set, from iteration 10 on. The moves shrink
-/// steadily otherwise: at 0.2 on phantom seeds 1-3, the ball and the scalp it never acts;
-/// at 0.3 it halves the step at iteration 19 of seed 1 (mean radius ratio 0.896, where the
-/// step left alone gave 0.667).
+/// The step halves when the mean move grows past this many times the least it has been
+/// (from iteration 10 on): the guard against a step too large, idle at 0.2.
 const STEADY: f64 = 1.3;
+/// DistMesh's force scale: rest lengths this much over h, so that the springs push.
 const F_SCALE: f64 = 1.1;
-/// Iterations the nodes move on along the old edges while a new triangulation is found on
-/// another thread. (8 let the spring run on stale edges too long: mean radius ratio 0.877
-/// instead of 0.902 on phantom seeds 1-3.)
+/// Iterations the nodes move on along the old edges while the next triangulation is found
+/// on another thread; longer runs on stale edges and loses quality.
 const TRIANGULATION_LAG: usize = 3;
-/// A node has moved far when it has gone this share of its local h (local rather than the
-/// smallest h: fewer triangulations, the same quality). 0.25 rather than DistMesh's 0.1:
-/// the spring waits on its triangulations, and on phantom seeds 1-3 this makes 19-23 of
-/// them instead of 26-31 at 0.15 (36-43 at 0.1) with the same mean radius ratio (±0.0004;
-/// the later stages take the slivers this lets in), as on the ball and the scalp; at 0.3
-/// seed 1 lost 0.0007.
+/// A node has moved far when it has gone this share of its local h (DistMesh: 0.1);
+/// fewer triangulations at the same quality, the later stages taking the slivers.
 const RETRIANGULATE: f64 = 0.25;
-/// A triangulation is due when one node in this many has moved its `RETRIANGULATE` share
-/// of h, or any one twice that. After the first dozen iterations one to three wanderers
-/// (of 15,000 nodes) set off most triangulations on their own: on phantom seeds 1-3 this
-/// makes 24-26 triangulations instead of 30-35 (the paper's size: 27 instead of 39), the
-/// spring 15-27 % faster, with the same mean radius ratio (±0.0005). One in 200 let a
-/// sliver of 14.5° through on seed 3.
+/// A triangulation is due when one node in this many has moved far, or any one twice as
+/// far: a few wanderers no longer set off most of them.
 const FEW_FAR: usize = 2000;
 /// A node's h is looked up again when it has moved this share of it (h changes by at most
 /// `GRADIENT` times the move, so by 1.25 % of h at most in between).
@@ -121,19 +111,11 @@ const H_FRESH: f64 = 0.05;
 /// A node searched for in full keeps the surface's triangles within this share of h round
 /// it, and is answered from them while they must hold its nearest.
 const NEARBY: f64 = 0.25;
-/// Iterations at the start that move the nodes by the repulsion of near pairs instead of
-/// the triangulation's edges. The lattice's random thinning leaves clumps and gaps, and
-/// the first iterations move nodes by up to half of h: a repair cannot follow such moves,
-/// and at the paper's size the first 40 iterations took 5 of the spring's 9 s, five
-/// triangulations of them built anew. 45 such iterations, then the triangulations:
-/// spring 6.1-7.1 s against 8.2-9.5 s at the paper's size (18-19 triangulations against
-/// 27), 15-34 % faster on phantom seeds 1-5, the mean radius ratio the same or up to
-/// 0.0009 higher. (20 iterations: 23 triangulations; 30: 21.)
+/// Iterations at the start moved by the repulsion of near pairs instead of the edges: the
+/// first moves (up to h/2) are too large for a repair of the triangulation to follow.
 const PAIR_ITERATIONS: usize = 45;
-/// The pairs' rest length, in h: the triangulation's scale (ΣL³/Σh³)^⅓ is 1.47 on the
-/// thinned lattice's first triangulation, long edges included, and pairs within that
-/// pushed too hard (mean radius ratio 0.900, least angle 11.6°); at 1.1 the nodes crowd
-/// (0.9075); 1.25 gives the spring's own quality.
+/// The pairs' rest length, in h: pairs within the first triangulation's scale (1.47 h)
+/// pushed too hard, 1.1 h crowds the nodes.
 const PAIR_REST: f64 = 1.25;
 /// Tets whose centroid is at most this share of h outside are kept (sliding boundary).
 pub const KEEP_OUTSIDE: f64 = 0.05;

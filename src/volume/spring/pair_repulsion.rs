@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use crate::geometry::vec3::{sq, sub};
 
-type P3 = [f64; 3];
+use crate::geometry::vec3::P3;
 
 /// The columns' side, as a share of the rest length at the median h, and how many cells
 /// each column's side is split into along z. A node reads the runs of nodes of the columns
