@@ -53,6 +53,8 @@ pub mod pipeline;
 pub mod progress;
 #[doc(hidden)]
 pub mod surface;
+#[cfg(test)]
+mod testing;
 #[doc(hidden)]
 pub mod volume;
 

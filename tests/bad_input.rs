@@ -4,9 +4,8 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-use common::data;
+use common::{data, eitmesh};
 use eitmesh::io::{self, atomic::write_atomic};
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
@@ -119,10 +118,6 @@ fn failed_write_leaves_no_file() {
     assert!(err.to_string().contains("disk full"));
     assert!(!target.exists());
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no temporary file left behind");
-}
-
-fn eitmesh(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_eitmesh")).args(args).output().unwrap()
 }
 
 #[test]

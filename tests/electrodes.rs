@@ -2,6 +2,9 @@
 //! identified, no wrong ID, centres within 0.5 mm, radii within 5 %, under the lighting,
 //! white balance, compression, blur and resolution a real scan has.
 
+mod common;
+
+use common::eitmesh;
 use eitmesh::electrodes::detect::{detect, Detection, Options};
 use eitmesh::mesh::SurfaceMesh;
 use eitmesh::phantom::{self, Params, Phantom};
@@ -147,10 +150,6 @@ fn marker_cut_by_a_hole_is_reported() {
     let r = det.rejected.iter().find(|r| dist(r.centre, victim.centre) < 2.0).expect("the cut marker is reported");
     assert!(r.reason.contains("cut by a hole"), "{}", r.reason);
     assert_eq!(det.electrodes.len(), 7);
-}
-
-fn eitmesh(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).args(args).output().unwrap()
 }
 
 #[test]

@@ -170,7 +170,7 @@ fn a_surface_that_misses_the_scan_is_refused() {
 fn the_angel_is_refused_with_the_hole_named_and_nothing_written() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("fixed.vtp");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).arg("fix").arg(data("angel_decimated.ply")).arg("--out").arg(&out).output().unwrap();
+    let run = std::process::Command::new(common::BIN).arg("fix").arg(data("angel_decimated.ply")).arg("--out").arg(&out).output().unwrap();
     assert!(!run.status.success());
     let err = String::from_utf8_lossy(&run.stderr);
     assert!(err.contains("hole") && err.contains("centred at") && err.contains("--max-hole"), "{err}");
@@ -183,7 +183,7 @@ fn the_angel_is_refused_with_the_hole_named_and_nothing_written() {
 fn the_cli_writes_a_surface_vtk_reads_and_the_report() {
     let dir = tempfile::tempdir().unwrap();
     let (out, json) = (dir.path().join("fixed.vtp"), dir.path().join("fix.json"));
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh"))
+    let run = std::process::Command::new(common::BIN)
         .arg("fix")
         .arg(data("owl_decimated.ply"))
         .args(["--h", "4", "--out"])
@@ -211,7 +211,7 @@ fn a_fixed_scan_meshes_to_the_goals_at_the_default_h_of_its_own_edges() {
     // a mean radius ratio of 0.887 between the fine boundary and the coarse inside.)
     let dir = tempfile::tempdir().unwrap();
     let (fixed, out) = (dir.path().join("fixed.vtp"), dir.path().join("m"));
-    let eitmesh = |args: &[&std::ffi::OsStr]| std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).args(args).output().unwrap();
+    let eitmesh = |args: &[&std::ffi::OsStr]| std::process::Command::new(common::BIN).args(args).output().unwrap();
     let run = eitmesh(&["fix".as_ref(), data("owl_decimated.ply").as_os_str(), "--out".as_ref(), fixed.as_os_str()]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let run = eitmesh(&["mesh".as_ref(), fixed.as_os_str(), "--fixed-surface".as_ref(), "--out".as_ref(), out.as_os_str()]);
@@ -247,14 +247,8 @@ fn run_takes_the_phantom_scan_to_a_tagged_volume_mesh() {
     let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params::default()).unwrap();
     eitmesh::phantom::write(&ph, dir.path(), eitmesh::io::texture::ImageFormat::Png, false).unwrap();
     let out = dir.path().join("out");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh"))
-        .arg("run")
-        .arg(dir.path().join("scan.obj"))
-        .arg("--out")
-        .arg(&out)
-        .args(["--expect", "32"])
-        .output()
-        .unwrap();
+    let run =
+        std::process::Command::new(common::BIN).arg("run").arg(dir.path().join("scan.obj")).arg("--out").arg(&out).args(["--expect", "32"]).output().unwrap();
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     for f in ["mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png", "fixed.vtp", "fix.json", "overlay.png"] {
         assert!(out.join(f).exists(), "{f} missing");
@@ -291,7 +285,7 @@ fn run_takes_the_phantom_scan_to_a_tagged_volume_mesh() {
     assert!((1.3..4.0).contains(&ratio), "size ratio {ratio} (3 asked)");
     // Same input, same seed, another process (other hash orders): the same mesh.
     let again = dir.path().join("again");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh")).arg("run").arg(dir.path().join("scan.obj")).arg("--out").arg(&again).output().unwrap();
+    let run = std::process::Command::new(common::BIN).arg("run").arg(dir.path().join("scan.obj")).arg("--out").arg(&again).output().unwrap();
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     assert!(std::fs::read(out.join("mesh.vtu")).unwrap() == std::fs::read(again.join("mesh.vtu")).unwrap(), "two runs gave different meshes");
 }
@@ -302,7 +296,7 @@ fn run_on_phantom(params: eitmesh::phantom::Params, args: &[&str]) -> (tempfile:
     let dir = tempfile::tempdir().unwrap();
     let ph = eitmesh::phantom::generate(&params).unwrap();
     eitmesh::phantom::write(&ph, dir.path(), eitmesh::io::texture::ImageFormat::Png, false).unwrap();
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_eitmesh"))
+    let run = std::process::Command::new(common::BIN)
         .arg("run")
         .arg(dir.path().join("scan.obj"))
         .arg("--out")

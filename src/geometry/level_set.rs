@@ -215,11 +215,8 @@ mod tests {
     fn a_bounded_query_answers_as_the_full_one_whatever_the_bound() {
         let ball = crate::geometry::icosphere::icosphere(1.0, 3);
         let ls = LevelSet::new(&ball.v, &ball.f).expect("a closed ball");
-        let mut state = 99u64;
-        let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 3.0 - 1.5
-        };
+        let mut draw = crate::testing::uniform(99);
+        let mut next = || draw() * 3.0 - 1.5;
         let mut inside = 0;
         for _ in 0..2000 {
             let x = [next(), next(), next()];
@@ -244,11 +241,8 @@ mod tests {
             *x = x.map(|c| c * s);
         }
         let ls = LevelSet::new(&ball.v, &ball.f).expect("a closed surface");
-        let mut state = 7u64;
-        let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut draw = crate::testing::uniform(7);
+        let mut next = || draw() - 0.5;
         let (mut listed, mut searched) = (0, 0);
         for _ in 0..40 {
             let mut x = ls.query([next(), next(), next()].map(|c| 3.0 * c)).1;

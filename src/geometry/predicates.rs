@@ -226,11 +226,7 @@ mod tests {
 
     #[test]
     fn the_static_bounds_agree_with_the_adaptive_predicates_near_ties() {
-        let mut state = 7u64;
-        let mut rand = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rand = crate::testing::uniform(7);
         let ulps = |x: f64, k: i64| f64::from_bits((x.to_bits() as i64 + k) as u64);
         for i in 0..200_000 {
             let scale = [1e-3, 1.0, 150.0][i % 3];

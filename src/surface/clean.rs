@@ -303,11 +303,7 @@ mod tests {
 
     #[test]
     fn merged_vertices_are_within_the_tolerance_and_the_kept_ones_apart() {
-        let mut state = 11u64;
-        let mut rand = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rand = crate::testing::uniform(11);
         let tol = 0.01;
         let mut v: Vec<P3> = (0..2000).map(|_| [rand(), rand(), rand()]).collect();
         // Near copies of some, within and just past the tolerance, on cell borders too.

@@ -147,11 +147,7 @@ mod tests {
 
     #[test]
     fn each_star_lists_its_tets_in_index_order_whatever_the_threads() {
-        let mut state = 5u64;
-        let mut next = |n: u64| {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((state >> 33) % n) as u32
-        };
+        let mut next = crate::testing::below(5);
         // Nodes 0..50 in random tets (a node may be in none), and 7 nodes past them in none.
         let t: Vec<[u32; 4]> = (0..1000).map(|_| [next(50), next(50), next(50), next(50)]).collect();
         let n = 57;

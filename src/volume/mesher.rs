@@ -1040,11 +1040,8 @@ mod tests {
         let ball = crate::geometry::icosphere::icosphere(1.0, 4);
         let level_set = LevelSet::new(&ball.v, &ball.f).expect("a closed ball");
         let sizing = Sizing::new(0.1, 1.0, Vec::new());
-        let mut state = 7u64;
-        let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut draw = crate::testing::uniform(7);
+        let mut next = || draw() - 0.5;
         let then: Vec<P3> = (0..3000).map(|_| [next(), next(), next()].map(|c| 1.6 * c)).collect();
         let asked: Vec<(P3, f64)> = then.iter().map(|&x| (x, (-level_set.distance(x)).max(0.0))).collect();
         let now: Vec<P3> = then.iter().enumerate().map(|(i, x)| if i % 4 == 0 { *x } else { [0, 1, 2].map(|k| x[k] + 0.3 * next()) }).collect();

@@ -304,12 +304,7 @@ mod tests {
     use super::*;
 
     /// Uniform numbers in [0, 1) from a linear congruential generator.
-    fn uniform(mut state: u64) -> impl FnMut() -> f64 {
-        move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
+    use crate::testing::uniform;
 
     #[test]
     fn four_at_a_time_the_radius_ratios_and_gradients_are_each_tets_own_to_the_bit() {

@@ -13,3 +13,11 @@ pub fn data(name: &str) -> PathBuf {
 pub fn icosphere(r: f64, levels: u32) -> SurfaceMesh {
     eitmesh::geometry::icosphere::icosphere(r, levels)
 }
+
+/// The `eitmesh` binary the tests run.
+pub const BIN: &str = env!("CARGO_BIN_EXE_eitmesh");
+
+/// Runs the `eitmesh` binary with `args` and waits for it.
+pub fn eitmesh<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> std::process::Output {
+    std::process::Command::new(BIN).args(args).output().expect("the eitmesh binary runs")
+}

@@ -159,11 +159,7 @@ mod tests {
     fn the_faces_found_round_each_node_are_those_a_count_of_every_face_finds_once() {
         // Random points' Delaunay tets, some dropped (holes and faces of three tets are
         // made by hand below), some turned negative.
-        let mut state = 99u64;
-        let mut rand = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rand = crate::testing::uniform(99);
         let p: Vec<P3> = (0..400).map(|_| [rand(), rand(), rand()]).collect();
         let all: Vec<[u32; 4]> = crate::volume::delaunay::Delaunay::new(&p).expect("delaunay").finite_tets().collect();
         let mut t: Vec<[u32; 4]> =

@@ -262,11 +262,7 @@ mod tests {
 
     #[test]
     fn the_bad_edges_from_the_neighbours_are_those_a_sort_of_the_faces_finds() {
-        let mut state = 3u64;
-        let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::testing::uniform(3);
         let p: Vec<P3> = (0..2000).map(|_| [next(), next(), next()]).collect();
         let mut sides = crate::volume::spring::TetSides::default();
         let (t, neighbours) = sides.delaunay_tets(&p).expect("a triangulation");

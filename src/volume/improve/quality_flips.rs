@@ -204,11 +204,7 @@ mod tests {
     fn the_candidates_from_the_stars_are_those_of_sorted_lists_of_all_faces_and_edges() {
         use crate::volume::incidence::{groups, keyed};
         // The Delaunay tets of random points: many poor tets, so many flips worth making.
-        let mut state = 99u64;
-        let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::testing::uniform(99);
         let p: Vec<P3> = (0..600).map(|_| [next(), next(), next()]).collect();
         let t: Vec<[u32; 4]> = crate::volume::delaunay::Delaunay::new(&p).expect("delaunay").finite_tets().collect();
         let gain = 1e-3;
@@ -314,11 +310,7 @@ mod tests {
         // Every such tet, scaled and turned: its wide edge from the origin up the z axis, one
         // other corner in the xz plane, the last at the angle θ round the axis. From random
         // starts, climbing to the largest radius ratio by steps halved when none helps.
-        let mut state = 7u64;
-        let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::testing::uniform(7);
         let rr_of = |x: [f64; 5]| {
             let theta = (120.0 + 60.0 * x[4].clamp(0.0, 1.0)).to_radians();
             let (rc, rd) = (x[0].abs(), x[1].abs());

@@ -519,11 +519,8 @@ mod tests {
 
     /// As `jittered_grid`, n×n×n.
     fn jittered_grid_of(n: usize, amount: f64) -> (Vec<P3>, Vec<[u32; 4]>, Vec<bool>) {
-        let mut state = 12345u64;
-        let mut rand = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut draw = crate::testing::uniform(12345);
+        let mut rand = || draw() - 0.5;
         let mut p = Vec::new();
         let mut inner = Vec::new();
         for i in 0..n {
@@ -681,11 +678,8 @@ mod tests {
     fn surface_nodes_slide_on_the_surface_and_come_to_better_places() {
         // The bottom face's inner nodes are on the surface z = 0, jittered in it.
         let (mut p, _, inner) = jittered_grid(0.6);
-        let mut state = 99u64;
-        let mut rand = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut draw = crate::testing::uniform(99);
+        let mut rand = || draw() - 0.5;
         let bottom: Vec<bool> = p.iter().map(|x| x[2] == 0.0 && (1.0..=4.0).contains(&x[0]) && (1.0..=4.0).contains(&x[1])).collect();
         for (x, &b) in p.iter_mut().zip(&bottom) {
             if b {

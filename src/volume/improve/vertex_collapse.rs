@@ -251,11 +251,7 @@ mod tests {
 
     #[test]
     fn collapses_in_a_random_delaunay_mesh_keep_its_boundary_and_volume_and_raise_its_worst() {
-        let mut state = 7u64;
-        let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::testing::uniform(7);
         // A jittered grid: stars of fair angles (where a collapse could make a sliver) and
         // poor tets among them.
         let mut p: Vec<P3> = Vec::new();

@@ -1085,11 +1085,7 @@ mod tests {
 
     #[test]
     fn each_nodes_springs_are_its_edges_in_edge_order_whatever_the_threads() {
-        let mut state = 3u64;
-        let mut next = |n: u64| {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((state >> 33) % n) as u32
-        };
+        let mut next = crate::testing::below(3);
         // Tets of four distinct nodes.
         let t: Vec<[u32; 4]> =
             (0..3000).map(|_| [next(300), next(300), next(300), next(300)]).filter(|x| (0..4).all(|i| (0..i).all(|j| x[i] != x[j]))).collect();
@@ -1124,11 +1120,7 @@ mod tests {
         assert_eq!(edges_of(&t), plain);
         assert!(edges_of(&[]).is_empty());
         // Many tets over more nodes than a block holds, shared out to threads in parts.
-        let mut state = 7u64;
-        let mut next = |m: u64| {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((state >> 33) % m) as u32
-        };
+        let mut next = crate::testing::below(7);
         let many: Vec<[u32; 4]> = (0..40_000)
             .map(|_| {
                 let a = next(9_000);
@@ -1150,11 +1142,8 @@ mod tests {
     fn the_boundary_nodes_from_the_triangulation_are_those_of_the_kept_tets_faces_used_once() {
         let ball = crate::geometry::icosphere::icosphere(1.0, 2);
         let level_set = LevelSet::new(&ball.v, &ball.f).expect("a closed ball");
-        let mut state = 5u64;
-        let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.4 - 1.2
-        };
+        let mut draw = crate::testing::uniform(5);
+        let mut next = || draw() * 2.4 - 1.2;
         let mut p: Vec<P3> = (0..3000).map(|_| [next(), next(), next()]).collect();
         let mut sides = TetSides::default();
         for round in 0..3 {

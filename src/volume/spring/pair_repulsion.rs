@@ -98,11 +98,7 @@ mod tests {
 
     /// Graded random points: h grows from 0.05 to 0.15 across the unit cube.
     fn graded(n: usize) -> (Vec<P3>, Vec<f64>) {
-        let mut state = 12345u64;
-        let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::testing::uniform(12345);
         let p: Vec<P3> = (0..n).map(|_| [next(), next(), next()]).collect();
         let h = p.iter().map(|x| 0.05 + 0.1 * x[0]).collect();
         (p, h)
