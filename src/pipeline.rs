@@ -211,6 +211,30 @@ pub fn mesh(job: &MeshJob) -> Result<(crate::volume::mesher::MeshReport, Vec<Pat
     })
 }
 
+/// The outlines stage before the volume's, for a fixed surface with electrodes: each
+/// electrode's outline drawn into the surface (the parameters checked first, since drawing
+/// at an h far too small would take the machine's memory). `None` where nothing is drawn.
+pub fn draw_outlines(
+    surface: &crate::mesh::SurfaceMesh,
+    electrodes: &[crate::mesh::Electrode],
+    params: &crate::volume::mesher::MeshParams,
+) -> Result<Option<crate::mesh::TaggedSurface>, crate::volume::mesher::MeshError> {
+    use crate::outlines::OutlineError;
+    use crate::volume::mesher::MeshError;
+    if !params.fixed_surface || electrodes.is_empty() {
+        return Ok(None);
+    }
+    crate::volume::mesher::check_params(surface, params)?;
+    let stage = Stage::start("draw outlines");
+    let tagged = crate::outlines::draw_outlines(surface, electrodes, params.h).map_err(|e| match e {
+        OutlineError::Spacing(h) => MeshError::Params(format!("h = {h} must be positive")),
+        OutlineError::Surface(e) => MeshError::LevelSet(e),
+        OutlineError::ElectrodeOff { id, distance, radius } => MeshError::ElectrodeOff { id, distance, radius },
+    })?;
+    stage.finish(format!("{} of {} outlines drawn with the surface's edges", tagged.exact.iter().filter(|x| **x).count(), tagged.exact.len()));
+    Ok(Some(tagged))
+}
+
 /// The volume stage on surfaces in memory, with a progress bar over the spring iterations.
 pub fn mesh_surface(
     surface: &crate::mesh::SurfaceMesh,
@@ -225,8 +249,13 @@ pub fn mesh_surface(
     let bar = indicatif::ProgressBar::new(params.spring.max_iterations as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} iterations {elapsed}").expect("template"));
     bar.set_message("spring mesher");
+    let tagged = draw_outlines(surface, &electrodes.electrodes, &params)?;
+    let (surface, tags) = match &tagged {
+        Some(t) => (&t.surface, Some(&t.face_electrode[..])),
+        None => (surface, None),
+    };
     let stage = Stage::start("mesh volume");
-    let vm = crate::volume::mesher::mesh_volume_retrying(surface, &electrodes.electrodes, &params, 3, &|_, i| bar.set_position(i as u64));
+    let vm = crate::volume::mesher::mesh_volume_retrying(surface, tags, &electrodes.electrodes, &params, 3, &|_, i| bar.set_position(i as u64));
     bar.finish_and_clear();
     let vm = vm?;
     let r = &vm.report;

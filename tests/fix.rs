@@ -437,7 +437,7 @@ fn a_mesh_keeping_slivers_is_tried_again_from_the_next_seeds_and_the_best_given(
         let each: Vec<f64> = (0..4)
             .map(|k| {
                 let seeded = MeshParams { spring: eitmesh::volume::spring::SpringParams { seed: 1 + k, ..params.spring.clone() }, ..params.clone() };
-                mesh_volume(&surface, &[], &seeded, &|_, _| {}).unwrap().report.quality.dihedral_min
+                mesh_volume(&surface, None, &[], &seeded, &|_, _| {}).unwrap().report.quality.dihedral_min
             })
             .collect();
         assert!(each.iter().all(|&d| d >= 18.0), "least angles of seeds 1-4 at h = {h}: {each:?}");
@@ -446,7 +446,7 @@ fn a_mesh_keeping_slivers_is_tried_again_from_the_next_seeds_and_the_best_given(
         if best == 0 || each[best] >= 42.0 {
             continue;
         }
-        let vm = mesh_volume_retrying(&surface, &[], &params, 3, &|_, _| {}).unwrap();
+        let vm = mesh_volume_retrying(&surface, None, &[], &params, 3, &|_, _| {}).unwrap();
         assert_eq!(vm.report.seed, 1 + best as u64, "least angles of seeds 1-4 at h = {h}: {each:?}");
         assert_eq!(vm.report.quality.dihedral_min, each[best]);
         return;
@@ -462,7 +462,7 @@ fn a_capped_sphere_meshes_to_the_quality_goals_with_its_surface_fixed() {
     let f: Vec<[u32; 3]> = ball.f.iter().filter(|t| t.iter().map(|&i| ball.v[i as usize][2]).sum::<f64>() / 3.0 > -20.0).copied().collect();
     let (surface, _) = fix(&SurfaceMesh::new(ball.v.clone(), f), &FixParams { h: Some(4.0), ..FixParams::default() }, None).unwrap();
     let params = eitmesh::volume::mesher::MeshParams { fixed_surface: true, ..eitmesh::volume::mesher::MeshParams::new(4.0, 1.0) };
-    let vm = eitmesh::volume::mesher::mesh_volume(&surface, &[], &params, &|_, _| {}).unwrap();
+    let vm = eitmesh::volume::mesher::mesh_volume(&surface, None, &[], &params, &|_, _| {}).unwrap();
     let q = &vm.report.quality;
     assert!(q.radius_ratio_mean >= 0.90, "radius ratio mean {:.3}", q.radius_ratio_mean);
     assert!(q.dihedral_min >= 17.0, "min dihedral {:.1}°", q.dihedral_min);

@@ -22,7 +22,7 @@ fn ball_electrodes() -> Vec<Electrode> {
 #[test]
 fn ball_is_valid_good_and_sliver_free() {
     let s = icosphere(50.0, 5);
-    let vm = mesh_volume(&s, &[], &MeshParams::new(4.0, 1.0), &|_, _| {}).unwrap();
+    let vm = mesh_volume(&s, None, &[], &MeshParams::new(4.0, 1.0), &|_, _| {}).unwrap();
     let r = &vm.report;
     assert_eq!(r.validation.negative_tets, 0);
     assert_eq!(r.validation.boundary_edges_not_shared_twice, 0);
@@ -61,7 +61,7 @@ fn a_step_too_large_is_halved_and_the_mesh_stays_good() {
     use eitmesh::volume::spring::SpringParams;
     let s = icosphere(50.0, 5);
     let at = |delta_t: f64| {
-        mesh_volume(&s, &[], &MeshParams { spring: SpringParams { delta_t, ..SpringParams::default() }, ..MeshParams::new(4.0, 1.0) }, &|_, _| {})
+        mesh_volume(&s, None, &[], &MeshParams { spring: SpringParams { delta_t, ..SpringParams::default() }, ..MeshParams::new(4.0, 1.0) }, &|_, _| {})
             .unwrap()
             .report
     };
@@ -85,7 +85,7 @@ fn a_spring_that_comes_apart_is_refused_not_passed_on() {
     use eitmesh::volume::spring::SpringParams;
     let s = icosphere(50.0, 5);
     let params = MeshParams { spring: SpringParams { delta_t: 0.45, steady: f64::INFINITY, ..SpringParams::default() }, ..MeshParams::new(4.0, 1.0) };
-    match mesh_volume(&s, &[], &params, &|_, _| {}) {
+    match mesh_volume(&s, None, &[], &params, &|_, _| {}) {
         Err(e @ MeshError::Unsettled { share, .. }) => {
             assert!(share > 0.1, "{share}");
             assert!(e.to_string().contains("did not settle") && e.to_string().contains("--h"), "{e}");
@@ -101,10 +101,10 @@ fn a_spring_that_comes_apart_is_refused_not_passed_on() {
 fn same_mesh_every_time_and_on_one_thread() {
     let s = icosphere(50.0, 5);
     let params = MeshParams::new(4.0, 1.0);
-    let a = mesh_volume(&s, &[], &params, &|_, _| {}).unwrap();
-    let b = mesh_volume(&s, &[], &params, &|_, _| {}).unwrap();
+    let a = mesh_volume(&s, None, &[], &params, &|_, _| {}).unwrap();
+    let b = mesh_volume(&s, None, &[], &params, &|_, _| {}).unwrap();
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let c = one.install(|| mesh_volume(&s, &[], &params, &|_, _| {}).unwrap());
+    let c = one.install(|| mesh_volume(&s, None, &[], &params, &|_, _| {}).unwrap());
     assert!(a.mesh.t.len() > 1000);
     for other in [&b, &c] {
         assert_eq!(a.mesh.p, other.mesh.p);
@@ -116,7 +116,7 @@ fn same_mesh_every_time_and_on_one_thread() {
 fn electrodes_get_finer_elements_and_their_faces() {
     let s = icosphere(50.0, 5);
     let electrodes = ball_electrodes();
-    let vm = mesh_volume(&s, &electrodes, &MeshParams::new(2.0, 2.0), &|_, _| {}).unwrap();
+    let vm = mesh_volume(&s, None, &electrodes, &MeshParams::new(2.0, 2.0), &|_, _| {}).unwrap();
     let r = &vm.report;
     for e in &r.electrodes {
         assert!(e.faces > 0, "electrode {} has faces", e.id);
@@ -134,8 +134,11 @@ fn a_gentler_gradient_gives_more_nodes_and_the_same_size_under_the_electrodes() 
     let electrodes = ball_electrodes();
     // The sphere's own vertices as the boundary (its edges are about 4.6 long): the
     // gradient shows inside.
-    let at =
-        |gradient: f64| mesh_volume(&s, &electrodes, &MeshParams { gradient, fixed_surface: true, ..MeshParams::new(4.6, 3.0) }, &|_, _| {}).unwrap().report;
+    let at = |gradient: f64| {
+        let params = MeshParams { gradient, fixed_surface: true, ..MeshParams::new(4.6, 3.0) };
+        let drawn = eitmesh::pipeline::draw_outlines(&s, &electrodes, &params).unwrap().expect("a fixed surface with electrodes");
+        mesh_volume(&drawn.surface, Some(&drawn.face_electrode), &electrodes, &params, &|_, _| {}).unwrap().report
+    };
     let (steep, gentle) = (at(0.6), at(0.15));
     assert!(gentle.nodes as f64 > 1.3 * steep.nodes as f64, "nodes {} at 0.15 against {} at 0.6", gentle.nodes, steep.nodes);
     let under = (steep.edge_under_electrodes.unwrap(), gentle.edge_under_electrodes.unwrap());
@@ -146,7 +149,7 @@ fn a_gentler_gradient_gives_more_nodes_and_the_same_size_under_the_electrodes() 
 fn outputs_are_read_by_vtk_and_as_gmsh_4_1() {
     let s = icosphere(50.0, 5);
     let electrodes = ball_electrodes();
-    let vm = mesh_volume(&s, &electrodes, &MeshParams::new(3.0, 1.3), &|_, _| {}).unwrap();
+    let vm = mesh_volume(&s, None, &electrodes, &MeshParams::new(3.0, 1.3), &|_, _| {}).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let set = ElectrodeSet::new(electrodes.clone(), Vec::new(), "mm", &Expect::Anything);
     let files = eitmesh::pipeline::write_mesh_outputs(dir.path(), &vm, &set).unwrap();
@@ -206,7 +209,7 @@ fn an_open_surface_is_refused_without_output() {
     let s = icosphere(50.0, 3);
     let mut open = s.clone();
     open.f.truncate(open.f.len() - 10);
-    let err = mesh_volume(&open, &[], &MeshParams::new(8.0, 1.0), &|_, _| {}).map(|_| ()).unwrap_err();
+    let err = mesh_volume(&open, None, &[], &MeshParams::new(8.0, 1.0), &|_, _| {}).map(|_| ()).unwrap_err();
     assert!(
         matches!(err, eitmesh::volume::mesher::MeshError::LevelSet(eitmesh::geometry::level_set::LevelSetError::Open { loops: 1, non_manifold: 0, .. })),
         "{err}"
@@ -216,7 +219,7 @@ fn an_open_surface_is_refused_without_output() {
 #[test]
 fn an_h_needing_more_memory_than_the_machine_has_is_refused_at_once() {
     // A ball of radius 50 at h = 0.01: at least 7e11 nodes.
-    let err = mesh_volume(&icosphere(50.0, 3), &[], &MeshParams::new(0.01, 1.0), &|_, _| {}).map(|_| ()).unwrap_err();
+    let err = mesh_volume(&icosphere(50.0, 3), None, &[], &MeshParams::new(0.01, 1.0), &|_, _| {}).map(|_| ()).unwrap_err();
     assert!(matches!(err, eitmesh::volume::mesher::MeshError::TooLarge { nodes, .. } if nodes > 5e11), "{err}");
     assert!(err.to_string().contains("larger --h"), "{err}");
 }
@@ -227,7 +230,7 @@ fn electrodes_off_the_surface_are_refused_before_meshing() {
     let s = icosphere(50.0, 3);
     let mut electrodes = ball_electrodes();
     electrodes[2].centre = [0.0, 0.0, 70.0];
-    let err = mesh_volume(&s, &electrodes, &MeshParams::new(4.0, 3.0), &|_, _| {}).map(|_| ()).unwrap_err();
+    let err = mesh_volume(&s, None, &electrodes, &MeshParams::new(4.0, 3.0), &|_, _| {}).map(|_| ()).unwrap_err();
     match err {
         eitmesh::volume::mesher::MeshError::ElectrodeOff { id, distance, .. } => assert!(id == 3 && (distance - 20.0).abs() < 0.5, "{err}"),
         other => panic!("{other}"),
@@ -238,7 +241,7 @@ fn electrodes_off_the_surface_are_refused_before_meshing() {
 #[test]
 fn same_volume_as_tetgen() {
     let s = icosphere(50.0, 5);
-    let vm = mesh_volume(&s, &[], &MeshParams::new(4.0, 1.0), &|_, _| {}).unwrap();
+    let vm = mesh_volume(&s, None, &[], &MeshParams::new(4.0, 1.0), &|_, _| {}).unwrap();
     let (p, t) =
         eitmesh::bridge::tetgen::mesh_surface(&s.v, &s.f, eitmesh::bridge::tetgen::Quality { radius_edge: 1.414, max_volume: Some(8.0), keep_surface: true })
             .unwrap();

@@ -100,7 +100,12 @@ fn counted(nodes: usize, mut h: f64, make: &dyn Fn(f64) -> Result<(Case, bool), 
         if !kept || recount == RECOUNTS {
             return Ok(case);
         }
-        let first = first_node_count(&case.surface, &case.electrodes, &params(&case)).map_err(|e| e.to_string())?;
+        let tagged = crate::pipeline::draw_outlines(&case.surface, &case.electrodes, &params(&case)).map_err(|e| e.to_string())?;
+        let (drawn, tags) = match &tagged {
+            Some(t) => (&t.surface, Some(&t.face_electrode[..])),
+            None => (&case.surface, None),
+        };
+        let first = first_node_count(drawn, tags, &case.electrodes, &params(&case)).map_err(|e| e.to_string())?;
         let off = first as f64 / nodes as f64;
         if (off - 1.0).abs() <= NODE_SLACK {
             return Ok(case);
@@ -256,7 +261,13 @@ pub fn run(case: &Case, pyeit: bool) -> Result<Vec<Row>, String> {
     let params = params(case);
     // As `run` does: a mesh that fails its checks or keeps slivers is tried from the next
     // seeds (timed too).
-    let vm = mesh_volume_retrying(surface, electrodes, &params, 3, &|_, _| {}).map_err(|e| format!("eitmesh: {e}"))?;
+    // Its outlines drawn first, as `run` does (timed too).
+    let tagged = crate::pipeline::draw_outlines(surface, electrodes, &params).map_err(|e| format!("eitmesh: {e}"))?;
+    let (drawn, tags) = match &tagged {
+        Some(t) => (&t.surface, Some(&t.face_electrode[..])),
+        None => (surface, None),
+    };
+    let vm = mesh_volume_retrying(drawn, tags, electrodes, &params, 3, &|_, _| {}).map_err(|e| format!("eitmesh: {e}"))?;
     rows.push(row("eitmesh", start.elapsed().as_secs_f64(), &vm.mesh.p, &vm.mesh.t, &ls, electrodes));
     if let Some(radius) = case.ball.filter(|_| pyeit) {
         let m = crate::bench::pyeit::mesh_ball(radius, vm.mesh.p.len())?;

@@ -12,5 +12,6 @@ pub mod measures;
 pub mod orient;
 pub mod predicates;
 pub mod projector;
+pub mod rings;
 pub mod topology;
 pub mod vec3;

@@ -122,3 +122,15 @@ impl UnionFind {
         }
     }
 }
+
+/// The edges of `f` between triangles of different electrodes (`face_electrode`, 0 for
+/// skin), each (smaller vertex first) with the electrode it bounds.
+pub fn outline_edges(f: &[[u32; 3]], face_electrode: &[u32]) -> crate::hash::HashMap<[u32; 2], u32> {
+    let mut side: crate::hash::HashMap<[u32; 2], Vec<u32>> = crate::hash::HashMap::default();
+    for (t, &e) in f.iter().zip(face_electrode) {
+        for k in 0..3 {
+            side.entry([t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3])]).or_default().push(e);
+        }
+    }
+    side.into_iter().filter(|(_, tags)| tags.len() == 2 && tags[0] != tags[1]).map(|(edge, tags)| (edge, tags[0].max(tags[1]))).collect()
+}

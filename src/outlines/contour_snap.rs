@@ -11,32 +11,9 @@
 
 use crate::hash::HashMap;
 
+use crate::geometry::rings::Outline;
 use crate::geometry::vec3::{cross, dot, norm, sub, P3};
 use crate::mesh::{SurfaceMesh, TaggedSurface};
-
-/// One electrode's outline: its ID, centre, radius and the contour points in order.
-#[derive(Debug, Clone)]
-pub struct Outline {
-    pub id: u32,
-    pub centre: P3,
-    pub radius: f64,
-    pub points: Vec<P3>,
-    /// The same outline half a side on (none if empty), drawn instead where `points` cannot
-    /// be drawn edge for edge.
-    pub shifted: Vec<P3>,
-}
-
-/// The edges of `f` between triangles of different electrodes (`face_electrode`, 0 for
-/// skin), each (smaller vertex first) with the electrode it bounds.
-pub fn outline_edges(f: &[[u32; 3]], face_electrode: &[u32]) -> crate::hash::HashMap<[u32; 2], u32> {
-    let mut side: crate::hash::HashMap<[u32; 2], Vec<u32>> = crate::hash::HashMap::default();
-    for (t, &e) in f.iter().zip(face_electrode) {
-        for k in 0..3 {
-            side.entry([t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3])]).or_default().push(e);
-        }
-    }
-    side.into_iter().filter(|(_, tags)| tags.len() == 2 && tags[0] != tags[1]).map(|(edge, tags)| (edge, tags[0].max(tags[1]))).collect()
-}
 
 fn unit_normal(v: &[P3], t: [u32; 3]) -> P3 {
     let [a, b, c] = t.map(|i| v[i as usize]);

@@ -46,7 +46,7 @@ pub fn mend_round_outlines(s: &mut SurfaceMesh, face_electrode: &[u32], creases:
         t.iter().for_each(|&i| faces_of[i as usize].push(j as u32));
     }
     // The edges to keep: the outlines' and the creases'; their vertices stay.
-    let outline = crate::outlines::contour_snap::outline_edges(&s.f, face_electrode);
+    let outline = crate::geometry::topology::outline_edges(&s.f, face_electrode);
     let mut kept: HashSet<[u32; 2]> = creases.iter().map(|&(a, b)| key(a, b)).collect();
     let mut stays = vec![false; n];
     let mut zone = vec![false; n];

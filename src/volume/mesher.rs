@@ -9,7 +9,7 @@ use serde::Serialize;
 use crate::geometry::level_set::{LevelSet, LevelSetError};
 use crate::geometry::orient::signed_volume;
 use crate::mesh::Electrode;
-use crate::mesh::{bounding_box, SurfaceMesh, TaggedSurface, TetMesh};
+use crate::mesh::{bounding_box, SurfaceMesh, TetMesh};
 use crate::volume::boundary::faces::{area, boundary_faces, electrode_tags};
 use crate::volume::improve::odt::OdtReport;
 use crate::volume::improve::slivers::{remove_slivers, SliverReport};
@@ -452,6 +452,7 @@ impl PointGrid {
 /// one input in 40: phantom seed 5 at h = 2.1 kept three, the least 13.9°, by the base's rim.)
 pub fn mesh_volume_retrying(
     surface: &SurfaceMesh,
+    face_electrode: Option<&[u32]>,
     electrodes: &[Electrode],
     params: &MeshParams,
     retries: u64,
@@ -462,7 +463,7 @@ pub fn mesh_volume_retrying(
     let least = |vm: &VolumeMesh| vm.report.quality.dihedral_min;
     loop {
         let seeded = MeshParams { spring: SpringParams { seed: params.spring.seed + attempt, ..params.spring.clone() }, ..params.clone() };
-        match mesh_volume(surface, electrodes, &seeded, progress) {
+        match mesh_volume(surface, face_electrode, electrodes, &seeded, progress) {
             Err(MeshError::Invalid(e)) if attempt < retries => {
                 log::warn!("mesh with seed {} failed its checks ({e}); trying seed {}", seeded.spring.seed, seeded.spring.seed + 1);
             }
@@ -486,9 +487,14 @@ pub fn mesh_volume_retrying(
     }
 }
 
-/// Meshes the inside of the closed `surface`, finer under `electrodes`.
+/// Meshes the inside of the closed `surface`, finer under `electrodes`. `face_electrode`
+/// gives the electrode under each of the surface's triangles where their outlines are drawn
+/// into it (`outlines::draw_outlines`, for a fixed surface): the mesh's boundary faces take
+/// those tags. Without it a boundary face is an electrode's if its centroid lies within the
+/// electrode's radius of the centre.
 pub fn mesh_volume(
     surface: &SurfaceMesh,
+    face_electrode: Option<&[u32]>,
     electrodes: &[Electrode],
     params: &MeshParams,
     progress: &(dyn Fn(&str, usize) + Sync),
@@ -506,8 +512,7 @@ pub fn mesh_volume(
         crate::memory::give_back_freed();
         *clock = Instant::now();
     };
-    let Domain { drawn, level_set, bbox, creases, sizing, fixed } = domain(surface, electrodes, params)?;
-    let surface = drawn.as_ref().map_or(surface, |d| &d.surface);
+    let Domain { level_set, bbox, creases, sizing, fixed } = domain(surface, face_electrode, electrodes, params)?;
     let surface_volume = signed_volume(&surface.v, &surface.f).abs();
     // A surface not fixed seeds the boundary nodes from its vertices.
     let seeds: &[P3] = if params.fixed_surface { &[] } else { &surface.v };
@@ -700,8 +705,8 @@ pub fn mesh_volume(
     // brings them back. An electrode's outline edge is worth a tet down to 8° (phantom seed
     // 10 needed 9.4°, and the later stages lifted it past 18°): without it
     // a triangle's area (about 0.5 % of an electrode's) crosses the outline.
-    let outline = match (&drawn, params.fixed_surface) {
-        (Some(d), true) => crate::outlines::contour_snap::outline_edges(&d.surface.f, &d.face_electrode),
+    let outline = match (face_electrode, params.fixed_surface) {
+        (Some(tags), true) => crate::geometry::topology::outline_edges(&surface.f, tags),
         _ => Default::default(),
     };
     if params.fixed_surface {
@@ -829,17 +834,14 @@ pub fn mesh_volume(
     // under its centroid (the same triangle, where the boundary is the surface's own; a
     // vertex rule instead, tried, loses 1-5 % of the area where the triangulation did not
     // keep the surface's triangles along the outline).
-    let face_tag = match &drawn {
-        Some(d) => {
-            let on = crate::geometry::projector::Projector::new(&d.surface.v, &d.surface.f).ok_or_else(|| MeshError::Params("empty surface".into()))?;
-            faces
-                .iter()
-                .map(|f| d.face_electrode[on.project([0, 1, 2].map(|k| f.iter().map(|&i| pts[i as usize][k]).sum::<f64>() / 3.0)).triangle] as i32)
-                .collect()
+    let face_tag = match face_electrode {
+        Some(tags) => {
+            let on = crate::geometry::projector::Projector::new(&surface.v, &surface.f).ok_or_else(|| MeshError::Params("empty surface".into()))?;
+            faces.iter().map(|f| tags[on.project([0, 1, 2].map(|k| f.iter().map(|&i| pts[i as usize][k]).sum::<f64>() / 3.0)).triangle] as i32).collect()
         }
         None => electrode_tags(&pts, &faces, &discs),
     };
-    if let (Some(d), true) = (&drawn, log::log_enabled!(log::Level::Debug)) {
+    if let (Some(tags), true) = (face_electrode, log::log_enabled!(log::Level::Debug)) {
         // Outline edges that are not edges of the mesh's boundary, per electrode.
         let mut have: crate::hash::HashSet<(u32, u32)> = crate::hash::HashSet::default();
         for f in &faces {
@@ -848,7 +850,7 @@ pub fn mesh_volume(
             }
         }
         let mut missing: std::collections::BTreeMap<u32, (usize, usize)> = std::collections::BTreeMap::new();
-        for (&[a, b], &e) in &crate::outlines::contour_snap::outline_edges(&d.surface.f, &d.face_electrode) {
+        for (&[a, b], &e) in &crate::geometry::topology::outline_edges(&surface.f, tags) {
             let m = missing.entry(e).or_insert((0, 0));
             m.1 += 1;
             let (ia, ib) = (index[a as usize], index[b as usize]);
@@ -933,11 +935,9 @@ fn too_large(surface: &SurfaceMesh, params: &MeshParams, bbox: (P3, P3)) -> Resu
     }
 }
 
-/// What the spring starts from: the surface's level set (on a fixed surface, with the
-/// electrode outlines drawn into the surface first), its bounding box and sharp creases,
-/// the sizing h(x), and the nodes that never move.
+/// What the spring starts from: the surface's level set, its bounding box and sharp
+/// creases, the sizing h(x), and the nodes that never move.
 struct Domain {
-    drawn: Option<TaggedSurface>,
     level_set: LevelSet,
     bbox: (P3, P3),
     creases: Vec<(u32, u32)>,
@@ -945,39 +945,34 @@ struct Domain {
     fixed: Vec<P3>,
 }
 
-/// The volume stage's first step (its "level set" lap): `Domain` for `surface`.
-fn domain(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams) -> Result<Domain, MeshError> {
+/// Refuses parameters out of range, and an h that would need more memory than the machine
+/// has; cheap, so a caller can ask before the outlines are drawn.
+pub fn check_params(surface: &SurfaceMesh, params: &MeshParams) -> Result<(), MeshError> {
     if !(params.h > 0.0 && params.h.is_finite()) || params.ratio < 1.0 || !(params.gradient > 0.0 && params.gradient.is_finite()) {
         return Err(MeshError::Params(format!(
             "h = {} must be positive, ratio = {} at least 1 and gradient = {} positive",
             params.h, params.ratio, params.gradient
         )));
     }
-    let mut level_set = LevelSet::new(&surface.v, &surface.f)?;
-    too_large(surface, params, bounding_box(&surface.v).ok_or_else(|| MeshError::Params("empty surface".into()))?)?;
+    too_large(surface, params, bounding_box(&surface.v).ok_or_else(|| MeshError::Params("empty surface".into()))?)
+}
+
+/// The volume stage's first step (its "level set" lap): `Domain` for `surface`, whose
+/// triangles lie under the electrodes `face_electrode` where their outlines are drawn.
+fn domain(surface: &SurfaceMesh, face_electrode: Option<&[u32]>, electrodes: &[Electrode], params: &MeshParams) -> Result<Domain, MeshError> {
+    check_params(surface, params)?;
+    let level_set = LevelSet::new(&surface.v, &surface.f)?;
     if let Some((e, distance)) = electrodes.iter().map(|e| (e, level_set.distance(e.centre).abs())).find(|(e, d)| *d > e.radius) {
         return Err(MeshError::ElectrodeOff { id: e.id, distance, radius: e.radius });
     }
-    // On a fixed surface the electrode contours are drawn with the surface's own vertices.
-    let drawn = (params.fixed_surface && !electrodes.is_empty()).then(|| {
-        let d = crate::outlines::draw_outlines(surface, &level_set, electrodes, params.h);
-        if log::log_enabled!(log::Level::Debug) {
-            let tags: Vec<i32> = d.face_electrode.iter().map(|&x| x as i32).collect();
-            let areas = electrode_areas(&d.surface.v, &d.surface.f, &tags, electrodes);
-            log::debug!(
-                "electrode areas on the drawn surface, error %: {:?}",
-                areas.iter().map(|a| (a.id, (a.error_percent * 100.0).round() / 100.0)).collect::<Vec<_>>()
-            );
-        }
-        d
-    });
-    let surface = match &drawn {
-        Some(d) => {
-            level_set = LevelSet::new(&d.surface.v, &d.surface.f)?;
-            &d.surface
-        }
-        None => surface,
-    };
+    if let (Some(tags), true) = (face_electrode, log::log_enabled!(log::Level::Debug)) {
+        let tags: Vec<i32> = tags.iter().map(|&x| x as i32).collect();
+        let areas = electrode_areas(&surface.v, &surface.f, &tags, electrodes);
+        log::debug!(
+            "electrode areas on the drawn surface, error %: {:?}",
+            areas.iter().map(|a| (a.id, (a.error_percent * 100.0).round() / 100.0)).collect::<Vec<_>>()
+        );
+    }
     let bbox = bounding_box(&surface.v).ok_or_else(|| MeshError::Params("empty surface".into()))?;
     // Sharp creases (the base's rim) are kept by nodes fixed along them, at the fine size.
     let creases = crate::geometry::features::sharp_edges(&surface.v, &surface.f, 60.0);
@@ -1001,20 +996,19 @@ fn domain(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams) 
     let mut fixed: Vec<P3> = if params.fixed_surface {
         Vec::new()
     } else {
-        crate::outlines::rings::outline_rings(&level_set, electrodes, params.h).into_iter().flat_map(|o| o.points).collect()
+        crate::geometry::rings::outline_rings(&level_set, electrodes, params.h).into_iter().flat_map(|o| o.points).collect()
     };
     let grid = PointGrid::new(&fixed, 0.5 * params.h);
     let extra = if params.fixed_surface { surface.v.clone() } else { along };
     fixed.extend(extra.into_iter().filter(|x| grid.clear(*x)));
-    Ok(Domain { drawn, level_set, bbox, creases, sizing, fixed })
+    Ok(Domain { level_set, bbox, creases, sizing, fixed })
 }
 
 /// How many nodes the spring starts from for `surface` at `params` (the finished mesh keeps
 /// nearly all of them: the spring and the later stages drop a few hundred at the paper's
 /// size), without meshing: for choosing h for a node count.
-pub fn first_node_count(surface: &SurfaceMesh, electrodes: &[Electrode], params: &MeshParams) -> Result<usize, MeshError> {
-    let d = domain(surface, electrodes, params)?;
-    let surface = d.drawn.as_ref().map_or(surface, |x| &x.surface);
+pub fn first_node_count(surface: &SurfaceMesh, face_electrode: Option<&[u32]>, electrodes: &[Electrode], params: &MeshParams) -> Result<usize, MeshError> {
+    let d = domain(surface, face_electrode, electrodes, params)?;
     let seeds: &[P3] = if params.fixed_surface { &[] } else { &surface.v };
     Ok(crate::volume::spring::initial_nodes(&d.level_set, d.bbox, &d.sizing, &d.fixed, seeds, params.spring.seed).len())
 }

@@ -1,11 +1,27 @@
-//! The rings an electrode's outline is drawn from, on the surface round its centre.
+//! The rings an electrode's outline is drawn from, on the surface round its centre (the
+//! outlines stage draws them into the surface; a sliding mesh fixes its nodes on them).
 
 use rayon::prelude::*;
 
 use crate::geometry::level_set::LevelSet;
 use crate::geometry::vec3::{cross, norm, normalise, sub, P3};
 use crate::mesh::Electrode;
-use crate::outlines::contour_snap::Outline;
+
+/// One electrode's outline: its ID, centre, radius and the contour points in order.
+#[derive(Debug, Clone)]
+pub struct Outline {
+    /// The electrode's ID.
+    pub id: u32,
+    /// Its centre.
+    pub centre: P3,
+    /// Its radius.
+    pub radius: f64,
+    /// The contour points, on the surface, in order round the centre.
+    pub points: Vec<P3>,
+    /// The same outline half a side on (none if empty), drawn instead where `points` cannot
+    /// be drawn edge for edge.
+    pub shifted: Vec<P3>,
+}
 
 /// Each electrode's outline: points on the circle in its tangent plane, moved onto the
 /// surface, at spacing about h. Its size is set so that the surface inside the polygon
