@@ -1,5 +1,6 @@
-//! The volume stage in order: level set → sizing → electrode contours → spring mesher →
-//! sliver removal → tets, boundary faces and electrode tags → checks.
+//! The volume stage's driver: `mesh_volume` reads as the list of its passes (domain →
+//! spring → ODT → slivers → boundary → surface restored → flips → smoothing → tags →
+//! checks → report), each one call to a function below or in a sub-stage.
 
 use std::time::Instant;
 
@@ -16,7 +17,7 @@ use crate::volume::improve::slivers::{remove_slivers, SliverReport};
 use crate::volume::improve::star_smoothing::SmoothingReport;
 use crate::volume::quality::{min_dihedral as min_dihedral_of, quality, QualityReport};
 use crate::volume::sizing::Sizing;
-use crate::volume::spring::{spring_mesh, SpringError, SpringParams};
+use crate::volume::spring::{spring_mesh, SpringError, SpringParams, SpringResult, TetSides};
 use crate::volume::validate::{validate, Validation, ValidationError};
 
 use crate::geometry::vec3::P3;
@@ -499,32 +500,76 @@ pub fn mesh_volume(
     params: &MeshParams,
     progress: &(dyn Fn(&str, usize) + Sync),
 ) -> Result<VolumeMesh, MeshError> {
-    let mut seconds = Vec::new();
-    let mut clock = Instant::now();
-    let mut lap = |name: &str, clock: &mut Instant| {
-        log::info!("volume: {name} done ({:.2} s)", clock.elapsed().as_secs_f64());
+    let mut laps = Laps::start();
+    let Domain { level_set, bbox, creases, sizing, fixed } = domain(surface, face_electrode, electrodes, params)?;
+    let surface_volume = signed_volume(&surface.v, &surface.f).abs();
+    laps.lap("level set");
+    let mut spring = settled_spring(surface, &level_set, bbox, &sizing, &fixed, params, progress)?;
+    laps.lap("spring");
+    let sides = std::mem::take(&mut spring.sides);
+    let (mut p, mut t, mut on_surface, mut tracker) = without_resting_nodes(&spring, sides, &level_set, &sizing, params)?;
+    let odt = odt_pass(&level_set, &sizing, &mut p, &mut t, &on_surface, spring.fixed, &mut tracker, params)?;
+    if odt.is_some() {
+        laps.lap("odt");
+    }
+    let slivers = sliver_pass(&level_set, &sizing, &mut p, &mut t, &on_surface, spring.fixed, &mut tracker, params);
+    laps.lap("slivers");
+    repair_boundary(&level_set, &sizing, tracker, &mut p, &mut t, spring.fixed, params)?;
+    let outline = outline_edges(surface, face_electrode, params);
+    restore_surface(&level_set, &sizing, surface, &outline, &mut p, &mut t, &mut on_surface, params);
+    improve(&p, &mut t, spring.fixed, params);
+    laps.lap("boundary and flips");
+    let smoothing = smooth(&level_set, &sizing, &creases, &outline, &mut p, &mut t, &on_surface, spring.fixed, params);
+    laps.lap("smoothing");
+    log_slivers_left(&p, &t, spring.fixed, params);
+    let mesh = compact_and_tag(&p, &t, surface, face_electrode, electrodes)?;
+    let (rr, dmin, q) = quality(&mesh.p, &mesh.t);
+    let (first_rr, _, q0) = quality(&spring.first.0, &spring.first.1);
+    let expected: Vec<u32> = electrodes.iter().map(|e| e.id).collect();
+    let (validation, valid) = validate(&mesh, &level_set, surface_volume, &expected, &|x| sizing.at(x));
+    laps.lap("checks");
+    valid?;
+    let report = mesh_report(&mesh, electrodes, params, &spring, q0, q, odt, smoothing, slivers, validation, laps.seconds);
+    Ok(VolumeMesh { mesh, radius_ratio: rr, min_dihedral: dmin, first_radius_ratio: first_rr, report })
+}
+
+/// Each stage's seconds, logged as it ends; what the stage freed goes back to the system
+/// (a stage's garbage sits in the arenas of the threads that made it, where the next stage
+/// may not reuse it).
+struct Laps {
+    seconds: Vec<(String, f64)>,
+    clock: Instant,
+}
+
+impl Laps {
+    fn start() -> Laps {
+        Laps { seconds: Vec::new(), clock: Instant::now() }
+    }
+
+    fn lap(&mut self, name: &str) {
+        log::info!("volume: {name} done ({:.2} s)", self.clock.elapsed().as_secs_f64());
         if let Some(peak) = log::log_enabled!(log::Level::Debug).then(peak_memory).flatten() {
             log::debug!("volume: peak memory so far {peak}");
         }
-        seconds.push((name.to_string(), clock.elapsed().as_secs_f64()));
-        // What the stage freed goes back to the system (a stage's garbage sits in the
-        // arenas of the threads that made it, where the next stage may not reuse it).
+        self.seconds.push((name.to_string(), self.clock.elapsed().as_secs_f64()));
         crate::memory::give_back_freed();
-        *clock = Instant::now();
-    };
-    let Domain { level_set, bbox, creases, sizing, fixed } = domain(surface, face_electrode, electrodes, params)?;
-    let surface_volume = signed_volume(&surface.v, &surface.f).abs();
+        self.clock = Instant::now();
+    }
+}
+
+/// The spring on the domain; one that came apart is refused.
+fn settled_spring(
+    surface: &SurfaceMesh,
+    level_set: &LevelSet,
+    bbox: (P3, P3),
+    sizing: &Sizing,
+    fixed: &[P3],
+    params: &MeshParams,
+    progress: &(dyn Fn(&str, usize) + Sync),
+) -> Result<SpringResult, MeshError> {
     // A surface not fixed seeds the boundary nodes from its vertices.
     let seeds: &[P3] = if params.fixed_surface { &[] } else { &surface.v };
-    lap("level set", &mut clock);
-
-    // A fixed surface is the level set's own surface: a tet of its nodes whose centroid is
-    // outside (a flat one over a concave fold) is outside, with no noise to allow for. On
-    // the phantom this alone takes the tets under 18° from about 1,000 to about 300.
-    let keep_outside = if params.fixed_surface { 0.0 } else { params.spring.keep_outside };
-    let spring_params = SpringParams { boundary_fixed: params.fixed_surface, keep_outside, ..params.spring.clone() };
-    let spring = spring_mesh(&level_set, bbox, &sizing, &fixed, seeds, &spring_params, &|i| progress("spring", i))?;
-    lap("spring", &mut clock);
+    let spring = spring_mesh(level_set, bbox, sizing, fixed, seeds, &spring_params(params), &|i| progress("spring", i))?;
     // A spring that came apart leaves mostly flat tets, and the later stages' work grows
     // with their number (a collapsed ball kept the sliver removal busy for over 17 minutes):
     // refused here, with what was measured.
@@ -543,19 +588,64 @@ pub fn mesh_volume(
     if flat_share > UNSETTLED_SHARE {
         return Err(MeshError::Unsettled { share: flat_share, tets: spring.t.len(), iterations: spring.iterations });
     }
+    Ok(spring)
+}
 
+/// The spring's parameters for `params`. A fixed surface is the level set's own surface: a
+/// tet of its nodes whose centroid is outside (a flat one over a concave fold) is outside,
+/// with no noise to allow for (on the phantom this alone takes the tets under 18° from about
+/// 1,000 to about 300).
+fn spring_params(params: &MeshParams) -> SpringParams {
+    let keep_outside = if params.fixed_surface { 0.0 } else { params.spring.keep_outside };
+    SpringParams { boundary_fixed: params.fixed_surface, keep_outside, ..params.spring.clone() }
+}
+
+/// The last triangulation and each node's depth where it was last asked, so that ODT and
+/// the sliver rounds repair the triangulation instead of building it anew, and ask the
+/// level set only where a node moved near the surface.
+struct Tracker {
+    sides: TetSides,
+    asked: Vec<(P3, f64)>,
+    keep: f64,
+}
+
+impl Tracker {
+    /// The domain's tets of the moved nodes `pp`, and which nodes are on their boundary.
+    fn retriangulate(
+        &mut self,
+        level_set: &LevelSet,
+        sizing: &Sizing,
+        pp: &[P3],
+    ) -> Result<(Vec<[u32; 4]>, Option<Vec<bool>>), crate::volume::spring::SpringError> {
+        let depth = known_depths(level_set, sizing, &self.asked, pp);
+        self.asked = pp.iter().copied().zip(depth.iter().copied()).collect();
+        let t = self.sides.inside_tets(level_set, pp, &depth, self.keep)?;
+        Ok((t, self.sides.boundary_nodes(pp.len())))
+    }
+}
+
+/// The spring's nodes, tets and surface marks, less (on a fixed surface) the free nodes
+/// that came to rest against the boundary; and the tracker of its triangulation.
+#[allow(clippy::type_complexity)]
+fn without_resting_nodes(
+    spring: &SpringResult,
+    mut sides: TetSides,
+    level_set: &LevelSet,
+    sizing: &Sizing,
+    params: &MeshParams,
+) -> Result<(Vec<P3>, Vec<[u32; 4]>, Vec<bool>, Tracker), MeshError> {
+    let spring_params = spring_params(params);
     let mut p = spring.p.clone();
     let mut t = spring.t.clone();
     let mut on_surface = spring.on_surface.clone();
     // The domain's tets of moved nodes, for ODT and the sliver rounds: the spring's last
     // triangulation repaired, and the tets' sides remembered.
-    let mut sides = spring.sides;
     // Each node's depth where it was last asked (or a lower bound of it): a node that has
     // not moved keeps it, and one still deeper than h(x) by the 1-Lipschitz bound needs no
     // exact value. The spring's bounds to begin with (on the ball at 100k nodes, asking
     // every node again took half of ODT's 1.5 s); a fixed surface's free nodes are asked
     // below where the bound is not enough.
-    let mut asked: Vec<(P3, f64)>;
+    let asked: Vec<(P3, f64)>;
     if params.fixed_surface {
         // Free nodes that came to rest against the fixed boundary (within a third of h of
         // it: in the plane of a flat cap, no spring pushes them inward) make slivers with
@@ -585,7 +675,7 @@ pub fn mesh_volume(
             crate::volume::tets::retain_unless(&mut p, &gone);
             crate::volume::tets::retain_unless(&mut on_surface, &gone);
             crate::volume::tets::retain_unless(&mut depth, &gone);
-            t = sides.inside_tets(&level_set, &p, &depth, -spring_params.keep_outside * params.h)?;
+            t = sides.inside_tets(level_set, &p, &depth, -spring_params.keep_outside * params.h)?;
             log::info!("volume: {dropped} free nodes resting against the boundary removed");
         }
         // The depths are ODT's first (the fixed nodes lie on the surface).
@@ -593,53 +683,76 @@ pub fn mesh_volume(
     } else {
         asked = p.iter().copied().zip(spring.depth.iter().copied()).collect();
     }
-    // The tets are the last `inside_tets`' (the spring's cut, or the one after the drop).
-    let on_boundary_now = sides.boundary_nodes(p.len());
-    // The depths known so far, ODT's to begin with: the spring's, or those after the drop.
-    let depth_now: Vec<f64> = asked.iter().map(|a| a.1).collect();
-    let mut retriangulate = |pp: &[P3]| {
-        let depth = known_depths(&level_set, &sizing, &asked, pp);
-        asked = pp.iter().copied().zip(depth.iter().copied()).collect();
-        let t = sides.inside_tets(&level_set, pp, &depth, -spring_params.keep_outside * params.h)?;
-        Ok::<_, crate::volume::spring::SpringError>((t, sides.boundary_nodes(pp.len())))
-    };
-    // ODT smoothing takes the spring's equilibrium on: on the phantom it raises the mean
-    // radius ratio from 0.836 to 0.861, most of it in the interior and where h grows.
-    let odt = if params.odt_iterations > 0 {
-        let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed || on_surface[i]).collect();
-        let r = crate::volume::improve::odt::odt_smooth(
-            &level_set,
-            &sizing,
-            &mut p,
-            &mut t,
-            &frozen,
-            params.odt_iterations,
-            on_boundary_now,
-            depth_now,
-            &mut retriangulate,
-        )?;
-        lap("odt", &mut clock);
-        Some(r)
-    } else {
-        None
-    };
-    let frozen: Vec<bool> = (0..p.len()).map(|i| i < spring.fixed).collect();
-    let slivers =
-        remove_slivers(&level_set, &sizing, &mut p, &mut t, &frozen, &on_surface, params.min_dihedral, SLIVER_ROUNDS, params.spring.seed, &mut |pp| {
-            retriangulate(pp).map(|r| r.0).unwrap_or_default()
-        });
-    lap("slivers", &mut clock);
-    let (all, neighbours) = sides.delaunay_tets(&p)?;
+    Ok((p, t, on_surface, Tracker { sides, asked, keep: -spring_params.keep_outside * params.h }))
+}
+
+/// ODT smoothing, which takes the spring's equilibrium on (on the phantom it raises the mean
+/// radius ratio from 0.836 to 0.861, most of it in the interior and where h grows).
+#[allow(clippy::too_many_arguments)]
+fn odt_pass(
+    level_set: &LevelSet,
+    sizing: &Sizing,
+    p: &mut Vec<P3>,
+    t: &mut Vec<[u32; 4]>,
+    on_surface: &[bool],
+    fixed: usize,
+    tracker: &mut Tracker,
+    params: &MeshParams,
+) -> Result<Option<OdtReport>, MeshError> {
+    if params.odt_iterations == 0 {
+        return Ok(None);
+    }
+    // The tets are the last `inside_tets`' (the spring's cut, or the one after the drop),
+    // and the depths known so far ODT's to begin with.
+    let on_boundary_now = tracker.sides.boundary_nodes(p.len());
+    let depth_now: Vec<f64> = tracker.asked.iter().map(|a| a.1).collect();
+    let frozen: Vec<bool> = (0..p.len()).map(|i| i < fixed || on_surface[i]).collect();
+    let mut retriangulate = |pp: &[P3]| tracker.retriangulate(level_set, sizing, pp);
+    let r = crate::volume::improve::odt::odt_smooth(level_set, sizing, p, t, &frozen, params.odt_iterations, on_boundary_now, depth_now, &mut retriangulate)?;
+    Ok(Some(r))
+}
+
+/// Rounds of sliver perturbation, each judged on the nodes' new Delaunay stars.
+#[allow(clippy::too_many_arguments)]
+fn sliver_pass(
+    level_set: &LevelSet,
+    sizing: &Sizing,
+    p: &mut Vec<P3>,
+    t: &mut Vec<[u32; 4]>,
+    on_surface: &[bool],
+    fixed: usize,
+    tracker: &mut Tracker,
+    params: &MeshParams,
+) -> SliverReport {
+    let frozen: Vec<bool> = (0..p.len()).map(|i| i < fixed).collect();
+    remove_slivers(level_set, sizing, p, t, &frozen, on_surface, params.min_dihedral, SLIVER_ROUNDS, params.spring.seed, &mut |pp| {
+        tracker.retriangulate(level_set, sizing, pp).map(|r| r.0).unwrap_or_default()
+    })
+}
+
+/// The kept tets' boundary made a manifold close to the surface: repaired, the flat
+/// bridges over thin parts carved away, its nodes snapped onto the surface. The tracker's
+/// triangulation is not needed past here.
+fn repair_boundary(
+    level_set: &LevelSet,
+    sizing: &Sizing,
+    mut tracker: Tracker,
+    p: &mut Vec<P3>,
+    t: &mut Vec<[u32; 4]>,
+    fixed: usize,
+    params: &MeshParams,
+) -> Result<(), MeshError> {
+    let (all, neighbours) = tracker.sides.delaunay_tets(p)?;
     // The nodes' depths as the last triangulation found them (`manifold_inside` wants only
     // lower bounds).
-    let depth = known_depths(&level_set, &sizing, &asked, &p);
+    let depth = known_depths(level_set, sizing, &tracker.asked, p);
     // The triangulation is not needed past here: its memory goes.
-    drop(sides);
+    drop(tracker);
     let (repaired, changed) =
-        crate::volume::boundary::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params.keep_outside * params.h, 20);
+        crate::volume::boundary::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params(params).keep_outside * params.h, 20);
     if changed > 0 {
         log::info!("boundary repair: {changed} tets changed side");
-        t = repaired;
+        *t = repaired;
     }
     // Flat tets bridging over the surface (at a thin part such as the nipple) go, then the
     // boundary is made manifold again. With a fixed surface, only tets of its own vertices:
@@ -647,9 +760,7 @@ pub fn mesh_volume(
     // surface, where no snap could take it; the checks failed, and the mesh was made again
     // from the next seed).
     for _ in 0..4 {
-        if crate::volume::boundary::manifold::carve_bridges(&level_set, &p, &mut t, 0.08 * params.h, &|i| params.fixed_surface && i as usize >= spring.fixed)
-            == 0
-        {
+        if crate::volume::boundary::manifold::carve_bridges(&level_set, &p, t, 0.08 * params.h, &|i| params.fixed_surface && i as usize >= fixed) == 0 {
             break;
         }
         let sorted = |x: &[u32; 4]| {
@@ -660,15 +771,42 @@ pub fn mesh_volume(
         let mut kept: Vec<[u32; 4]> = t.iter().map(sorted).collect();
         rayon::slice::ParallelSliceMut::par_sort_unstable(&mut kept[..]);
         let (repaired, _) =
-            crate::volume::boundary::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params.keep_outside * params.h, 20);
+            crate::volume::boundary::manifold::manifold_inside(&level_set, &p, &all, &neighbours, &depth, spring_params(params).keep_outside * params.h, 20);
         // Keep the carving: a repaired tet comes back only if it was kept before.
-        t = repaired.into_iter().filter(|x| kept.binary_search(&sorted(x)).is_ok()).collect();
+        *t = repaired.into_iter().filter(|x| kept.binary_search(&sorted(x)).is_ok()).collect();
     }
-    let snapped = crate::volume::boundary::manifold::snap_boundary(&level_set, &mut p, &t, spring.fixed, 0.02 * params.h);
+    let snapped = crate::volume::boundary::manifold::snap_boundary(&level_set, p, &t, fixed, 0.02 * params.h);
     if snapped > 0 {
         log::info!("boundary: {snapped} nodes moved onto the surface");
     }
+    Ok(())
+}
 
+/// The electrode outlines' edges in the surface (smaller vertex first, with the electrode
+/// each bounds), on a fixed surface with its outlines drawn.
+fn outline_edges(surface: &SurfaceMesh, face_electrode: Option<&[u32]>, params: &MeshParams) -> crate::hash::HashMap<[u32; 2], u32> {
+    // An electrode's outline edge is worth a tet down to 8° (phantom seed 10 needed 9.4°,
+    // and the later stages lifted it past 18°): without it a triangle's area (about 0.5 %
+    // of an electrode's) crosses the outline.
+    match (face_electrode, params.fixed_surface) {
+        (Some(tags), true) => crate::geometry::topology::outline_edges(&surface.f, tags),
+        _ => Default::default(),
+    }
+}
+
+/// On a fixed surface, the mesh's boundary brought back to the surface's own triangles:
+/// flat tets on them flipped away or peeled off, other diagonals flipped back.
+#[allow(clippy::too_many_arguments)]
+fn restore_surface(
+    level_set: &LevelSet,
+    sizing: &Sizing,
+    surface: &SurfaceMesh,
+    outline: &crate::hash::HashMap<[u32; 2], u32>,
+    p: &mut Vec<P3>,
+    t: &mut Vec<[u32; 4]>,
+    on_surface: &mut Vec<bool>,
+    params: &MeshParams,
+) {
     // Nodes the sliver removal added are inside.
     on_surface.resize(p.len(), false);
     // A fixed surface's own triangles (its vertices are the first nodes, in order). Flat
@@ -687,53 +825,66 @@ pub fn mesh_volume(
             .collect()
     });
     if let Some(own) = &own_triangles {
-        let flipped = flip_flat_boundary_tets(&p, &mut t, own, params.min_dihedral);
+        let flipped = flip_flat_boundary_tets(&p, t, own, params.min_dihedral);
         if flipped > 0 {
             log::info!("boundary: {flipped} flat tets on the surface's own triangles flipped away (3-2)");
         }
     }
-    let peeled = peel_flat_boundary_tets(&level_set, &p, &mut t, &on_surface, params.min_dihedral, &|x| 0.05 * sizing.at(x));
+    let peeled = peel_flat_boundary_tets(&level_set, &p, t, &on_surface, params.min_dihedral, &|x| 0.05 * sizing.at(x));
     if peeled > 0 {
         log::info!("boundary: {peeled} flat tets between surface nodes peeled off");
     }
     // An edge still with other than two boundary faces round it: the shallowest tet there goes.
-    let trimmed = crate::volume::boundary::manifold::trim_bad_edges(&level_set, &p, &mut t, 10);
+    let trimmed = crate::volume::boundary::manifold::trim_bad_edges(&level_set, &p, t, 10);
     if trimmed > 0 {
         log::info!("boundary: {trimmed} tets at non-manifold edges removed");
     }
     // Where the boundary holds the other diagonal of two of the surface's triangles, a flip
-    // brings them back. An electrode's outline edge is worth a tet down to 8° (phantom seed
-    // 10 needed 9.4°, and the later stages lifted it past 18°): without it
-    // a triangle's area (about 0.5 % of an electrode's) crosses the outline.
-    let outline = match (face_electrode, params.fixed_surface) {
-        (Some(tags), true) => crate::geometry::topology::outline_edges(&surface.f, tags),
-        _ => Default::default(),
-    };
+    // brings them back.
     if params.fixed_surface {
         let floor = |e: [u32; 2]| if outline.contains_key(&e) { OUTLINE_MIN_DIHEDRAL } else { params.min_dihedral };
-        let flipped = crate::volume::boundary::boundary_flip::restore_own_triangles(&p, &mut t, &surface.f, &floor, 4);
+        let flipped = crate::volume::boundary::boundary_flip::restore_own_triangles(&p, t, &surface.f, &floor, 4);
         if flipped > 0 {
             log::info!("boundary: {flipped} pairs of the surface's own triangles restored (2-2 and 3-4 flips)");
         }
         // Flat tets on two of the surface's own triangles that no 3-2 flip removed (the
         // restored outline edges make some): a node in the ring round their inner edge.
-        let inserted = crate::volume::improve::flat_tet_insertion::insert_at_flat_tets(&mut p, &mut t, params.min_dihedral);
+        let inserted = crate::volume::improve::flat_tet_insertion::insert_at_flat_tets(p, t, params.min_dihedral);
         if inserted > 0 {
             on_surface.resize(p.len(), false);
             log::info!("boundary: {inserted} flat tets on the surface replaced by a node in the ring round their inner edge");
         }
     }
-    let flips = crate::volume::improve::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
-    let removed = crate::volume::improve::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
+}
+
+/// Flips, edge removal and node collapse where they raise the worst tet.
+fn improve(p: &[P3], t: &mut Vec<[u32; 4]>, fixed: usize, params: &MeshParams) {
+    let flips = crate::volume::improve::quality_flips::improve_by_flips(&p, t, 1e-3, 5);
+    let removed = crate::volume::improve::edge_removal::remove_edges(&p, t, 1e-3, 3);
     // A node wedged against the boundary (a cap over a boundary triangle: radius ratio 0.09
     // on phantom seed 8) goes into a neighbour; the smoothing then mends round it.
-    let collapsed = crate::volume::improve::vertex_collapse::collapse_vertices(&p, &mut t, spring.fixed, params.min_dihedral, 1e-3, 3);
+    let collapsed = crate::volume::improve::vertex_collapse::collapse_vertices(&p, t, fixed, params.min_dihedral, 1e-3, 3);
     log::info!(
         "volume: {} 2-3 and {} 3-2 flips, {removed} edge removals and {collapsed} node collapses raised the worst tet where they acted",
         flips.two_three,
         flips.three_two
     );
-    lap("boundary and flips", &mut clock);
+}
+
+/// With the tets final, the nodes move to raise their stars' radius ratios; then the flips
+/// again, and the slivers' and the caps' own nodes.
+#[allow(clippy::too_many_arguments)]
+fn smooth(
+    level_set: &LevelSet,
+    sizing: &Sizing,
+    creases: &[(u32, u32)],
+    outline: &crate::hash::HashMap<[u32; 2], u32>,
+    p: &mut Vec<P3>,
+    t: &mut Vec<[u32; 4]>,
+    on_surface: &[bool],
+    fixed: usize,
+    params: &MeshParams,
+) -> SmoothingReport {
     // The tets are final; the nodes move once more, each to raise its star's radius ratios
     // (on the phantom, mean 0.869 to 0.881 for the interior nodes, 0.888 with the surface's
     // sliding on it), and the flips are looked for again.
@@ -741,7 +892,7 @@ pub fn mesh_volume(
     if params.fixed_surface {
         keep_line.extend(creases.iter().flat_map(|&(a, b)| [a, b]));
     }
-    let mobility = smoothing_mobility(&p, &t, spring.fixed, params.fixed_surface, &keep_line, &on_surface);
+    let mobility = smoothing_mobility(&p, &t, fixed, params.fixed_surface, &keep_line, &on_surface);
     // A surface node's faces keep within 0.05 h(x) of the surface (the checks allow 0.1):
     // sliding over a rounded ridge would cut it off.
     let rule = crate::volume::improve::star_smoothing::SurfaceRule {
@@ -749,36 +900,41 @@ pub fn mesh_volume(
         stray: &|x: P3| level_set.distance(x).abs() / sizing.at(x),
         near: &|x: P3| level_set.is_within(x, 0.05 * sizing.at(x)),
     };
-    let smoothing = crate::volume::improve::star_smoothing::smooth_stars(&mut p, &t, &mobility, &rule, params.min_dihedral, 8, 2e-4);
-    let more = crate::volume::improve::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
-    let more_removed = crate::volume::improve::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
+    let smoothing = crate::volume::improve::star_smoothing::smooth_stars(p, &t, &mobility, &rule, params.min_dihedral, 8, 2e-4);
+    let more = crate::volume::improve::quality_flips::improve_by_flips(&p, t, 1e-3, 5);
+    let more_removed = crate::volume::improve::edge_removal::remove_edges(&p, t, 1e-3, 3);
     // And the caps the smoothing leaves (phantom seed 1: one of radius ratio 0.11).
-    let more_collapsed = crate::volume::improve::vertex_collapse::collapse_vertices(&p, &mut t, spring.fixed, params.min_dihedral, 1e-3, 3);
+    let more_collapsed = crate::volume::improve::vertex_collapse::collapse_vertices(&p, t, fixed, params.min_dihedral, 1e-3, 3);
     log::info!(
         "volume: {} smoothing passes moved nodes {} times, mean radius ratio {:.4} → {:.4}; then {} 2-3 and {} 3-2 flips, {more_removed} edge removals and {more_collapsed} node collapses",
         smoothing.passes, smoothing.moves, smoothing.mean_before, smoothing.mean_after, more.two_three, more.three_two
     );
     // Last, the slivers' own nodes (on the phantom, the one or two slivers the rest leaves).
-    let mut lifted = crate::volume::improve::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
+    let mut lifted = crate::volume::improve::star_smoothing::lift_slivers(p, &t, &mobility, &rule, params.min_dihedral, 3);
     // Moved nodes may make a flip worth it where it was not; then the lift again.
     let under = |p: &[P3], t: &[[u32; 4]]| t.par_iter().filter(|x| min_dihedral_of(p, **x) < params.min_dihedral).count();
     for _ in 0..2 {
         if under(&p, &t) == 0 {
             break;
         }
-        let flipped = crate::volume::improve::quality_flips::improve_by_flips(&p, &mut t, 1e-3, 5);
-        let removed = crate::volume::improve::edge_removal::remove_edges(&p, &mut t, 1e-3, 3);
+        let flipped = crate::volume::improve::quality_flips::improve_by_flips(&p, t, 1e-3, 5);
+        let removed = crate::volume::improve::edge_removal::remove_edges(&p, t, 1e-3, 3);
         if flipped.two_three + flipped.three_two + removed == 0 {
             break;
         }
-        lifted += crate::volume::improve::star_smoothing::lift_slivers(&mut p, &t, &mobility, &rule, params.min_dihedral, 3);
+        lifted += crate::volume::improve::star_smoothing::lift_slivers(p, &t, &mobility, &rule, params.min_dihedral, 3);
     }
     log::info!("volume: {lifted} moves of the slivers' nodes (fewer tets under the floor round them, then a larger least angle)");
     // Then the caps and needles the rest leaves (the sliver lift's max-min of angles may
     // make one: phantom seed 6, of radius ratio 0.22); this makes no tet under the floor.
-    let capped = crate::volume::improve::star_smoothing::lift_caps(&mut p, &t, &mobility, &rule, params.min_dihedral, CAP_UNDER, 3);
+    let capped = crate::volume::improve::star_smoothing::lift_caps(p, &t, &mobility, &rule, params.min_dihedral, CAP_UNDER, 3);
     log::info!("volume: {capped} moves of the nodes of tets under radius ratio {CAP_UNDER} (to raise their star's least)");
-    lap("smoothing", &mut clock);
+    smoothing
+}
+
+/// Where the slivers left are (debug log): how many of their nodes are fixed, how many
+/// faces on the boundary, and the mean radius ratio by the same classes.
+fn log_slivers_left(p: &[P3], t: &[[u32; 4]], fixed: usize, params: &MeshParams) {
     if log::log_enabled!(log::Level::Debug) {
         // Where the slivers left are: how many of their nodes are fixed, how many faces on
         // the boundary (on a fixed surface, nearly all are tets of four surface nodes).
@@ -791,9 +947,9 @@ pub fn mesh_volume(
             .collect();
         // And the mean radius ratio by the same classes, over all tets.
         let (mut hist, mut by_fixed) = (std::collections::BTreeMap::new(), std::collections::BTreeMap::new());
-        for tet in &t {
+        for tet in t {
             let [a, b, c, d] = tet.map(|i| p[i as usize]);
-            let nfix = tet.iter().filter(|&&i| (i as usize) < spring.fixed).count();
+            let nfix = tet.iter().filter(|&&i| (i as usize) < fixed).count();
             let nb = [[tet[1], tet[2], tet[3]], [tet[0], tet[2], tet[3]], [tet[0], tet[1], tet[3]], [tet[0], tet[1], tet[2]]]
                 .iter()
                 .filter(|f| {
@@ -815,11 +971,14 @@ pub fn mesh_volume(
             by_fixed.iter().map(|(k, (n, s))| (*k, *n, (s / *n as f64 * 1000.0).round() / 1000.0)).collect::<Vec<_>>()
         );
     }
+}
 
+/// The tets on the nodes they use (in order), with their boundary faces tagged by electrode.
+fn compact_and_tag(p: &[P3], t: &[[u32; 4]], surface: &SurfaceMesh, face_electrode: Option<&[u32]>, electrodes: &[Electrode]) -> Result<TetMesh, MeshError> {
     // Keep the nodes the tets use, in order.
     let mut index = vec![u32::MAX; p.len()];
     let mut pts = Vec::new();
-    for tet in &t {
+    for tet in t {
         for &i in tet {
             if index[i as usize] == u32::MAX {
                 index[i as usize] = pts.len() as u32;
@@ -860,14 +1019,24 @@ pub fn mesh_volume(
         }
         log::debug!("outline edges missing from the boundary (electrode: missing of all): {:?}", missing.iter().filter(|(_, m)| m.0 > 0).collect::<Vec<_>>());
     }
-    let mesh = TetMesh { tet_tag: vec![1; tets.len()], p: pts, t: tets, faces, face_tag };
-    let (rr, dmin, q) = quality(&mesh.p, &mesh.t);
-    let (first_rr, _, q0) = quality(&spring.first.0, &spring.first.1);
-    let expected: Vec<u32> = electrodes.iter().map(|e| e.id).collect();
-    let (validation, valid) = validate(&mesh, &level_set, surface_volume, &expected, &|x| sizing.at(x));
-    lap("checks", &mut clock);
-    valid?;
+    Ok(TetMesh { tet_tag: vec![1; tets.len()], p: pts, t: tets, faces, face_tag })
+}
 
+/// The report of a checked mesh.
+#[allow(clippy::too_many_arguments)]
+fn mesh_report(
+    mesh: &TetMesh,
+    electrodes: &[Electrode],
+    params: &MeshParams,
+    spring: &SpringResult,
+    first: QualityReport,
+    quality: QualityReport,
+    odt: Option<OdtReport>,
+    smoothing: SmoothingReport,
+    slivers: SliverReport,
+    validation: Validation,
+    seconds: Vec<(String, f64)>,
+) -> MeshReport {
     let electrodes_report = electrode_areas(&mesh.p, &mesh.faces, &mesh.face_tag, electrodes);
     // "Elsewhere" is where the electrodes alone would have h grown to ratio·h: the sizing
     // itself also holds the surface's own and curvature sizes, which on a fixed surface
@@ -887,7 +1056,7 @@ pub fn mesh_volume(
         }
     }
     let mean = |s: (f64, usize)| (s.1 > 0).then(|| s.0 / s.1 as f64);
-    let report = MeshReport {
+    MeshReport {
         nodes: mesh.p.len(),
         tets: mesh.t.len(),
         boundary_faces: mesh.faces.len(),
@@ -895,8 +1064,8 @@ pub fn mesh_volume(
         ratio: params.ratio,
         gradient: params.gradient,
         fixed_surface: params.fixed_surface,
-        first: q0,
-        quality: q,
+        first,
+        quality,
         odt,
         smoothing,
         slivers,
@@ -910,8 +1079,7 @@ pub fn mesh_volume(
         size_ratio: mean(elsewhere).zip(mean(under)).map(|(e, u)| e / u),
         validation,
         seconds,
-    };
-    Ok(VolumeMesh { mesh, radius_ratio: rr, min_dihedral: dmin, first_radius_ratio: first_rr, report })
+    }
 }
 
 /// Peak bytes per tet of the whole run, with a margin over the measured (`/usr/bin/time -v
