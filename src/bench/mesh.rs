@@ -58,6 +58,8 @@ fn expected_nodes(ls: &LevelSet, bbox: ([f64; 3], [f64; 3]), size: &(dyn Fn([f64
     let n = 40;
     let step: [f64; 3] = std::array::from_fn(|k| (bbox.1[k] - bbox.0[k]) / n as f64);
     let cell = step[0] * step[1] * step[2];
+    // Summed in order: a parallel sum's order (and its last bits, and so h) would vary
+    // from run to run.
     (0..n * n * n)
         .into_par_iter()
         .map(|i| {
@@ -69,6 +71,8 @@ fn expected_nodes(ls: &LevelSet, bbox: ([f64; 3], [f64; 3]), size: &(dyn Fn([f64
                 0.0
             }
         })
+        .collect::<Vec<f64>>()
+        .into_iter()
         .sum()
 }
 
