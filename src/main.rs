@@ -150,6 +150,10 @@ enum Command {
         /// Texture image for an OBJ or PLY scan that names none.
         #[arg(long)]
         texture: Option<PathBuf>,
+        /// The electrodes from a file instead of colour markers: centres (`x,y,z[,id]` per
+        /// line, snapped onto the scan, radius --diameter/2) or an electrodes.json.
+        #[arg(long)]
+        from: Option<PathBuf>,
     },
     /// Mesh the volume of a closed surface, finer under the electrodes; write mesh.vtu,
     /// boundary.vtp, mesh.msh, electrodes.json, report.json, quality.png.
@@ -391,10 +395,10 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             );
             Ok(())
         }
-        Command::Run { scan, out, markers, sizes: SizeArgs { h, ratio, gradient }, plane, max_hole, texture } => {
+        Command::Run { scan, out, markers, sizes: SizeArgs { h, ratio, gradient }, plane, max_hole, texture, from } => {
             let MarkerArgs { diameter, expect, expect_ids } = markers;
             let expect = expectation(expect, expect_ids, diameter)?;
-            let job = pipeline::RunJob { scan, texture, out, diameter, expect, h, ratio, gradient, plane: parse_plane(&plane)?, max_hole };
+            let job = pipeline::RunJob { scan, texture, out, diameter, expect, h, ratio, gradient, plane: parse_plane(&plane)?, max_hole, from };
             let s = pipeline::run(&job)?;
             print_run(&s);
             Ok(())

@@ -107,18 +107,7 @@ pub fn demo(out: &Path, seed: u64) -> Result<DemoSummary, PipelineError> {
     let mut files = phantom::write(&ph, out, ImageFormat::Png, false)?;
     stage.finish(format!("{} triangles, {} markers, {} holes", ph.scan.f.len(), ph.truth.electrodes.len(), ph.truth.holes.len()));
     let scan_info = info(&ph.scan);
-    let job = RunJob {
-        scan: out.join("scan.obj"),
-        texture: None,
-        out: out.to_path_buf(),
-        diameter: 10.0,
-        expect: Expect::Count(ph.truth.electrodes.len()),
-        h: None,
-        ratio: 3.0,
-        gradient: crate::volume::sizing::GRADIENT,
-        plane: crate::surface::fix::PlaneChoice::Auto,
-        max_hole: None,
-    };
+    let job = RunJob { expect: Expect::Count(ph.truth.electrodes.len()), ..RunJob::new(out.join("scan.obj"), out) };
     let run = run(&job)?;
     files.extend(run.files.iter().cloned());
     Ok(DemoSummary { files, scan: scan_info, electrodes: ph.truth.electrodes.len(), run })
@@ -318,6 +307,20 @@ pub fn fix(job: &FixJob) -> Result<(crate::mesh::SurfaceMesh, crate::surface::fi
     Ok((fixed, report))
 }
 
+/// The electrodes given in a file for a scan without colour markers: an `electrodes.json`
+/// (as `eitmesh electrodes` writes it) taken as it is, or a file of centres snapped onto
+/// `scan` with radius `diameter`/2.
+fn electrodes_from_file(scan: &crate::mesh::SurfaceMesh, path: &Path, diameter: f64) -> Result<Vec<crate::mesh::Electrode>, PipelineError> {
+    let stage = Stage::start("electrode positions");
+    let found = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
+        crate::io::electrodes_json::read_electrodes(path)?.electrodes
+    } else {
+        from_positions(scan, path, diameter)?
+    };
+    stage.finish(format!("{} electrodes from {}", found.len(), path.display()));
+    Ok(found)
+}
+
 /// How many times `run` shortens its default h (by 0.85 each) for a fixed surface that strays
 /// from the scan.
 const SHORTENINGS: usize = 3;
@@ -338,6 +341,9 @@ pub struct RunJob {
     pub gradient: f64,
     pub plane: crate::surface::fix::PlaneChoice,
     pub max_hole: Option<f64>,
+    /// The electrodes from a file instead of the scan's colour: centres (`x,y,z[,id]` per
+    /// line, snapped onto the scan) or an `electrodes.json`.
+    pub from: Option<PathBuf>,
 }
 
 impl RunJob {
@@ -355,6 +361,7 @@ impl RunJob {
             gradient: crate::volume::sizing::GRADIENT,
             plane: crate::surface::fix::PlaneChoice::Auto,
             max_hole: None,
+            from: None,
         }
     }
 }
@@ -377,15 +384,17 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
     let scan = read_surface(&job.scan, job.texture.as_deref())?;
     stage.finish(format!("{} vertices, {} triangles", scan.v.len(), scan.f.len()));
 
-    let stage = Stage::start("detect markers");
-    let det = detect(&scan, &Options { diameter: job.diameter, pixel: None })?;
-    stage.finish(format!("{} identified, {} rejected", det.electrodes.len(), det.rejected.len()));
-    crate::io::texture::write_image(&job.out.join("overlay.png"), &overlay(&det), ImageFormat::Png)?;
-    // The projection and its labels are done with: dropped here, in the block (moving two
-    // fields out would leave the rest alive until the run ends, through the meshing).
-    let (found, det_rejected) = {
-        let det = det;
-        (det.electrodes, det.rejected)
+    let (found, det_rejected) = match &job.from {
+        Some(path) => (electrodes_from_file(&scan, path, job.diameter)?, Vec::new()),
+        None => {
+            let stage = Stage::start("detect markers");
+            let det = detect(&scan, &Options { diameter: job.diameter, pixel: None })?;
+            stage.finish(format!("{} identified, {} rejected", det.electrodes.len(), det.rejected.len()));
+            crate::io::texture::write_image(&job.out.join("overlay.png"), &overlay(&det), ImageFormat::Png)?;
+            // The projection and its labels are done with: dropped here (moving two fields
+            // out would leave the rest alive until the run ends, through the meshing).
+            (det.electrodes, det.rejected)
+        }
     };
     if found.is_empty() {
         return Err(PipelineError::NoElectrodes { scan: job.scan.clone(), rejected: det_rejected.len() });
@@ -427,7 +436,10 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
     let json = serde_json::to_string_pretty(&fix_report).expect("report serialises");
     crate::io::atomic::write_atomic(&fix_path, |w| std::io::Write::write_all(w, json.as_bytes()))?;
     let (mesh_report, mut files) = mesh_surface(&fixed, &set, Some(h), (job.ratio, job.gradient), true, &job.out)?;
-    files.extend([fixed_path, fix_path, job.out.join("overlay.png")]);
+    files.extend([fixed_path, fix_path]);
+    if job.from.is_none() {
+        files.push(job.out.join("overlay.png"));
+    }
     Ok(RunSummary { fix: fix_report, electrodes: set, mesh: mesh_report, files })
 }
 

@@ -275,3 +275,74 @@ fn level_set_agrees_with_vtk() {
         }
     }
 }
+
+/// A Gmsh 4.1 file as our writer lays it out, parsed here on its own: the nodes, and the
+/// elements of each physical group (entity tag = physical tag).
+fn read_msh(path: &std::path::Path) -> (Vec<[f64; 3]>, std::collections::BTreeMap<(usize, usize), Vec<Vec<usize>>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let nodes_at = lines.iter().position(|l| *l == "$Nodes").unwrap();
+    let n: usize = lines[nodes_at + 1].split(' ').nth(1).unwrap().parse().unwrap();
+    let first = nodes_at + 3 + n;
+    let p: Vec<[f64; 3]> = lines[first..first + n]
+        .iter()
+        .map(|l| {
+            let x: Vec<f64> = l.split(' ').map(|v| v.parse().unwrap()).collect();
+            [x[0], x[1], x[2]]
+        })
+        .collect();
+    let el = lines.iter().position(|l| *l == "$Elements").unwrap();
+    let blocks: usize = lines[el + 1].split(' ').next().unwrap().parse().unwrap();
+    let mut groups = std::collections::BTreeMap::new();
+    let mut i = el + 2;
+    for _ in 0..blocks {
+        let b: Vec<usize> = lines[i].split(' ').map(|x| x.parse().unwrap()).collect();
+        let (dim, tag, count) = (b[0], b[1], b[3]);
+        let elements: Vec<Vec<usize>> =
+            lines[i + 1..i + 1 + count].iter().map(|l| l.split(' ').skip(1).map(|x| x.parse::<usize>().unwrap() - 1).collect()).collect();
+        groups.insert((dim, tag), elements);
+        i += count + 1;
+    }
+    (p, groups)
+}
+
+/// A scan without colour through `run`, its electrodes from a file of centres: NNscalp with
+/// its 33 measured positions. Judged from mesh.msh as a solver reads it: every tet positive,
+/// and each electrode's faces covering its disc's area within 1 %.
+#[test]
+fn run_meshes_a_scan_without_colour_from_electrode_positions() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let (scan, positions) = (common::data("NNscalp.stl"), common::data("NNelecposorig.txt"));
+    let ran = common::eitmesh(&[
+        std::ffi::OsStr::new("run"),
+        scan.as_os_str(),
+        "--from".as_ref(),
+        positions.as_os_str(),
+        "--expect".as_ref(),
+        "33".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert!(ran.status.success(), "{}", String::from_utf8_lossy(&ran.stderr));
+    assert!(!out.join("overlay.png").exists(), "no markers were looked for");
+    let set = eitmesh::io::electrodes_json::read_electrodes(&out.join("electrodes.json")).unwrap();
+    assert_eq!(set.electrodes.len(), 33);
+    let (p, groups) = read_msh(&out.join("mesh.msh"));
+    let tets = &groups[&(3, 1)];
+    for t in tets {
+        let [a, b, c, d] = [0, 1, 2, 3].map(|k| p[t[k]]);
+        assert!(volume(a, b, c, d) > 0.0, "tet {t:?} is not positive");
+    }
+    let area = |f: &Vec<usize>| {
+        let [a, b, c] = [0, 1, 2].map(|k| p[f[k]]);
+        let (u, v) = ([0, 1, 2].map(|k| b[k] - a[k]), [0, 1, 2].map(|k| c[k] - a[k]));
+        0.5 * ((u[1] * v[2] - u[2] * v[1]).powi(2) + (u[2] * v[0] - u[0] * v[2]).powi(2) + (u[0] * v[1] - u[1] * v[0]).powi(2)).sqrt()
+    };
+    for e in &set.electrodes {
+        let faces = &groups[&(2, 100 + e.id as usize)];
+        let got: f64 = faces.iter().map(area).sum();
+        let disc = std::f64::consts::PI * e.radius * e.radius;
+        assert!((got - disc).abs() < 0.01 * disc, "electrode {}: {got:.2} mm² against πr² = {disc:.2}", e.id);
+    }
+}
