@@ -346,3 +346,94 @@ fn run_meshes_a_scan_without_colour_from_electrode_positions() {
         assert!((got - disc).abs() < 0.01 * disc, "electrode {}: {got:.2} mm² against πr² = {disc:.2}", e.id);
     }
 }
+
+/// Radius ratio 3·r_in/R_circ and least dihedral angle (degrees) of tet (a, b, c, d),
+/// written out here from their definitions, apart from the crate's quality code.
+fn tet_shape(a: [f64; 3], b: [f64; 3], c: [f64; 3], d: [f64; 3]) -> (f64, f64) {
+    let sub = |x: [f64; 3], y: [f64; 3]| [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
+    let cross = |x: [f64; 3], y: [f64; 3]| [x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]];
+    let dot = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    let len = |x: [f64; 3]| dot(x, x).sqrt();
+    let six_v = dot(sub(b, a), cross(sub(c, a), sub(d, a)));
+    // Outward face normals (opposite each corner), their areas, and the circumcentre.
+    let faces = [[b, c, d, a], [a, d, c, b], [a, b, d, c], [a, c, b, d]];
+    let normals: Vec<[f64; 3]> = faces
+        .iter()
+        .map(|[p, q, r, opposite]| {
+            let n = cross(sub(*q, *p), sub(*r, *p));
+            if dot(n, sub(*opposite, *p)) > 0.0 {
+                n.map(|x| -x)
+            } else {
+                n
+            }
+        })
+        .collect();
+    let area: f64 = normals.iter().map(|n| 0.5 * len(*n)).sum();
+    let r_in = 0.5 * six_v.abs() / area;
+    let (u, v, w) = (sub(b, a), sub(c, a), sub(d, a));
+    let num = [0, 1, 2].map(|k| dot(u, u) * cross(v, w)[k] + dot(v, v) * cross(w, u)[k] + dot(w, w) * cross(u, v)[k]);
+    let r_circ = len(num) / (2.0 * six_v.abs());
+    let mut least: f64 = 180.0;
+    for i in 0..4 {
+        for j in i + 1..4 {
+            let cos = -dot(normals[i], normals[j]) / (len(normals[i]) * len(normals[j]));
+            least = least.min(cos.clamp(-1.0, 1.0).acos().to_degrees());
+        }
+    }
+    (3.0 * r_in / r_circ, least)
+}
+
+/// Breast scans of another family than the phantom's, with sharp nipples, through `run`
+/// with no options: every marker found with its ID, centre and radius as painted (their
+/// truth.json), and the mesh as mesh.msh holds it meeting the goals (mean radius ratio 0.90,
+/// no dihedral under 18°, each electrode's area within 1 % of πr²).
+#[test]
+fn run_takes_unseen_breast_scans_unaided() {
+    for name in ["breast_cap_fails", "breast_strays"] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let scan = common::data(&format!("unseen/{name}.ply"));
+        let ran = common::eitmesh(&[std::ffi::OsStr::new("run"), scan.as_os_str(), "--out".as_ref(), out.as_os_str()]);
+        assert!(ran.status.success(), "{name}: {}", String::from_utf8_lossy(&ran.stderr));
+        let truth: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(common::data(&format!("unseen/{name}.truth.json"))).unwrap()).unwrap();
+        let truth = truth["electrodes"].as_array().unwrap();
+        let set = eitmesh::io::electrodes_json::read_electrodes(&out.join("electrodes.json")).unwrap();
+        assert_eq!(set.electrodes.len(), truth.len(), "{name}: every marker found");
+        for e in &set.electrodes {
+            let t = truth.iter().find(|t| t["id"].as_u64() == Some(e.id as u64)).unwrap_or_else(|| panic!("{name}: ID {} is not painted", e.id));
+            assert_eq!(t["code"].as_str().unwrap(), e.code, "{name}: electrode {}", e.id);
+            let c: Vec<f64> = t["centre"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+            let off = ((e.centre[0] - c[0]).powi(2) + (e.centre[1] - c[1]).powi(2) + (e.centre[2] - c[2]).powi(2)).sqrt();
+            assert!(off <= 0.5, "{name}: electrode {} is {off:.2} mm from its painted centre", e.id);
+            let r = t["radius"].as_f64().unwrap();
+            assert!((e.radius - r).abs() <= 0.05 * r, "{name}: electrode {} radius {:.2} against {r:.2}", e.id, e.radius);
+        }
+        let (p, groups) = read_msh(&out.join("mesh.msh"));
+        let shapes: Vec<(f64, f64)> = groups[&(3, 1)].iter().map(|t| tet_shape(p[t[0]], p[t[1]], p[t[2]], p[t[3]])).collect();
+        let mean = shapes.iter().map(|s| s.0).sum::<f64>() / shapes.len() as f64;
+        let least = shapes.iter().map(|s| s.1).fold(180.0, f64::min);
+        assert!(mean >= 0.90, "{name}: mean radius ratio {mean:.4}");
+        assert!(least >= 18.0, "{name}: least dihedral {least:.2}°");
+        let area = |f: &Vec<usize>| {
+            let [a, b, c] = [0, 1, 2].map(|k| p[f[k]]);
+            let (u, v) = ([0, 1, 2].map(|k| b[k] - a[k]), [0, 1, 2].map(|k| c[k] - a[k]));
+            0.5 * ((u[1] * v[2] - u[2] * v[1]).powi(2) + (u[2] * v[0] - u[0] * v[2]).powi(2) + (u[0] * v[1] - u[1] * v[0]).powi(2)).sqrt()
+        };
+        for e in &set.electrodes {
+            let got: f64 = groups[&(2, 100 + e.id as usize)].iter().map(area).sum();
+            let disc = std::f64::consts::PI * e.radius * e.radius;
+            assert!((got - disc).abs() < 0.01 * disc, "{name}: electrode {}: {got:.2} mm² against {disc:.2}", e.id);
+        }
+    }
+}
+
+/// The independent shape measure agrees with its definition on the regular tet (radius
+/// ratio 1, dihedral arccos ⅓) and sees a flat sliver as flat.
+#[test]
+fn the_tests_own_shape_measure_is_right_on_known_tets() {
+    let (rr, least) = tet_shape([1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]);
+    assert!((rr - 1.0).abs() < 1e-12, "{rr}");
+    assert!((least - (1.0f64 / 3.0).acos().to_degrees()).abs() < 1e-9, "{least}");
+    let (rr, least) = tet_shape([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.01]);
+    assert!(rr < 0.05 && least < 2.0, "{rr} {least}");
+}

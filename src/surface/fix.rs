@@ -22,6 +22,7 @@ use crate::surface::base_plane::{base_plane, Plane};
 use crate::surface::cap::{cap, CapError};
 use crate::surface::clean::{clean, CleanReport};
 use crate::surface::fill_holes::{fill_holes, Hole};
+use crate::surface::local_sizes::LocalSizes;
 use crate::surface::remesh::{remesh, Reference, RemeshReport};
 use crate::surface::self_intersection::self_intersections;
 
@@ -166,6 +167,11 @@ pub struct LoopInfo {
 
 /// The least angle (degrees) at which the kept skin should rise from an automatic base plane.
 pub const STEEP_ANGLE: f64 = 60.0;
+
+/// Rounds of local refinement where the remeshed surface strays from the scan (each halves
+/// the edges there): the unseen breast scans' nipples needed two (`eitmesh run` on
+/// `breast_cap_fails.ply` and `breast_strays.ply`).
+const REFINE_ROUNDS: usize = 3;
 
 /// The error for an h that would need more memory than the machine has.
 pub fn too_fine(h: f64, what: &str, bytes: f64, total_gib: f64) -> FixError {
@@ -432,46 +438,71 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
             })
             .collect()
     };
-    let size: &(dyn Fn(P3) -> f64 + Sync) = &combined;
-    let (rv, mut rf, feat, remesh_report) = remesh(&v, &f, &rim, size, Some(at_vertices), &reference, params.iterations);
-    orient_outward(&rv, &mut rf);
-    lap("remesh", &mut clock);
-
-    // Checks.
-    let t = topology(rv.len(), &rf);
-    if t.boundary_edges > 0 || t.non_manifold_edges > 0 || t.components != 1 {
-        return Err(FixError::Check(format!("{} open edges, {} non-manifold edges, {} pieces", t.boundary_edges, t.non_manifold_edges, t.components)));
-    }
-    let volume = signed_volume(&rv, &rf);
-    if volume <= 0.0 {
-        return Err(FixError::Check(format!("the surface faces inward (volume {volume:.1})")));
-    }
-    let crossings = self_intersections(&rv, &rf);
-    for &(a, b) in crossings.iter().take(3) {
-        for j in [a, b] {
-            let t = rf[j as usize];
-            log::debug!("crossing triangle {j}: {:?}", t.map(|i| (i, feat[i as usize], rv[i as usize])));
-        }
-    }
-    if let Some(&(a, _)) = crossings.first() {
-        let at_rim = crossings.iter().any(|&(a, b)| [a, b].iter().any(|&j| rf[j as usize].iter().any(|&i| feat[i as usize])));
-        return Err(FixError::Crossing { pairs: crossings.len(), at: triangle_centroid(&rv, rf[a as usize]), at_rim });
-    }
-    // Distance to the scan over the part kept: vertices and triangle centres of the fixed
-    // surface whose closest point on the closed surface lies on the scan itself (not on
-    // the cap or a patch).
+    // Where the remeshed surface strays from the scan (a nipple sharper than the curvature
+    // read at 1.5 h shows), the edges there are shortened and the surface remeshed again.
     let on_scan = scan_index.join().expect("building the scan's index does not panic").ok_or(FixError::Empty)?;
-    let probes: Vec<P3> = rv.iter().copied().chain(rf.iter().map(|t| triangle_centroid(&rv, *t))).collect();
+    let allowed = 0.1 * h + 4.0 * scan_noise;
+    let mut refined = LocalSizes::new(h);
+    let (rv, rf, remesh_report, volume, distance_to_scan_max, distance_to_scan_mean) = loop {
+        let local = |x: P3| combined(x).min(refined.at(x));
+        let at: Vec<f64> = if refined.is_empty() { at_vertices.clone() } else { v.iter().zip(&at_vertices).map(|(&x, &s)| s.min(refined.at(x))).collect() };
+        let size: &(dyn Fn(P3) -> f64 + Sync) = &local;
+        let (rv, mut rf, feat, remesh_report) = remesh(&v, &f, &rim, size, Some(at), &reference, params.iterations);
+        orient_outward(&rv, &mut rf);
+        lap("remesh", &mut clock);
+
+        // Checks.
+        let t = topology(rv.len(), &rf);
+        if t.boundary_edges > 0 || t.non_manifold_edges > 0 || t.components != 1 {
+            return Err(FixError::Check(format!("{} open edges, {} non-manifold edges, {} pieces", t.boundary_edges, t.non_manifold_edges, t.components)));
+        }
+        let volume = signed_volume(&rv, &rf);
+        if volume <= 0.0 {
+            return Err(FixError::Check(format!("the surface faces inward (volume {volume:.1})")));
+        }
+        let crossings = self_intersections(&rv, &rf);
+        for &(a, b) in crossings.iter().take(3) {
+            for j in [a, b] {
+                let t = rf[j as usize];
+                log::debug!("crossing triangle {j}: {:?}", t.map(|i| (i, feat[i as usize], rv[i as usize])));
+            }
+        }
+        if let Some(&(a, _)) = crossings.first() {
+            let at_rim = crossings.iter().any(|&(a, b)| [a, b].iter().any(|&j| rf[j as usize].iter().any(|&i| feat[i as usize])));
+            return Err(FixError::Crossing { pairs: crossings.len(), at: triangle_centroid(&rv, rf[a as usize]), at_rim });
+        }
+        // Distance to the scan over the part kept: vertices and triangle centres of the fixed
+        // surface whose closest point on the closed surface lies on the scan itself (not on
+        // the cap or a patch).
+        let probes: Vec<P3> = rv.iter().copied().chain(rf.iter().map(|t| triangle_centroid(&rv, *t))).collect();
+        use rayon::prelude::*;
+        let d: Vec<(f64, P3)> = probes
+            .par_iter()
+            .filter_map(|&p| {
+                let q = on_surface.project(p).point;
+                (on_scan.project(q).distance <= 1e-6 * h).then(|| (on_scan.project(p).distance, p))
+            })
+            .collect();
+        let (distance_to_scan_max, worst) = d.iter().copied().fold((0.0, [0.0; 3]), |a, b| if b.0 > a.0 { b } else { a });
+        let distance_to_scan_mean = if d.is_empty() { 0.0 } else { d.iter().map(|x| x.0).sum::<f64>() / d.len() as f64 };
+        // The allowance: 0.1 h, plus the scan's own noise (a smooth surface cannot follow it).
+        if distance_to_scan_max > allowed {
+            let strays: Vec<P3> = d.iter().filter(|x| x.0 > allowed).map(|x| x.1).collect();
+            if refined.rounds < REFINE_ROUNDS {
+                let added = refined.add(&strays, &combined);
+                log::info!(
+                    "fix: the surface strays up to {} from the scan at {} places (at most {} allowed): edges there shortened ({added} places), remeshing again",
+                    g(distance_to_scan_max),
+                    strays.len(),
+                    g(allowed)
+                );
+                continue;
+            }
+            return Err(FixError::Strays { distance: distance_to_scan_max, at: worst, allowed, noise: scan_noise });
+        }
+        break (rv, rf, remesh_report, volume, distance_to_scan_max, distance_to_scan_mean);
+    };
     use rayon::prelude::*;
-    let d: Vec<(f64, P3)> = probes
-        .par_iter()
-        .filter_map(|&p| {
-            let q = on_surface.project(p).point;
-            (on_scan.project(q).distance <= 1e-6 * h).then(|| (on_scan.project(p).distance, p))
-        })
-        .collect();
-    let (distance_to_scan_max, worst) = d.iter().copied().fold((0.0, [0.0; 3]), |a, b| if b.0 > a.0 { b } else { a });
-    let distance_to_scan_mean = if d.is_empty() { 0.0 } else { d.iter().map(|x| x.0).sum::<f64>() / d.len() as f64 };
     let on_fixed = Projector::new(&rv, &rf).ok_or(FixError::Empty)?;
     // The scan's vertices in use (cleaning may leave dropped pieces' vertices unused) on
     // the kept side of the plane.
@@ -480,11 +511,6 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     let kept: Vec<P3> = cleaned.v.iter().zip(&used).filter(|&(x, &u)| u && plane.is_none_or(|p| p.height(*x) > 0.0)).map(|(x, _)| *x).collect();
     let scan_to_fixed: Vec<(f64, P3)> = kept.par_iter().map(|&p| (on_fixed.project(p).distance, p)).collect();
     let scan_to_fixed_max = scan_to_fixed.iter().map(|x| x.0).fold(0.0, f64::max);
-    // The allowance: 0.1 h, plus the scan's own noise (a smooth surface cannot follow it).
-    let allowed = 0.1 * h + 4.0 * scan_noise;
-    if distance_to_scan_max > allowed {
-        return Err(FixError::Strays { distance: distance_to_scan_max, at: worst, allowed, noise: scan_noise });
-    }
     // The other way: the kept scan near the fixed surface (a surface collapsed to a few
     // triangles, or missing a piece, is near the scan but misses most of it). Single
     // spikes of a raw scan are smoothed away, so up to 0.5 % of its vertices may be farther.

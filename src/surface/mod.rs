@@ -5,6 +5,7 @@ pub mod cap;
 pub mod clean;
 pub mod fill_holes;
 pub mod fix;
+pub mod local_sizes;
 pub mod noise;
 pub mod pinch;
 pub mod remesh;
