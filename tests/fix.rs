@@ -492,3 +492,26 @@ fn an_h_needing_more_memory_than_the_machine_has_is_refused_at_once() {
         .unwrap_err();
     assert!(err.to_string().contains("table of sizes") && err.to_string().contains("larger --h"), "{err}");
 }
+
+/// The unseen scan whose jagged base left the cap open at the automatic plane: `fix` with no
+/// options raises the plane instead, and the surface VTK reads back is closed and manifold
+/// (every edge in exactly two triangles, counted here from VTK's cells).
+#[test]
+fn a_cap_left_open_by_the_plane_is_cut_again_higher() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fixed.vtp");
+    let run = std::process::Command::new(common::BIN).arg("fix").arg(data("unseen/breast_cap_fails.ply")).arg("--out").arg(&out).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let vtk = eitmesh::bridge::vtk::read_file(&out).unwrap();
+    assert!(vtk.cell_types.iter().all(|&c| c == 5), "triangles only");
+    let mut edges = std::collections::HashMap::new();
+    for w in vtk.offsets.windows(2) {
+        let t = &vtk.connectivity[w[0] as usize..w[1] as usize];
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    let bad = edges.values().filter(|&&n| n != 2).count();
+    assert!(!edges.is_empty() && bad == 0, "{bad} of {} edges not in exactly two triangles", edges.len());
+}

@@ -74,6 +74,8 @@ pub enum FixError {
     Misses { share: f64, distance: f64, at: P3, allowed: f64 },
     #[error("the fixed surface fails its check: {pairs} pairs of triangles intersect, the first at ({}, {}, {}){}", g(at[0]), g(at[1]), g(at[2]), if *at_rim { " next to the cap's rim, where the skin folds over the base plane: give a higher plane with --plane nx,ny,nz,d" } else { ": try a smaller --h" })]
     Crossing { pairs: usize, at: P3, at_rim: bool },
+    #[error("the fixed surface fails its check: after capping and hole filling: {open} open edges, {non_manifold} non-manifold edges; nothing was written")]
+    CapOpen { open: usize, non_manifold: usize },
     #[error(transparent)]
     Vtk(#[from] VtkError),
     #[error(transparent)]
@@ -208,8 +210,8 @@ pub fn fix(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) -> 
 }
 
 /// `fix_once`, and where the remeshed skin crosses itself next to the rim of an automatic
-/// plane (the skin folding over the plane), again with the plane half an h higher, up to
-/// three times.
+/// plane (the skin folding over the plane) or the cap leaves the surface open, again with
+/// the plane half an h higher, up to three times.
 fn fix_lifting(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) -> f64 + Sync)>) -> Result<(SurfaceMesh, FixReport), FixError> {
     let mut attempt = params.clone();
     loop {
@@ -219,6 +221,15 @@ fn fix_lifting(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3)
             {
                 let h = attempt.h.unwrap_or(0.0);
                 log::info!("fix: the skin crosses itself next to the rim at ({:.1}, {:.1}, {:.1}): base plane raised {} more", at[0], at[1], at[2], g(0.5 * h));
+                attempt.lift += 0.5 * h;
+            }
+            // A cut that leaves the capped surface open or non-manifold (the plane through a
+            // tongue of the jagged base, its outline touching itself): the same, higher.
+            Err(FixError::CapOpen { open, non_manifold })
+                if matches!(params.plane, PlaneChoice::Auto) && attempt.lift < params.lift + 1.4 * attempt.h.unwrap_or(0.0) =>
+            {
+                let h = attempt.h.unwrap_or(0.0);
+                log::info!("fix: the capped surface has {open} open and {non_manifold} non-manifold edges: base plane raised {} more", g(0.5 * h));
                 attempt.lift += 0.5 * h;
             }
             other => return other,
@@ -378,10 +389,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     orient_outward(&v, &mut f);
     let closed = topology(v.len(), &f);
     if closed.boundary_edges > 0 || closed.non_manifold_edges > 0 {
-        return Err(FixError::Check(format!(
-            "after capping and hole filling: {} open edges, {} non-manifold edges",
-            closed.boundary_edges, closed.non_manifold_edges
-        )));
+        return Err(FixError::CapOpen { open: closed.boundary_edges, non_manifold: closed.non_manifold_edges });
     }
     let volume_closed = signed_volume(&v, &f);
     let angles_before = angle_report(&v, &f);
