@@ -4,10 +4,14 @@
 
 pub mod boundary;
 pub mod delaunay;
+pub mod domain;
+pub mod error;
 pub mod improve;
 pub mod incidence;
 pub mod mesher;
+pub mod params;
 pub mod quality;
+pub mod report;
 pub mod sizing;
 pub mod spring;
 pub mod tets;

@@ -3,4 +3,5 @@
 
 pub mod boundary_flip;
 pub mod faces;
+pub mod flat_tets;
 pub mod manifold;
