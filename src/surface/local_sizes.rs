@@ -50,14 +50,16 @@ impl LocalSizes {
         least
     }
 
-    /// Asks for half of `size(x)` at each place `x` of `strays` (one place for all within
-    /// a quarter of that of one kept); returns how many places were kept.
+    /// Asks for half of the length asked so far (`size(x)`, or a place's ask if less) at
+    /// each place `x` of `strays`, one place standing for all within a quarter of its
+    /// reach's growth; returns how many places were kept.
     pub fn add(&mut self, strays: &[P3], size: &dyn Fn(P3) -> f64) -> usize {
         self.rounds += 1;
+        // The asks from before this round, so that places added now do not halve each other.
+        let wants: Vec<f64> = strays.iter().map(|&x| 0.5 * size(x).min(self.at(x))).collect();
         let mut added = 0;
-        for &x in strays {
-            let want = 0.5 * size(x).min(self.at(x));
-            if self.at(x) <= want + 0.25 * GROWTH * want {
+        for (&x, &want) in strays.iter().zip(&wants) {
+            if self.at(x) <= want * (1.0 + 0.25 * GROWTH) {
                 continue;
             }
             let c = self.cell(x);
