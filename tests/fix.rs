@@ -314,17 +314,45 @@ fn report_of((dir, run): &(tempfile::TempDir, std::process::Output)) -> serde_js
 }
 
 #[test]
-fn run_shortens_its_default_h_when_the_fixed_surface_strays_from_the_scan() {
-    // 14 mm markers: h = 2.8 (a fifth of them) leaves the remeshed skin 0.91 mm from the
-    // scan, over the 0.68 allowed; the run goes on at 2.38, then 2.02 (before: an error).
+fn run_halves_the_edges_where_the_fixed_surface_strays_from_the_scan() {
+    // 14 mm markers: at h = 2.8 (a fifth of them) the remeshed skin strays about 0.9 mm
+    // from the scan by the nipple, over the 0.68 allowed. The edges there are halved and
+    // the surface remeshed: the run keeps its h, and the surface keeps to its allowance.
     let params = eitmesh::phantom::Params { diameter: 14.0, ..Default::default() };
-    let report = report_of(&run_on_phantom(params.clone(), &["--diameter", "14"]));
-    let h = report["h"].as_f64().unwrap();
-    assert!(h < 2.8 && h > 1.5, "h {h}");
+    let ran = run_on_phantom(params, &["--diameter", "14"]);
+    let report = report_of(&ran);
+    assert_eq!(report["h"].as_f64().unwrap(), 2.8);
     assert_eq!(report["electrodes"].as_array().unwrap().len(), 32);
-    // A given h is kept: the same scan at --h 2.8 is refused.
-    let (_, run) = run_on_phantom(params, &["--diameter", "14", "--h", "2.8"]);
-    assert!(!run.status.success() && String::from_utf8_lossy(&run.stderr).contains("strays"), "{}", String::from_utf8_lossy(&run.stderr));
+    let fix: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(ran.0.path().join("out").join("fix.json")).unwrap()).unwrap();
+    assert!(fix["refined_places"].as_u64().is_some_and(|n| n > 0), "no place refined: {}", fix["refined_places"]);
+    // Measured here again: VTK reads the fixed surface and measures each of its vertices'
+    // distance to the scan (vtkImplicitPolyDataDistance), over the skin (more than 3 h
+    // above the base plane's cap, away from the scan's holes in its truth.json).
+    let allowed = fix["distance_allowed"].as_f64().unwrap();
+    let plane: Vec<f64> = fix["plane"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let truth: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(ran.0.path().join("truth.json")).unwrap()).unwrap();
+    let holes: Vec<([f64; 3], f64)> = truth["holes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|h| {
+            let c: Vec<f64> = h["centre"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+            ([c[0], c[1], c[2]], h["diameter"].as_f64().unwrap())
+        })
+        .collect();
+    let fixed = eitmesh::bridge::vtk::read_file(&ran.0.path().join("out").join("fixed.vtp")).unwrap();
+    let skin: Vec<[f64; 3]> = fixed
+        .points
+        .chunks(3)
+        .map(|p| [p[0], p[1], p[2]])
+        .filter(|p| plane[0] * p[0] + plane[1] * p[1] + plane[2] * p[2] - plane[3] > 3.0 * 2.8)
+        .filter(|p| holes.iter().all(|(c, d)| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt() > 0.5 * d + 2.8))
+        .collect();
+    let scan = eitmesh::io::read_surface(&ran.0.path().join("scan.obj"), None).unwrap();
+    let mut distance = vec![0.0; skin.len()];
+    eitmesh::bridge::vtk::ImplicitDistance::new(&scan.v, &scan.f).unwrap().evaluate(&skin, &mut distance).unwrap();
+    let worst = distance.iter().map(|d| d.abs()).fold(0.0, f64::max);
+    assert!(skin.len() > 1000 && worst <= allowed, "{} skin vertices, the farthest {worst:.3} from the scan (allowed {allowed:.3})", skin.len());
 }
 
 #[test]

@@ -147,10 +147,18 @@ pub struct FixReport {
     /// The scan's noise (σ, mm) and the distance allowed: 0.1 h + 4σ.
     pub scan_noise: f64,
     pub distance_allowed: f64,
+    /// Places where the remeshed surface strayed from the scan and its edges were halved
+    /// (over all rounds; left out of fix.json when none).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub refined_places: usize,
     pub volume_closed: f64,
     pub volume: f64,
     pub volume_change_percent: f64,
     pub seconds: Vec<(String, f64)>,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -556,6 +564,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
         scan_far_share,
         scan_noise,
         distance_allowed: allowed,
+        refined_places: refined.places,
         volume_closed,
         volume,
         volume_change_percent: 100.0 * (volume - volume_closed) / volume_closed,

@@ -15,12 +15,14 @@ pub struct LocalSizes {
     cells: HashMap<[i64; 3], Vec<(P3, f64)>>,
     /// How many times places were added.
     pub rounds: usize,
+    /// How many places were kept, over all rounds.
+    pub places: usize,
 }
 
 impl LocalSizes {
     /// No places yet; `h` is the surface's edge length.
     pub fn new(h: f64) -> LocalSizes {
-        LocalSizes { reach: h / GROWTH, cells: HashMap::default(), rounds: 0 }
+        LocalSizes { reach: h / GROWTH, cells: HashMap::default(), rounds: 0, places: 0 }
     }
 
     /// Whether no place asks for anything.
@@ -66,6 +68,7 @@ impl LocalSizes {
             self.cells.entry(c).or_default().push((x, want));
             added += 1;
         }
+        self.places += added;
         added
     }
 }
