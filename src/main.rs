@@ -30,9 +30,10 @@ enum ScanFormat {
 /// What the markers are and how many must be found (`electrodes`, `run`).
 #[derive(clap::Args)]
 struct MarkerArgs {
-    /// Marker (electrode) diameter in mm.
-    #[arg(long, default_value_t = 10.0)]
-    diameter: f64,
+    /// Marker (electrode) diameter in mm (default: measured from the markers; 10 mm, the
+    /// standard's, for centres from a file).
+    #[arg(long)]
+    diameter: Option<f64>,
     /// Fail unless at least this many electrodes are identified.
     #[arg(long, conflicts_with = "expect_ids")]
     expect: Option<usize>,
@@ -85,6 +86,11 @@ enum Command {
         /// A closed surface (capped at the chest, no holes) for mesher tests.
         #[arg(long)]
         closed: bool,
+        /// A member of the varied family instead: shape, scan resolution and faults, open
+        /// edge, holes, markers (count, diameter, placement), skin tone and texture all drawn
+        /// from the seed (the other options are ignored; truth.json records the draw).
+        #[arg(long, conflicts_with = "closed")]
+        vary: bool,
     },
     /// The full pipeline (`run`) on the built-in synthetic phantom scan.
     Demo {
@@ -197,6 +203,25 @@ enum Command {
 
 #[derive(Subcommand)]
 enum BenchCommand {
+    /// `run` with no options over a seeded sweep of the varied phantom family (`phantom
+    /// --vary`), each result checked against its truth: success, markers, mesh, time.
+    Corpus {
+        /// How many scans.
+        #[arg(long, default_value_t = 200)]
+        n: usize,
+        /// The first member's seed (the others follow it).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Every row as JSON.
+        #[arg(long, default_value = "corpus.json")]
+        out: PathBuf,
+        /// Where the scans are made and run (each removed after, unless --keep).
+        #[arg(long, default_value = "corpus-work")]
+        work: PathBuf,
+        /// Keep each scan and its outputs.
+        #[arg(long)]
+        keep: bool,
+    },
     /// Surface fixing of the phantom scan at several resolutions (0.3 mm: ~900k triangles).
     Fix {
         /// Triangle sizes of the phantom scan, comma-separated.
@@ -273,6 +298,7 @@ fn main() -> ExitCode {
         0 if matches!(cli.command, Command::Demo { .. } | Command::Electrodes { .. } | Command::Mesh { .. } | Command::Fix { .. } | Command::Run { .. }) => {
             "info"
         }
+        0 if matches!(cli.command, Command::Bench { what: BenchCommand::Corpus { .. } }) => "error",
         0 => "warn",
         1 => "info",
         _ => "debug",
@@ -288,8 +314,8 @@ fn main() -> ExitCode {
 }
 
 /// What `--expect`/`--expect-ids` ask for, once `--diameter` is checked.
-fn expectation(expect: Option<usize>, expect_ids: Option<String>, diameter: f64) -> Result<Expect, String> {
-    if !(1.0..=50.0).contains(&diameter) {
+fn expectation(expect: Option<usize>, expect_ids: Option<String>, diameter: Option<f64>) -> Result<Expect, String> {
+    if let Some(diameter) = diameter.filter(|d| !(1.0..=50.0).contains(d)) {
         return Err(format!("--diameter {diameter} mm is out of range (1 to 50)"));
     }
     Ok(match (expect, expect_ids) {
@@ -352,8 +378,14 @@ fn parse_plane(s: &str) -> Result<eitmesh::surface::fix::PlaneChoice, String> {
 
 fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
     match command {
-        Command::Phantom { seed, out, electrodes, diameter, resolution, texture_size, texture_format, format, closed } => {
-            let params = phantom::Params { seed, electrodes, diameter, resolution, texture_size, closed, ids: None };
+        Command::Phantom { seed, out, electrodes, diameter, resolution, texture_size, texture_format, format, closed, vary } => {
+            let (params, texture_format, ply, quality) = if vary {
+                let m = phantom::family::member(seed);
+                (m.params, m.texture_format, m.ply, m.jpeg_quality)
+            } else {
+                (phantom::Params { seed, electrodes, diameter, resolution, texture_size, closed, ids: None, variation: None }, texture_format, format == ScanFormat::Ply, 92)
+            };
+            let texture_size = params.texture_size;
             let stage = Stage::start("phantom");
             let ph = phantom::generate(&params)?;
             stage.finish(format!(
@@ -364,7 +396,7 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
                 ph.truth.holes.len()
             ));
             let stage = Stage::start("write");
-            let files = phantom::write(&ph, &out, texture_format, format == ScanFormat::Ply)?;
+            let files = phantom::write_at(&ph, &out, texture_format, ply, quality)?;
             stage.finish(format!("{} files in {}", files.len(), out.display()));
             for f in files {
                 println!("{}", f.display());
@@ -484,6 +516,35 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
                 let json = serde_json::to_string_pretty(&all)?;
                 io::atomic::write_atomic(&out, |w| std::io::Write::write_all(w, json.as_bytes()))?;
             }
+            Ok(())
+        }
+        Command::Bench { what: BenchCommand::Corpus { n, seed, out, work, keep } } => {
+            use eitmesh::bench::corpus;
+            let bar = indicatif::ProgressBar::new(n as u64);
+            bar.set_style(indicatif::ProgressStyle::with_template("corpus [{bar:30}] {pos}/{len} scans {elapsed} (eta {eta})").expect("template"));
+            let rows = corpus::sweep(n, seed, &work, keep, &|_, r| {
+                bar.inc(1);
+                let what = match &r.error {
+                    Some(e) => format!("failed: {e}"),
+                    None => format!(
+                        "{}/{} markers, {} wrong, radius ratio {:.3}, dihedral {:.1}°, {:.1} s",
+                        r.found,
+                        r.whole,
+                        r.wrong,
+                        r.radius_ratio_mean.unwrap_or(f64::NAN),
+                        r.dihedral_min.unwrap_or(f64::NAN),
+                        r.seconds
+                    ),
+                };
+                bar.suspend(|| eprintln!("scan {} ({}, {:.2} mm, {} triangles): {what}", r.seed, r.variation.scan, r.variation.resolution, r.triangles));
+            })?;
+            bar.finish_and_clear();
+            if !keep {
+                std::fs::remove_dir(&work).ok();
+            }
+            let json = serde_json::to_string_pretty(&rows)?;
+            io::atomic::write_atomic(&out, |w| std::io::Write::write_all(w, json.as_bytes()))?;
+            print!("{}", corpus::table(&rows));
             Ok(())
         }
         Command::Bench { what: BenchCommand::Delaunay { points, dist, repeats, moves } } => {

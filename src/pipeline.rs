@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::electrodes::detect::{detect, Options};
+use crate::electrodes::detect::{detect, detect_any_size, Detection, Options};
 use crate::electrodes::overlay::overlay;
 use crate::electrodes::positions::from_positions;
 use crate::info::{info, Info};
@@ -45,7 +45,8 @@ pub struct ElectrodeJob {
     pub texture: Option<PathBuf>,
     pub out: PathBuf,
     pub png: Option<PathBuf>,
-    pub diameter: f64,
+    /// Marker diameter, mm; `None`: measured from the markers.
+    pub diameter: Option<f64>,
     pub expect: Expect,
     /// Electrode centres from a file instead of detection.
     pub from: Option<PathBuf>,
@@ -60,20 +61,12 @@ pub fn electrodes(job: &ElectrodeJob) -> Result<ElectrodeSet, PipelineError> {
     let set = match &job.from {
         Some(csv) => {
             let stage = Stage::start("electrode positions");
-            let found = from_positions(&scan, csv, job.diameter)?;
+            let found = from_positions(&scan, csv, job.diameter.unwrap_or(STANDARD_DIAMETER))?;
             stage.finish(format!("{} centres from {} snapped to the surface", found.len(), csv.display()));
             ElectrodeSet::new(found, Vec::new(), "mm", &job.expect)
         }
         None => {
-            let stage = Stage::start("detect markers");
-            let det = detect(&scan, &Options { diameter: job.diameter, pixel: None })?;
-            stage.finish(format!(
-                "{} identified, {} rejected ({}×{} px projection)",
-                det.electrodes.len(),
-                det.rejected.len(),
-                det.image.width,
-                det.image.height
-            ));
+            let (det, _) = detect_markers(&scan, job.diameter)?;
             if let Some(png) = &job.png {
                 crate::io::texture::write_image(png, &overlay(&det), ImageFormat::Png)?;
             }
@@ -88,6 +81,30 @@ pub fn electrodes(job: &ElectrodeJob) -> Result<ElectrodeSet, PipelineError> {
         Some(why) => Err(PipelineError::Incomplete { scan: job.scan.clone(), why }),
         None => Ok(set),
     }
+}
+
+/// The marker diameter (mm) of the standard (`markers.md`), where none is given or readable.
+pub const STANDARD_DIAMETER: f64 = 10.0;
+
+/// Detects the markers at `diameter`, or at the size measured from them where it is not
+/// given; returns the detection and the diameter it was made at.
+fn detect_markers(scan: &crate::mesh::SurfaceMesh, diameter: Option<f64>) -> Result<(Detection, f64), PipelineError> {
+    let stage = Stage::start("detect markers");
+    let (det, diameter, how) = match diameter {
+        Some(d) => (detect(scan, &Options { diameter: d, pixel: None })?, d, "given"),
+        None => match detect_any_size(scan)? {
+            (det, Some(d)) => (det, d, "measured"),
+            (det, None) => (det, STANDARD_DIAMETER, "the standard's: no marker readable at any size"),
+        },
+    };
+    stage.finish(format!(
+        "{} identified, {} rejected; markers of {diameter} mm ({how}); {}×{} px projection",
+        det.electrodes.len(),
+        det.rejected.len(),
+        det.image.width,
+        det.image.height
+    ));
+    Ok((det, diameter))
 }
 
 /// What the demo made.
@@ -331,8 +348,9 @@ pub struct RunJob {
     pub scan: PathBuf,
     pub texture: Option<PathBuf>,
     pub out: PathBuf,
-    /// Electrode (marker) diameter, mm.
-    pub diameter: f64,
+    /// Electrode (marker) diameter, mm; `None`: measured from the markers (the standard's
+    /// 10 mm for electrodes from a file).
+    pub diameter: Option<f64>,
     pub expect: Expect,
     /// Edge length under the electrodes; default a fifth of the diameter.
     pub h: Option<f64>,
@@ -347,14 +365,14 @@ pub struct RunJob {
 }
 
 impl RunJob {
-    /// `run`'s defaults (as the command line's): 10 mm markers, none required, h from the
+    /// `run`'s defaults (as the command line's): markers of the size measured, none required, h from the
     /// markers, ratio 3, the default gradient, the base plane found, holes up to 6 h filled.
     pub fn new(scan: impl Into<PathBuf>, out: impl Into<PathBuf>) -> RunJob {
         RunJob {
             scan: scan.into(),
             texture: None,
             out: out.into(),
-            diameter: 10.0,
+            diameter: None,
             expect: Expect::Anything,
             h: None,
             ratio: 3.0,
@@ -384,16 +402,17 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
     let scan = read_surface(&job.scan, job.texture.as_deref())?;
     stage.finish(format!("{} vertices, {} triangles", scan.v.len(), scan.f.len()));
 
-    let (found, det_rejected) = match &job.from {
-        Some(path) => (electrodes_from_file(&scan, path, job.diameter)?, Vec::new()),
+    let (found, det_rejected, diameter) = match &job.from {
+        Some(path) => {
+            let diameter = job.diameter.unwrap_or(STANDARD_DIAMETER);
+            (electrodes_from_file(&scan, path, diameter)?, Vec::new(), diameter)
+        }
         None => {
-            let stage = Stage::start("detect markers");
-            let det = detect(&scan, &Options { diameter: job.diameter, pixel: None })?;
-            stage.finish(format!("{} identified, {} rejected", det.electrodes.len(), det.rejected.len()));
+            let (det, diameter) = detect_markers(&scan, job.diameter)?;
             crate::io::texture::write_image(&job.out.join("overlay.png"), &overlay(&det), ImageFormat::Png)?;
             // The projection and its labels are done with: dropped here (moving two fields
             // out would leave the rest alive until the run ends, through the meshing).
-            (det.electrodes, det.rejected)
+            (det.electrodes, det.rejected, diameter)
         }
     };
     if found.is_empty() {
@@ -405,7 +424,7 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
     let stage = Stage::start("fix surface");
     let params = crate::surface::fix::FixParams { plane: job.plane, max_hole: job.max_hole, ..Default::default() };
     let shortenings = if job.h.is_some() { 0 } else { SHORTENINGS };
-    let (fv, h) = fix_for_volume_shortening(&scan, found, job.h.unwrap_or(job.diameter / 5.0), (job.ratio, job.gradient), &params, shortenings)
+    let (fv, h) = fix_for_volume_shortening(&scan, found, job.h.unwrap_or(diameter / 5.0), (job.ratio, job.gradient), &params, shortenings)
         .map_err(|source| PipelineError::Fix { scan: job.scan.clone(), source })?;
     // So is the scan, with its texture; and the fixing's freed memory goes back before
     // the meshing (on the paper-size phantom the run's peak was 50 MB over the mesher's own).

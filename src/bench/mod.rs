@@ -1,5 +1,6 @@
 //! Benchmarks run by `eitmesh bench`: medians of repeats, peers side by side in one run.
 
+pub mod corpus;
 pub mod delaunay;
 pub mod electrodes;
 pub mod fix;

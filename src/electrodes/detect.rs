@@ -43,6 +43,7 @@ pub enum DetectError {
     Empty,
 }
 
+/// Detects the markers of diameter `opts.diameter`.
 pub fn detect(mesh: &SurfaceMesh, opts: &Options) -> Result<Detection, DetectError> {
     if !mesh.has_colour() {
         return Err(DetectError::NoColour);
@@ -50,7 +51,41 @@ pub fn detect(mesh: &SurfaceMesh, opts: &Options) -> Result<Detection, DetectErr
     let frame = breast_frame(mesh).ok_or(DetectError::Empty)?;
     let pixel = opts.pixel.unwrap_or(opts.diameter / 50.0);
     let image = project(mesh, &frame, pixel);
-    let r = opts.diameter / 2.0;
+    Ok(find(mesh, frame, image, Some(opts.diameter)))
+}
+
+/// The pixel (mm) of [`detect_any_size`]'s first pass: the standard 10 mm marker's, 20
+/// pixels across the smallest (4 mm) marker.
+pub const ANY_SIZE_PIXEL: f64 = 0.2;
+
+/// Detects markers of a size not given: a first pass reads every marker it can at any size,
+/// their median diameter (rounded to 0.5 mm) is the markers' size, and a second pass at that
+/// size detects them as [`detect`] does. Returns the detection and the diameter used, or
+/// `None` for the diameter where no marker was readable (the detection then is at the
+/// standard 10 mm).
+pub fn detect_any_size(mesh: &SurfaceMesh) -> Result<(Detection, Option<f64>), DetectError> {
+    if !mesh.has_colour() {
+        return Err(DetectError::NoColour);
+    }
+    let frame = breast_frame(mesh).ok_or(DetectError::Empty)?;
+    let image = project(mesh, &frame, ANY_SIZE_PIXEL);
+    let first = find(mesh, frame.clone(), image, None);
+    let mut diameters: Vec<f64> = first.electrodes.iter().map(|e| 2.0 * e.radius).collect();
+    diameters.sort_by(f64::total_cmp);
+    let measured = diameters.get(diameters.len() / 2).map(|d| (2.0 * d).round() / 2.0);
+    let diameter = measured.unwrap_or(Options::default().diameter);
+    // The first pass's projection is the second's when the size is the standard one.
+    let image = if (diameter / 50.0 - ANY_SIZE_PIXEL).abs() < 1e-12 { first.image } else { project(mesh, &frame, diameter / 50.0) };
+    Ok((find(mesh, frame, image, Some(diameter)), measured))
+}
+
+/// The stages after the projection. `diameter`: the markers' size, or `None` to read
+/// markers of any size (no area check; sizes only bound below, by the smallest marker).
+fn find(mesh: &SurfaceMesh, frame: Frame, image: Projected, diameter: Option<f64>) -> Detection {
+    let pixel = image.pixel;
+    // Without a size the filters are set for the smallest markers (4 mm: a 3.5 mm radius
+    // keeps them, as their area is over 0.15 of its disc's).
+    let r = diameter.map_or(3.5, |d| d / 2.0);
     let r_px = r / pixel;
     let seg = segment(&image, (2.0 * r_px) as usize);
     let mask: Vec<bool> = seg.class.iter().map(|&c| c < SKIN).collect();
@@ -109,17 +144,18 @@ pub fn detect(mesh: &SurfaceMesh, opts: &Options) -> Result<Detection, DetectErr
             log::debug!("ignored a uniform {} region of {:.0} mm² at {:?}", reading.letters(), d.area, d.centre);
             continue;
         }
+        let reach = if diameter.is_some() { r } else { d.radius };
         let sector_of = |i: usize| {
             let (rho, angle) = polar(i);
-            (rho < 1.3 * r).then(|| (((angle - reading.start).rem_euclid(std::f64::consts::TAU) / std::f64::consts::FRAC_PI_2) as usize).min(3))
+            (rho < 1.3 * reach).then(|| (((angle - reading.start).rem_euclid(std::f64::consts::TAU) / std::f64::consts::FRAC_PI_2) as usize).min(3))
         };
         let area = unmixed_area(&image, px, &seg.linear, &seg.local_skin, sector_of, 3, d.normal);
         let d = Disc { area, radius: (area / std::f64::consts::PI).sqrt(), ..d };
         let reject = |reason: String| Rejected { centre: d.centre, colours_read: reading.letters(), reason };
         if d.cut {
             rejected.push(reject("the marker is cut by a hole or by the edge of the scan".into()));
-        } else if !(0.6..=1.5).contains(&(d.area / expected)) {
-            rejected.push(reject(format!("area {:.1} mm² does not fit a {:.1} mm marker ({:.1} mm²)", d.area, opts.diameter, expected)));
+        } else if diameter.is_some() && !(0.6..=1.5).contains(&(d.area / expected)) {
+            rejected.push(reject(format!("area {:.1} mm² does not fit a {:.1} mm marker ({:.1} mm²)", d.area, 2.0 * r, expected)));
         } else if reading.purity < 0.6 {
             rejected.push(reject(format!("sectors unreadable ({:.0} % of pixels agree)", 100.0 * reading.purity)));
         } else {
@@ -145,5 +181,5 @@ pub fn detect(mesh: &SurfaceMesh, opts: &Options) -> Result<Detection, DetectErr
         }
     }
     electrodes.sort_by_key(|e| e.id);
-    Ok(Detection { electrodes, rejected, image, labels, region_id, frame })
+    Detection { electrodes, rejected, image, labels, region_id, frame }
 }

@@ -37,10 +37,15 @@ impl ImageFormat {
 
 /// Writes an RGB image atomically; JPEG at quality 92.
 pub fn write_image(path: &Path, img: &image::RgbImage, format: ImageFormat) -> Result<(), IoError> {
+    write_image_at(path, img, format, 92)
+}
+
+/// [`write_image`] with the JPEG quality given (1-100).
+pub fn write_image_at(path: &Path, img: &image::RgbImage, format: ImageFormat, jpeg_quality: u8) -> Result<(), IoError> {
     write_atomic(path, |w| {
         let res = match format {
             ImageFormat::Png => img.write_with_encoder(image::codecs::png::PngEncoder::new(w)),
-            ImageFormat::Jpeg => img.write_with_encoder(image::codecs::jpeg::JpegEncoder::new_with_quality(w, 92)),
+            ImageFormat::Jpeg => img.write_with_encoder(image::codecs::jpeg::JpegEncoder::new_with_quality(w, jpeg_quality)),
             ImageFormat::Bmp => img.write_with_encoder(image::codecs::bmp::BmpEncoder::new(w)),
         };
         res.map_err(std::io::Error::other)

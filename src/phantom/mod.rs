@@ -3,6 +3,8 @@
 //! shaded skin texture with the electrode markers), and the truth it was made from.
 
 #[doc(hidden)]
+pub mod family;
+#[doc(hidden)]
 pub mod layout;
 #[doc(hidden)]
 pub mod shape;
@@ -21,7 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::electrodes::codebook::{code_of, code_string};
 use crate::geometry::vec3::{dot, sub};
-use crate::io::texture::{write_image, ImageFormat};
+use crate::io::texture::ImageFormat;
 use crate::io::IoError;
 use crate::mesh::{SurfaceMesh, Texture};
 use shape::Shape;
@@ -44,11 +46,14 @@ pub struct Params {
     /// The marker IDs to draw, in placement order; default 1..=electrodes. (Tests draw
     /// one ID twice to see that detection refuses it.)
     pub ids: Option<Vec<u32>>,
+    /// A member of the varied family (`phantom --vary`): its shape, scan, edge, holes,
+    /// markers and colour as drawn there; `None` is the default phantom.
+    pub variation: Option<family::Variation>,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { seed: 1, electrodes: 32, diameter: 10.0, resolution: 1.0, texture_size: 2048, closed: false, ids: None }
+        Params { seed: 1, electrodes: 32, diameter: 10.0, resolution: 1.0, texture_size: 2048, closed: false, ids: None, variation: None }
     }
 }
 
@@ -65,6 +70,17 @@ pub struct TruthElectrode {
     pub normal: [f64; 3],
     /// Marker radius: surface points within this straight-line distance of the centre.
     pub radius: f64,
+    /// Whether the scan shows it whole (no hole cuts into it).
+    #[serde(default = "whole", skip_serializing_if = "is_whole")]
+    pub whole: bool,
+}
+
+fn whole() -> bool {
+    true
+}
+
+fn is_whole(w: &bool) -> bool {
+    *w
 }
 
 /// A hole cut in the scan.
@@ -97,6 +113,9 @@ pub struct Truth {
     pub holes: Vec<TruthHole>,
     /// Whether the scan is closed (capped at the chest plane).
     pub closed: bool,
+    /// What the varied family drew (`phantom --vary`); absent for the default phantom.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub variation: Option<family::Variation>,
 }
 
 /// A synthetic scan and what is known about it.
@@ -124,10 +143,21 @@ pub fn generate(params: &Params) -> Result<Phantom, PhantomError> {
     check(params)?;
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
     let radius = params.diameter / 2.0;
-    // A small breast may not take many large markers: draw shapes until one does.
+    let var = params.variation.as_ref();
+    // A small breast may not take many large markers: draw shapes until one does (a varied
+    // member keeps its shape and takes as many as fit).
     let mut attempt = 0;
     let (shape, markers) = loop {
         let shape = Shape::random(&mut rng);
+        if let Some(v) = var {
+            let shape = v.shape(shape);
+            let edge = v.edge(&shape);
+            let lo = if v.on_areola { shape.nipple_radius + radius + 3.0 } else { shape.areola_radius + radius + 3.0 };
+            let hi = (edge_min(&edge) - radius - v.edge_clearance).max(lo);
+            let n = params.electrodes.min(layout::capacity(&shape, params.diameter, (lo, hi))).max(1);
+            let m = layout::place_markers_between(&shape, n, params.diameter, (lo, hi), &mut rng).map_err(PhantomError::Params)?;
+            break (shape, m);
+        }
         // A closed phantom is cut where the breast meets the chest; its markers stay above.
         let top = if params.closed { 0.95 } else { 1.15 };
         match layout::place_markers(&shape, params.electrodes, params.diameter, top, &mut rng) {
@@ -137,22 +167,39 @@ pub fn generate(params: &Params) -> Result<Phantom, PhantomError> {
         }
     };
     let look = texture::Look::random(&mut rng);
-    let n_holes = if params.closed { 0 } else { rng.random_range(2..=5) };
-    let holes = layout::place_holes(&shape, n_holes, &markers, radius, &mut rng);
+    let look = match var {
+        Some(v) => v.look(look),
+        None => look,
+    };
+    let holes = match var {
+        Some(v) => {
+            let edge = v.edge(&shape);
+            layout::place_varied_holes(&shape, (v.holes, v.hole_max, v.edge_bites, v.holes_on_markers), &edge, &markers, radius, &mut rng)
+        }
+        None => {
+            let n_holes = if params.closed { 0 } else { rng.random_range(2..=5) };
+            layout::place_holes(&shape, n_holes, &markers, radius, &mut rng)
+        }
+    };
 
     // The scan's jagged edge lies on the chest rim, past the fold.
     let rim_start = shape.sigma_of_tau(2.0);
-    let jag: Vec<(f64, f64, f64)> = (1..=24).map(|k| (k as f64, rng.random_range(0.0..TAU), 0.25 * shape.rim / k as f64)).collect();
-    let edge = move |phi: f64| {
-        let wiggle: f64 = jag.iter().map(|(k, ph, a)| a * (k * phi + ph).sin()).sum();
-        (rim_start + 0.55 * shape.rim + wiggle).clamp(rim_start + 2.0, rim_start + shape.rim)
+    let edge: Box<dyn Fn(f64) -> f64> = match var {
+        Some(v) => Box::new(v.edge(&shape)),
+        None => {
+            let jag: Vec<(f64, f64, f64)> = (1..=24).map(|k| (k as f64, rng.random_range(0.0..TAU), 0.25 * shape.rim / k as f64)).collect();
+            Box::new(move |phi: f64| {
+                let wiggle: f64 = jag.iter().map(|(k, ph, a)| a * (k * phi + ph).sin()).sum();
+                (rim_start + 0.55 * shape.rim + wiggle).clamp(rim_start + 2.0, rim_start + shape.rim)
+            })
+        }
     };
     // Closed: cut where the wall is vertical, so the cap meets the skin at a right angle.
     let cut_sigma = shape.sigma_of_tau(1.0);
     let half = if params.closed { cut_sigma } else { rim_start + shape.rim } + 2.0 * params.resolution;
 
     let skin =
-        if params.closed { closed_mesh(&shape, cut_sigma, params.resolution, &mut rng) } else { open_mesh(&shape, params.resolution, &edge, &holes, &mut rng) };
+        if params.closed { closed_mesh(&shape, cut_sigma, params.resolution, &mut rng) } else { open_mesh(&shape, params.resolution, var.map_or(0.22, |v| v.jitter), &edge, &holes, &mut rng) };
     let SkinMesh { chart, f, on_rim, cap } = skin;
 
     // Geometry: analytic points, 0.1 mm normal noise on the skin, then a rigid motion
@@ -161,7 +208,7 @@ pub fn generate(params: &Params) -> Result<Phantom, PhantomError> {
     let mut v = Vec::with_capacity(chart.len() + cap.as_ref().map_or(0, |c| c.0.len()));
     for (i, c) in chart.iter().enumerate() {
         let p = shape.point(c[0], c[1]);
-        let noise = if on_rim[i] { 0.0 } else { 0.1 * rng.sample::<f64, _>(rand_distr::StandardNormal) };
+        let noise = if on_rim[i] { 0.0 } else { var.map_or(0.1, |v| v.noise) * rng.sample::<f64, _>(rand_distr::StandardNormal) };
         let n = shape.normal(c[0], c[1]);
         v.push([0, 1, 2].map(|k| p[k] + noise * n[k]));
     }
@@ -181,6 +228,9 @@ pub fn generate(params: &Params) -> Result<Phantom, PhantomError> {
             uv.push([[0.0005, 0.0005]; 3]);
         }
     }
+    if let Some(var) = var {
+        scanner_faults(&mut v, &mut f, &mut uv, (var.flipped, var.duplicates, var.specks), &mut rng);
+    }
     for p in v.iter_mut() {
         *p = motion.apply(*p);
     }
@@ -192,13 +242,24 @@ pub fn generate(params: &Params) -> Result<Phantom, PhantomError> {
         }
     }
     let codes: Vec<_> = markers.iter().map(|m| code_of(m.id).expect("ids 1..=64")).collect();
-    let image = texture::render(&shape, half, params.texture_size, &markers, &codes, radius, &look, params.seed);
+    let mut image = texture::render(&shape, half, params.texture_size, &markers, &codes, radius, &look, params.seed);
+    if let Some(blur) = var.map(|v| v.blur).filter(|b| *b > 0.0) {
+        image = image::imageops::blur(&image, blur as f32);
+    }
+    let whole = |m: &layout::Placed| holes.iter().all(|h| dot(sub(h.centre, m.centre), sub(h.centre, m.centre)).sqrt() >= radius + h.diameter / 2.0);
 
     let truth = Truth {
         electrodes: markers
             .iter()
             .zip(&codes)
-            .map(|(m, c)| TruthElectrode { id: m.id, code: code_string(*c), centre: motion.apply(m.centre), normal: motion.rotate(m.normal), radius })
+            .map(|(m, c)| TruthElectrode {
+                id: m.id,
+                code: code_string(*c),
+                centre: motion.apply(m.centre),
+                normal: motion.rotate(m.normal),
+                radius,
+                whole: whole(m),
+            })
             .collect(),
         base_plane: {
             let n = motion.rotate([0.0, 0.0, 1.0]);
@@ -212,6 +273,7 @@ pub fn generate(params: &Params) -> Result<Phantom, PhantomError> {
         projection: shape.projection(),
         holes: holes.iter().map(|h| TruthHole { centre: motion.apply(h.centre), diameter: h.diameter }).collect(),
         closed: params.closed,
+        variation: params.variation.clone(),
     };
     let scan = SurfaceMesh { v, f, colour: None, uv: Some(uv), texture: Some(Texture { image, source: None }) };
     Ok(Phantom { scan, truth })
@@ -252,9 +314,9 @@ struct SkinMesh {
     cap: Option<(Vec<[f64; 2]>, Vec<[u32; 3]>)>,
 }
 
-fn open_mesh(shape: &Shape, h: f64, edge: &impl Fn(f64) -> f64, holes: &[layout::Hole], rng: &mut impl Rng) -> SkinMesh {
+fn open_mesh(shape: &Shape, h: f64, jitter: f64, edge: &impl Fn(f64) -> f64, holes: &[layout::Hole], rng: &mut impl Rng) -> SkinMesh {
     let reach = edge_max(edge) + 2.0 * h;
-    let pts = triangulate::hex_points(reach, h, 0.22, rng, |x, y| x.hypot(y) <= edge(y.atan2(x)) + 2.0 * h);
+    let pts = triangulate::hex_points(reach, h, jitter, rng, |x, y| x.hypot(y) <= edge(y.atan2(x)) + 2.0 * h);
     let centroid = |t: &[u32; 3]| [0, 1].map(|k| t.iter().map(|&i| pts[i as usize][k]).sum::<f64>() / 3.0);
     let mut tris: Vec<[u32; 3]> = triangulate::delaunay(&pts)
         .into_iter()
@@ -290,6 +352,50 @@ fn open_mesh(shape: &Shape, h: f64, edge: &impl Fn(f64) -> f64, holes: &[layout:
 
 fn edge_max(edge: &impl Fn(f64) -> f64) -> f64 {
     (0..720).map(|i| edge(TAU * i as f64 / 720.0)).fold(0.0, f64::max)
+}
+
+fn edge_min(edge: &impl Fn(f64) -> f64) -> f64 {
+    (0..720).map(|i| edge(TAU * i as f64 / 720.0)).fold(f64::INFINITY, f64::min)
+}
+
+/// What a scanner's meshing leaves behind: `flipped` triangles reversed, `duplicates`
+/// repeated, and `specks` floating fragments (a few triangles 3-20 mm off the skin).
+fn scanner_faults(v: &mut Vec<[f64; 3]>, f: &mut Vec<[u32; 3]>, uv: &mut Vec<[[f64; 2]; 3]>, (flipped, duplicates, specks): (usize, usize, usize), rng: &mut impl Rng) {
+    let n = f.len();
+    for _ in 0..flipped {
+        let t = rng.random_range(0..n);
+        f[t].swap(1, 2);
+        uv[t].swap(1, 2);
+    }
+    for _ in 0..duplicates {
+        let t = rng.random_range(0..n);
+        f.push(f[t]);
+        uv.push(uv[t]);
+    }
+    for _ in 0..specks {
+        let t = f[rng.random_range(0..n)];
+        let tuv = uv[rng.random_range(0..n)];
+        let a = [0, 1, 2].map(|k| v[t[0] as usize][k]);
+        let (e1, e2) = (sub(v[t[1] as usize], a), sub(v[t[2] as usize], a));
+        let normal = crate::geometry::vec3::normalise(crate::geometry::vec3::cross(e1, e2));
+        let lift = rng.random_range(3.0..20.0);
+        let base = v.len() as u32;
+        let size = rng.random_range(1.0..4.0);
+        // A small fan of 3-8 triangles round a centre above the picked triangle.
+        let k = rng.random_range(3..=8usize);
+        let centre = [0, 1, 2].map(|c| a[c] + lift * normal[c]);
+        let u = crate::geometry::vec3::normalise(e1);
+        let w = crate::geometry::vec3::cross(normal, u);
+        v.push(centre);
+        for j in 0..k {
+            let ang = TAU * j as f64 / k as f64;
+            v.push([0, 1, 2].map(|c| centre[c] + size * (ang.cos() * u[c] + ang.sin() * w[c])));
+        }
+        for j in 0..k as u32 {
+            f.push([base, base + 1 + j, base + 1 + (j + 1) % k as u32]);
+            uv.push(tuv);
+        }
+    }
 }
 
 fn closed_mesh(shape: &Shape, cut: f64, h: f64, rng: &mut impl Rng) -> SkinMesh {
@@ -358,6 +464,11 @@ fn rigid_motion(rng: &mut impl Rng) -> Motion {
 /// Writes `scan.obj` + `scan.mtl` + `scan_texture.<ext>` and `truth.json` into `dir`, or
 /// with `ply`, `scan.ply` with per-vertex colour sampled from the texture instead.
 pub fn write(phantom: &Phantom, dir: &Path, format: ImageFormat, ply: bool) -> Result<Vec<std::path::PathBuf>, IoError> {
+    write_at(phantom, dir, format, ply, 92)
+}
+
+/// [`write`] with the texture's JPEG quality given.
+pub fn write_at(phantom: &Phantom, dir: &Path, format: ImageFormat, ply: bool, jpeg_quality: u8) -> Result<Vec<std::path::PathBuf>, IoError> {
     std::fs::create_dir_all(dir).map_err(|source| IoError::Write { path: dir.into(), source })?;
     let mut written = Vec::new();
     let texture = phantom.scan.texture.as_ref().expect("the phantom has a texture");
@@ -372,7 +483,7 @@ pub fn write(phantom: &Phantom, dir: &Path, format: ImageFormat, ply: bool) -> R
     } else {
         let tex_name = format!("scan_texture.{}", format.extension());
         let tex_path = dir.join(&tex_name);
-        write_image(&tex_path, &texture.image, format)?;
+        crate::io::texture::write_image_at(&tex_path, &texture.image, format, jpeg_quality)?;
         let path = dir.join("scan.obj");
         crate::io::obj::write_obj(&path, &phantom.scan, Some(&tex_name))?;
         written.extend([path, dir.join("scan.mtl"), tex_path]);

@@ -33,7 +33,7 @@ pub struct Shape {
     pub nipple_radius: f64,
     pub areola_radius: f64,
     /// σ at τ samples 0, 1/N, ..., τ_max (arc length of the mean profile).
-    sigma_table: Vec<f64>,
+    pub(crate) sigma_table: Vec<f64>,
 }
 
 const TABLE_STEPS_PER_UNIT: usize = 2000;
@@ -65,6 +65,12 @@ impl Shape {
         };
         s.sigma_table = s.arc_length_table();
         s
+    }
+
+    /// The shape after its fields were changed: the arc-length table made again.
+    pub fn refreshed(mut self) -> Shape {
+        self.sigma_table = self.arc_length_table();
+        self
     }
 
     pub fn base_diameter(&self) -> f64 {

@@ -21,6 +21,8 @@ pub struct Look {
     pub brightness: f64,
     pub white_balance: [f64; 3],
     pub noise: f64,
+    /// Specular highlight strength (share of white where the skin faces the light).
+    pub specular: f64,
     /// Mottling: (wave vector in mm⁻¹, phase, relative amplitude).
     pub mottle: Vec<([f64; 3], f64, f64)>,
 }
@@ -48,6 +50,7 @@ impl Look {
             brightness: rng.random_range(0.9..1.1),
             white_balance: [0, 1, 2].map(|_| rng.random_range(0.95..1.05)),
             noise: 2.5,
+            specular: 0.0,
             mottle,
         }
     }
@@ -95,9 +98,15 @@ pub fn render(shape: &Shape, half: f64, size: u32, markers: &[Placed], codes: &[
                     albedo = codes[mi][sector].rgb().map(f64::from);
                 }
             }
-            let shade = 0.45 + 0.55 * dot(n, look.light).max(0.0);
+            let facing = dot(n, look.light).max(0.0);
+            let shade = 0.45 + 0.55 * facing;
+            // The scanner's flash sits by its camera: the highlight is where the skin faces it.
+            let highlight = if look.specular > 0.0 { 255.0 * look.specular * facing.powi(40) } else { 0.0 };
             for c in 0..3 {
-                let value = albedo[c] * shade * look.brightness * look.white_balance[c] + noise[c];
+                let mut value = albedo[c] * shade * look.brightness * look.white_balance[c] + noise[c];
+                if highlight > 0.0 {
+                    value += highlight;
+                }
                 row[3 * i + c] = value.round().clamp(0.0, 255.0) as u8;
             }
         }
