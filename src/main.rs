@@ -527,10 +527,12 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
                 let what = match &r.error {
                     Some(e) => format!("failed: {e}"),
                     None => format!(
-                        "{}/{} markers, {} wrong, radius ratio {:.3}, dihedral {:.1}°, {:.1} s",
+                        "{}/{} markers, {} wrong, {} cut by the plane, {} missed silently, radius ratio {:.3}, dihedral {:.1}°, {:.1} s",
                         r.found,
                         r.whole,
                         r.wrong,
+                        r.cut_by_plane,
+                        r.missed_silently,
                         r.radius_ratio_mean.unwrap_or(f64::NAN),
                         r.dihedral_min.unwrap_or(f64::NAN),
                         r.seconds

@@ -27,6 +27,8 @@ pub struct Row {
     pub missed: usize,
     pub missed_silently: usize,
     pub rejected: usize,
+    /// Of the rejected, those the base plane cut away.
+    pub cut_by_plane: usize,
     /// Largest centre error (mm) and radius error (%) of the markers found.
     pub centre_error: f64,
     pub radius_error: f64,
@@ -79,6 +81,7 @@ fn score(row: &mut Row, truth: &Truth, s: &RunSummary) {
         }
     }
     row.rejected = s.electrodes.rejected.len();
+    row.cut_by_plane = s.electrodes.rejected.iter().filter(|r| r.reason.contains("base plane")).count();
     row.radius_ratio_mean = Some(s.mesh.quality.radius_ratio_mean);
     row.dihedral_min = Some(s.mesh.quality.dihedral_min);
     row.area_error = s.mesh.electrodes.iter().map(|a| a.error_percent.abs()).reduce(f64::max);
@@ -103,6 +106,7 @@ pub fn one(seed: u64, dir: &Path) -> Result<Row, String> {
         missed: 0,
         missed_silently: 0,
         rejected: 0,
+        cut_by_plane: 0,
         centre_error: 0.0,
         radius_error: 0.0,
         radius_ratio_mean: None,
@@ -181,10 +185,10 @@ pub fn table(rows: &[Row]) -> String {
     let share = |k: usize, of: usize| if of == 0 { "-".to_string() } else { format!("{:.1} %", 100.0 * k as f64 / of as f64) };
     let sum = |f: fn(&Row) -> usize| rows.iter().map(f).sum::<usize>();
     let mut s = String::new();
-    s.push_str("| scans | run succeeded | markers all right | mesh goals met | whole markers found | wrong IDs | missed silently | rejected | centre error max mm | radius error max % | median s |\n");
+    s.push_str("| scans | run succeeded | markers all right | mesh goals met | whole markers found | wrong IDs | missed silently | rejected (by the plane) | centre error max mm | radius error max % | median s |\n");
     s.push_str("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     s.push_str(&format!(
-        "| {n} | {} | {} | {} | {} / {} | {} | {} | {} | {:.2} | {:.1} | {:.1} |\n\n",
+        "| {n} | {} | {} | {} | {} / {} | {} | {} | {} ({}) | {:.2} | {:.1} | {:.1} |\n\n",
         share(ok.len(), n),
         share(rows.iter().filter(|r| r.markers_right()).count(), n),
         share(ok.iter().filter(|r| r.mesh_good()).count(), ok.len()),
@@ -193,6 +197,7 @@ pub fn table(rows: &[Row]) -> String {
         sum(|r| r.wrong),
         sum(|r| r.missed_silently),
         sum(|r| r.rejected),
+        sum(|r| r.cut_by_plane),
         ok.iter().map(|r| r.centre_error).fold(0.0, f64::max),
         ok.iter().map(|r| r.radius_error).fold(0.0, f64::max),
         median(rows.iter().map(|r| r.seconds).collect()),
@@ -233,7 +238,10 @@ pub fn table(rows: &[Row]) -> String {
         for r in failed {
             let what = match &r.error {
                 Some(e) => e.replace('|', "\\|").replace('\n', " "),
-                None => format!("{} of {} whole markers found, {} wrong, {} missed without a word", r.found, r.whole, r.wrong, r.missed_silently),
+                None => format!(
+                    "{} of {} whole markers found, {} wrong, {} cut away by the base plane, {} missed without a word",
+                    r.found, r.whole, r.wrong, r.cut_by_plane, r.missed_silently
+                ),
             };
             s.push_str(&format!("| {} | {what} |\n", r.seed));
         }

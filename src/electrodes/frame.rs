@@ -80,6 +80,18 @@ pub fn breast_frame(mesh: &SurfaceMesh) -> Option<Frame> {
     Some(Frame { origin: a3(origin), axis: a3(axis), e1: a3(e1), e2: a3(e2), apex: a3(apex), rho0: (apex - origin).norm() })
 }
 
+impl Frame {
+    /// The frame seen from below the base, half the breast's height under it: from there
+    /// the chest beyond the fold, which the breast hides from `origin`, is in view.
+    pub fn below(&self) -> Frame {
+        // origin is a quarter of the height over the base, the apex the whole height.
+        let height = self.rho0 / 0.75;
+        let origin: P3 = std::array::from_fn(|k| self.origin[k] - 0.75 * height * self.axis[k]);
+        let rho0 = (0..3).map(|k| (self.apex[k] - origin[k]).powi(2)).sum::<f64>().sqrt();
+        Frame { origin, rho0, ..self.clone() }
+    }
+}
+
 /// Vertices of the boundary component with the most edges (the scan's open base).
 fn largest_boundary_loop(mesh: &SurfaceMesh) -> Vec<u32> {
     let uses = edge_use(&mesh.f);

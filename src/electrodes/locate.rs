@@ -56,7 +56,9 @@ pub fn pixel_area(img: &Projected, i: usize, onto: Option<P3>) -> f64 {
     }
 }
 
-pub fn disc(mesh: &SurfaceMesh, img: &Projected, pixels: &[usize], origin: P3) -> Disc {
+/// The disc a region shows; `outward`: the scan's triangles turned outward (as
+/// [`crate::geometry::orient::orient_away_from`] turns them), for its normal.
+pub fn disc(mesh: &SurfaceMesh, img: &Projected, pixels: &[usize], outward: &[[u32; 3]]) -> Disc {
     let mut area = 0.0;
     let mut c = [0.0; 3];
     let mut cut = false;
@@ -81,13 +83,10 @@ pub fn disc(mesh: &SurfaceMesh, img: &Projected, pixels: &[usize], origin: P3) -
     let centre = closest_point(centroid, &mesh.v, &mesh.f, tris.iter().copied()).map_or(centroid, |(q, _)| q);
     let mut n = [0.0; 3];
     for &t in &tris {
-        let [a, b, cc] = mesh.f[t].map(|i| mesh.v[i as usize]);
+        let [a, b, cc] = outward[t].map(|i| mesh.v[i as usize]);
         let tn = cross(sub(b, a), sub(cc, a));
-        // Orientation of the scan's triangles is not trusted: each counts facing outward.
-        let out = sub(a, origin);
-        let s = if tn[0] * out[0] + tn[1] * out[1] + tn[2] * out[2] < 0.0 { -1.0 } else { 1.0 };
         for k in 0..3 {
-            n[k] += s * tn[k];
+            n[k] += tn[k];
         }
     }
     let len = norm(n).max(1e-300);

@@ -7,6 +7,7 @@ pub mod detect;
 pub mod frame;
 pub mod identify;
 pub mod lab;
+pub mod local_chart;
 pub mod locate;
 pub mod overlay;
 pub mod palette;

@@ -43,8 +43,9 @@ fn map(frame: &Frame, p: [f64; 3]) -> (f64, f64, f64) {
     (frame.rho0 * theta * c, frame.rho0 * theta * sn, theta)
 }
 
-/// Projects `mesh` (with per-vertex colour or a texture) at `pixel` mm per pixel.
-pub fn project(mesh: &SurfaceMesh, frame: &Frame, pixel: f64) -> Projected {
+/// Projects `mesh` (with per-vertex colour or a texture) at `pixel` mm per pixel; with
+/// `only`, just the triangles it marks.
+pub fn project(mesh: &SurfaceMesh, frame: &Frame, pixel: f64, only: Option<&[bool]>) -> Projected {
     let mapped: Vec<(f64, f64, f64)> = mesh.v.iter().map(|&p| map(frame, p)).collect();
     let theta_max = mapped.iter().map(|m| m.2).fold(0.0, f64::max).min(MAX_THETA);
     let radius = (frame.rho0 * theta_max / pixel).ceil() as usize + 2;
@@ -55,6 +56,9 @@ pub fn project(mesh: &SurfaceMesh, frame: &Frame, pixel: f64) -> Projected {
     let to_px = |m: &(f64, f64, f64)| (radius as f64 + m.0 / pixel, radius as f64 - m.1 / pixel);
     let texture = mesh.texture.as_ref().map(|t| &t.image);
     for (t, tri) in mesh.f.iter().enumerate() {
+        if only.is_some_and(|o| !o[t]) {
+            continue;
+        }
         let m = tri.map(|i| mapped[i as usize]);
         if m.iter().any(|x| x.2 > MAX_THETA) {
             continue;

@@ -67,9 +67,66 @@ pub fn orient_outward(v: &[[f64; 3]], f: &mut [[u32; 3]]) {
     }
 }
 
+/// Orients consistently, then turns each edge-connected piece to face away from `point`
+/// (its cone volume from `point` positive): outward for a scan that wraps round a point
+/// inside the body, wherever its skin faces, chest rim and underside too.
+pub fn orient_away_from(v: &[[f64; 3]], f: &mut [[u32; 3]], point: [f64; 3]) {
+    orient_consistently(f);
+    // Pieces joined across manifold edges, as orient_consistently spreads (union-find).
+    let mut parent: Vec<u32> = (0..f.len() as u32).collect();
+    fn root(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            parent[x as usize] = parent[parent[x as usize] as usize];
+            x = parent[x as usize];
+        }
+        x
+    }
+    for run in crate::geometry::topology::sorted_sides(f).chunk_by(|x, y| x.0 == y.0) {
+        if let [(_, s0), (_, s1)] = run {
+            let (a, b) = (root(&mut parent, s0 / 3), root(&mut parent, s1 / 3));
+            parent[a as usize] = b;
+        }
+    }
+    let mut cone = vec![0.0; f.len()];
+    let roots: Vec<u32> = (0..f.len() as u32).map(|t| root(&mut parent, t)).collect();
+    for (t, tri) in f.iter().enumerate() {
+        let [a, b, c] = tri.map(|i| {
+            let p = v[i as usize];
+            [p[0] - point[0], p[1] - point[1], p[2] - point[2]]
+        });
+        cone[roots[t] as usize] += a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
+    }
+    for (t, tri) in f.iter_mut().enumerate() {
+        if cone[roots[t] as usize] < 0.0 {
+            tri.swap(1, 2);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_dome_with_a_flipped_triangle_and_a_rim_faces_away_from_a_point_inside() {
+        // A square pyramid's four sides (a dome over the origin) and a flat brim round its
+        // base, whose outward side faces up (along +z), as a chest rim does beyond the fold.
+        let v = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-3.0, -3.0, 0.0], [3.0, -3.0, 0.0], [3.0, 3.0, 0.0], [-3.0, 3.0, 0.0]];
+        let mut f = vec![[0, 1, 4], [2, 1, 4], [2, 3, 4], [3, 0, 4], [0, 5, 6], [0, 6, 1], [1, 6, 7], [1, 7, 2], [2, 7, 8], [2, 8, 3], [3, 8, 5], [3, 5, 0]];
+        orient_away_from(&v, &mut f, [0.0, 0.0, 0.2]);
+        let normal = |t: [u32; 3]| {
+            let [a, b, c] = t.map(|i| v[i as usize]);
+            crate::geometry::vec3::cross(crate::geometry::vec3::sub(b, a), crate::geometry::vec3::sub(c, a))
+        };
+        for t in &f[..4] {
+            let n = normal(*t);
+            let mid = [0, 1, 2].map(|k| t.iter().map(|&i| v[i as usize][k]).sum::<f64>() / 3.0);
+            assert!(crate::geometry::vec3::dot(n, [mid[0], mid[1], mid[2] - 0.2]) > 0.0, "side {t:?} faces in");
+        }
+        for t in &f[4..] {
+            assert!(normal(*t)[2] > 0.0, "brim {t:?} faces down");
+        }
+    }
 
     #[test]
     fn flips_the_odd_face_of_a_tetrahedron() {

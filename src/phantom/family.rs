@@ -64,7 +64,8 @@ pub struct Variation {
     pub on_areola: bool,
     /// Fitzpatrick skin type (1-6).
     pub skin_type: u8,
-    /// Specular highlight strength (0-0.5 of white), white balance per channel (±15 %),
+    /// Specular highlight strength (0-0.25 of white: a scanner blends its texture from many
+    /// views, which dulls the highlight one view sees), white balance per channel (±15 %),
     /// Gaussian blur of the texture (pixels).
     pub specular: f64,
     pub white_balance: [f64; 3],
@@ -154,7 +155,7 @@ pub fn member(seed: u64) -> Member {
         edge_clearance: rng.random_range(3.0..15.0),
         on_areola: rng.random_bool(0.5),
         skin_type: rng.random_range(1..=6),
-        specular: if rng.random_bool(0.5) { rng.random_range(0.0..0.5) } else { 0.0 },
+        specular: if rng.random_bool(0.5) { rng.random_range(0.0..0.25) } else { 0.0 },
         white_balance: [0, 1, 2].map(|_| rng.random_range(0.85..1.15)),
         blur: if rng.random_bool(0.5) { rng.random_range(0.0..1.5) } else { 0.0 },
         flipped: if rng.random_bool(0.3) { rng.random_range(1..=5) } else { 0 },
