@@ -107,7 +107,7 @@ fn find(mesh: &SurfaceMesh, frame: Frame, image: Projected, diameter: Option<f64
     // turned outward piece by piece: the scan's own orientation is not trusted, and the
     // direction from the frame's origin turns inward on the chest beyond the fold.
     let mut outward = mesh.f.clone();
-    crate::geometry::orient::orient_away_from(&mesh.v, &mut outward, frame.origin);
+    crate::geometry::orient::orient_away_from(&mesh.v, &mut outward, frame.origin, frame.axis);
     let below = from_below.as_ref().map(|view| (view, candidates(view, r)));
     let views = std::iter::once((&image, &pixels, &seg, true)).chain(below.as_ref().map(|(view, (_, px, seg))| (*view, px, seg, false)));
     for (view, pixels, seg, main) in views {
@@ -288,6 +288,10 @@ fn read_region(
 ) -> (Disc, Outcome) {
     let expected = std::f64::consts::PI * r * r;
     let d = disc(mesh, image, px, outward);
+    // Seen close up, a candidate may shrink to a speck (a highlight's rim, a mole): not a marker.
+    if d.area < 0.15 * expected {
+        return (d, Outcome::Ignored);
+    }
     let n = d.normal;
     let t1 = {
         let e = frame.e1;
@@ -312,7 +316,12 @@ fn read_region(
         })
         .collect();
     let reading = read(&samples);
-    if reading.dominant_share > 0.8 {
+    // A marker's four colours all differ: a region read in two colours or fewer is a
+    // highlight, a shadow or the scan's edge, not a marker misread in two sectors.
+    let mut letters: Vec<char> = reading.letters().chars().filter(|c| *c != '?').collect();
+    letters.sort_unstable();
+    letters.dedup();
+    if reading.dominant_share > 0.8 || letters.len() <= 2 {
         return (d, Outcome::Ignored);
     }
     let reach = if sized { r } else { d.radius };

@@ -68,9 +68,11 @@ pub fn orient_outward(v: &[[f64; 3]], f: &mut [[u32; 3]]) {
 }
 
 /// Orients consistently, then turns each edge-connected piece to face away from `point`
-/// (its cone volume from `point` positive): outward for a scan that wraps round a point
-/// inside the body, wherever its skin faces, chest rim and underside too.
-pub fn orient_away_from(v: &[[f64; 3]], f: &mut [[u32; 3]], point: [f64; 3]) {
+/// (its cone volume from `point` positive), as judged on its part above `point` along `up`
+/// (all of it if none is): outward for a scan that wraps round a point inside the body,
+/// wherever its skin faces. The part above decides because a wide chest rim below the
+/// point faces toward it while facing out (a pyramid with a wide brim outweighs its sides).
+pub fn orient_away_from(v: &[[f64; 3]], f: &mut [[u32; 3]], point: [f64; 3], up: [f64; 3]) {
     orient_consistently(f);
     // Pieces joined across manifold edges, as orient_consistently spreads (union-find).
     let mut parent: Vec<u32> = (0..f.len() as u32).collect();
@@ -87,15 +89,23 @@ pub fn orient_away_from(v: &[[f64; 3]], f: &mut [[u32; 3]], point: [f64; 3]) {
             parent[a as usize] = b;
         }
     }
-    let mut cone = vec![0.0; f.len()];
+    // Per piece: the cone volume of its part above the point, and of all of it.
+    let mut cone = vec![[0.0; 2]; f.len()];
     let roots: Vec<u32> = (0..f.len() as u32).map(|t| root(&mut parent, t)).collect();
     for (t, tri) in f.iter().enumerate() {
         let [a, b, c] = tri.map(|i| {
             let p = v[i as usize];
             [p[0] - point[0], p[1] - point[1], p[2] - point[2]]
         });
-        cone[roots[t] as usize] += a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
+        let det = a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
+        let above = (0..3).map(|k| (a[k] + b[k] + c[k]) * up[k]).sum::<f64>() > 0.0;
+        let piece = &mut cone[roots[t] as usize];
+        piece[1] += det;
+        if above {
+            piece[0] += det;
+        }
     }
+    let cone: Vec<f64> = cone.iter().map(|c| if c[0] != 0.0 { c[0] } else { c[1] }).collect();
     for (t, tri) in f.iter_mut().enumerate() {
         if cone[roots[t] as usize] < 0.0 {
             tri.swap(1, 2);
@@ -113,7 +123,7 @@ mod tests {
         // base, whose outward side faces up (along +z), as a chest rim does beyond the fold.
         let v = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-3.0, -3.0, 0.0], [3.0, -3.0, 0.0], [3.0, 3.0, 0.0], [-3.0, 3.0, 0.0]];
         let mut f = vec![[0, 1, 4], [2, 1, 4], [2, 3, 4], [3, 0, 4], [0, 5, 6], [0, 6, 1], [1, 6, 7], [1, 7, 2], [2, 7, 8], [2, 8, 3], [3, 8, 5], [3, 5, 0]];
-        orient_away_from(&v, &mut f, [0.0, 0.0, 0.2]);
+        orient_away_from(&v, &mut f, [0.0, 0.0, 0.2], [0.0, 0.0, 1.0]);
         let normal = |t: [u32; 3]| {
             let [a, b, c] = t.map(|i| v[i as usize]);
             crate::geometry::vec3::cross(crate::geometry::vec3::sub(b, a), crate::geometry::vec3::sub(c, a))
