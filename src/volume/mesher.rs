@@ -109,8 +109,18 @@ fn smoothing_mobility(
     mobility
 }
 
-/// `mesh_volume`, and a mesh that fails its checks, or keeps tets under the floor angle,
-/// tried again from the next random seeds, up to `retries` times (the same sequence each
+/// `a` is the better mesh: meets the goals where `b` does not, else the larger least dihedral.
+fn better(a: &VolumeMesh, b: &VolumeMesh, min_dihedral: f64) -> bool {
+    let meets = |vm: &VolumeMesh| vm.report.quality.dihedral_min >= min_dihedral && vm.report.quality.radius_ratio_min >= CAP_UNDER;
+    match (meets(a), meets(b)) {
+        (true, false) => true,
+        (false, true) => false,
+        _ => a.report.quality.dihedral_min > b.report.quality.dihedral_min,
+    }
+}
+
+/// `mesh_volume`, and a mesh that fails its checks, or keeps tets under the floor angle or
+/// under the cap lifts' radius-ratio floor, tried again from the next random seeds, up to `retries` times (the same sequence each
 /// time, so the same input still gives the same mesh). Of meshes that all keep such tets,
 /// the one with the largest least angle is given. (The sliver stages leave a few on about
 /// one input in 40: phantom seed 5 at h = 2.1 kept three, the least 13.9°, by the base's rim.)
@@ -125,26 +135,30 @@ pub fn mesh_volume_retrying(
     let mut attempt = 0;
     let mut best: Option<VolumeMesh> = None;
     let least = |vm: &VolumeMesh| vm.report.quality.dihedral_min;
+    // Short of the goals: a tet under the least dihedral, or one the cap lifts left under
+    // their floor (phantom seed 1 after detection read each marker in its own chart: 0.36).
+    let short = |vm: &VolumeMesh| least(vm) < params.min_dihedral || vm.report.quality.radius_ratio_min < CAP_UNDER;
     loop {
         let seeded = MeshParams { spring: SpringParams { seed: params.spring.seed + attempt, ..params.spring.clone() }, ..params.clone() };
         match mesh_volume(surface, face_electrode, electrodes, &seeded, progress) {
             Err(MeshError::Invalid(e)) if attempt < retries => {
                 log::warn!("mesh with seed {} failed its checks ({e}); trying seed {}", seeded.spring.seed, seeded.spring.seed + 1);
             }
-            Ok(vm) if least(&vm) < params.min_dihedral && attempt < retries => {
+            Ok(vm) if short(&vm) && attempt < retries => {
                 let under = vm.min_dihedral.iter().filter(|d| **d < params.min_dihedral).count();
                 log::info!(
-                    "mesh with seed {} keeps {under} tets under {}° (least {:.1}°); trying seed {}",
+                    "mesh with seed {} keeps {under} tets under {}° (least {:.1}°), least radius ratio {:.3}; trying seed {}",
                     seeded.spring.seed,
                     params.min_dihedral,
                     least(&vm),
+                    vm.report.quality.radius_ratio_min,
                     seeded.spring.seed + 1
                 );
-                if best.as_ref().is_none_or(|b| least(&vm) > least(b)) {
+                if best.as_ref().is_none_or(|b| better(&vm, b, params.min_dihedral)) {
                     best = Some(vm);
                 }
             }
-            Ok(vm) => return Ok(best.filter(|b| least(b) > least(&vm)).unwrap_or(vm)),
+            Ok(vm) => return Ok(best.filter(|b| better(b, &vm, params.min_dihedral)).unwrap_or(vm)),
             Err(e) => return best.ok_or(e),
         }
         attempt += 1;

@@ -1,0 +1,126 @@
+//! The varied phantom family (`phantom --vary`) and `run` over members of it, against each
+//! member's truth.json: markers of any size, near the open edge, beyond the fold and on
+//! every skin tone found where they are, with the right IDs.
+
+mod common;
+
+use common::eitmesh;
+use eitmesh::phantom::family::{member, volume_ml, Member};
+use eitmesh::phantom::{self, Truth};
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// Members cheap enough for the test budget (triangles of 0.8 mm or more, textures of 2k or
+/// less), the first `n` of them from seed 1 on: a rule, not a choice of seeds that pass.
+fn cheap_members(n: usize) -> Vec<Member> {
+    (1..).map(member).filter(|m| m.params.resolution >= 0.8 && m.params.texture_size <= 2048).take(n).collect()
+}
+
+#[test]
+fn members_span_the_family_and_are_reproducible() {
+    let members: Vec<Member> = (1..=40).map(member).collect();
+    for m in &members {
+        let v = m.params.variation.as_ref().expect("a member has its variation");
+        let ml = volume_ml(v.base_diameter, v.projection);
+        assert!((150.0..=1500.0).contains(&ml), "seed {}: {ml:.0} ml", m.params.seed);
+        assert!((5.0..25.0).contains(&m.params.diameter) && (0.3..=2.0).contains(&m.params.resolution), "seed {}", m.params.seed);
+        assert_eq!(member(m.params.seed), *m, "seed {} draws differently the second time", m.params.seed);
+    }
+    // Each factor takes several values over 40 members.
+    let distinct = |f: &dyn Fn(&Member) -> String| {
+        let mut x: Vec<String> = members.iter().map(f).collect();
+        x.sort();
+        x.dedup();
+        x.len()
+    };
+    assert_eq!(distinct(&|m| m.params.variation.as_ref().unwrap().skin_type.to_string()), 6, "all six skin types");
+    assert!(distinct(&|m| m.ply.to_string()) == 2 && distinct(&|m| format!("{:?}", m.texture_format)) == 2);
+    assert!(distinct(&|m| (m.params.diameter / 5.0).floor().to_string()) >= 4, "marker sizes");
+
+    // The same member twice gives the same scan and truth, and its truth holds what it says.
+    let m = &cheap_members(1)[0];
+    let a = phantom::generate(&m.params).unwrap();
+    let b = phantom::generate(&m.params).unwrap();
+    assert_eq!(a.scan.v, b.scan.v);
+    assert_eq!(a.truth, b.truth);
+    assert!(a.truth.electrodes.iter().all(|e| (e.radius - m.params.diameter / 2.0).abs() < 1e-12));
+    // Every marker centre lies on the scan (within its noise), measured on the triangles.
+    let projector = eitmesh::geometry::projector::Projector::new(&a.scan.v, &a.scan.f).unwrap();
+    for e in &a.truth.electrodes {
+        let on = projector.project(e.centre).point;
+        assert!(dist(on, e.centre) < 1.0, "marker {} is {:.2} mm off the scan", e.id, dist(on, e.centre));
+    }
+}
+
+#[test]
+fn the_default_phantom_does_not_change_with_the_family() {
+    // The default phantom's truth.json has no family keys (so it stays byte for byte as
+    // before), and a member's has them.
+    let ph = phantom::generate(&phantom::Params::default()).unwrap();
+    let json = serde_json::to_string(&ph.truth).unwrap();
+    assert!(!json.contains("variation") && !json.contains("whole"), "{json:.200}");
+    let m = &cheap_members(1)[0];
+    let json = serde_json::to_string(&phantom::generate(&m.params).unwrap().truth).unwrap();
+    assert!(json.contains("\"variation\""));
+    let back: Truth = serde_json::from_str(&json).unwrap();
+    assert!(back.variation.is_some());
+}
+
+/// Markers found by `electrodes` with no --diameter, against the truth: (found whole,
+/// whole, wrong, worst centre error, worst radius error %).
+fn detected(truth: &Truth, json: &std::path::Path) -> (usize, usize, usize, f64, f64) {
+    let set: serde_json::Value = serde_json::from_slice(&std::fs::read(json).unwrap()).unwrap();
+    let (mut found, mut wrong, mut centre, mut radius) = (0, 0, 0.0f64, 0.0f64);
+    for e in set["electrodes"].as_array().unwrap() {
+        let id = e["id"].as_u64().unwrap() as u32;
+        let c: Vec<f64> = e["centre"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        match truth.electrodes.iter().find(|t| t.id == id) {
+            Some(t) if dist(t.centre, [c[0], c[1], c[2]]) < t.radius => {
+                found += usize::from(t.whole);
+                centre = centre.max(dist(t.centre, [c[0], c[1], c[2]]));
+                radius = radius.max(100.0 * (e["radius"].as_f64().unwrap() / t.radius - 1.0).abs());
+            }
+            _ => wrong += 1,
+        }
+    }
+    (found, truth.electrodes.iter().filter(|t| t.whole).count(), wrong, centre, radius)
+}
+
+#[test]
+fn markers_of_any_size_anywhere_on_the_breast_are_found_without_being_told_their_size() {
+    for m in cheap_members(3) {
+        let dir = tempfile::tempdir().unwrap();
+        let ph = phantom::generate(&m.params).unwrap();
+        let files = phantom::write_at(&ph, dir.path(), m.texture_format, m.ply, m.jpeg_quality).unwrap();
+        let out = dir.path().join("electrodes.json");
+        let o = eitmesh().arg("electrodes").arg(&files[0]).arg("--out").arg(&out).output().unwrap();
+        let log = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "seed {}: {log}", m.params.seed);
+        let (found, whole, wrong, centre, radius) = detected(&ph.truth, &out);
+        let v = ph.truth.variation.as_ref().unwrap();
+        eprintln!(
+            "seed {}: {found}/{whole} whole markers of {:.1} mm ({}, skin type {}), {wrong} wrong, centre ≤ {centre:.2} mm, radius ≤ {radius:.1} %",
+            m.params.seed, v.diameter, v.scan, v.skin_type
+        );
+        assert_eq!(wrong, 0, "seed {}: a marker read with a wrong ID or place", m.params.seed);
+        assert_eq!(found, whole, "seed {}: {found} of {whole} whole markers found: {log}", m.params.seed);
+        assert!(centre <= 0.5 && radius <= 5.0, "seed {}: centre error {centre:.2} mm, radius error {radius:.1} %", m.params.seed);
+    }
+}
+
+#[test]
+fn run_with_no_options_on_members_of_the_family_names_every_marker_it_does_not_keep() {
+    // The corpus benchmark's scoring on two members: `run` succeeds, no wrong ID, and every
+    // whole marker it does not keep is listed in rejected (with its reason), not silently gone.
+    for m in cheap_members(2) {
+        let dir = tempfile::tempdir().unwrap();
+        let row = eitmesh::bench::corpus::one(m.params.seed, dir.path()).unwrap();
+        eprintln!("{row:?}");
+        assert!(row.error.is_none(), "seed {}: {:?}", row.seed, row.error);
+        assert_eq!(row.wrong, 0, "seed {}", row.seed);
+        assert_eq!(row.missed_silently, 0, "seed {}: {} whole markers neither kept nor rejected", row.seed, row.missed_silently);
+        assert!(row.mesh_good(), "seed {}: mesh {:?} {:?} {:?}", row.seed, row.radius_ratio_mean, row.dihedral_min, row.area_error);
+    }
+}
