@@ -316,12 +316,11 @@ fn read_region(
         })
         .collect();
     let reading = read(&samples);
-    // A marker's four colours all differ: a region read in two colours or fewer is a
-    // highlight, a shadow or the scan's edge, not a marker misread in two sectors.
-    let mut letters: Vec<char> = reading.letters().chars().filter(|c| *c != '?').collect();
-    letters.sort_unstable();
-    letters.dedup();
-    if reading.dominant_share > 0.8 || letters.len() <= 2 {
+    // A marker's four colours all differ, so at least two are chromatic: a region read in
+    // white and black only is a highlight, a shadow or the scan's edge, not a marker (one
+    // with a chromatic sector is listed in rejected if it cannot be read).
+    let achromatic = reading.letters().chars().all(|c| matches!(c, 'W' | 'K' | '?'));
+    if reading.dominant_share > 0.8 || achromatic {
         return (d, Outcome::Ignored);
     }
     let reach = if sized { r } else { d.radius };
