@@ -516,9 +516,7 @@ pub fn fix_for_volume(
     let sizing =
         crate::volume::sizing::Sizing::new(h, ratio, electrodes.iter().map(|e| (e.centre, e.radius)).collect()).with_gradient(gradient).tabulated(bbox);
     let size = |x: [f64; 3]| sizing.at(x);
-    // The base plane passes below every electrode the scan shows.
-    let params = crate::surface::fix::FixParams { keep: electrodes.iter().map(|e| (e.centre, e.radius)).collect(), ..params.clone() };
-    let (surface, report) = crate::surface::fix::fix(scan, &params, Some(&size))?;
+    let (surface, report) = crate::surface::fix::fix(scan, params, Some(&size))?;
     let on_fixed = crate::geometry::projector::Projector::new(&surface.v, &surface.f).ok_or(FixError::Empty)?;
     let plane = report.plane.and_then(crate::surface::base_plane::Plane::from_coefficients);
     let (mut kept, mut cut) = (Vec::new(), Vec::new());

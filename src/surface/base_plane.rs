@@ -75,47 +75,6 @@ pub fn base_plane(v: &[P3], rim: &[u32], margin: f64) -> Plane {
     Plane { origin: [0, 1, 2].map(|k| c[k] + lift * normal[k]), normal }
 }
 
-/// How far `plane` may rise and stay below every disc of `keep` (centre, radius) by
-/// `margin`: the least of (height of the centre − radius − margin), or infinity without
-/// discs. Negative where the plane cuts one already.
-pub fn headroom(plane: &Plane, keep: &[(P3, f64)], margin: f64) -> f64 {
-    keep.iter().map(|&(c, r)| plane.height(c) - r - margin).fold(f64::INFINITY, f64::min)
-}
-
-/// The plane [`base_plane`] would give, tilted (up to `max_tilt` degrees, in 1° steps round
-/// 12 directions per ring) to the normal that leaves the most room between the rim below it
-/// and the discs of `keep` above it: for a scan whose markers come close to a ragged open
-/// edge, the fitted plane may cut a marker that a tilted one passes under. `None` if no tilt
-/// does better than the fitted plane's room.
-pub fn tilted_below(v: &[P3], rim: &[u32], margin: f64, keep: &[(P3, f64)], keep_margin: f64, max_tilt: f64) -> Option<Plane> {
-    let fitted = base_plane(v, rim, margin);
-    let room = |n: P3| {
-        let top = rim.iter().map(|&i| dot(n, v[i as usize])).fold(f64::MIN, f64::max) + margin;
-        let plane = Plane { origin: n.map(|x| x * top), normal: n };
-        (headroom(&plane, keep, keep_margin), plane)
-    };
-    let n0 = fitted.normal;
-    let helper = if n0[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
-    let u = crate::geometry::vec3::normalise(crate::geometry::vec3::cross(n0, helper));
-    let w = crate::geometry::vec3::cross(n0, u);
-    let mut best = room(n0);
-    let start = best.0;
-    let mut tilt = 1.0;
-    while tilt <= max_tilt {
-        let (st, ct) = f64::to_radians(tilt).sin_cos();
-        for k in 0..12 {
-            let a = std::f64::consts::TAU * k as f64 / 12.0;
-            let n: P3 = std::array::from_fn(|c| ct * n0[c] + st * (a.cos() * u[c] + a.sin() * w[c]));
-            let here = room(n);
-            if here.0 > best.0 {
-                best = here;
-            }
-        }
-        tilt += 1.0;
-    }
-    (best.0 > start).then_some(best.1)
-}
-
 /// Where the surface meets the plane at a shallow angle (a scan's rim of flat chest skin),
 /// the kept part ends in a thin wedge between skin and cap, and no tet there can have all
 /// its dihedral angles large. This raises `plane` (in steps of `step`, at most `max_rise`)

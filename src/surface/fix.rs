@@ -18,7 +18,7 @@ use crate::geometry::projector::{LineProjector, Projector};
 use crate::geometry::topology::topology;
 use crate::geometry::vec3::{norm, sub, P3};
 use crate::mesh::SurfaceMesh;
-use crate::surface::base_plane::{base_plane, headroom, tilted_below, Plane};
+use crate::surface::base_plane::{base_plane, Plane};
 use crate::surface::cap::{cap, CapError};
 use crate::surface::clean::{clean, CleanReport};
 use crate::surface::fill_holes::{fill_holes, Hole};
@@ -50,23 +50,13 @@ pub struct FixParams {
     pub iterations: usize,
     /// How much higher than it would choose an automatic plane goes.
     pub lift: f64,
-    /// Discs (centre, radius: the electrodes) an automatic plane stays below, tilted if
-    /// need be, and rises no higher than.
-    pub keep: Vec<(P3, f64)>,
 }
 
 impl Default for FixParams {
     fn default() -> Self {
-        FixParams { h: None, plane: PlaneChoice::Auto, max_hole: None, iterations: 6, lift: 0.0, keep: Vec::new() }
+        FixParams { h: None, plane: PlaneChoice::Auto, max_hole: None, iterations: 6, lift: 0.0 }
     }
 }
-
-/// How far below an electrode's rim (in h) an automatic base plane stays.
-pub const KEEP_MARGIN: f64 = 0.25;
-
-/// How far (degrees) an automatic base plane may tilt from the open edge's own plane to
-/// pass below the electrodes.
-pub const MAX_TILT: f64 = 25.0;
 
 #[derive(Debug, thiserror::Error)]
 pub enum FixError {
@@ -302,19 +292,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     let plane = match params.plane {
         PlaneChoice::Given(p) => Some(p),
         PlaneChoice::None => None,
-        PlaneChoice::Auto => auto_base.then(|| {
-            let fitted = base_plane(&cleaned.v, &loops[0], 0.25 * h);
-            if headroom(&fitted, &params.keep, KEEP_MARGIN * h) >= 0.0 {
-                return fitted;
-            }
-            match tilted_below(&cleaned.v, &loops[0], 0.25 * h, &params.keep, KEEP_MARGIN * h, MAX_TILT) {
-                Some(p) => {
-                    log::info!("fix: base plane tilted to pass below the electrodes (room {})", g(headroom(&p, &params.keep, KEEP_MARGIN * h)));
-                    p
-                }
-                None => fitted,
-            }
-        }),
+        PlaneChoice::Auto => auto_base.then(|| base_plane(&cleaned.v, &loops[0], 0.25 * h)),
     };
     let loop_info: Vec<LoopInfo> = loops
         .iter()
@@ -345,9 +323,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     // at most 4 h or 6 % of the scan (whichever is more: the wedge is the skin's, not h's).
     let (plane, plane_raised) = match plane {
         Some(p) if auto_base => {
-            // Never into an electrode.
-            let ceiling = headroom(&p, &params.keep, KEEP_MARGIN * h).max(0.0);
-            let (p, rise, angle) = crate::surface::base_plane::steep_plane(&v, &f, p, 0.25 * h, (4.0 * h).max(0.06 * extent).min(ceiling), STEEP_ANGLE);
+            let (p, rise, angle) = crate::surface::base_plane::steep_plane(&v, &f, p, 0.25 * h, (4.0 * h).max(0.06 * extent), STEEP_ANGLE);
             if rise > 0.0 && angle >= STEEP_ANGLE {
                 log::info!("fix: base plane raised {} to where the skin meets it at {STEEP_ANGLE}° or more", g(rise));
             } else if rise > 0.0 {
@@ -369,7 +345,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
         // that touches itself; ours then rises a fifth of h at a time (up to 2 h), judged
         // on the plane's cut of the surface before clipping once.
         let mut lift = 0.0;
-        while auto_base && lift < 2.0 * h && headroom(&p, &params.keep, KEEP_MARGIN * h) >= 0.2 * h {
+        while auto_base && lift < 2.0 * h {
             let Some(at) = crate::surface::pinch::pinch(&crate::surface::pinch::plane_outline(&v, &f, p.origin, p.normal), 0.25 * h, h) else { break };
             log::info!("fix: the cut outline nearly touches itself at ({:.1}, {:.1}, {:.1}): base plane raised {}", at[0], at[1], at[2], g(0.2 * h));
             p = p.raised(0.2 * h);
