@@ -179,9 +179,10 @@ pub struct LoopInfo {
 pub const STEEP_ANGLE: f64 = 60.0;
 
 /// Rounds of local refinement where the remeshed surface strays from the scan (each halves
-/// the edges there): the unseen breast scans' nipples needed two (`eitmesh run` on
-/// `breast_cap_fails.ply` and `breast_strays.ply`).
-const REFINE_ROUNDS: usize = 3;
+/// the edges there): the unseen breast scans' nipples needed two to four (`eitmesh run` on
+/// `breast_cap_fails.ply` and `breast_strays.ply`; with three, the latter's electrodes as
+/// read in their own charts left two places 4 % over at h = 2, and h was shortened twice).
+const REFINE_ROUNDS: usize = 5;
 
 /// The error for an h that would need more memory than the machine has.
 pub fn too_fine(h: f64, what: &str, bytes: f64, total_gib: f64) -> FixError {
