@@ -53,7 +53,8 @@ pub fn detect(mesh: &SurfaceMesh, opts: &Options) -> Result<Detection, DetectErr
     let frame = breast_frame(mesh).ok_or(DetectError::Empty)?;
     let pixel = opts.pixel.unwrap_or(opts.diameter / 50.0);
     let image = project(mesh, &frame, pixel, None);
-    Ok(find(mesh, frame, image, Some(opts.diameter)))
+    let outward = outward_faces(mesh, &frame);
+    Ok(find(mesh, frame, &outward, image, Some(opts.diameter)))
 }
 
 /// The pixel (mm) of [`detect_any_size`]'s first pass: the standard 10 mm marker's, 20
@@ -71,19 +72,29 @@ pub fn detect_any_size(mesh: &SurfaceMesh) -> Result<(Detection, Option<f64>), D
     }
     let frame = breast_frame(mesh).ok_or(DetectError::Empty)?;
     let image = project(mesh, &frame, ANY_SIZE_PIXEL, None);
-    let first = find(mesh, frame.clone(), image, None);
+    let outward = outward_faces(mesh, &frame);
+    let first = find(mesh, frame.clone(), &outward, image, None);
     let mut diameters: Vec<f64> = first.electrodes.iter().map(|e| 2.0 * e.radius).collect();
     diameters.sort_by(f64::total_cmp);
     let measured = diameters.get(diameters.len() / 2).map(|d| (2.0 * d).round() / 2.0);
     let diameter = measured.unwrap_or(Options::default().diameter);
     // The first pass's projection is the second's when the size is the standard one.
     let image = if (diameter / 50.0 - ANY_SIZE_PIXEL).abs() < 1e-12 { first.image } else { project(mesh, &frame, diameter / 50.0, None) };
-    Ok((find(mesh, frame, image, Some(diameter)), measured))
+    Ok((find(mesh, frame, &outward, image, Some(diameter)), measured))
 }
 
 /// The stages after the projection. `diameter`: the markers' size, or `None` to read
 /// markers of any size (no area check; sizes only bound below, by the smallest marker).
-fn find(mesh: &SurfaceMesh, frame: Frame, image: Projected, diameter: Option<f64>) -> Detection {
+/// The scan's triangles turned outward piece by piece, for the markers' normals (and so the
+/// sense their sectors are read in): the scan's own orientation is not trusted, and the
+/// direction from the frame's origin turns inward on the chest beyond the fold.
+fn outward_faces(mesh: &SurfaceMesh, frame: &Frame) -> Vec<[u32; 3]> {
+    let mut outward = mesh.f.clone();
+    crate::geometry::orient::orient_away_from(&mesh.v, &mut outward, frame.origin, frame.axis);
+    outward
+}
+
+fn find(mesh: &SurfaceMesh, frame: Frame, outward: &[[u32; 3]], image: Projected, diameter: Option<f64>) -> Detection {
     let pixel = image.pixel;
     // Without a size the filters are set for the smallest markers (4 mm: a 3.5 mm radius
     // keeps them, as their area is over 0.15 of its disc's).
@@ -96,19 +107,14 @@ fn find(mesh: &SurfaceMesh, frame: Frame, image: Projected, diameter: Option<f64
     let hidden_area: f64 = (0..mesh.f.len()).filter(|&t| hidden[t]).map(|t| crate::geometry::measures::triangle_area(&mesh.v, mesh.f[t])).sum();
     let from_below = (hidden_area >= 0.15 * expected).then(|| project(mesh, &frame.below(), pixel, Some(&hidden)));
 
-    let (labels, pixels, seg) = candidates(&image, r);
+    let (labels, pixels, seg) = candidates(&image, r / pixel, (2.0 * r.min(LIGHT_BLOCK_RADIUS) / pixel) as usize);
     let mut region_id: Vec<Option<u32>> = vec![None; pixels.len()];
     let mut found: Vec<(Option<u32>, Electrode)> = Vec::new();
     let mut rejected = Vec::new();
     // Where markers were read already: a marker the projection split in two is read once.
     let mut read_at: Vec<P3> = Vec::new();
     let grid = TriangleGrid::new(mesh, 4.0 * r);
-    // A marker's normal (and so the sense its sectors are read in) from the scan's triangles
-    // turned outward piece by piece: the scan's own orientation is not trusted, and the
-    // direction from the frame's origin turns inward on the chest beyond the fold.
-    let mut outward = mesh.f.clone();
-    crate::geometry::orient::orient_away_from(&mesh.v, &mut outward, frame.origin, frame.axis);
-    let below = from_below.as_ref().map(|view| (view, candidates(view, r)));
+    let below = from_below.as_ref().map(|view| (view, candidates(view, r / view.pixel, (2.0 * r.min(LIGHT_BLOCK_RADIUS) / view.pixel) as usize)));
     let views = std::iter::once((&image, &pixels, &seg, true)).chain(below.as_ref().map(|(view, (_, px, seg))| (*view, px, seg, false)));
     for (view, pixels, seg, main) in views {
         for (label, px) in pixels.iter().enumerate().skip(1) {
@@ -117,11 +123,11 @@ fn find(mesh: &SurfaceMesh, frame: Frame, image: Projected, diameter: Option<f64
             if px.len() < 4 {
                 continue;
             }
-            let d = disc(mesh, view, px, &outward);
+            let d = disc(mesh, view, px, outward);
             if d.area < 0.15 * expected {
                 continue;
             }
-            let outcome = read_candidate(mesh, (&grid, &outward, &frame), (view, seg, px), &d, (r, diameter.is_some()));
+            let outcome = read_candidate(mesh, (&grid, outward, &frame), (view, seg, px), &d, (r, diameter.is_some()));
             let at = match &outcome {
                 Outcome::Ignored => {
                     log::debug!("ignored a uniform region of {:.0} mm² at {:?}", d.area, d.centre);
@@ -172,11 +178,11 @@ fn find(mesh: &SurfaceMesh, frame: Frame, image: Projected, diameter: Option<f64
 /// across a fold (corpus seed 2: 25 mm markers read as a shadow band at 25 mm blocks).
 const LIGHT_BLOCK_RADIUS: f64 = 6.0;
 
-/// The marker-coloured regions of a view: its label image, each label's pixels (index 0
-/// unused) and its segmentation.
-fn candidates(image: &Projected, r: f64) -> (Vec<u32>, Vec<Vec<usize>>, crate::electrodes::segmentation::Segmented) {
-    let r_px = r / image.pixel;
-    let seg = segment(image, (2.0 * r.min(LIGHT_BLOCK_RADIUS) / image.pixel) as usize);
+/// The marker-coloured regions of a view (markers of radius `r_px` pixels, the light taken
+/// as constant over `block` pixels): its label image, each label's pixels (index 0 unused)
+/// and its segmentation.
+fn candidates(image: &Projected, r_px: f64, block: usize) -> (Vec<u32>, Vec<Vec<usize>>, crate::electrodes::segmentation::Segmented) {
+    let seg = segment(image, block);
     let mask: Vec<bool> = seg.class.iter().map(|&c| c < SKIN).collect();
     let mask = close(&mask, image.width, image.height, (0.06 * r_px).max(1.5) as f32);
     let mask: Vec<bool> = mask.iter().zip(&image.triangle).map(|(&m, &t)| m && t != crate::electrodes::projection::NO_TRIANGLE).collect();
@@ -234,11 +240,7 @@ enum Outcome {
 /// its pixels, `own_px`: the candidate's): the chart segmented on its own light, and the
 /// region's pixels; `None` if no marker colour lies near the middle.
 fn centre_region(chart: &Projected, r_px: f64, own_px: f64) -> Option<(crate::electrodes::segmentation::Segmented, Vec<usize>)> {
-    let seg = segment(chart, (2.0 * own_px.min(LIGHT_BLOCK_RADIUS / chart.pixel)) as usize);
-    let mask: Vec<bool> = seg.class.iter().zip(&chart.triangle).map(|(&c, &t)| c < SKIN && t != crate::electrodes::projection::NO_TRIANGLE).collect();
-    let mask = close(&mask, chart.width, chart.height, (0.06 * r_px).max(1.5) as f32);
-    let mask: Vec<bool> = mask.iter().zip(&chart.triangle).map(|(&m, &t)| m && t != crate::electrodes::projection::NO_TRIANGLE).collect();
-    let (labels, _) = regions(&mask, chart.width, chart.height, (0.3 * r_px) as f32);
+    let (labels, _, seg) = candidates(chart, r_px, (2.0 * own_px.min(LIGHT_BLOCK_RADIUS / chart.pixel)) as usize);
     let (mx, my) = (chart.width as f64 / 2.0, chart.height as f64 / 2.0);
     // Of the regions reaching within the candidate's radius of the middle, the nearest
     // one of several colours (a highlight or a shadow beside a marker is of one colour).
