@@ -35,6 +35,8 @@ pub mod bridge;
 pub mod electrodes;
 #[doc(hidden)]
 pub mod format;
+#[doc(hidden)]
+pub mod forward;
 pub mod geometry;
 #[doc(hidden)]
 pub mod hash;

@@ -58,6 +58,65 @@ struct SizeArgs {
     gradient: f64,
 }
 
+/// How the mesh files are written, for `run` and `mesh`.
+#[derive(clap::Args)]
+struct OutputArgs {
+    /// mesh.msh's format: 2.2 (EIDORS, Gmsh and meshio read it; EIDORS ten times faster) or 4.1.
+    #[arg(long, default_value = "2.2", value_parser = parse_msh)]
+    msh: eitmesh::io::msh::MshVersion,
+    /// Units of mesh.vtu, boundary.vtp and mesh.msh: mm (the scan's) or m (fwd_model.mat and
+    /// mesh_pyeit.npz are always in metres).
+    #[arg(long, default_value = "mm", value_parser = parse_units)]
+    units: eitmesh::mesh::Units,
+    /// Contact impedance of the electrodes in fwd_model.mat, Ω·m².
+    #[arg(long, default_value_t = eitmesh::pipeline::Z_CONTACT, value_parser = parse_z_contact)]
+    z_contact: f64,
+}
+
+impl OutputArgs {
+    fn options(&self) -> eitmesh::pipeline::OutputOptions {
+        eitmesh::pipeline::OutputOptions { msh: self.msh, units: self.units, z_contact: self.z_contact }
+    }
+}
+
+fn parse_msh(s: &str) -> Result<eitmesh::io::msh::MshVersion, String> {
+    match s {
+        "2.2" | "2" => Ok(eitmesh::io::msh::MshVersion::V22),
+        "4.1" | "4" => Ok(eitmesh::io::msh::MshVersion::V41),
+        _ => Err("expected 2.2 or 4.1".into()),
+    }
+}
+
+fn parse_units(s: &str) -> Result<eitmesh::mesh::Units, String> {
+    match s {
+        "mm" => Ok(eitmesh::mesh::Units::Mm),
+        "m" => Ok(eitmesh::mesh::Units::M),
+        _ => Err("expected mm or m".into()),
+    }
+}
+
+fn parse_pattern(s: &str) -> Result<eitmesh::forward::Pattern, String> {
+    match s {
+        "adjacent" => Ok(eitmesh::forward::Pattern::Adjacent),
+        "opposite" => Ok(eitmesh::forward::Pattern::Opposite),
+        _ => Err("expected adjacent or opposite".into()),
+    }
+}
+
+fn parse_positive(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x > 0.0 && x.is_finite() => Ok(x),
+        _ => Err("expected a number above 0".into()),
+    }
+}
+
+fn parse_z_contact(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(z) if z > 0.0 && z.is_finite() => Ok(z),
+        _ => Err(format!("expected a contact impedance above 0 in Ω·m² (EIDORS's default is {})", eitmesh::pipeline::Z_CONTACT)),
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Write a synthetic hand-held breast scan (scan.obj + mtl + texture, or scan.ply) and truth.json.
@@ -160,9 +219,12 @@ enum Command {
         /// line, snapped onto the scan, radius --diameter/2) or an electrodes.json.
         #[arg(long)]
         from: Option<PathBuf>,
+        #[command(flatten)]
+        outputs: OutputArgs,
     },
     /// Mesh the volume of a closed surface, finer under the electrodes; write mesh.vtu,
-    /// boundary.vtp, mesh.msh, electrodes.json, report.json, quality.png.
+    /// boundary.vtp, mesh.msh, fwd_model.mat, mesh_pyeit.npz, electrodes.json, report.json,
+    /// quality.png.
     Mesh {
         surface: PathBuf,
         #[arg(long)]
@@ -175,6 +237,29 @@ enum Command {
         /// already remeshed to the sizes wanted, as `fix` makes it).
         #[arg(long)]
         fixed_surface: bool,
+        #[command(flatten)]
+        outputs: OutputArgs,
+    },
+    /// Electrode potentials of a mesh folder (its fwd_model.mat) for every current pattern,
+    /// by our complete-electrode-model solve: voltages.csv and potential.vtu.
+    Forward {
+        /// The folder `run` or `mesh` wrote.
+        dir: PathBuf,
+        /// adjacent (electrodes k, k+1) or opposite (k, k+N/2), as EIDORS's mk_stim_patterns.
+        #[arg(long, default_value = "adjacent", value_parser = parse_pattern)]
+        pattern: eitmesh::forward::Pattern,
+        /// Current of each pattern, A.
+        #[arg(long, default_value_t = 1e-3, value_parser = parse_positive)]
+        current: f64,
+        /// Conductivity, S/m.
+        #[arg(long, default_value_t = 0.3, value_parser = parse_positive)]
+        sigma: f64,
+        /// Contact impedance, Ω·m² (default: fwd_model.mat's).
+        #[arg(long, value_parser = parse_z_contact)]
+        z_contact: Option<f64>,
+        /// The voltages' file (default DIR/voltages.csv); potential.vtu goes beside it.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Write a printable sheet of markers (SVG, true scale).
     Markers {
@@ -427,10 +512,10 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             );
             Ok(())
         }
-        Command::Run { scan, out, markers, sizes: SizeArgs { h, ratio, gradient }, plane, max_hole, texture, from } => {
+        Command::Run { scan, out, markers, sizes: SizeArgs { h, ratio, gradient }, plane, max_hole, texture, from, outputs } => {
             let MarkerArgs { diameter, expect, expect_ids } = markers;
             let expect = expectation(expect, expect_ids, diameter)?;
-            let job = pipeline::RunJob { scan, texture, out, diameter, expect, h, ratio, gradient, plane: parse_plane(&plane)?, max_hole, from };
+            let job = pipeline::RunJob { scan, texture, out, diameter, expect, h, ratio, gradient, plane: parse_plane(&plane)?, max_hole, from, outputs: outputs.options() };
             let s = pipeline::run(&job)?;
             print_run(&s);
             Ok(())
@@ -449,13 +534,23 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             );
             Ok(())
         }
-        Command::Mesh { surface, electrodes, out, sizes: SizeArgs { h, ratio, gradient }, fixed_surface } => {
-            let (report, files) = pipeline::mesh(&pipeline::MeshJob { surface, electrodes, out, h, ratio, gradient, fixed_surface })?;
+        Command::Mesh { surface, electrodes, out, sizes: SizeArgs { h, ratio, gradient }, fixed_surface, outputs } => {
+            let (report, files) = pipeline::mesh(&pipeline::MeshJob { surface, electrodes, out, h, ratio, gradient, fixed_surface, outputs: outputs.options() })?;
             println!(
                 "{} nodes, {} tets: radius ratio mean {:.3}, min {:.3}; dihedral min {:.1}°",
                 report.nodes, report.tets, report.quality.radius_ratio_mean, report.quality.radius_ratio_min, report.quality.dihedral_min
             );
             print_size_ratio(&report);
+            for f in files {
+                println!("  {}", f.display());
+            }
+            Ok(())
+        }
+        Command::Forward { dir, pattern, current, sigma, z_contact, out } => {
+            let params = eitmesh::forward::ForwardParams { pattern, current, sigma, z_contact };
+            let (solved, files) = pipeline::forward(&pipeline::ForwardJob { dir, params, out })?;
+            let most = solved.electrodes.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
+            println!("{} patterns on {} electrodes: potentials up to {most:.4} V", solved.currents.len(), solved.areas.len());
             for f in files {
                 println!("  {}", f.display());
             }

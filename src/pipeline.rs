@@ -36,6 +36,8 @@ pub enum PipelineError {
     NoElectrodes { scan: PathBuf, rejected: usize },
     #[error("{}: {source}", surface.display())]
     MeshOf { surface: PathBuf, source: crate::volume::mesher::MeshError },
+    #[error("{}: forward solve: {source}", model.display())]
+    Forward { model: PathBuf, source: crate::forward::CemError },
 }
 
 /// What `eitmesh electrodes` is asked for.
@@ -130,9 +132,31 @@ pub fn demo(out: &Path, seed: u64) -> Result<DemoSummary, PipelineError> {
     Ok(DemoSummary { files, scan: scan_info, electrodes: ph.truth.electrodes.len(), run })
 }
 
+/// How the mesh files are written.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutputOptions {
+    /// mesh.msh's version.
+    pub msh: crate::io::msh::MshVersion,
+    /// Units of mesh.vtu, boundary.vtp and mesh.msh (fwd_model.mat and mesh_pyeit.npz are
+    /// always in metres).
+    pub units: crate::mesh::Units,
+    /// Contact impedance written into fwd_model.mat, Ω·m².
+    pub z_contact: f64,
+}
+
+/// EIDORS's default contact impedance (`gmsh_mk_fwd_model`), Ω·m².
+pub const Z_CONTACT: f64 = 0.01;
+
+impl Default for OutputOptions {
+    fn default() -> Self {
+        OutputOptions { msh: crate::io::msh::MshVersion::V22, units: crate::mesh::Units::Mm, z_contact: Z_CONTACT }
+    }
+}
+
 /// Writes a checked volume mesh and its companions into `dir`: mesh.vtu, boundary.vtp,
-/// mesh.msh, electrodes.json, report.json, quality.png.
-pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, electrodes: &ElectrodeSet) -> Result<Vec<PathBuf>, PipelineError> {
+/// mesh.msh, fwd_model.mat (EIDORS), mesh_pyeit.npz (pyEIT), electrodes.json, report.json,
+/// quality.png.
+pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, electrodes: &ElectrodeSet, options: &OutputOptions) -> Result<Vec<PathBuf>, PipelineError> {
     std::fs::create_dir_all(dir).map_err(|source| crate::io::IoError::Write { path: dir.into(), source })?;
     let m = &vm.mesh;
     let mut node_electrode = vec![0i32; m.p.len()];
@@ -143,21 +167,34 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
             }
         }
     }
-    let files = ["mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png"].map(|f| dir.join(f));
+    let files = ["mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png", "fwd_model.mat", "mesh_pyeit.npz"].map(|f| dir.join(f));
+    let meta = crate::mesh::MeshMeta { units: options.units, h: vm.report.h, seed: vm.report.seed };
+    let scaled;
+    let written = if options.units == crate::mesh::Units::Mm {
+        m
+    } else {
+        scaled = crate::mesh::TetMesh { p: m.p.iter().map(|p| p.map(|x| x * meta.scale())).collect(), ..m.clone() };
+        &scaled
+    };
+    let model = crate::mesh::EitModel::new(m, &electrodes.electrodes, crate::mesh::Units::M.from_mm(), options.z_contact)
+        .map_err(|e| crate::io::IoError::Write { path: files[6].clone(), source: std::io::Error::other(format!("no EIT model: {e}")) })?;
     // The mesh's two large files are written side by side.
     let (vtu, rest) = rayon::join(
         || -> Result<(), PipelineError> {
             crate::io::vtu::write_vtu(
                 &files[0],
-                m,
+                written,
                 &[Field::i32("electrode", node_electrode)],
                 &[Field::f64("radius_ratio", 1, vm.radius_ratio.clone()), Field::f64("min_dihedral", 1, vm.min_dihedral.clone())],
             )?;
             Ok(())
         },
         || -> Result<(), PipelineError> {
-            crate::io::msh::write_msh(&files[2], m)?;
-            let boundary = crate::mesh::SurfaceMesh::new(m.p.clone(), m.faces.clone());
+            crate::io::msh::write_msh(&files[2], m, &electrodes.electrodes, &meta, options.msh)?;
+            let name = dir.file_name().map_or("eitmesh".into(), |n| n.to_string_lossy().into_owned());
+            crate::io::mat::write_fwd_model(&files[6], &model, &name, &meta.describe(), options.units.symbol())?;
+            crate::io::npz::write_pyeit(&files[7], &model)?;
+            let boundary = crate::mesh::SurfaceMesh::new(written.p.clone(), m.faces.clone());
             crate::io::vtp::write_vtp(&files[1], &boundary, &[], &[Field::i32("electrode", m.face_tag.clone())])?;
             write_electrodes(&files[3], electrodes)?;
             let json = serde_json::to_string_pretty(&vm.report).expect("report serialises");
@@ -181,6 +218,7 @@ pub struct MeshJob {
     pub ratio: f64,
     pub gradient: f64,
     pub fixed_surface: bool,
+    pub outputs: OutputOptions,
 }
 
 /// Default h: a fifth of the electrode diameter (16 nodes round a contour); without
@@ -207,7 +245,7 @@ pub fn mesh(job: &MeshJob) -> Result<(crate::volume::mesher::MeshReport, Vec<Pat
         Some(p) => crate::io::electrodes_json::read_electrodes(p)?,
         None => ElectrodeSet::new(Vec::new(), Vec::new(), "mm", &Expect::Anything),
     };
-    mesh_surface(&surface, &electrodes, job.h, (job.ratio, job.gradient), job.fixed_surface, &job.out).map_err(|e| match e {
+    mesh_surface(&surface, &electrodes, job.h, (job.ratio, job.gradient), job.fixed_surface, &job.out, &job.outputs).map_err(|e| match e {
         PipelineError::Mesh(crate::volume::mesher::MeshError::Invalid(source)) if !job.fixed_surface => {
             PipelineError::Sliding { surface: job.surface.clone(), source }
         }
@@ -249,6 +287,7 @@ pub fn mesh_surface(
     (ratio, gradient): (f64, f64),
     fixed_surface: bool,
     out: &Path,
+    outputs: &OutputOptions,
 ) -> Result<(crate::volume::mesher::MeshReport, Vec<PathBuf>), PipelineError> {
     let h = h.unwrap_or_else(|| default_h(surface, electrodes, fixed_surface));
     let params = crate::volume::mesher::MeshParams { fixed_surface, gradient, ..crate::volume::mesher::MeshParams::new(h, ratio) };
@@ -281,7 +320,7 @@ pub fn mesh_surface(
         log::warn!("{warning}");
     }
     let stage = Stage::start("write mesh");
-    let files = write_mesh_outputs(out, &vm, electrodes)?;
+    let files = write_mesh_outputs(out, &vm, electrodes, outputs)?;
     stage.finish(format!("{} files in {}", files.len(), out.display()));
     Ok((vm.report, files))
 }
@@ -362,6 +401,7 @@ pub struct RunJob {
     /// The electrodes from a file instead of the scan's colour: centres (`x,y,z[,id]` per
     /// line, snapped onto the scan) or an `electrodes.json`.
     pub from: Option<PathBuf>,
+    pub outputs: OutputOptions,
 }
 
 impl RunJob {
@@ -380,6 +420,7 @@ impl RunJob {
             plane: crate::surface::fix::PlaneChoice::Auto,
             max_hole: None,
             from: None,
+            outputs: OutputOptions::default(),
         }
     }
 }
@@ -454,7 +495,7 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
     let fix_path = job.out.join("fix.json");
     let json = serde_json::to_string_pretty(&fix_report).expect("report serialises");
     crate::io::atomic::write_atomic(&fix_path, |w| std::io::Write::write_all(w, json.as_bytes()))?;
-    let (mesh_report, mut files) = mesh_surface(&fixed, &set, Some(h), (job.ratio, job.gradient), true, &job.out)?;
+    let (mesh_report, mut files) = mesh_surface(&fixed, &set, Some(h), (job.ratio, job.gradient), true, &job.out, &job.outputs)?;
     files.extend([fixed_path, fix_path]);
     if job.from.is_none() {
         files.push(job.out.join("overlay.png"));
@@ -529,4 +570,51 @@ pub fn fix_for_volume(
         kept.push(e);
     }
     Ok(FixedForVolume { surface, report, electrodes: kept, cut })
+}
+
+/// What `eitmesh forward` is asked for.
+#[derive(Debug, Clone)]
+pub struct ForwardJob {
+    /// The folder `run` or `mesh` wrote (its fwd_model.mat and mesh.vtu's units).
+    pub dir: PathBuf,
+    pub params: crate::forward::ForwardParams,
+    /// voltages.csv; default in `dir`.
+    pub out: Option<PathBuf>,
+}
+
+/// Solves the complete electrode model on a mesh folder's fwd_model.mat for every current
+/// pattern; writes voltages.csv (one row per pattern, one column per electrode, mean zero)
+/// and potential.vtu (the first pattern's potential, in mesh.vtu's units).
+pub fn forward(job: &ForwardJob) -> Result<(crate::forward::Forward, Vec<PathBuf>), PipelineError> {
+    let path = job.dir.join("fwd_model.mat");
+    let stage = Stage::start("read model");
+    let model = crate::io::mat::read_fwd_model(&path)?;
+    let units = crate::io::mat::mesh_files_units(&path);
+    stage.finish(format!("{} nodes, {} tets, {} electrodes", model.nodes.len(), model.tets.len(), model.electrode_ids.len()));
+    let stage = Stage::start("forward solve");
+    let solved = crate::forward::forward(&model, &job.params).map_err(|source| PipelineError::Forward { model: path.clone(), source })?;
+    stage.finish(format!(
+        "{} {:?} patterns of {} A, σ = {} S/m, z = {} Ω·m²",
+        solved.currents.len(),
+        job.params.pattern,
+        job.params.current,
+        job.params.sigma,
+        job.params.z_contact.unwrap_or(model.z_contact)
+    ));
+    let csv = job.out.clone().unwrap_or_else(|| job.dir.join("voltages.csv"));
+    let vtu = csv.with_file_name("potential.vtu");
+    crate::io::atomic::write_atomic(&csv, |w| {
+        use std::io::Write;
+        let names: Vec<String> = (1..=model.electrode_ids.len()).map(|k| format!("electrode-{k}")).collect();
+        writeln!(w, "{}", names.join(","))?;
+        for row in &solved.electrodes {
+            let cells: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
+            writeln!(w, "{}", cells.join(","))?;
+        }
+        Ok(())
+    })?;
+    let back = 1.0 / crate::mesh::Units::M.from_mm() * units.from_mm();
+    let mesh = crate::mesh::TetMesh { p: model.nodes.iter().map(|p| p.map(|x| x * back)).collect(), t: model.tets.clone(), ..Default::default() };
+    crate::io::vtu::write_vtu(&vtu, &mesh, &[Field::f64("potential", 1, solved.first_nodes.clone())], &[])?;
+    Ok((solved, vec![csv, vtu]))
 }

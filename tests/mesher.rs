@@ -1,5 +1,5 @@
 //! The spring mesher on a ball (analytic truth): valid, good and sliver-free; its outputs
-//! read back by VTK's readers and an independent Gmsh 4.1 parse; against TetGen's volume.
+//! read back by VTK's readers and an independent Gmsh 2.2 and 4.1 parse; against TetGen's volume.
 
 mod common;
 
@@ -146,13 +146,14 @@ fn a_gentler_gradient_gives_more_nodes_and_the_same_size_under_the_electrodes() 
 }
 
 #[test]
-fn outputs_are_read_by_vtk_and_as_gmsh_4_1() {
+fn outputs_are_read_by_vtk_and_as_gmsh_2_2_and_4_1() {
     let s = icosphere(50.0, 5);
-    let electrodes = ball_electrodes();
+    // Marker IDs with gaps, as when markers go unfound: the groups are still 1..N.
+    let electrodes: Vec<Electrode> = ball_electrodes().into_iter().zip([3, 7, 12, 40]).map(|(e, id)| Electrode { id, ..e }).collect();
     let vm = mesh_volume(&s, None, &electrodes, &MeshParams::new(3.0, 1.3), &|_, _| {}).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let set = ElectrodeSet::new(electrodes.clone(), Vec::new(), "mm", &Expect::Anything);
-    let files = eitmesh::pipeline::write_mesh_outputs(dir.path(), &vm, &set).unwrap();
+    let files = eitmesh::pipeline::write_mesh_outputs(dir.path(), &vm, &set, &Default::default()).unwrap();
     assert!(files.iter().all(|f| f.exists()));
 
     let vtu = vtk::read_file(&dir.path().join("mesh.vtu")).unwrap();
@@ -164,39 +165,28 @@ fn outputs_are_read_by_vtk_and_as_gmsh_4_1() {
     let vtp = vtk::read_file(&dir.path().join("boundary.vtp")).unwrap();
     assert_eq!(vtp.cell_types.len(), vm.mesh.faces.len());
 
-    // Gmsh 4.1 parsed here, independently of the writer: sections, groups and counts.
-    let text = std::fs::read_to_string(dir.path().join("mesh.msh")).unwrap();
-    let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(&lines[..3], &["$MeshFormat", "4.1 0 8", "$EndMeshFormat"]);
-    let start = lines.iter().position(|l| *l == "$PhysicalNames").unwrap();
-    let n: usize = lines[start + 1].parse().unwrap();
-    let names: Vec<&str> = lines[start + 2..start + 2 + n].to_vec();
-    assert!(names.contains(&"3 1 \"volume\"") && names.contains(&"2 1 \"skin\""));
-    for e in &electrodes {
-        assert!(names.contains(&format!("2 {} \"electrode-{}\"", 100 + e.id, e.id).as_str()));
-    }
-    let el = lines.iter().position(|l| *l == "$Elements").unwrap();
-    let header: Vec<usize> = lines[el + 1].split(' ').map(|x| x.parse().unwrap()).collect();
-    assert_eq!(header[1], vm.mesh.t.len() + vm.mesh.faces.len());
-    let (mut i, mut tets, mut tris) = (el + 2, 0, 0);
-    let nodes = vm.mesh.p.len();
-    for _ in 0..header[0] {
-        let b: Vec<usize> = lines[i].split(' ').map(|x| x.parse().unwrap()).collect();
-        let (dim, etype, count) = (b[0], b[2], b[3]);
-        for l in &lines[i + 1..i + 1 + count] {
-            let ids: Vec<usize> = l.split(' ').map(|x| x.parse().unwrap()).collect();
-            assert_eq!(ids.len(), if etype == 4 { 5 } else { 4 });
-            assert!(ids[1..].iter().all(|&k| (1..=nodes).contains(&k)));
+    // mesh.msh (2.2 by default, then 4.1) parsed here, independently of the writer: every
+    // group named as EIDORS wants it, electrode-k the k-th of electrodes.json, whatever its ID.
+    let mut options = eitmesh::pipeline::OutputOptions::default();
+    for version in ["2.2", "4.1"] {
+        let text = std::fs::read_to_string(dir.path().join("mesh.msh")).unwrap();
+        assert_eq!(&text.lines().take(3).collect::<Vec<_>>(), &["$MeshFormat", &format!("{version} 0 8"), "$EndMeshFormat"]);
+        let (p, groups) = read_msh(&dir.path().join("mesh.msh"));
+        assert_eq!(p, vm.mesh.p, "{version}");
+        assert_eq!(groups["volume"].len(), vm.mesh.t.len(), "{version}");
+        let names: Vec<String> = std::iter::once("skin".to_string()).chain((1..=electrodes.len()).map(|k| format!("electrode-{k}"))).chain(["volume".into()]).collect();
+        assert_eq!(groups.keys().cloned().collect::<std::collections::BTreeSet<_>>(), names.iter().cloned().collect(), "{version}");
+        for (k, e) in electrodes.iter().enumerate() {
+            let want: Vec<usize> = (0..vm.mesh.faces.len()).filter(|&f| vm.mesh.face_tag[f] == e.id as i32).collect();
+            let got = &groups[&format!("electrode-{}", k + 1)];
+            assert_eq!(got.len(), want.len(), "{version}: electrode-{} (ID {})", k + 1, e.id);
+            for (g, &f) in got.iter().zip(&want) {
+                assert_eq!(g[..], vm.mesh.faces[f].map(|i| i as usize)[..], "{version}");
+            }
         }
-        if dim == 3 {
-            tets += count
-        } else {
-            tris += count
-        }
-        i += count + 1;
+        options.msh = eitmesh::io::msh::MshVersion::V41;
+        eitmesh::pipeline::write_mesh_outputs(dir.path(), &vm, &set, &options).unwrap();
     }
-    assert_eq!((tets, tris), (vm.mesh.t.len(), vm.mesh.faces.len()));
-    assert_eq!(lines[i], "$EndElements");
 
     let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap()).unwrap();
     assert_eq!(report["tets"].as_u64().unwrap() as usize, vm.mesh.t.len());
@@ -276,33 +266,69 @@ fn level_set_agrees_with_vtk() {
     }
 }
 
-/// A Gmsh 4.1 file as our writer lays it out, parsed here on its own: the nodes, and the
-/// elements of each physical group (entity tag = physical tag).
-fn read_msh(path: &std::path::Path) -> (Vec<[f64; 3]>, std::collections::BTreeMap<(usize, usize), Vec<Vec<usize>>>) {
+/// A Gmsh file (2.2 or 4.1 ASCII) as a solver reads it, parsed here on its own: the nodes,
+/// and the elements (0-based node indices) of each physical group, by the group's name.
+fn read_msh(path: &std::path::Path) -> (Vec<[f64; 3]>, std::collections::BTreeMap<String, Vec<Vec<usize>>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    let nodes_at = lines.iter().position(|l| *l == "$Nodes").unwrap();
-    let n: usize = lines[nodes_at + 1].split(' ').nth(1).unwrap().parse().unwrap();
-    let first = nodes_at + 3 + n;
-    let p: Vec<[f64; 3]> = lines[first..first + n]
-        .iter()
-        .map(|l| {
-            let x: Vec<f64> = l.split(' ').map(|v| v.parse().unwrap()).collect();
-            [x[0], x[1], x[2]]
-        })
-        .collect();
-    let el = lines.iter().position(|l| *l == "$Elements").unwrap();
-    let blocks: usize = lines[el + 1].split(' ').next().unwrap().parse().unwrap();
-    let mut groups = std::collections::BTreeMap::new();
-    let mut i = el + 2;
-    for _ in 0..blocks {
-        let b: Vec<usize> = lines[i].split(' ').map(|x| x.parse().unwrap()).collect();
-        let (dim, tag, count) = (b[0], b[1], b[3]);
-        let elements: Vec<Vec<usize>> =
-            lines[i + 1..i + 1 + count].iter().map(|l| l.split(' ').skip(1).map(|x| x.parse::<usize>().unwrap() - 1).collect()).collect();
-        groups.insert((dim, tag), elements);
-        i += count + 1;
+    let version = lines[lines.iter().position(|l| *l == "$MeshFormat").unwrap() + 1].split(' ').next().unwrap().to_string();
+    let names_at = lines.iter().position(|l| *l == "$PhysicalNames").unwrap();
+    let mut names = std::collections::BTreeMap::new();
+    for l in &lines[names_at + 2..names_at + 2 + lines[names_at + 1].parse::<usize>().unwrap()] {
+        let mut w = l.splitn(3, ' ');
+        let (dim, tag): (usize, usize) = (w.next().unwrap().parse().unwrap(), w.next().unwrap().parse().unwrap());
+        names.insert((dim, tag), w.next().unwrap().trim_matches('"').to_string());
     }
+    let floats = |l: &str| -> Vec<f64> { l.split(' ').map(|v| v.parse().unwrap()).collect() };
+    let ints = |l: &str| -> Vec<usize> { l.split(' ').map(|v| v.parse().unwrap()).collect() };
+    let nodes_at = lines.iter().position(|l| *l == "$Nodes").unwrap();
+    let el = lines.iter().position(|l| *l == "$Elements").unwrap();
+    let mut groups: std::collections::BTreeMap<String, Vec<Vec<usize>>> = std::collections::BTreeMap::new();
+    let p: Vec<[f64; 3]> = if version == "2.2" {
+        let n: usize = lines[nodes_at + 1].parse().unwrap();
+        let p = lines[nodes_at + 2..nodes_at + 2 + n].iter().enumerate().map(|(i, l)| {
+            let x = floats(l);
+            assert_eq!(x[0] as usize, i + 1, "nodes numbered in order");
+            [x[1], x[2], x[3]]
+        });
+        let p = p.collect();
+        let count: usize = lines[el + 1].parse().unwrap();
+        for l in &lines[el + 2..el + 2 + count] {
+            // number type ntags physical elementary nodes...
+            let x = ints(l);
+            let dim = match x[1] {
+                2 => 2,
+                4 => 3,
+                t => panic!("element type {t}"),
+            };
+            let nodes: Vec<usize> = x[3 + x[2]..].iter().map(|i| i - 1).collect();
+            assert_eq!(nodes.len(), dim + 1);
+            groups.entry(names[&(dim, x[3])].clone()).or_default().push(nodes);
+        }
+        assert_eq!(lines[el + 2 + count], "$EndElements");
+        p
+    } else {
+        assert_eq!(version, "4.1");
+        let n: usize = lines[nodes_at + 1].split(' ').nth(1).unwrap().parse().unwrap();
+        let first = nodes_at + 3 + n;
+        let p = lines[first..first + n].iter().map(|l| {
+            let x = floats(l);
+            [x[0], x[1], x[2]]
+        });
+        let p = p.collect();
+        let blocks: usize = lines[el + 1].split(' ').next().unwrap().parse().unwrap();
+        let mut i = el + 2;
+        for _ in 0..blocks {
+            // Our writer's entity tag is its physical tag.
+            let b = ints(lines[i]);
+            let (dim, tag, count) = (b[0], b[1], b[3]);
+            let elements = lines[i + 1..i + 1 + count].iter().map(|l| ints(l)[1..].iter().map(|k| k - 1).collect());
+            groups.entry(names[&(dim, tag)].clone()).or_default().extend(elements);
+            i += count + 1;
+        }
+        assert_eq!(lines[i], "$EndElements");
+        p
+    };
     (p, groups)
 }
 
@@ -329,7 +355,7 @@ fn run_meshes_a_scan_without_colour_from_electrode_positions() {
     let set = eitmesh::io::electrodes_json::read_electrodes(&out.join("electrodes.json")).unwrap();
     assert_eq!(set.electrodes.len(), 33);
     let (p, groups) = read_msh(&out.join("mesh.msh"));
-    let tets = &groups[&(3, 1)];
+    let tets = &groups["volume"];
     for t in tets {
         let [a, b, c, d] = [0, 1, 2, 3].map(|k| p[t[k]]);
         assert!(volume(a, b, c, d) > 0.0, "tet {t:?} is not positive");
@@ -339,8 +365,8 @@ fn run_meshes_a_scan_without_colour_from_electrode_positions() {
         let (u, v) = ([0, 1, 2].map(|k| b[k] - a[k]), [0, 1, 2].map(|k| c[k] - a[k]));
         0.5 * ((u[1] * v[2] - u[2] * v[1]).powi(2) + (u[2] * v[0] - u[0] * v[2]).powi(2) + (u[0] * v[1] - u[1] * v[0]).powi(2)).sqrt()
     };
-    for e in &set.electrodes {
-        let faces = &groups[&(2, 100 + e.id as usize)];
+    for (k, e) in set.electrodes.iter().enumerate() {
+        let faces = &groups[&format!("electrode-{}", k + 1)];
         let got: f64 = faces.iter().map(area).sum();
         let disc = std::f64::consts::PI * e.radius * e.radius;
         assert!((got - disc).abs() < 0.01 * disc, "electrode {}: {got:.2} mm² against πr² = {disc:.2}", e.id);
@@ -409,7 +435,7 @@ fn run_takes_unseen_breast_scans_unaided() {
             assert!((e.radius - r).abs() <= 0.05 * r, "{name}: electrode {} radius {:.2} against {r:.2}", e.id, e.radius);
         }
         let (p, groups) = read_msh(&out.join("mesh.msh"));
-        let shapes: Vec<(f64, f64)> = groups[&(3, 1)].iter().map(|t| tet_shape(p[t[0]], p[t[1]], p[t[2]], p[t[3]])).collect();
+        let shapes: Vec<(f64, f64)> = groups["volume"].iter().map(|t| tet_shape(p[t[0]], p[t[1]], p[t[2]], p[t[3]])).collect();
         let mean = shapes.iter().map(|s| s.0).sum::<f64>() / shapes.len() as f64;
         let least = shapes.iter().map(|s| s.1).fold(180.0, f64::min);
         assert!(mean >= 0.90, "{name}: mean radius ratio {mean:.4}");
@@ -419,8 +445,8 @@ fn run_takes_unseen_breast_scans_unaided() {
             let (u, v) = ([0, 1, 2].map(|k| b[k] - a[k]), [0, 1, 2].map(|k| c[k] - a[k]));
             0.5 * ((u[1] * v[2] - u[2] * v[1]).powi(2) + (u[2] * v[0] - u[0] * v[2]).powi(2) + (u[0] * v[1] - u[1] * v[0]).powi(2)).sqrt()
         };
-        for e in &set.electrodes {
-            let got: f64 = groups[&(2, 100 + e.id as usize)].iter().map(area).sum();
+        for (k, e) in set.electrodes.iter().enumerate() {
+            let got: f64 = groups[&format!("electrode-{}", k + 1)].iter().map(area).sum();
             let disc = std::f64::consts::PI * e.radius * e.radius;
             assert!((got - disc).abs() < 0.01 * disc, "{name}: electrode {}: {got:.2} mm² against {disc:.2}", e.id);
         }

@@ -1,0 +1,148 @@
+//! The complete-electrode-model solve against exact answers: a bar with its two end faces as
+//! electrodes (resistance L/(σA) plus the two contact terms z/A, which P1 holds exactly),
+//! reciprocity, and EIDORS's own layout read back by Octave.
+
+mod common;
+
+use eitmesh::forward::{currents, forward, Cem, ForwardParams, Pattern};
+use eitmesh::mesh::EitModel;
+
+/// A bar [0, a] × [0, b] × [0, l] of n × m × k cubes, each cut into six positive tets;
+/// electrode 1 the face z = 0, electrode 2 the face z = l.
+fn bar(a: f64, b: f64, l: f64, (n, m, k): (usize, usize, usize)) -> EitModel {
+    let id = |i: usize, j: usize, q: usize| (i + (n + 1) * (j + (m + 1) * q)) as u32;
+    let mut nodes = Vec::new();
+    for q in 0..=k {
+        for j in 0..=m {
+            for i in 0..=n {
+                nodes.push([a * i as f64 / n as f64, b * j as f64 / m as f64, l * q as f64 / k as f64]);
+            }
+        }
+    }
+    let mut tets = Vec::new();
+    for q in 0..k {
+        for j in 0..m {
+            for i in 0..n {
+                let c = |di: usize, dj: usize, dq: usize| id(i + di, j + dj, q + dq);
+                // Kuhn's six tets along the diagonal from (0,0,0) to (1,1,1).
+                let (o, x) = (c(0, 0, 0), c(1, 1, 1));
+                for path in [[c(1, 0, 0), c(1, 1, 0)], [c(1, 0, 0), c(1, 0, 1)], [c(0, 1, 0), c(1, 1, 0)], [c(0, 1, 0), c(0, 1, 1)], [c(0, 0, 1), c(1, 0, 1)], [c(0, 0, 1), c(0, 1, 1)]] {
+                    let t = [o, path[0], path[1], x];
+                    let [p, r, s, u] = t.map(|v| nodes[v as usize]);
+                    let vol = eitmesh::geometry::measures::volume(p, r, s, u);
+                    tets.push(if vol > 0.0 { t } else { [t[1], t[0], t[2], t[3]] });
+                }
+            }
+        }
+    }
+    let mut boundary = Vec::new();
+    let mut tag = Vec::new();
+    for j in 0..m {
+        for i in 0..n {
+            for (q, e) in [(0, 1), (k, 2)] {
+                let (p, r, s, u) = (id(i, j, q), id(i + 1, j, q), id(i + 1, j + 1, q), id(i, j + 1, q));
+                boundary.extend([[p, r, s], [p, s, u]]);
+                tag.extend([e, e]);
+            }
+        }
+    }
+    let ground = id(n / 2, m / 2, k / 2);
+    EitModel {
+        electrode_centres: vec![[a / 2.0, b / 2.0, 0.0], [a / 2.0, b / 2.0, l]],
+        nodes,
+        tets,
+        boundary,
+        boundary_electrode: tag,
+        electrode_ids: vec![1, 2],
+        ground,
+        z_contact: 0.01,
+    }
+}
+
+#[test]
+fn a_bar_between_two_end_electrodes_has_the_exact_resistance() {
+    let (a, b, l) = (0.02, 0.03, 0.1);
+    for (sigma, z, cells) in [(0.3, 0.01, (2, 3, 5)), (2.0, 1e-4, (3, 2, 7)), (0.05, 0.5, (1, 1, 1))] {
+        let model = EitModel { z_contact: z, ..bar(a, b, l, cells) };
+        let cem = Cem::new(&model, &[sigma], z).unwrap();
+        let current = 1e-3;
+        let solved = cem.solve(&[vec![-current, current]]).unwrap();
+        let u = &solved[0].electrodes;
+        let area = a * b;
+        let want = current * (l / (sigma * area) + 2.0 * z / area);
+        let got = u[1] - u[0];
+        assert!(((got - want) / want).abs() < 1e-6, "σ {sigma}, z {z}: {got} V against {want} V");
+        assert!((cem.areas[0] - area).abs() < 1e-12 && (cem.areas[1] - area).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn a_bar_with_a_conductivity_per_tet_adds_its_layers_in_series() {
+    // Two layers along the bar, σ1 below l/2 and σ2 above: resistance l/2 (1/σ1 + 1/σ2)/A + 2z/A.
+    let (a, b, l) = (0.01, 0.01, 0.04);
+    let model = bar(a, b, l, (2, 2, 4));
+    let sigma: Vec<f64> = model.tets.iter().map(|t| if t.iter().map(|&v| model.nodes[v as usize][2]).sum::<f64>() / 4.0 < l / 2.0 { 0.2 } else { 0.8 }).collect();
+    let cem = Cem::new(&model, &sigma, model.z_contact).unwrap();
+    let u = &cem.solve(&[vec![-1.0, 1.0]]).unwrap()[0].electrodes;
+    let want = l / 2.0 * (1.0 / 0.2 + 1.0 / 0.8) / (a * b) + 2.0 * model.z_contact / (a * b);
+    assert!(((u[1] - u[0] - want) / want).abs() < 1e-6, "{} against {want}", u[1] - u[0]);
+}
+
+/// An EIT model of a ball meshed by our mesher, with six electrodes.
+fn ball_model() -> EitModel {
+    let s = common::icosphere(50.0, 5);
+    let electrodes: Vec<eitmesh::mesh::Electrode> = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]
+        .iter()
+        .enumerate()
+        .map(|(i, n)| eitmesh::mesh::Electrode { id: 2 * i as u32 + 3, code: String::new(), centre: n.map(|c| 50.0 * c), normal: *n, radius: 8.0, confidence: 1.0 })
+        .collect();
+    let vm = eitmesh::volume::mesher::mesh_volume(&s, None, &electrodes, &eitmesh::volume::mesher::MeshParams::new(3.0, 1.3), &|_, _| {}).unwrap();
+    EitModel::new(&vm.mesh, &electrodes, 1e-3, 0.01).unwrap()
+}
+
+#[test]
+fn the_transfer_impedances_are_reciprocal_and_the_currents_balance() {
+    let model = ball_model();
+    let cem = Cem::new(&model, &[0.3], 0.01).unwrap();
+    let n = model.electrode_ids.len();
+    // One unit current out of electrode 1 and into each other in turn: the columns of the
+    // transfer impedance matrix, which must be symmetric.
+    let patterns: Vec<Vec<f64>> = (1..n).map(|j| (0..n).map(|e| if e == 0 { -1.0 } else if e == j { 1.0 } else { 0.0 }).collect()).collect();
+    let solved = cem.solve(&patterns).unwrap();
+    let z = |i: usize, j: usize| solved[j - 1].electrodes[i] - solved[j - 1].electrodes[0];
+    let scale = (1..n).map(|i| z(i, i).abs()).fold(0.0, f64::max);
+    for i in 1..n {
+        for j in 1..n {
+            assert!((z(i, j) - z(j, i)).abs() < 1e-9 * scale, "Z[{i}][{j}] = {} against Z[{j}][{i}] = {}", z(i, j), z(j, i));
+        }
+    }
+    // The currents through the contacts, (U_l − u)/z over each electrode, are the ones driven.
+    let faces = model.electrode_faces();
+    for (p, s) in patterns.iter().zip(&solved) {
+        for (l, f) in faces.iter().enumerate() {
+            let through: f64 = f
+                .iter()
+                .map(|t| {
+                    let area = eitmesh::geometry::measures::triangle_area(&model.nodes, *t);
+                    let mean_u = t.iter().map(|&v| s.nodes[v as usize]).sum::<f64>() / 3.0;
+                    area * (s.electrodes[l] - mean_u) / 0.01
+                })
+                .sum();
+            assert!((through - p[l]).abs() < 1e-9, "electrode {l}: {through} A through the contact against {} A", p[l]);
+        }
+    }
+}
+
+#[test]
+fn forward_gives_mean_zero_potentials_for_eidors_patterns() {
+    let model = ball_model();
+    let solved = forward(&model, &ForwardParams::default()).unwrap();
+    assert_eq!(solved.currents, currents(Pattern::Adjacent, 6, 1e-3));
+    for (row, p) in solved.electrodes.iter().zip(&solved.currents) {
+        assert!(row.iter().sum::<f64>().abs() < 1e-12);
+        // Current leaves at the −I electrode, which is the lowest; enters at the +I one, the highest.
+        let low = p.iter().position(|&i| i < 0.0).unwrap();
+        let high = p.iter().position(|&i| i > 0.0).unwrap();
+        assert!(row.iter().all(|&u| u >= row[low] && u <= row[high]), "{row:?}");
+    }
+}
