@@ -90,13 +90,18 @@ fn a_bar_with_a_conductivity_per_tet_adds_its_layers_in_series() {
 
 /// An EIT model of a ball meshed by our mesher, with six electrodes.
 fn ball_model() -> EitModel {
-    let s = common::icosphere(50.0, 5);
+    ball_model_at(5, 3.0, 1.3)
+}
+
+/// The ball of [`ball_model`] from an icosphere of `level`, at edge length `h` and `ratio`.
+fn ball_model_at(level: u32, h: f64, ratio: f64) -> EitModel {
+    let s = common::icosphere(50.0, level);
     let electrodes: Vec<eitmesh::mesh::Electrode> = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]
         .iter()
         .enumerate()
         .map(|(i, n)| eitmesh::mesh::Electrode { id: 2 * i as u32 + 3, code: String::new(), centre: n.map(|c| 50.0 * c), normal: *n, radius: 8.0, confidence: 1.0 })
         .collect();
-    let vm = eitmesh::volume::mesher::mesh_volume(&s, None, &electrodes, &eitmesh::volume::mesher::MeshParams::new(3.0, 1.3), &|_, _| {}).unwrap();
+    let vm = eitmesh::volume::mesher::mesh_volume(&s, None, &electrodes, &eitmesh::volume::mesher::MeshParams::new(h, ratio), &|_, _| {}).unwrap();
     EitModel::new(&vm.mesh, &electrodes, 1e-3, 0.01).unwrap()
 }
 
@@ -145,4 +150,108 @@ fn forward_gives_mean_zero_potentials_for_eidors_patterns() {
         let high = p.iter().position(|&i| i > 0.0).unwrap();
         assert!(row.iter().all(|&u| u >= row[low] && u <= row[high]), "{row:?}");
     }
+}
+
+/// Runs Octave on `script`; the tests need it (Debian package `octave`, which `.ci/install` installs).
+fn octave(script: &str) -> String {
+    let out = std::process::Command::new("octave")
+        .args(["--no-gui", "--quiet", "--no-window-system", "--eval", script])
+        .output()
+        .expect("octave runs (apt-get install octave, as .ci/install does)");
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "octave failed:\n{text}\n{}", String::from_utf8_lossy(&out.stderr));
+    text
+}
+
+/// fwd_model.mat as Octave loads it: every field of EIDORS's layout, in metres, the
+/// electrodes in the order of electrodes.json with their marker IDs beside, each electrode's
+/// faces the boundary triangles of its group, the ground node on no electrode.
+#[test]
+fn fwd_model_mat_loads_in_octave_with_eidors_fields() {
+    let model = ball_model();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("fwd_model.mat");
+    eitmesh::io::mat::write_fwd_model(&path, &model, "ball", "eitmesh test", "mm").unwrap();
+    let script = format!(
+        r#"load('{}');
+        f = fwd_model;
+        want = {{'type','name','nodes','elems','boundary','boundary_numbers','gnd_node','electrode','mat_idx','normalize_measurements','solve','jacobian','system_mat'}};
+        for k = 1:numel(want); if ~isfield(f, want{{k}}); printf('missing %s\n', want{{k}}); end; end
+        printf('type %s name %s solve %s jacobian %s system_mat %s units %s\n', f.type, f.name, f.solve, f.jacobian, f.system_mat, units);
+        printf('sizes %d %d %d %d %d %d %d\n', size(f.nodes), size(f.elems), size(f.boundary), numel(f.electrode));
+        printf('normalize %d gnd %d matidx %d\n', f.normalize_measurements, f.gnd_node, numel(f.mat_idx{{1}}));
+        printf('ids'); printf(' %d', electrode_ids); printf('\n');
+        printf('nodes %.17g %.17g %.17g\n', f.nodes(end,:));
+        printf('elem %d %d %d %d\n', f.elems(end,:));
+        for e = 1:numel(f.electrode)
+          el = f.electrode(e);
+          on_gnd = any(el.nodes == f.gnd_node);
+          same = isequal(unique(el.faces(:)), el.nodes(:));
+          printf('electrode %d faces %d z %g gnd %d nodes_match %d\n', e, size(el.faces,1), el.z_contact, on_gnd, same);
+        end"#,
+        path.display()
+    );
+    let text = octave(&script);
+    assert!(!text.contains("missing"), "{text}");
+    assert!(text.contains("type fwd_model name ball solve eidors_default jacobian eidors_default system_mat eidors_default units m"), "{text}");
+    let (n, t, b) = (model.nodes.len(), model.tets.len(), model.boundary.len());
+    assert!(text.contains(&format!("sizes {n} 3 {t} 4 {b} 3 6")), "{text}");
+    assert!(text.contains(&format!("normalize 0 gnd {} matidx {t}", model.ground + 1)), "{text}");
+    assert!(text.contains("ids 3 5 7 9 11 13"), "{text}");
+    let last = model.nodes[n - 1];
+    let node_line = text.lines().find(|l| l.starts_with("nodes ")).unwrap();
+    let got: Vec<f64> = node_line.split(' ').skip(1).map(|x| x.parse().unwrap()).collect();
+    assert_eq!(got, last.to_vec(), "coordinates in metres, to the last bit");
+    let tet = model.tets[t - 1].map(|i| i + 1);
+    assert!(text.contains(&format!("elem {} {} {} {}", tet[0], tet[1], tet[2], tet[3])), "{text}");
+    let faces = model.electrode_faces();
+    for (e, f) in faces.iter().enumerate() {
+        assert!(text.contains(&format!("electrode {} faces {} z 0.01 gnd 0 nodes_match 1", e + 1, f.len())), "{text}");
+    }
+    // And read back by our own reader, the same model.
+    let back = eitmesh::io::mat::read_fwd_model(&path).unwrap();
+    assert_eq!((back.nodes, back.tets, back.boundary, back.boundary_electrode, back.ground), (model.nodes, model.tets, model.boundary, model.boundary_electrode, model.ground));
+}
+
+/// mesh_pyeit.npz through examples/pyeit_forward.py, as a user runs it: pyEIT takes it with
+/// no glue and its voltages (point electrodes) carry the signs of ours (complete electrodes):
+/// the current's way out lowest and way in highest on every pattern, and every electrode not
+/// driven with a potential of the sign of ours.
+#[test]
+fn mesh_pyeit_npz_runs_in_pyeit_with_the_signs_of_our_solve() {
+    // Coarse: pyEIT assembles tet by tet in Python.
+    let model = ball_model_at(4, 5.0, 1.0);
+    eprintln!("{} nodes, {} tets", model.nodes.len(), model.tets.len());
+    let dir = tempfile::tempdir().unwrap();
+    let npz = dir.path().join("mesh_pyeit.npz");
+    eitmesh::io::npz::write_pyeit(&npz, &model).unwrap();
+    let csv = dir.path().join("pyeit.csv");
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/pyeit_forward.py");
+    let python = common::python();
+    let out = std::process::Command::new(&python)
+        .arg(&script)
+        .arg(&npz)
+        .arg(&csv)
+        .output()
+        .unwrap_or_else(|e| panic!("{}: {e} (bash .ci/install makes target/venv with pyEIT; or set EITMESH_PYTHON)", python.display()));
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let theirs: Vec<Vec<f64>> = std::fs::read_to_string(&csv).unwrap().lines().map(|l| l.split(',').map(|x| x.trim().parse().unwrap()).collect()).collect();
+    let ours = forward(&model, &ForwardParams::default()).unwrap().electrodes;
+    let n = ours.len();
+    assert_eq!(theirs.len(), n);
+    let mut compared = 0;
+    for k in 0..n {
+        let (out_of, into) = (k, (k + 1) % n);
+        for row in [&theirs[k], &ours[k]] {
+            assert!(row.iter().all(|&u| u >= row[out_of] && u <= row[into]), "pattern {}: {row:?}", k + 1);
+        }
+        // The electrodes not driven that carry a potential (not the ones the symmetry zeroes).
+        let idle: Vec<usize> = (0..n).filter(|&e| e != out_of && e != into).collect();
+        let most = idle.iter().fold(0.0f64, |a, &e| a.max(ours[k][e].abs()));
+        for &e in idle.iter().filter(|&&e| ours[k][e].abs() > 0.3 * most) {
+            assert_eq!(theirs[k][e].signum(), ours[k][e].signum(), "pattern {}, electrode {}: pyEIT {} V, ours {} V", k + 1, e + 1, theirs[k][e], ours[k][e]);
+            compared += 1;
+        }
+    }
+    assert!(compared >= n, "{compared} potentials compared");
 }

@@ -21,3 +21,9 @@ pub const BIN: &str = env!("CARGO_BIN_EXE_eitmesh");
 pub fn eitmesh<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> std::process::Output {
     std::process::Command::new(BIN).args(args).output().expect("the eitmesh binary runs")
 }
+
+/// The Python with pyEIT the tests run: `$EITMESH_PYTHON`, else the virtual environment
+/// `.ci/install` makes (`target/venv`).
+pub fn python() -> PathBuf {
+    std::env::var_os("EITMESH_PYTHON").map(PathBuf::from).unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/venv/bin/python"))
+}
