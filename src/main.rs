@@ -71,11 +71,15 @@ struct OutputArgs {
     /// Contact impedance of the electrodes in fwd_model.mat, Ω·m².
     #[arg(long, default_value_t = eitmesh::pipeline::Z_CONTACT, value_parser = parse_z_contact)]
     z_contact: f64,
+    /// Skip the forward check (report.json's `forward`: reciprocity, and the voltages' change
+    /// with every tet split into eight; about 1 s at the default size, 8 s at 280k tets).
+    #[arg(long)]
+    no_forward_check: bool,
 }
 
 impl OutputArgs {
     fn options(&self) -> eitmesh::pipeline::OutputOptions {
-        eitmesh::pipeline::OutputOptions { msh: self.msh, units: self.units, z_contact: self.z_contact }
+        eitmesh::pipeline::OutputOptions { msh: self.msh, units: self.units, z_contact: self.z_contact, forward_check: !self.no_forward_check }
     }
 }
 
@@ -260,6 +264,9 @@ enum Command {
         /// The voltages' file (default DIR/voltages.csv); potential.vtu goes beside it.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Also check the mesh: reciprocity, and the voltages' change with every tet split into eight.
+        #[arg(long)]
+        check: bool,
     },
     /// Write a printable sheet of markers (SVG, true scale).
     Markers {
@@ -546,9 +553,14 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             }
             Ok(())
         }
-        Command::Forward { dir, pattern, current, sigma, z_contact, out } => {
+        Command::Forward { dir, pattern, current, sigma, z_contact, out, check } => {
             let params = eitmesh::forward::ForwardParams { pattern, current, sigma, z_contact };
-            let (solved, files) = pipeline::forward(&pipeline::ForwardJob { dir, params, out })?;
+            let (solved, files) = pipeline::forward(&pipeline::ForwardJob { dir: dir.clone(), params, out })?;
+            if check {
+                let model = io::mat::read_fwd_model(&dir.join("fwd_model.mat"))?;
+                let c = eitmesh::forward::check::forward_check(&model, sigma)?;
+                println!("reciprocity error {:.1e}; {} ({} CG iterations on {} tets)", c.reciprocity_error, c.verdict, c.iterations, c.refined_tets);
+            }
             let most = solved.electrodes.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
             println!("{} patterns on {} electrodes: potentials up to {most:.4} V", solved.currents.len(), solved.areas.len());
             for f in files {

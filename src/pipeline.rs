@@ -142,6 +142,8 @@ pub struct OutputOptions {
     pub units: crate::mesh::Units,
     /// Contact impedance written into fwd_model.mat, Ω·m².
     pub z_contact: f64,
+    /// Check the mesh by the forward solve (report.json's `forward`).
+    pub forward_check: bool,
 }
 
 /// EIDORS's default contact impedance (`gmsh_mk_fwd_model`), Ω·m².
@@ -149,7 +151,7 @@ pub const Z_CONTACT: f64 = 0.01;
 
 impl Default for OutputOptions {
     fn default() -> Self {
-        OutputOptions { msh: crate::io::msh::MshVersion::V22, units: crate::mesh::Units::Mm, z_contact: Z_CONTACT }
+        OutputOptions { msh: crate::io::msh::MshVersion::V22, units: crate::mesh::Units::Mm, z_contact: Z_CONTACT, forward_check: true }
     }
 }
 
@@ -178,6 +180,15 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
     };
     let model = crate::mesh::EitModel::new(m, &electrodes.electrodes, crate::mesh::Units::M.from_mm(), options.z_contact)
         .map_err(|e| crate::io::IoError::Write { path: files[6].clone(), source: std::io::Error::other(format!("no EIT model: {e}")) })?;
+    let forward = if options.forward_check {
+        let stage = Stage::start("forward check");
+        let check = crate::forward::check::forward_check(&model, crate::forward::ForwardParams::default().sigma)
+            .map_err(|source| PipelineError::Forward { model: files[6].clone(), source })?;
+        stage.finish(format!("reciprocity error {:.1e}; {}", check.reciprocity_error, check.verdict));
+        Some(check)
+    } else {
+        None
+    };
     // The mesh's two large files are written side by side.
     let (vtu, rest) = rayon::join(
         || -> Result<(), PipelineError> {
@@ -191,13 +202,16 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
         },
         || -> Result<(), PipelineError> {
             crate::io::msh::write_msh(&files[2], m, &electrodes.electrodes, &meta, options.msh)?;
-            let name = dir.file_name().map_or("eitmesh".into(), |n| n.to_string_lossy().into_owned());
-            crate::io::mat::write_fwd_model(&files[6], &model, &name, &meta.describe(), options.units.symbol())?;
+            crate::io::mat::write_fwd_model(&files[6], &model, "eitmesh", &meta.describe(), options.units.symbol())?;
             crate::io::npz::write_pyeit(&files[7], &model)?;
             let boundary = crate::mesh::SurfaceMesh::new(written.p.clone(), m.faces.clone());
             crate::io::vtp::write_vtp(&files[1], &boundary, &[], &[Field::i32("electrode", m.face_tag.clone())])?;
             write_electrodes(&files[3], electrodes)?;
-            let json = serde_json::to_string_pretty(&vm.report).expect("report serialises");
+            let mut report = serde_json::to_value(&vm.report).expect("report serialises");
+            if let (Some(check), Some(map)) = (&forward, report.as_object_mut()) {
+                map.insert("forward".into(), serde_json::to_value(check).expect("check serialises"));
+            }
+            let json = serde_json::to_string_pretty(&report).expect("report serialises");
             crate::io::atomic::write_atomic(&files[4], |w| std::io::Write::write_all(w, json.as_bytes()))?;
             crate::io::quality_png::write_quality_png(&files[5], &vm.first_radius_ratio, &vm.radius_ratio)?;
             Ok(())

@@ -175,7 +175,7 @@ fn run_on_a_scan_with_no_markers_stops_before_fixing_and_meshing() {
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("fran_cut.obj: no electrode marker identified") && stderr.contains("--from"), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
-    for file in ["fixed.vtp", "mesh.vtu", "mesh.msh", "electrodes.json"] {
+    for file in ["fixed.vtp", "mesh.vtu", "mesh.msh", "fwd_model.mat", "mesh_pyeit.npz", "electrodes.json"] {
         assert!(!out_dir.join(file).exists(), "{file} written");
     }
 }

@@ -250,7 +250,7 @@ fn run_takes_the_phantom_scan_to_a_tagged_volume_mesh() {
     let run =
         std::process::Command::new(common::BIN).arg("run").arg(dir.path().join("scan.obj")).arg("--out").arg(&out).args(["--expect", "32"]).output().unwrap();
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    for f in ["mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png", "fixed.vtp", "fix.json", "overlay.png"] {
+    for f in ["mesh.vtu", "boundary.vtp", "mesh.msh", "fwd_model.mat", "mesh_pyeit.npz", "electrodes.json", "report.json", "quality.png", "fixed.vtp", "fix.json", "overlay.png"] {
         assert!(out.join(f).exists(), "{f} missing");
     }
     let vtk = eitmesh::bridge::vtk::read_file(&out.join("mesh.vtu")).unwrap();
@@ -287,7 +287,16 @@ fn run_takes_the_phantom_scan_to_a_tagged_volume_mesh() {
     let again = dir.path().join("again");
     let run = std::process::Command::new(common::BIN).arg("run").arg(dir.path().join("scan.obj")).arg("--out").arg(&again).output().unwrap();
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    assert!(std::fs::read(out.join("mesh.vtu")).unwrap() == std::fs::read(again.join("mesh.vtu")).unwrap(), "two runs gave different meshes");
+    for f in ["mesh.vtu", "mesh.msh", "fwd_model.mat", "mesh_pyeit.npz"] {
+        assert!(std::fs::read(out.join(f)).unwrap() == std::fs::read(again.join(f)).unwrap(), "two runs gave different {f}");
+    }
+    // The forward check: reciprocal to round-off, and a change on refinement that is neither
+    // nothing nor gross (2.9 % measured at the default h).
+    let fwd = &report["forward"];
+    assert!(fwd["reciprocity_error"].as_f64().unwrap() < 1e-9, "{fwd}");
+    let change = fwd["refinement_change"].as_f64().unwrap();
+    assert!(change > 1e-4 && change < 0.1, "{fwd}");
+    assert_eq!(fwd["refined_tets"].as_u64().unwrap(), 8 * report["tets"].as_u64().unwrap());
 }
 
 /// `eitmesh run` with `args` on a phantom written to a new folder (its output in `out`

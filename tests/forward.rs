@@ -255,3 +255,31 @@ fn mesh_pyeit_npz_runs_in_pyeit_with_the_signs_of_our_solve() {
     }
     assert!(compared >= n, "{compared} potentials compared");
 }
+
+/// The refined solve of the forward check (conjugate gradients with a two-grid cycle) gives
+/// what a direct factor of the refined system gives; on the bar, whose exact potential is
+/// linear, refinement changes nothing.
+#[test]
+fn the_refined_solve_matches_a_direct_factor_and_the_bar_does_not_change() {
+    use eitmesh::forward::red_refinement::red_refinement;
+    use eitmesh::forward::two_grid::solve_refined;
+    let model = ball_model_at(4, 5.0, 1.0);
+    let patterns = currents(Pattern::Adjacent, model.electrode_ids.len(), 1e-3);
+    let cem = Cem::new(&model, &[0.3], model.z_contact).unwrap();
+    let (fine, parents) = red_refinement(&model);
+    assert_eq!(fine.tets.len(), 8 * model.tets.len());
+    let (iterative, iterations) = solve_refined(&model, &cem, &fine, &parents, 0.3, &patterns).unwrap();
+    let direct = Cem::new(&fine, &[0.3], fine.z_contact).unwrap().solve(&patterns).unwrap();
+    let scale = direct.iter().flat_map(|d| &d.electrodes).fold(0.0f64, |a, u| a.max(u.abs()));
+    for (it, d) in iterative.iter().zip(&direct) {
+        for (a, b) in it.iter().zip(&d.electrodes) {
+            assert!((a - b).abs() < 1e-8 * scale, "{a} against {b} ({iterations} iterations)");
+        }
+    }
+    assert!(iterations < 60, "{iterations} iterations");
+
+    let bar = bar(0.02, 0.03, 0.1, (2, 3, 5));
+    let check = eitmesh::forward::check::forward_check(&bar, 0.3).unwrap();
+    assert!(check.refinement_change < 1e-9 && check.reciprocity_error < 1e-12, "{check:?}");
+    assert!(check.verdict.starts_with("fine enough"), "{}", check.verdict);
+}

@@ -62,10 +62,17 @@ fn gradients(a: [f64; 3], b: [f64; 3], c: [f64; 3], d: [f64; 3]) -> Option<([[f6
     Some(([g0, g[0], g[1], g[2]], volume(a, b, c, d)))
 }
 
-impl Cem {
-    /// Assembles and factors the system for conductivity `sigma` (one value, or one per tet)
-    /// and contact impedance `z` on every electrode.
-    pub fn new(mesh: &EitModel, sigma: &[f64], z: f64) -> Result<Cem, CemError> {
+/// The system's lower triangle (the ground node's row and column left out: unknowns are the
+/// other nodes in order, then the electrodes), and each electrode's area.
+pub struct System {
+    pub lower: SparseColMat<usize, f64>,
+    pub areas: Vec<f64>,
+}
+
+/// Assembles the system for conductivity `sigma` (one value, or one per tet) and contact
+/// impedance `z` on every electrode.
+pub fn system(mesh: &EitModel, sigma: &[f64], z: f64) -> Result<System, CemError> {
+    {
         let faces_of = mesh.electrode_faces();
         let (n, l) = (mesh.nodes.len(), faces_of.len());
         if l == 0 {
@@ -130,9 +137,23 @@ impl Cem {
             push(ue, ue, areas[e] / z);
         }
         let size = n - 1 + l;
-        let matrix = SparseColMat::<usize, f64>::try_new_from_triplets(size, size, &entries).map_err(|e| CemError::Factor(format!("{e:?}")))?;
-        let llt = matrix.sp_cholesky(faer::Side::Lower).map_err(|e| CemError::Factor(format!("{e:?}")))?;
-        Ok(Cem { llt, nodes: n, electrodes: l, ground: g, areas })
+        let lower = SparseColMat::<usize, f64>::try_new_from_triplets(size, size, &entries).map_err(|e| CemError::Factor(format!("{e:?}")))?;
+        Ok(System { lower, areas })
+    }
+}
+
+impl Cem {
+    /// Assembles and factors the system for conductivity `sigma` (one value, or one per tet)
+    /// and contact impedance `z` on every electrode.
+    pub fn new(mesh: &EitModel, sigma: &[f64], z: f64) -> Result<Cem, CemError> {
+        let System { lower, areas } = system(mesh, sigma, z)?;
+        let llt = lower.sp_cholesky(faer::Side::Lower).map_err(|e| CemError::Factor(format!("{e:?}")))?;
+        Ok(Cem { llt, nodes: mesh.nodes.len(), electrodes: areas.len(), ground: mesh.ground as usize, areas })
+    }
+
+    /// Solves the system for right-hand sides in the unknowns' numbering, in place.
+    pub fn solve_in_place(&self, x: faer::MatMut<'_, f64>) {
+        self.llt.solve_in_place(x);
     }
 
     /// The potentials for each pattern of electrode currents (A, summing to zero).

@@ -2,7 +2,10 @@
 //! complete electrode model, and the check that the mesh is fine enough for them.
 
 pub mod cem;
+pub mod check;
 pub mod patterns;
+pub mod red_refinement;
+pub mod two_grid;
 
 pub use cem::{Cem, CemError, Potentials};
 pub use patterns::{currents, Pattern};

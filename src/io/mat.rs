@@ -94,6 +94,14 @@ pub fn write_fwd_model(path: &Path, model: &EitModel, name: &str, about: &str, m
     };
     let tmp_str = tmp.to_str().ok_or_else(|| fail("the path is not UTF-8".into()))?;
     matrw::save_matfile_v7(tmp_str, variables(model, name, about, mesh_units), true).map_err(|e| fail(e.to_string()))?;
+    // The header's free text carries the time of writing; ours does not, so the same mesh
+    // gives the same bytes.
+    let text = format!("MATLAB 5.0 MAT-file, Platform: GLNXA64, Created by: eitmesh {}", env!("CARGO_PKG_VERSION"));
+    {
+        use std::io::{Seek, Write};
+        let mut f = std::fs::OpenOptions::new().write(true).open(&tmp).map_err(|e| fail(e.to_string()))?;
+        f.seek(std::io::SeekFrom::Start(0)).and_then(|_| f.write_all(format!("{text:<116}").as_bytes())).map_err(|e| fail(e.to_string()))?;
+    }
     let back = matrw::load_matfile(tmp_str).map_err(|e| fail(format!("the file written does not read back: {e}")))?;
     let rows = back["fwd_model"]["elems"].dim();
     if rows != [model.tets.len(), 4] {
