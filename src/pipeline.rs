@@ -180,7 +180,18 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
     };
     let model = crate::mesh::EitModel::new(m, &electrodes.electrodes, crate::mesh::Units::M.from_mm(), options.z_contact)
         .map_err(|e| crate::io::IoError::Write { path: files[6].clone(), source: std::io::Error::other(format!("no EIT model: {e}")) })?;
-    let forward = if options.forward_check {
+    // Without electrodes there is nothing for a solver: no model, no check.
+    let eit = !electrodes.electrodes.is_empty();
+    if !eit {
+        log::info!("no electrodes: fwd_model.mat, mesh_pyeit.npz and the forward check are left out");
+        // Those of an earlier mesh in this folder would no longer match it.
+        for f in &files[6..] {
+            if f.exists() {
+                std::fs::remove_file(f).map_err(|source| crate::io::IoError::Write { path: f.clone(), source })?;
+            }
+        }
+    }
+    let forward = if options.forward_check && eit {
         let stage = Stage::start("forward check");
         let check = crate::forward::check::forward_check(&model, crate::forward::ForwardParams::default().sigma)
             .map_err(|source| PipelineError::Forward { model: files[6].clone(), source })?;
@@ -202,8 +213,10 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
         },
         || -> Result<(), PipelineError> {
             crate::io::msh::write_msh(&files[2], m, &electrodes.electrodes, &meta, options.msh)?;
-            crate::io::mat::write_fwd_model(&files[6], &model, "eitmesh", &meta.describe(), options.units.symbol())?;
-            crate::io::npz::write_pyeit(&files[7], &model)?;
+            if eit {
+                crate::io::mat::write_fwd_model(&files[6], &model, "eitmesh", &meta.describe(), options.units.symbol())?;
+                crate::io::npz::write_pyeit(&files[7], &model)?;
+            }
             let boundary = crate::mesh::SurfaceMesh::new(written.p.clone(), m.faces.clone());
             crate::io::vtp::write_vtp(&files[1], &boundary, &[], &[Field::i32("electrode", m.face_tag.clone())])?;
             write_electrodes(&files[3], electrodes)?;
@@ -219,7 +232,7 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
     );
     vtu?;
     rest?;
-    Ok(files.to_vec())
+    Ok(files.into_iter().filter(|f| eit || !f.ends_with("fwd_model.mat") && !f.ends_with("mesh_pyeit.npz")).collect())
 }
 
 /// What `eitmesh mesh` is asked for.

@@ -283,3 +283,61 @@ fn the_refined_solve_matches_a_direct_factor_and_the_bar_does_not_change() {
     assert!(check.refinement_change < 1e-9 && check.reciprocity_error < 1e-12, "{check:?}");
     assert!(check.verdict.starts_with("fine enough"), "{}", check.verdict);
 }
+
+/// The potential on a ball's surface (radius `r`, conductivity σ) from a point current `i`
+/// into surface point `s`, at surface point `x`, up to a constant: the Neumann series
+/// Σ (2n+1)/n P_n(cos γ) · i/(4πσr) summed in closed form (Σ P_n = r/d, Σ P_n/n =
+/// ln(2/(1 − t + √(2 − 2t)))).
+fn sphere_point_source(r: f64, sigma: f64, i: f64, s: [f64; 3], x: [f64; 3]) -> f64 {
+    let d = ((0..3).map(|k| (x[k] - s[k]).powi(2)).sum::<f64>()).sqrt();
+    let t = ((0..3).map(|k| x[k] * s[k]).sum::<f64>() / (r * r)).clamp(-1.0, 1.0);
+    i / (4.0 * std::f64::consts::PI * sigma * r) * (2.0 * r / d + (2.0 / (1.0 - t + (2.0 - 2.0 * t).sqrt())).ln())
+}
+
+/// Small electrodes (r = 1 mm) on a ball (r = 20 mm) against point sources on a sphere: the
+/// potentials of the electrodes not driven (relative to their mean) match the analytic ones,
+/// under 0.5 % at the finer h and falling by at least 1.67× as h halves.
+#[test]
+fn small_electrodes_on_a_ball_match_point_sources_on_a_sphere() {
+    let (radius, er) = (20.0, 1.0);
+    let s = common::icosphere(radius, 6);
+    let directions: Vec<[f64; 3]> = (0..8)
+        .map(|k| {
+            let a = k as f64 * std::f64::consts::PI / 4.0;
+            let z: f64 = if k % 2 == 0 { 0.3 } else { -0.2 };
+            let c = (1.0 - z * z).sqrt();
+            [c * a.cos(), c * a.sin(), z]
+        })
+        .collect();
+    let electrodes: Vec<eitmesh::mesh::Electrode> = directions
+        .iter()
+        .enumerate()
+        .map(|(i, n)| eitmesh::mesh::Electrode { id: i as u32 + 1, code: String::new(), centre: n.map(|c| radius * c), normal: *n, radius: er, confidence: 1.0 })
+        .collect();
+    let sigma = 0.3;
+    let mut errors = Vec::new();
+    for h in [0.8, 0.4] {
+        let vm = eitmesh::volume::mesher::mesh_volume(&s, None, &electrodes, &eitmesh::volume::mesher::MeshParams::new(h, 2.0), &|_, _| {}).unwrap();
+        let model = EitModel::new(&vm.mesh, &electrodes, 1e-3, 1e-4).unwrap();
+        let solved = forward(&model, &ForwardParams { sigma, ..ForwardParams::default() }).unwrap();
+        let (mut diff, mut norm) = (0.0, 0.0);
+        for (p, got) in solved.currents.iter().zip(&solved.electrodes) {
+            let out_of = p.iter().position(|&i| i < 0.0).unwrap();
+            let into = p.iter().position(|&i| i > 0.0).unwrap();
+            let idle: Vec<usize> = (0..8).filter(|&e| e != out_of && e != into).collect();
+            let at = |e: usize| electrodes[e].centre.map(|c| c * 1e-3);
+            let want: Vec<f64> = idle.iter().map(|&e| sphere_point_source(radius * 1e-3, sigma, 1e-3, at(into), at(e)) - sphere_point_source(radius * 1e-3, sigma, 1e-3, at(out_of), at(e))).collect();
+            let mean_want = want.iter().sum::<f64>() / want.len() as f64;
+            let mean_got = idle.iter().map(|&e| got[e]).sum::<f64>() / idle.len() as f64;
+            for (k, &e) in idle.iter().enumerate() {
+                diff += ((got[e] - mean_got) - (want[k] - mean_want)).powi(2);
+                norm += (want[k] - mean_want).powi(2);
+            }
+        }
+        errors.push(((diff / norm).sqrt(), vm.mesh.t.len()));
+    }
+    eprintln!("relative errors (error, tets): {errors:?}");
+    // Measured: 0.45 % at h = 0.8 mm (45k tets), 0.18 % at 0.4 (339k): 2.5× per halving.
+    assert!(errors[1].0 < 0.6 * errors[0].0, "{errors:?}");
+    assert!(errors[1].0 < 0.005, "{errors:?}");
+}
