@@ -22,6 +22,8 @@
 #include <vtkPNGReader.h>
 #include <vtkPlane.h>
 #include <vtkPointData.h>
+#include <vtkFieldData.h>
+#include <vtkStringArray.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
 #include <vtkSmartPointer.h>
@@ -128,6 +130,33 @@ void copy_arrays(vtkDataSetAttributes *attrs, uint8_t association, rust::Vec<Vtk
   }
 }
 
+// The data set's FieldData: numeric arrays as association 2, string arrays as
+// association 3 with their first string's bytes as the values.
+void copy_field_data(vtkFieldData *fd, rust::Vec<VtkArray> &out) {
+  if (!fd) return;
+  for (int a = 0; a < fd->GetNumberOfArrays(); ++a) {
+    vtkAbstractArray *abs = fd->GetAbstractArray(a);
+    if (!abs) continue;
+    VtkArray va;
+    va.name = abs->GetName() ? abs->GetName() : "";
+    va.components = abs->GetNumberOfComponents();
+    if (auto *arr = vtkDataArray::SafeDownCast(abs)) {
+      va.association = 2;
+      for (vtkIdType t = 0; t < arr->GetNumberOfTuples(); ++t) {
+        for (int c = 0; c < va.components; ++c) va.values.push_back(arr->GetComponent(t, c));
+      }
+    } else if (auto *str = vtkStringArray::SafeDownCast(abs)) {
+      va.association = 3;
+      if (str->GetNumberOfValues() > 0) {
+        for (unsigned char ch : str->GetValue(0)) va.values.push_back(static_cast<double>(ch));
+      }
+    } else {
+      continue;
+    }
+    out.push_back(std::move(va));
+  }
+}
+
 VtkData from_dataset(vtkDataSet *ds) {
   VtkData out;
   const vtkIdType n = ds->GetNumberOfPoints();
@@ -147,6 +176,7 @@ VtkData from_dataset(vtkDataSet *ds) {
   }
   copy_arrays(ds->GetPointData(), 0, out.arrays);
   copy_arrays(ds->GetCellData(), 1, out.arrays);
+  copy_field_data(ds->GetFieldData(), out.arrays);
   return out;
 }
 

@@ -203,11 +203,12 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
     // The mesh's two large files are written side by side.
     let (vtu, rest) = rayon::join(
         || -> Result<(), PipelineError> {
-            crate::io::vtu::write_vtu(
+            crate::io::vtu::write_vtu_with(
                 &files[0],
                 written,
                 &[Field::i32("electrode", node_electrode)],
                 &[Field::f64("radius_ratio", 1, vm.radius_ratio.clone()), Field::f64("min_dihedral", 1, vm.min_dihedral.clone())],
+                Some(&meta),
             )?;
             Ok(())
         },
@@ -217,8 +218,18 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
                 crate::io::mat::write_fwd_model(&files[6], &model, "eitmesh", &meta.describe(), options.units.symbol())?;
                 crate::io::npz::write_pyeit(&files[7], &model)?;
             }
-            let boundary = crate::mesh::SurfaceMesh::new(written.p.clone(), m.faces.clone());
-            crate::io::vtp::write_vtp(&files[1], &boundary, &[], &[Field::i32("electrode", m.face_tag.clone())])?;
+            // Only the nodes its faces use, renumbered in their order.
+            let mut new_index = vec![u32::MAX; written.p.len()];
+            let mut points = Vec::new();
+            for &i in m.faces.iter().flatten() {
+                if new_index[i as usize] == u32::MAX {
+                    new_index[i as usize] = points.len() as u32;
+                    points.push(written.p[i as usize]);
+                }
+            }
+            let faces = m.faces.iter().map(|f| f.map(|i| new_index[i as usize])).collect();
+            let boundary = crate::mesh::SurfaceMesh::new(points, faces);
+            crate::io::vtp::write_vtp_with(&files[1], &boundary, &[], &[Field::i32("electrode", m.face_tag.clone())], Some(&meta))?;
             write_electrodes(&files[3], electrodes)?;
             let mut report = serde_json::to_value(&vm.report).expect("report serialises");
             if let (Some(check), Some(map)) = (&forward, report.as_object_mut()) {

@@ -164,6 +164,16 @@ fn outputs_are_read_by_vtk_and_as_gmsh_2_2_and_4_1() {
     }
     let vtp = vtk::read_file(&dir.path().join("boundary.vtp")).unwrap();
     assert_eq!(vtp.cell_types.len(), vm.mesh.faces.len());
+    // Only the boundary's own nodes, and in both files what made them, as VTK reads it.
+    let on_boundary: std::collections::BTreeSet<u32> = vm.mesh.faces.iter().flatten().copied().collect();
+    assert_eq!(vtp.points.len(), 3 * on_boundary.len());
+    for file in [&vtu, &vtp] {
+        let field = |name: &str, association: u8| file.arrays.iter().find(|a| a.name == name && a.association == association).unwrap_or_else(|| panic!("FieldData {name}")).values.clone();
+        assert_eq!(field("h", 2), vec![vm.report.h]);
+        assert_eq!(field("seed", 2), vec![vm.report.seed as f64]);
+        assert_eq!(field("units", 3), "mm".bytes().map(f64::from).collect::<Vec<_>>());
+        assert_eq!(field("eitmesh", 3), env!("CARGO_PKG_VERSION").bytes().map(f64::from).collect::<Vec<_>>());
+    }
 
     // mesh.msh (2.2 by default, then 4.1) parsed here, independently of the writer: every
     // group named as EIDORS wants it, electrode-k the k-th of electrodes.json, whatever its ID.

@@ -13,7 +13,8 @@ mod ffi {
         tris: Vec<u32>,
     }
 
-    /// One numeric data array read by VTK; `association` 0 = point data, 1 = cell data.
+    /// One data array read by VTK; `association` 0 = point data, 1 = cell data, 2 = the data
+    /// set's numeric FieldData, 3 = its string FieldData (the bytes of the first string).
     struct VtkArray {
         name: String,
         association: u8,

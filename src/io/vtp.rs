@@ -67,6 +67,11 @@ pub fn read_vtp(path: &Path) -> Result<SurfaceMesh, IoError> {
 /// Writes `mesh` as uncompressed binary .vtp; per-vertex colour goes out as a point array
 /// `colour`, followed by `point_data` and `cell_data`.
 pub fn write_vtp(path: &Path, mesh: &SurfaceMesh, point_data: &[Field], cell_data: &[Field]) -> Result<(), IoError> {
+    write_vtp_with(path, mesh, point_data, cell_data, None)
+}
+
+/// [`write_vtp`] with `meta` as FieldData (`units`, `eitmesh`, `h`, `seed`).
+pub fn write_vtp_with(path: &Path, mesh: &SurfaceMesh, point_data: &[Field], cell_data: &[Field], meta: Option<&crate::mesh::MeshMeta>) -> Result<(), IoError> {
     let mut attrs = Attributes::new();
     if let Some(c) = &mesh.colour {
         attrs.point.push(Field::u8("colour", 3, c.as_flattened().to_vec()).to_attribute());
@@ -82,10 +87,43 @@ pub fn write_vtp(path: &Path, mesh: &SurfaceMesh, point_data: &[Field], cell_dat
         data: attrs,
         ..Default::default()
     };
-    write_xml(path, DataSet::inline(piece))
+    write_xml_with(path, DataSet::inline(piece), meta)
 }
 
-pub(crate) fn write_xml(path: &Path, data: DataSet) -> Result<(), IoError> {
+/// zlib level of the VTK XML files: 1, the fastest, already halves mesh.vtu (4.4 to 2.2 MB
+/// on the demo).
+const ZLIB_LEVEL: u32 = 1;
+
+/// Writes `data` zlib-compressed, with `meta` (units, eitmesh's version, h, seed) as the
+/// data set's FieldData where given.
+pub(crate) fn write_xml_with(path: &Path, data: DataSet, meta: Option<&crate::mesh::MeshMeta>) -> Result<(), IoError> {
+    let fail = |e: String| IoError::Write { path: path.into(), source: std::io::Error::other(e) };
     let vtk = Vtk { version: Version::new_xml(1, 0), byte_order: ByteOrder::LittleEndian, title: String::new(), file_path: None, data };
-    write_atomic(path, |w| vtk.write_xml(w).map_err(|e| std::io::Error::other(format!("{e:?}"))))
+    let xml = vtk.try_into_xml_format(vtkio::xml::Compressor::ZLib, ZLIB_LEVEL).map_err(|e| fail(format!("{e:?}")))?;
+    let mut bytes = Vec::new();
+    xml.write(&mut bytes).map_err(|e| fail(format!("{e:?}")))?;
+    if let Some(meta) = meta {
+        bytes = with_field_data(bytes, meta).ok_or_else(|| fail("no data set element to give FieldData".into()))?;
+    }
+    write_atomic(path, |w| std::io::Write::write_all(w, &bytes))
+}
+
+/// VTK's string arrays in ASCII: each string's bytes as numbers, then a 0.
+fn string_array(name: &str, value: &str) -> String {
+    let codes: Vec<String> = value.bytes().map(|b| b.to_string()).chain(["0".to_string()]).collect();
+    format!(r#"<Array type="String" Name="{name}" NumberOfTuples="1" format="ascii">{}</Array>"#, codes.join(" "))
+}
+
+/// `xml` with a FieldData element as the data set's first child.
+fn with_field_data(xml: Vec<u8>, meta: &crate::mesh::MeshMeta) -> Option<Vec<u8>> {
+    let text = String::from_utf8(xml).ok()?;
+    let at = ["<UnstructuredGrid>", "<PolyData>"].iter().find_map(|tag| text.find(tag).map(|i| i + tag.len()))?;
+    let field = format!(
+        r#"<FieldData>{}{}<DataArray type="Float64" Name="h" NumberOfTuples="1" format="ascii">{}</DataArray><DataArray type="Int64" Name="seed" NumberOfTuples="1" format="ascii">{}</DataArray></FieldData>"#,
+        string_array("units", meta.units.symbol()),
+        string_array("eitmesh", env!("CARGO_PKG_VERSION")),
+        meta.h,
+        meta.seed
+    );
+    Some(format!("{}{field}{}", &text[..at], &text[at..]).into_bytes())
 }

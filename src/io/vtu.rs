@@ -6,12 +6,17 @@ use vtkio::model::{Attributes, CellType, Cells, DataSet, UnstructuredGridPiece, 
 
 use crate::io::error::IoError;
 use crate::io::field::Field;
-use crate::io::vtp::write_xml;
+use crate::io::vtp::write_xml_with;
 use crate::mesh::TetMesh;
 
-/// Writes the tets of `mesh` as uncompressed binary .vtu, with the tet tags as cell array
+/// Writes the tets of `mesh` as zlib-compressed binary .vtu, with the tet tags as cell array
 /// `region`, then `point_data` and `cell_data`.
 pub fn write_vtu(path: &Path, mesh: &TetMesh, point_data: &[Field], cell_data: &[Field]) -> Result<(), IoError> {
+    write_vtu_with(path, mesh, point_data, cell_data, None)
+}
+
+/// [`write_vtu`] with `meta` as FieldData (`units`, `eitmesh`, `h`, `seed`).
+pub fn write_vtu_with(path: &Path, mesh: &TetMesh, point_data: &[Field], cell_data: &[Field], meta: Option<&crate::mesh::MeshMeta>) -> Result<(), IoError> {
     let mut attrs = Attributes::new();
     attrs.point.extend(point_data.iter().map(Field::to_attribute));
     if mesh.tet_tag.len() == mesh.t.len() {
@@ -29,5 +34,5 @@ pub fn write_vtu(path: &Path, mesh: &TetMesh, point_data: &[Field], cell_data: &
         },
         data: attrs,
     };
-    write_xml(path, DataSet::inline(piece))
+    write_xml_with(path, DataSet::inline(piece), meta)
 }
