@@ -156,8 +156,8 @@ impl Default for OutputOptions {
 }
 
 /// Writes a checked volume mesh and its companions into `dir`: mesh.vtu, boundary.vtp,
-/// mesh.msh, fwd_model.mat (EIDORS), mesh_pyeit.npz (pyEIT), electrodes.json, report.json,
-/// quality.png.
+/// mesh.msh, fwd_model.mat (EIDORS), mesh_pyeit.npz (pyEIT), electrodes.json,
+/// electrodes.vtp, report.json, quality.png.
 pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, electrodes: &ElectrodeSet, options: &OutputOptions) -> Result<Vec<PathBuf>, PipelineError> {
     std::fs::create_dir_all(dir).map_err(|source| crate::io::IoError::Write { path: dir.into(), source })?;
     let m = &vm.mesh;
@@ -169,7 +169,7 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
             }
         }
     }
-    let files = ["mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png", "fwd_model.mat", "mesh_pyeit.npz"].map(|f| dir.join(f));
+    let files = ["mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png", "fwd_model.mat", "mesh_pyeit.npz", "electrodes.vtp"].map(|f| dir.join(f));
     let meta = crate::mesh::MeshMeta { units: options.units, h: vm.report.h, seed: vm.report.seed };
     let scaled;
     let written = if options.units == crate::mesh::Units::Mm {
@@ -185,7 +185,7 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
     if !eit {
         log::info!("no electrodes: fwd_model.mat, mesh_pyeit.npz and the forward check are left out");
         // Those of an earlier mesh in this folder would no longer match it.
-        for f in &files[6..] {
+        for f in &files[6..8] {
             if f.exists() {
                 std::fs::remove_file(f).map_err(|source| crate::io::IoError::Write { path: f.clone(), source })?;
             }
@@ -231,6 +231,7 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
             let boundary = crate::mesh::SurfaceMesh::new(points, faces);
             crate::io::vtp::write_vtp_with(&files[1], &boundary, &[], &[Field::i32("electrode", m.face_tag.clone())], Some(&meta))?;
             write_electrodes(&files[3], electrodes)?;
+            crate::io::vtp::write_electrodes_vtp(&files[8], &electrodes.electrodes, &meta)?;
             let mut report = serde_json::to_value(&vm.report).expect("report serialises");
             if let (Some(check), Some(map)) = (&forward, report.as_object_mut()) {
                 map.insert("forward".into(), serde_json::to_value(check).expect("check serialises"));

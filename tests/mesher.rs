@@ -167,7 +167,17 @@ fn outputs_are_read_by_vtk_and_as_gmsh_2_2_and_4_1() {
     // Only the boundary's own nodes, and in both files what made them, as VTK reads it.
     let on_boundary: std::collections::BTreeSet<u32> = vm.mesh.faces.iter().flatten().copied().collect();
     assert_eq!(vtp.points.len(), 3 * on_boundary.len());
-    for file in [&vtu, &vtp] {
+    let points = vtk::read_file(&dir.path().join("electrodes.vtp")).unwrap();
+    assert_eq!(points.points.len(), 3 * electrodes.len());
+    assert!(points.cell_types.iter().all(|&c| c == 1), "vertex cells");
+    let array = |name: &str| points.arrays.iter().find(|a| a.name == name && a.association == 0).unwrap_or_else(|| panic!("{name}")).values.clone();
+    assert_eq!(array("id"), vec![3.0, 7.0, 12.0, 40.0]);
+    assert_eq!(array("index"), vec![1.0, 2.0, 3.0, 4.0]);
+    assert_eq!(array("radius"), vec![5.0; 4]);
+    for (k, e) in electrodes.iter().enumerate() {
+        assert_eq!(points.points[3 * k..3 * k + 3], e.centre[..]);
+    }
+    for file in [&vtu, &vtp, &points] {
         let field = |name: &str, association: u8| file.arrays.iter().find(|a| a.name == name && a.association == association).unwrap_or_else(|| panic!("FieldData {name}")).values.clone();
         assert_eq!(field("h", 2), vec![vm.report.h]);
         assert_eq!(field("seed", 2), vec![vm.report.seed as f64]);
@@ -197,6 +207,16 @@ fn outputs_are_read_by_vtk_and_as_gmsh_2_2_and_4_1() {
         options.msh = eitmesh::io::msh::MshVersion::V41;
         eitmesh::pipeline::write_mesh_outputs(dir.path(), &vm, &set, &options).unwrap();
     }
+    // --units m: the mesh files in metres, and saying so.
+    options.units = eitmesh::mesh::Units::M;
+    eitmesh::pipeline::write_mesh_outputs(dir.path(), &vm, &set, &options).unwrap();
+    let (p, _) = read_msh(&dir.path().join("mesh.msh"));
+    for (a, b) in p.iter().zip(&vm.mesh.p) {
+        assert!((0..3).all(|k| (a[k] - b[k] * 1e-3).abs() <= 1e-15 * b[k].abs().max(1.0)), "{a:?} against {b:?} mm");
+    }
+    let vtu = vtk::read_file(&dir.path().join("mesh.vtu")).unwrap();
+    assert!((vtu.points[0] - vm.mesh.p[0][0] * 1e-3).abs() < 1e-15);
+    assert_eq!(vtu.arrays.iter().find(|a| a.name == "units").unwrap().values, vec![109.0]);
 
     let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap()).unwrap();
     assert_eq!(report["tets"].as_u64().unwrap() as usize, vm.mesh.t.len());

@@ -90,6 +90,26 @@ pub fn write_vtp_with(path: &Path, mesh: &SurfaceMesh, point_data: &[Field], cel
     write_xml_with(path, DataSet::inline(piece), meta)
 }
 
+/// Writes the electrodes as points (vertex cells) for ParaView to show and label: point data
+/// `id` (marker ID), `index` (1-based, electrodes.json's order), `normal`, `radius`;
+/// coordinates and radii times `meta.scale()`.
+pub fn write_electrodes_vtp(path: &Path, electrodes: &[crate::mesh::Electrode], meta: &crate::mesh::MeshMeta) -> Result<(), IoError> {
+    let s = meta.scale();
+    let n = electrodes.len() as u64;
+    let mut attrs = Attributes::new();
+    attrs.point.push(Field::i32("id", electrodes.iter().map(|e| e.id as i32).collect()).to_attribute());
+    attrs.point.push(Field::i32("index", (1..=electrodes.len() as i32).collect()).to_attribute());
+    attrs.point.push(Field::f64("normal", 3, electrodes.iter().flat_map(|e| e.normal).collect()).to_attribute());
+    attrs.point.push(Field::f64("radius", 1, electrodes.iter().map(|e| e.radius * s).collect()).to_attribute());
+    let piece = PolyDataPiece {
+        points: electrodes.iter().flat_map(|e| e.centre.map(|x| x * s)).collect::<Vec<f64>>().into(),
+        verts: Some(VertexNumbers::XML { connectivity: (0..n).collect(), offsets: (1..=n).collect() }),
+        data: attrs,
+        ..Default::default()
+    };
+    write_xml_with(path, DataSet::inline(piece), Some(meta))
+}
+
 /// zlib level of the VTK XML files: 1, the fastest, already halves mesh.vtu (4.4 to 2.2 MB
 /// on the demo).
 const ZLIB_LEVEL: u32 = 1;
