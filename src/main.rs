@@ -555,10 +555,8 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
         }
         Command::Forward { dir, pattern, current, sigma, z_contact, out, check } => {
             let params = eitmesh::forward::ForwardParams { pattern, current, sigma, z_contact };
-            let (solved, files) = pipeline::forward(&pipeline::ForwardJob { dir: dir.clone(), params, out })?;
-            if check {
-                let model = io::mat::read_fwd_model(&dir.join("fwd_model.mat"))?;
-                let c = eitmesh::forward::check::forward_check(&model, sigma)?;
+            let (solved, checked, files) = pipeline::forward(&pipeline::ForwardJob { dir, params, out, check })?;
+            if let Some(c) = checked {
                 println!("reciprocity error {:.1e}; {} ({} CG iterations on {} tets)", c.reciprocity_error, c.verdict, c.iterations, c.refined_tets);
             }
             let most = solved.electrodes.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));

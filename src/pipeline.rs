@@ -178,11 +178,12 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
         scaled = crate::mesh::TetMesh { p: m.p.iter().map(|p| p.map(|x| x * meta.scale())).collect(), ..m.clone() };
         &scaled
     };
-    let model = crate::mesh::EitModel::new(m, &electrodes.electrodes, crate::mesh::Units::M.from_mm(), options.z_contact)
-        .map_err(|e| crate::io::IoError::Write { path: files[6].clone(), source: std::io::Error::other(format!("no EIT model: {e}")) })?;
     // Without electrodes there is nothing for a solver: no model, no check.
-    let eit = !electrodes.electrodes.is_empty();
-    if !eit {
+    let model = (!electrodes.electrodes.is_empty())
+        .then(|| crate::mesh::EitModel::new(m, &electrodes.electrodes, crate::mesh::Units::M.from_mm(), options.z_contact))
+        .transpose()
+        .map_err(|e| crate::io::IoError::Write { path: files[6].clone(), source: std::io::Error::other(format!("no EIT model: {e}")) })?;
+    if model.is_none() {
         log::info!("no electrodes: fwd_model.mat, mesh_pyeit.npz and the forward check are left out");
         // Those of an earlier mesh in this folder would no longer match it.
         for f in &files[6..8] {
@@ -191,14 +192,15 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
             }
         }
     }
-    let forward = if options.forward_check && eit {
-        let stage = Stage::start("forward check");
-        let check = crate::forward::check::forward_check(&model, crate::forward::ForwardParams::default().sigma)
-            .map_err(|source| PipelineError::Forward { model: files[6].clone(), source })?;
-        stage.finish(format!("reciprocity error {:.1e}; {}", check.reciprocity_error, check.verdict));
-        Some(check)
-    } else {
-        None
+    let forward = match &model {
+        Some(model) if options.forward_check => {
+            let stage = Stage::start("forward check");
+            let check = crate::forward::check::forward_check(model, crate::forward::ForwardParams::default().sigma)
+                .map_err(|source| PipelineError::Forward { model: files[6].clone(), source })?;
+            stage.finish(format!("reciprocity error {:.1e}; {}", check.reciprocity_error, check.verdict));
+            Some(check)
+        }
+        _ => None,
     };
     // The mesh's two large files are written side by side.
     let (vtu, rest) = rayon::join(
@@ -214,9 +216,9 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
         },
         || -> Result<(), PipelineError> {
             crate::io::msh::write_msh(&files[2], m, &electrodes.electrodes, &meta, options.msh)?;
-            if eit {
-                crate::io::mat::write_fwd_model(&files[6], &model, "eitmesh", &meta.describe(), options.units.symbol())?;
-                crate::io::npz::write_pyeit(&files[7], &model)?;
+            if let Some(model) = &model {
+                crate::io::mat::write_fwd_model(&files[6], model, "eitmesh", &meta.describe(), options.units.symbol())?;
+                crate::io::npz::write_pyeit(&files[7], model)?;
             }
             // Only the nodes its faces use, renumbered in their order.
             let mut new_index = vec![u32::MAX; written.p.len()];
@@ -244,7 +246,7 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
     );
     vtu?;
     rest?;
-    Ok(files.into_iter().filter(|f| eit || !f.ends_with("fwd_model.mat") && !f.ends_with("mesh_pyeit.npz")).collect())
+    Ok(files.into_iter().enumerate().filter(|(k, _)| model.is_some() || !(6..8).contains(k)).map(|(_, f)| f).collect())
 }
 
 /// What `eitmesh mesh` is asked for.
@@ -619,16 +621,18 @@ pub struct ForwardJob {
     pub params: crate::forward::ForwardParams,
     /// voltages.csv; default in `dir`.
     pub out: Option<PathBuf>,
+    /// Also the forward check, at the job's σ.
+    pub check: bool,
 }
 
 /// Solves the complete electrode model on a mesh folder's fwd_model.mat for every current
 /// pattern; writes voltages.csv (one row per pattern, one column per electrode, mean zero)
-/// and potential.vtu (the first pattern's potential, in mesh.vtu's units).
-pub fn forward(job: &ForwardJob) -> Result<(crate::forward::Forward, Vec<PathBuf>), PipelineError> {
+/// and potential.vtu (the first pattern's potential, in mesh.vtu's units); with the forward
+/// check where asked.
+pub fn forward(job: &ForwardJob) -> Result<(crate::forward::Forward, Option<crate::forward::check::ForwardCheck>, Vec<PathBuf>), PipelineError> {
     let path = job.dir.join("fwd_model.mat");
     let stage = Stage::start("read model");
-    let model = crate::io::mat::read_fwd_model(&path)?;
-    let units = crate::io::mat::mesh_files_units(&path);
+    let (model, units) = crate::io::mat::read_fwd_model(&path)?;
     stage.finish(format!("{} nodes, {} tets, {} electrodes", model.nodes.len(), model.tets.len(), model.electrode_ids.len()));
     let stage = Stage::start("forward solve");
     let solved = crate::forward::forward(&model, &job.params).map_err(|source| PipelineError::Forward { model: path.clone(), source })?;
@@ -655,5 +659,13 @@ pub fn forward(job: &ForwardJob) -> Result<(crate::forward::Forward, Vec<PathBuf
     let back = 1.0 / crate::mesh::Units::M.from_mm() * units.from_mm();
     let mesh = crate::mesh::TetMesh { p: model.nodes.iter().map(|p| p.map(|x| x * back)).collect(), t: model.tets.clone(), ..Default::default() };
     crate::io::vtu::write_vtu(&vtu, &mesh, &[Field::f64("potential", 1, solved.first_nodes.clone())], &[])?;
-    Ok((solved, vec![csv, vtu]))
+    let checked = if job.check {
+        let stage = Stage::start("forward check");
+        let check = crate::forward::check::forward_check(&model, job.params.sigma).map_err(|source| PipelineError::Forward { model: path.clone(), source })?;
+        stage.finish(format!("reciprocity error {:.1e}; {}", check.reciprocity_error, check.verdict));
+        Some(check)
+    } else {
+        None
+    };
+    Ok((solved, checked, vec![csv, vtu]))
 }

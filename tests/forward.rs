@@ -209,7 +209,7 @@ fn fwd_model_mat_loads_in_octave_with_eidors_fields() {
         assert!(text.contains(&format!("electrode {} faces {} z 0.01 gnd 0 nodes_match 1", e + 1, f.len())), "{text}");
     }
     // And read back by our own reader, the same model.
-    let back = eitmesh::io::mat::read_fwd_model(&path).unwrap();
+    let (back, _) = eitmesh::io::mat::read_fwd_model(&path).unwrap();
     assert_eq!((back.nodes, back.tets, back.boundary, back.boundary_electrode, back.ground), (model.nodes, model.tets, model.boundary, model.boundary_electrode, model.ground));
 }
 

@@ -10,7 +10,7 @@
 use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
 
-use crate::geometry::measures::volume;
+use crate::geometry::measures::{triangle_area, volume};
 use crate::mesh::EitModel;
 
 /// Why a solve cannot be made.
@@ -49,8 +49,14 @@ pub struct Potentials {
     pub electrodes: Vec<f64>,
 }
 
-fn triangle_area(p: &[[f64; 3]], f: [u32; 3]) -> f64 {
-    crate::geometry::measures::triangle_area(p, f)
+/// The unknown of node `i` when node `ground` is held at 0 (the nodes but the ground, in
+/// order; the electrodes follow them); `None` for the ground itself.
+pub fn unknown(i: usize, ground: usize) -> Option<usize> {
+    match i.cmp(&ground) {
+        std::cmp::Ordering::Less => Some(i),
+        std::cmp::Ordering::Equal => None,
+        std::cmp::Ordering::Greater => Some(i - 1),
+    }
 }
 
 /// The P1 gradients of the four hat functions of a tet (rows), and its volume.
@@ -72,74 +78,63 @@ pub struct System {
 /// Assembles the system for conductivity `sigma` (one value, or one per tet) and contact
 /// impedance `z` on every electrode.
 pub fn system(mesh: &EitModel, sigma: &[f64], z: f64) -> Result<System, CemError> {
-    {
-        let faces_of = mesh.electrode_faces();
-        let (n, l) = (mesh.nodes.len(), faces_of.len());
-        if l == 0 {
-            return Err(CemError::NoElectrodes);
-        }
-        if sigma.len() != 1 && sigma.len() != mesh.tets.len() {
-            return Err(CemError::Parameters(f64::NAN, z));
-        }
-        if let Some(k) = faces_of.iter().position(Vec::is_empty) {
-            return Err(CemError::EmptyElectrode(k + 1));
-        }
-        let s_of = |t: usize| if sigma.len() == 1 { sigma[0] } else { sigma[t] };
-        if !(z > 0.0 && z.is_finite()) || sigma.iter().any(|s| !(*s > 0.0 && s.is_finite())) {
-            return Err(CemError::Parameters(sigma.first().copied().unwrap_or(f64::NAN), z));
-        }
-        let g = mesh.ground as usize;
-        // Unknowns: the nodes but the ground, then the electrodes.
-        let row = |i: u32| -> Option<usize> {
-            let i = i as usize;
-            match i.cmp(&g) {
-                std::cmp::Ordering::Less => Some(i),
-                std::cmp::Ordering::Equal => None,
-                std::cmp::Ordering::Greater => Some(i - 1),
-            }
-        };
-        let mut entries: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(16 * mesh.tets.len());
-        let mut push = |a: Option<usize>, b: Option<usize>, v: f64| {
-            if let (Some(a), Some(b)) = (a, b) {
-                if a >= b {
-                    entries.push(Triplet::new(a, b, v));
-                }
-            }
-        };
-        for (t, tet) in mesh.tets.iter().enumerate() {
-            let [a, b, c, d] = tet.map(|i| mesh.nodes[i as usize]);
-            let (grad, vol) = gradients(a, b, c, d).ok_or(CemError::BadTet(t))?;
-            if !(vol > 0.0) {
-                return Err(CemError::BadTet(t));
-            }
-            let s = s_of(t) * vol;
-            for i in 0..4 {
-                for j in 0..4 {
-                    let k = s * (grad[i][0] * grad[j][0] + grad[i][1] * grad[j][1] + grad[i][2] * grad[j][2]);
-                    push(row(tet[i]), row(tet[j]), k);
-                }
-            }
-        }
-        let mut areas = vec![0.0; l];
-        for (e, faces) in faces_of.iter().enumerate() {
-            let ue = Some(n - 1 + e);
-            for &f in faces {
-                let area = triangle_area(&mesh.nodes, f);
-                areas[e] += area;
-                // ∫ φ_i φ_j = area/12 (1 + δ_ij); ∫ φ_i = area/3.
-                for i in 0..3 {
-                    for j in 0..3 {
-                        push(row(f[i]), row(f[j]), area / 12.0 * if i == j { 2.0 } else { 1.0 } / z);
-                    }
-                    push(ue, row(f[i]), -area / 3.0 / z);
-                }
-            }
-            push(ue, ue, areas[e] / z);
-        }
-        let size = n - 1 + l;
-        let lower = SparseColMat::<usize, f64>::try_new_from_triplets(size, size, &entries).map_err(|e| CemError::Factor(format!("{e:?}")))?;
-        Ok(System { lower, areas })
+    let faces_of = mesh.electrode_faces();
+    let (n, l) = (mesh.nodes.len(), faces_of.len());
+    if l == 0 {
+        return Err(CemError::NoElectrodes);
     }
+    if sigma.len() != 1 && sigma.len() != mesh.tets.len() {
+        return Err(CemError::Parameters(f64::NAN, z));
+    }
+    if let Some(k) = faces_of.iter().position(Vec::is_empty) {
+        return Err(CemError::EmptyElectrode(k + 1));
+    }
+    let s_of = |t: usize| if sigma.len() == 1 { sigma[0] } else { sigma[t] };
+    if !(z > 0.0 && z.is_finite()) || sigma.iter().any(|s| !(*s > 0.0 && s.is_finite())) {
+        return Err(CemError::Parameters(sigma.first().copied().unwrap_or(f64::NAN), z));
+    }
+    let row = |i: u32| unknown(i as usize, mesh.ground as usize);
+    let mut entries: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(16 * mesh.tets.len());
+    let mut push = |a: Option<usize>, b: Option<usize>, v: f64| {
+        if let (Some(a), Some(b)) = (a, b) {
+            if a >= b {
+                entries.push(Triplet::new(a, b, v));
+            }
+        }
+    };
+    for (t, tet) in mesh.tets.iter().enumerate() {
+        let [a, b, c, d] = tet.map(|i| mesh.nodes[i as usize]);
+        let (grad, vol) = gradients(a, b, c, d).ok_or(CemError::BadTet(t))?;
+        if !(vol > 0.0) {
+            return Err(CemError::BadTet(t));
+        }
+        let s = s_of(t) * vol;
+        for i in 0..4 {
+            for j in 0..4 {
+                let k = s * (grad[i][0] * grad[j][0] + grad[i][1] * grad[j][1] + grad[i][2] * grad[j][2]);
+                push(row(tet[i]), row(tet[j]), k);
+            }
+        }
+    }
+    let mut areas = vec![0.0; l];
+    for (e, faces) in faces_of.iter().enumerate() {
+        let ue = Some(n - 1 + e);
+        for &f in faces {
+            let area = triangle_area(&mesh.nodes, f);
+            areas[e] += area;
+            // ∫ φ_i φ_j = area/12 (1 + δ_ij); ∫ φ_i = area/3.
+            for i in 0..3 {
+                for j in 0..3 {
+                    push(row(f[i]), row(f[j]), area / 12.0 * if i == j { 2.0 } else { 1.0 } / z);
+                }
+                push(ue, row(f[i]), -area / 3.0 / z);
+            }
+        }
+        push(ue, ue, areas[e] / z);
+    }
+    let size = n - 1 + l;
+    let lower = SparseColMat::<usize, f64>::try_new_from_triplets(size, size, &entries).map_err(|e| CemError::Factor(format!("{e:?}")))?;
+    Ok(System { lower, areas })
 }
 
 impl Cem {
@@ -173,11 +168,7 @@ impl Cem {
             .map(|j| {
                 let mut nodes = Vec::with_capacity(n);
                 for i in 0..n {
-                    nodes.push(match i.cmp(&self.ground) {
-                        std::cmp::Ordering::Less => rhs[(i, j)],
-                        std::cmp::Ordering::Equal => 0.0,
-                        std::cmp::Ordering::Greater => rhs[(i - 1, j)],
-                    });
+                    nodes.push(unknown(i, self.ground).map_or(0.0, |u| rhs[(u, j)]));
                 }
                 Potentials { nodes, electrodes: (0..l).map(|e| rhs[(n - 1 + e, j)]).collect() }
             })

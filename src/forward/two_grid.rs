@@ -8,7 +8,7 @@
 use faer::sparse::SparseColMat;
 use rayon::prelude::*;
 
-use crate::forward::cem::{system, Cem, CemError, System};
+use crate::forward::cem::{system, unknown, Cem, CemError, System};
 use crate::mesh::EitModel;
 
 /// Relative residual at which an iteration stops.
@@ -44,13 +44,10 @@ struct Prolongation {
 }
 
 impl Prolongation {
-    /// The unknown of node `i` in a numbering without the ground node; None for the ground.
+    /// The unknown of node `i` (the old nodes and the ground keep their numbers, so an old
+    /// node's unknown is the same on both grids).
     fn unknown(&self, i: usize) -> Option<usize> {
-        match i.cmp(&self.ground) {
-            std::cmp::Ordering::Less => Some(i),
-            std::cmp::Ordering::Equal => None,
-            std::cmp::Ordering::Greater => Some(i - 1),
-        }
+        unknown(i, self.ground)
     }
 
     fn up(&self, coarse: &[f64], fine: &mut [f64]) {
@@ -76,9 +73,7 @@ impl Prolongation {
         for i in 0..self.fine_nodes {
             let Some(u) = self.unknown(i) else { continue };
             if i < self.coarse_nodes {
-                if let Some(c) = self.unknown(i) {
-                    coarse[c] += fine[u];
-                }
+                coarse[u] += fine[u];
             } else {
                 for p in self.parents[i - self.coarse_nodes] {
                     if let Some(c) = self.unknown(p as usize) {

@@ -33,18 +33,9 @@ fn structure(fields: Vec<(&str, MatVariable)>) -> MatVariable {
     MatVariable::Structure(Structure::new(fields.into_iter().map(|(k, v)| (k.to_string(), v)).collect()))
 }
 
-/// The physical tag mesh.msh gives a boundary face: 1 skin, 100 + k electrode k.
-fn boundary_number(k: u32) -> f64 {
-    if k == 0 {
-        1.0
-    } else {
-        100.0 + k as f64
-    }
-}
-
 fn variables(model: &EitModel, name: &str, about: &str, mesh_units: &str) -> MatFile {
     let nodes = (0..3).flat_map(|k| model.nodes.iter().map(move |p| p[k])).collect();
-    let numbers: Vec<f64> = model.boundary_electrode.iter().map(|&k| boundary_number(k)).collect();
+    let numbers: Vec<f64> = model.boundary_electrode.iter().map(|&k| crate::io::msh::physical_surface(k) as f64).collect();
     let names = ["nodes", "z_contact", "faces"].map(String::from).to_vec();
     let mut values = Vec::new();
     for tris in model.electrode_faces() {
@@ -86,8 +77,7 @@ fn variables(model: &EitModel, name: &str, about: &str, mesh_units: &str) -> Mat
 /// read back (the MAT crate does not report write errors) before it takes `path`'s name.
 /// `about` says how the mesh was made (version, h, seed); `mesh_units` are mesh.vtu's.
 pub fn write_fwd_model(path: &Path, model: &EitModel, name: &str, about: &str, mesh_units: &str) -> Result<(), IoError> {
-    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{file_name}.{}.tmp", std::process::id()));
+    let tmp = crate::io::atomic::temp_path(path);
     let fail = |msg: String| {
         let _ = std::fs::remove_file(&tmp);
         IoError::Write { path: path.into(), source: std::io::Error::other(msg) }
@@ -110,17 +100,9 @@ pub fn write_fwd_model(path: &Path, model: &EitModel, name: &str, about: &str, m
     std::fs::rename(&tmp, path).map_err(|e| fail(e.to_string()))
 }
 
-/// The units of the mesh files beside a fwd_model.mat (`mesh_files_units`; mm if absent).
-pub fn mesh_files_units(path: &Path) -> crate::mesh::Units {
-    let units = path.to_str().and_then(|p| matrw::load_matfile(p).ok()).and_then(|m| m["mesh_files_units"].to_vec::<char>());
-    match units.map(|c| c.into_iter().collect::<String>()).as_deref() {
-        Some("m") => crate::mesh::Units::M,
-        _ => crate::mesh::Units::Mm,
-    }
-}
-
-/// Reads a fwd_model.mat as [`write_fwd_model`] writes it (electrodes given by their faces).
-pub fn read_fwd_model(path: &Path) -> Result<EitModel, IoError> {
+/// Reads a fwd_model.mat as [`write_fwd_model`] writes it (electrodes given by their faces),
+/// and the units of the mesh files beside it (`mesh_files_units`; mm if absent).
+pub fn read_fwd_model(path: &Path) -> Result<(EitModel, crate::mesh::Units), IoError> {
     let bad = |msg: String| IoError::malformed(path, At::Whole, msg);
     let path_str = path.to_str().ok_or_else(|| bad("the path is not UTF-8".into()))?;
     if !path.is_file() {
@@ -197,5 +179,9 @@ pub fn read_fwd_model(path: &Path) -> Result<EitModel, IoError> {
             c.map(|x| x / total.max(f64::MIN_POSITIVE))
         })
         .collect();
-    Ok(model)
+    let units = match mat["mesh_files_units"].to_vec::<char>().map(|c| c.into_iter().collect::<String>()).as_deref() {
+        Some("m") => crate::mesh::Units::M,
+        _ => crate::mesh::Units::Mm,
+    };
+    Ok((model, units))
 }

@@ -22,6 +22,15 @@ pub enum MshVersion {
     V41,
 }
 
+/// The physical surface tag of a boundary face under electrode `k` (1-based; 0 = skin).
+pub fn physical_surface(k: u32) -> i32 {
+    if k == 0 {
+        1
+    } else {
+        100 + k as i32
+    }
+}
+
 /// The boundary faces of one physical surface group.
 struct Group {
     tag: i32,
@@ -32,9 +41,9 @@ struct Group {
 /// Skin first, then the electrodes in the order given, each with its faces.
 fn groups(mesh: &TetMesh, electrodes: &[Electrode]) -> Vec<Group> {
     let skin: Vec<usize> = (0..mesh.faces.len()).filter(|&k| mesh.face_tag[k] == 0).collect();
-    let mut out = vec![Group { tag: 1, name: "skin".into(), faces: skin }];
+    let mut out = vec![Group { tag: physical_surface(0), name: "skin".into(), faces: skin }];
     for (k, faces) in mesh.electrode_faces(electrodes).into_iter().enumerate() {
-        out.push(Group { tag: 101 + k as i32, name: format!("electrode-{}", k + 1), faces });
+        out.push(Group { tag: physical_surface(k as u32 + 1), name: format!("electrode-{}", k + 1), faces });
     }
     out
 }
