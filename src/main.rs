@@ -475,7 +475,12 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
                 let m = phantom::family::member(seed);
                 (m.params, m.texture_format, m.ply, m.jpeg_quality)
             } else {
-                (phantom::Params { seed, electrodes, diameter, resolution, texture_size, closed, ids: None, variation: None }, texture_format, format == ScanFormat::Ply, 92)
+                (
+                    phantom::Params { seed, electrodes, diameter, resolution, texture_size, closed, ids: None, variation: None },
+                    texture_format,
+                    format == ScanFormat::Ply,
+                    92,
+                )
             };
             let texture_size = params.texture_size;
             let stage = Stage::start("phantom");
@@ -522,7 +527,20 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
         Command::Run { scan, out, markers, sizes: SizeArgs { h, ratio, gradient }, plane, max_hole, texture, from, outputs } => {
             let MarkerArgs { diameter, expect, expect_ids } = markers;
             let expect = expectation(expect, expect_ids, diameter)?;
-            let job = pipeline::RunJob { scan, texture, out, diameter, expect, h, ratio, gradient, plane: parse_plane(&plane)?, max_hole, from, outputs: outputs.options() };
+            let job = pipeline::RunJob {
+                scan,
+                texture,
+                out,
+                diameter,
+                expect,
+                h,
+                ratio,
+                gradient,
+                plane: parse_plane(&plane)?,
+                max_hole,
+                from,
+                outputs: outputs.options(),
+            };
             let s = pipeline::run(&job)?;
             print_run(&s);
             Ok(())
@@ -542,7 +560,8 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             Ok(())
         }
         Command::Mesh { surface, electrodes, out, sizes: SizeArgs { h, ratio, gradient }, fixed_surface, outputs } => {
-            let (report, files) = pipeline::mesh(&pipeline::MeshJob { surface, electrodes, out, h, ratio, gradient, fixed_surface, outputs: outputs.options() })?;
+            let (report, files) =
+                pipeline::mesh(&pipeline::MeshJob { surface, electrodes, out, h, ratio, gradient, fixed_surface, outputs: outputs.options() })?;
             println!(
                 "{} nodes, {} tets: radius ratio mean {:.3}, min {:.3}; dihedral min {:.1}°",
                 report.nodes, report.tets, report.quality.radius_ratio_mean, report.quality.radius_ratio_min, report.quality.dihedral_min

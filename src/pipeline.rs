@@ -158,7 +158,12 @@ impl Default for OutputOptions {
 /// Writes a checked volume mesh and its companions into `dir`: mesh.vtu, boundary.vtp,
 /// mesh.msh, fwd_model.mat (EIDORS), mesh_pyeit.npz (pyEIT), electrodes.json,
 /// electrodes.vtp, report.json, quality.png.
-pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, electrodes: &ElectrodeSet, options: &OutputOptions) -> Result<Vec<PathBuf>, PipelineError> {
+pub fn write_mesh_outputs(
+    dir: &Path,
+    vm: &crate::volume::mesher::VolumeMesh,
+    electrodes: &ElectrodeSet,
+    options: &OutputOptions,
+) -> Result<Vec<PathBuf>, PipelineError> {
     std::fs::create_dir_all(dir).map_err(|source| crate::io::IoError::Write { path: dir.into(), source })?;
     let m = &vm.mesh;
     let mut node_electrode = vec![0i32; m.p.len()];
@@ -169,7 +174,8 @@ pub fn write_mesh_outputs(dir: &Path, vm: &crate::volume::mesher::VolumeMesh, el
             }
         }
     }
-    let files = ["mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png", "fwd_model.mat", "mesh_pyeit.npz", "electrodes.vtp"].map(|f| dir.join(f));
+    let files = ["mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png", "fwd_model.mat", "mesh_pyeit.npz", "electrodes.vtp"]
+        .map(|f| dir.join(f));
     let meta = crate::mesh::MeshMeta { units: options.units, h: vm.report.h, seed: vm.report.seed };
     let scaled;
     let written = if options.units == crate::mesh::Units::Mm {
@@ -598,7 +604,9 @@ pub fn fix_for_volume(
     let sizing =
         crate::volume::sizing::Sizing::new(h, ratio, electrodes.iter().map(|e| (e.centre, e.radius)).collect()).with_gradient(gradient).tabulated(bbox);
     let size = |x: [f64; 3]| sizing.at(x);
-    let (surface, report) = crate::surface::fix::fix(scan, params, Some(&size))?;
+    // An automatic plane passes below every marker found (those it still cuts are rejected).
+    let params = crate::surface::fix::FixParams { whole: electrodes.iter().map(|e| (e.centre, e.radius)).collect(), ..params.clone() };
+    let (surface, report) = crate::surface::fix::fix(scan, &params, Some(&size))?;
     let on_fixed = crate::geometry::projector::Projector::new(&surface.v, &surface.f).ok_or(FixError::Empty)?;
     let plane = report.plane.and_then(crate::surface::base_plane::Plane::from_coefficients);
     let (mut kept, mut cut) = (Vec::new(), Vec::new());

@@ -90,11 +90,8 @@ fn detected(truth: &Truth, json: &std::path::Path) -> (usize, usize, usize, usiz
         }
     }
     let rejected: Vec<[f64; 3]> = set["rejected"].as_array().unwrap().iter().map(|r| point(&r["centre"])).collect();
-    let silent = truth
-        .electrodes
-        .iter()
-        .filter(|t| t.whole && !found_ids.contains(&t.id) && !rejected.iter().any(|r| dist(*r, t.centre) < 2.0 * t.radius))
-        .count();
+    let silent =
+        truth.electrodes.iter().filter(|t| t.whole && !found_ids.contains(&t.id) && !rejected.iter().any(|r| dist(*r, t.centre) < 2.0 * t.radius)).count();
     (found, truth.electrodes.iter().filter(|t| t.whole).count(), silent, wrong, centre, radius)
 }
 
@@ -137,8 +134,12 @@ fn run_with_no_options_on_members_of_the_family_names_every_marker_it_does_not_k
         assert!(row.error.is_none(), "seed {}: {:?}", row.seed, row.error);
         assert_eq!(row.wrong, 0, "seed {}", row.seed);
         assert_eq!(row.missed_silently, 0, "seed {}: {} whole markers neither kept nor rejected", row.seed, row.missed_silently);
-        // The mesh goals are not met on every member yet (seed 2, 25 mm markers at h = 5 on a
-        // flat breast: least dihedral 12°): `bench corpus` measures them over the sweep.
-        assert!(row.radius_ratio_mean.is_some_and(|q| q > 0.0), "seed {}: no mesh report", row.seed);
+        // The base plane passes below every marker the scan shows whole (the ragged edge
+        // above it skirted down to it): none is cut away.
+        assert_eq!(row.cut_by_plane, 0, "seed {}: {} whole markers cut by the base plane", row.seed, row.cut_by_plane);
+        // The mean radius ratio goal (0.90) is not met on every member yet: `bench corpus`
+        // measures it over the sweep. No tet under 18° is held here.
+        assert!(row.radius_ratio_mean.is_some_and(|q| q > 0.85), "seed {}: mean radius ratio {:?}", row.seed, row.radius_ratio_mean);
+        assert!(row.dihedral_min.is_some_and(|d| d >= 18.0), "seed {}: least dihedral {:?}", row.seed, row.dihedral_min);
     }
 }

@@ -250,7 +250,19 @@ fn run_takes_the_phantom_scan_to_a_tagged_volume_mesh() {
     let run =
         std::process::Command::new(common::BIN).arg("run").arg(dir.path().join("scan.obj")).arg("--out").arg(&out).args(["--expect", "32"]).output().unwrap();
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    for f in ["mesh.vtu", "boundary.vtp", "mesh.msh", "fwd_model.mat", "mesh_pyeit.npz", "electrodes.json", "report.json", "quality.png", "fixed.vtp", "fix.json", "overlay.png"] {
+    for f in [
+        "mesh.vtu",
+        "boundary.vtp",
+        "mesh.msh",
+        "fwd_model.mat",
+        "mesh_pyeit.npz",
+        "electrodes.json",
+        "report.json",
+        "quality.png",
+        "fixed.vtp",
+        "fix.json",
+        "overlay.png",
+    ] {
         assert!(out.join(f).exists(), "{f} missing");
     }
     let vtk = eitmesh::bridge::vtk::read_file(&out.join("mesh.vtu")).unwrap();

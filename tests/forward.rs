@@ -26,7 +26,14 @@ fn bar(a: f64, b: f64, l: f64, (n, m, k): (usize, usize, usize)) -> EitModel {
                 let c = |di: usize, dj: usize, dq: usize| id(i + di, j + dj, q + dq);
                 // Kuhn's six tets along the diagonal from (0,0,0) to (1,1,1).
                 let (o, x) = (c(0, 0, 0), c(1, 1, 1));
-                for path in [[c(1, 0, 0), c(1, 1, 0)], [c(1, 0, 0), c(1, 0, 1)], [c(0, 1, 0), c(1, 1, 0)], [c(0, 1, 0), c(0, 1, 1)], [c(0, 0, 1), c(1, 0, 1)], [c(0, 0, 1), c(0, 1, 1)]] {
+                for path in [
+                    [c(1, 0, 0), c(1, 1, 0)],
+                    [c(1, 0, 0), c(1, 0, 1)],
+                    [c(0, 1, 0), c(1, 1, 0)],
+                    [c(0, 1, 0), c(0, 1, 1)],
+                    [c(0, 0, 1), c(1, 0, 1)],
+                    [c(0, 0, 1), c(0, 1, 1)],
+                ] {
                     let t = [o, path[0], path[1], x];
                     let [p, r, s, u] = t.map(|v| nodes[v as usize]);
                     let vol = eitmesh::geometry::measures::volume(p, r, s, u);
@@ -81,7 +88,8 @@ fn a_bar_with_a_conductivity_per_tet_adds_its_layers_in_series() {
     // Two layers along the bar, σ1 below l/2 and σ2 above: resistance l/2 (1/σ1 + 1/σ2)/A + 2z/A.
     let (a, b, l) = (0.01, 0.01, 0.04);
     let model = bar(a, b, l, (2, 2, 4));
-    let sigma: Vec<f64> = model.tets.iter().map(|t| if t.iter().map(|&v| model.nodes[v as usize][2]).sum::<f64>() / 4.0 < l / 2.0 { 0.2 } else { 0.8 }).collect();
+    let sigma: Vec<f64> =
+        model.tets.iter().map(|t| if t.iter().map(|&v| model.nodes[v as usize][2]).sum::<f64>() / 4.0 < l / 2.0 { 0.2 } else { 0.8 }).collect();
     let cem = Cem::new(&model, &sigma, model.z_contact).unwrap();
     let u = &cem.solve(&[vec![-1.0, 1.0]]).unwrap()[0].electrodes;
     let want = l / 2.0 * (1.0 / 0.2 + 1.0 / 0.8) / (a * b) + 2.0 * model.z_contact / (a * b);
@@ -99,7 +107,14 @@ fn ball_model_at(level: u32, h: f64, ratio: f64) -> EitModel {
     let electrodes: Vec<eitmesh::mesh::Electrode> = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]
         .iter()
         .enumerate()
-        .map(|(i, n)| eitmesh::mesh::Electrode { id: 2 * i as u32 + 3, code: String::new(), centre: n.map(|c| 50.0 * c), normal: *n, radius: 8.0, confidence: 1.0 })
+        .map(|(i, n)| eitmesh::mesh::Electrode {
+            id: 2 * i as u32 + 3,
+            code: String::new(),
+            centre: n.map(|c| 50.0 * c),
+            normal: *n,
+            radius: 8.0,
+            confidence: 1.0,
+        })
         .collect();
     let vm = eitmesh::volume::mesher::mesh_volume(&s, None, &electrodes, &eitmesh::volume::mesher::MeshParams::new(h, ratio), &|_, _| {}).unwrap();
     EitModel::new(&vm.mesh, &electrodes, 1e-3, 0.01).unwrap()
@@ -112,7 +127,21 @@ fn the_transfer_impedances_are_reciprocal_and_the_currents_balance() {
     let n = model.electrode_ids.len();
     // One unit current out of electrode 1 and into each other in turn: the columns of the
     // transfer impedance matrix, which must be symmetric.
-    let patterns: Vec<Vec<f64>> = (1..n).map(|j| (0..n).map(|e| if e == 0 { -1.0 } else if e == j { 1.0 } else { 0.0 }).collect()).collect();
+    let patterns: Vec<Vec<f64>> = (1..n)
+        .map(|j| {
+            (0..n)
+                .map(|e| {
+                    if e == 0 {
+                        -1.0
+                    } else if e == j {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect();
     let solved = cem.solve(&patterns).unwrap();
     let z = |i: usize, j: usize| solved[j - 1].electrodes[i] - solved[j - 1].electrodes[0];
     let scale = (1..n).map(|i| z(i, i).abs()).fold(0.0, f64::max);
@@ -210,7 +239,10 @@ fn fwd_model_mat_loads_in_octave_with_eidors_fields() {
     }
     // And read back by our own reader, the same model.
     let (back, _) = eitmesh::io::mat::read_fwd_model(&path).unwrap();
-    assert_eq!((back.nodes, back.tets, back.boundary, back.boundary_electrode, back.ground), (model.nodes, model.tets, model.boundary, model.boundary_electrode, model.ground));
+    assert_eq!(
+        (back.nodes, back.tets, back.boundary, back.boundary_electrode, back.ground),
+        (model.nodes, model.tets, model.boundary, model.boundary_electrode, model.ground)
+    );
 }
 
 /// mesh_pyeit.npz through examples/pyeit_forward.py, as a user runs it: pyEIT takes it with
@@ -312,7 +344,14 @@ fn small_electrodes_on_a_ball_match_point_sources_on_a_sphere() {
     let electrodes: Vec<eitmesh::mesh::Electrode> = directions
         .iter()
         .enumerate()
-        .map(|(i, n)| eitmesh::mesh::Electrode { id: i as u32 + 1, code: String::new(), centre: n.map(|c| radius * c), normal: *n, radius: er, confidence: 1.0 })
+        .map(|(i, n)| eitmesh::mesh::Electrode {
+            id: i as u32 + 1,
+            code: String::new(),
+            centre: n.map(|c| radius * c),
+            normal: *n,
+            radius: er,
+            confidence: 1.0,
+        })
         .collect();
     let sigma = 0.3;
     let mut errors = Vec::new();
@@ -326,7 +365,10 @@ fn small_electrodes_on_a_ball_match_point_sources_on_a_sphere() {
             let into = p.iter().position(|&i| i > 0.0).unwrap();
             let idle: Vec<usize> = (0..8).filter(|&e| e != out_of && e != into).collect();
             let at = |e: usize| electrodes[e].centre.map(|c| c * 1e-3);
-            let want: Vec<f64> = idle.iter().map(|&e| sphere_point_source(radius * 1e-3, sigma, 1e-3, at(into), at(e)) - sphere_point_source(radius * 1e-3, sigma, 1e-3, at(out_of), at(e))).collect();
+            let want: Vec<f64> = idle
+                .iter()
+                .map(|&e| sphere_point_source(radius * 1e-3, sigma, 1e-3, at(into), at(e)) - sphere_point_source(radius * 1e-3, sigma, 1e-3, at(out_of), at(e)))
+                .collect();
             let mean_want = want.iter().sum::<f64>() / want.len() as f64;
             let mean_got = idle.iter().map(|&e| got[e]).sum::<f64>() / idle.len() as f64;
             for (k, &e) in idle.iter().enumerate() {

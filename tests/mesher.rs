@@ -178,7 +178,9 @@ fn outputs_are_read_by_vtk_and_as_gmsh_2_2_and_4_1() {
         assert_eq!(points.points[3 * k..3 * k + 3], e.centre[..]);
     }
     for file in [&vtu, &vtp, &points] {
-        let field = |name: &str, association: u8| file.arrays.iter().find(|a| a.name == name && a.association == association).unwrap_or_else(|| panic!("FieldData {name}")).values.clone();
+        let field = |name: &str, association: u8| {
+            file.arrays.iter().find(|a| a.name == name && a.association == association).unwrap_or_else(|| panic!("FieldData {name}")).values.clone()
+        };
         assert_eq!(field("h", 2), vec![vm.report.h]);
         assert_eq!(field("seed", 2), vec![vm.report.seed as f64]);
         assert_eq!(field("units", 3), "mm".bytes().map(f64::from).collect::<Vec<_>>());
@@ -194,7 +196,8 @@ fn outputs_are_read_by_vtk_and_as_gmsh_2_2_and_4_1() {
         let (p, groups) = read_msh(&dir.path().join("mesh.msh"));
         assert_eq!(p, vm.mesh.p, "{version}");
         assert_eq!(groups["volume"].len(), vm.mesh.t.len(), "{version}");
-        let names: Vec<String> = std::iter::once("skin".to_string()).chain((1..=electrodes.len()).map(|k| format!("electrode-{k}"))).chain(["volume".into()]).collect();
+        let names: Vec<String> =
+            std::iter::once("skin".to_string()).chain((1..=electrodes.len()).map(|k| format!("electrode-{k}"))).chain(["volume".into()]).collect();
         assert_eq!(groups.keys().cloned().collect::<std::collections::BTreeSet<_>>(), names.iter().cloned().collect(), "{version}");
         for (k, e) in electrodes.iter().enumerate() {
             let want: Vec<usize> = (0..vm.mesh.faces.len()).filter(|&f| vm.mesh.face_tag[f] == e.id as i32).collect();

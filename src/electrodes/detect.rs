@@ -5,10 +5,10 @@ use crate::electrodes::frame::{breast_frame, Frame};
 use crate::electrodes::identify::read;
 use crate::electrodes::local_chart::{local_chart, TriangleGrid};
 use crate::electrodes::locate::{disc, unmixed_area, Disc};
-use crate::geometry::vec3::P3;
 use crate::electrodes::projection::{project, Projected};
 use crate::electrodes::segmentation::{segment, SKIN};
 use crate::electrodes::watershed::{close, regions};
+use crate::geometry::vec3::P3;
 use crate::mesh::{Electrode, Rejected, SurfaceMesh};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -341,7 +341,9 @@ fn read_region(
         reject(format!("sectors unreadable ({:.0} % of pixels agree)", 100.0 * reading.purity))
     } else {
         match reading.id {
-            Some(id) => Outcome::Found(Electrode { id, code: reading.letters(), centre: d.centre, normal: d.normal, radius: d.radius, confidence: reading.purity }),
+            Some(id) => {
+                Outcome::Found(Electrode { id, code: reading.letters(), centre: d.centre, normal: d.normal, radius: d.radius, confidence: reading.purity })
+            }
             None => reject(format!("code {} is not in the marker table", reading.letters())),
         }
     };

@@ -61,7 +61,14 @@ pub fn local_chart(mesh: &SurfaceMesh, grid: &TriangleGrid, centre: P3, normal: 
     let e1 = normalise(cross(helper, n));
     let e2 = cross(n, e1);
     let size = (2.0 * half / pixel).ceil() as usize + 1;
-    let mut out = Projected { width: size, height: size, pixel, colour: vec![[0; 3]; size * size], triangle: vec![NO_TRIANGLE; size * size], point: vec![[0.0; 3]; size * size] };
+    let mut out = Projected {
+        width: size,
+        height: size,
+        pixel,
+        colour: vec![[0; 3]; size * size],
+        triangle: vec![NO_TRIANGLE; size * size],
+        point: vec![[0.0; 3]; size * size],
+    };
     let mut depth = vec![f64::INFINITY; size * size];
     let texture = mesh.texture.as_ref().map(|t| &t.image);
     let mid = (size as f64) / 2.0;

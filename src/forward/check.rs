@@ -78,7 +78,11 @@ pub fn forward_check(model: &EitModel, sigma: f64) -> Result<ForwardCheck, CemEr
     let pair = [at + 1, (at + 1) % n + 1];
     let ids = [model.electrode_ids[at], model.electrode_ids[(at + 1) % n]];
     let verdict = if change <= FINE_ENOUGH {
-        format!("fine enough for EIT: the adjacent voltages change by {:.2} % when every tet is split into eight (goal: at most {} %)", 100.0 * change, 100.0 * FINE_ENOUGH)
+        format!(
+            "fine enough for EIT: the adjacent voltages change by {:.2} % when every tet is split into eight (goal: at most {} %)",
+            100.0 * change,
+            100.0 * FINE_ENOUGH
+        )
     } else {
         format!(
             "the adjacent voltages change by {:.2} % when every tet is split into eight (goal: at most {} %): enough for time-difference EIT, where the model's error cancels to first order, not for absolute EIT at {} %; the largest change is between electrodes {} and {} (markers {} and {}), a smaller --h brings it down",

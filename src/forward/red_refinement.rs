@@ -67,7 +67,10 @@ mod tests {
         };
         let (fine, parents) = red_refinement(&model);
         assert_eq!(parents.len(), 6);
-        assert!(parents.iter().enumerate().all(|(k, [a, b])| (0..3).all(|c| (fine.nodes[4 + k][c] - 0.5 * (fine.nodes[*a as usize][c] + fine.nodes[*b as usize][c])).abs() < 1e-15)));
+        assert!(parents
+            .iter()
+            .enumerate()
+            .all(|(k, [a, b])| (0..3).all(|c| (fine.nodes[4 + k][c] - 0.5 * (fine.nodes[*a as usize][c] + fine.nodes[*b as usize][c])).abs() < 1e-15)));
         let v = |m: &EitModel, t: [u32; 4]| volume(m.nodes[t[0] as usize], m.nodes[t[1] as usize], m.nodes[t[2] as usize], m.nodes[t[3] as usize]);
         assert_eq!((fine.nodes.len(), fine.tets.len(), fine.boundary.len()), (10, 8, 16));
         assert!(fine.tets.iter().all(|&t| v(&fine, t) > 0.0));
@@ -76,7 +79,14 @@ mod tests {
         // The corner tets are an eighth each.
         assert!((v(&fine, fine.tets[0]) - v(&model, model.tets[0]) / 8.0).abs() < 1e-12);
         assert_eq!(fine.boundary_electrode.iter().filter(|&&e| e == 1).count(), 4);
-        let area = |m: &EitModel, k: u32| m.boundary.iter().zip(&m.boundary_electrode).filter(|(_, &e)| e == k).map(|(f, _)| crate::geometry::measures::triangle_area(&m.nodes, *f)).sum::<f64>();
+        let area = |m: &EitModel, k: u32| {
+            m.boundary
+                .iter()
+                .zip(&m.boundary_electrode)
+                .filter(|(_, &e)| e == k)
+                .map(|(f, _)| crate::geometry::measures::triangle_area(&m.nodes, *f))
+                .sum::<f64>()
+        };
         assert!((area(&fine, 1) - area(&model, 1)).abs() < 1e-12);
     }
 }

@@ -90,10 +90,23 @@ impl Prolongation {
 
 /// The electrode potentials on `fine` (the red refinement of `coarse`, with `parents`) for
 /// each pattern of currents, and the iterations the slowest took.
-pub fn solve_refined(coarse: &EitModel, coarse_cem: &Cem, fine: &EitModel, parents: &[[u32; 2]], sigma: f64, patterns: &[Vec<f64>]) -> Result<(Vec<Vec<f64>>, usize), CemError> {
+pub fn solve_refined(
+    coarse: &EitModel,
+    coarse_cem: &Cem,
+    fine: &EitModel,
+    parents: &[[u32; 2]],
+    sigma: f64,
+    patterns: &[Vec<f64>],
+) -> Result<(Vec<Vec<f64>>, usize), CemError> {
     let System { lower, .. } = system(fine, &[sigma], fine.z_contact)?;
     let l = coarse.electrode_ids.len();
-    let p = Prolongation { coarse_nodes: coarse.nodes.len(), fine_nodes: fine.nodes.len(), electrodes: l, ground: coarse.ground as usize, parents: parents.to_vec() };
+    let p = Prolongation {
+        coarse_nodes: coarse.nodes.len(),
+        fine_nodes: fine.nodes.len(),
+        electrodes: l,
+        ground: coarse.ground as usize,
+        parents: parents.to_vec(),
+    };
     let (nf, nc) = (fine.nodes.len() - 1 + l, coarse.nodes.len() - 1 + l);
     // Damped Jacobi with ω = 1 / (Gershgorin's bound on the spectrum of D⁻¹A): a smoother
     // that always contracts, so the cycle is symmetric positive definite.
@@ -190,4 +203,3 @@ pub fn solve_refined(coarse: &EitModel, coarse_cem: &Cem, fine: &EitModel, paren
     }
     Err(CemError::Factor(format!("the refined system did not converge in {MAX_ITERATIONS} iterations")))
 }
-

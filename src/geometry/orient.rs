@@ -121,7 +121,17 @@ mod tests {
     fn a_dome_with_a_flipped_triangle_and_a_rim_faces_away_from_a_point_inside() {
         // A square pyramid's four sides (a dome over the origin) and a flat brim round its
         // base, whose outward side faces up (along +z), as a chest rim does beyond the fold.
-        let v = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-3.0, -3.0, 0.0], [3.0, -3.0, 0.0], [3.0, 3.0, 0.0], [-3.0, 3.0, 0.0]];
+        let v = [
+            [-1.0, -1.0, 0.0],
+            [1.0, -1.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [-1.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [-3.0, -3.0, 0.0],
+            [3.0, -3.0, 0.0],
+            [3.0, 3.0, 0.0],
+            [-3.0, 3.0, 0.0],
+        ];
         let mut f = vec![[0, 1, 4], [2, 1, 4], [2, 3, 4], [3, 0, 4], [0, 5, 6], [0, 6, 1], [1, 6, 7], [1, 7, 2], [2, 7, 8], [2, 8, 3], [3, 8, 5], [3, 5, 0]];
         orient_away_from(&v, &mut f, [0.0, 0.0, 0.2], [0.0, 0.0, 1.0]);
         let normal = |t: [u32; 3]| {

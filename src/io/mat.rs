@@ -112,14 +112,25 @@ pub fn read_fwd_model(path: &Path) -> Result<(EitModel, crate::mesh::Units), IoE
     let m = &mat["fwd_model"];
     let table = |v: &MatVariable, what: &str, cols: usize| -> Result<Vec<Vec<f64>>, IoError> {
         let dim = v.dim();
-        let data = v.to_vec::<f64>().filter(|_| dim.len() == 2 && dim[1] == cols).ok_or_else(|| bad(format!("{what} is not an n × {cols} matrix of doubles")))?;
+        let data =
+            v.to_vec::<f64>().filter(|_| dim.len() == 2 && dim[1] == cols).ok_or_else(|| bad(format!("{what} is not an n × {cols} matrix of doubles")))?;
         let rows = dim[0];
         Ok((0..rows).map(|r| (0..cols).map(|c| data[c * rows + r]).collect()).collect())
     };
     let index_rows = |v: &MatVariable, what: &str, cols: usize, n: usize| -> Result<Vec<Vec<u32>>, IoError> {
         table(v, what, cols)?
             .into_iter()
-            .map(|r| r.iter().map(|&x| if x >= 1.0 && x <= n as f64 && x.fract() == 0.0 { Ok(x as u32 - 1) } else { Err(bad(format!("{what} holds {x}, not a node number 1..{n}"))) }).collect())
+            .map(|r| {
+                r.iter()
+                    .map(|&x| {
+                        if x >= 1.0 && x <= n as f64 && x.fract() == 0.0 {
+                            Ok(x as u32 - 1)
+                        } else {
+                            Err(bad(format!("{what} holds {x}, not a node number 1..{n}")))
+                        }
+                    })
+                    .collect()
+            })
             .collect()
     };
     let nodes: Vec<[f64; 3]> = table(&m["nodes"], "fwd_model.nodes", 3)?.into_iter().map(|r| [r[0], r[1], r[2]]).collect();
@@ -144,13 +155,16 @@ pub fn read_fwd_model(path: &Path) -> Result<(EitModel, crate::mesh::Units), IoE
         for f in index_rows(&el["faces"], &format!("{what}.faces"), 3, n)? {
             let mut key = [f[0], f[1], f[2]];
             key.sort_unstable();
-            let k = *index.get(&key).ok_or_else(|| bad(format!("{what}.faces holds {:?}, not a face of fwd_model.boundary", f.iter().map(|i| i + 1).collect::<Vec<_>>())))?;
+            let k = *index
+                .get(&key)
+                .ok_or_else(|| bad(format!("{what}.faces holds {:?}, not a face of fwd_model.boundary", f.iter().map(|i| i + 1).collect::<Vec<_>>())))?;
             boundary_electrode[k] = e as u32 + 1;
         }
         z_contact = z_contact.or(el["z_contact"].to_scalar::<f64>());
     }
     let ids = mat["electrode_ids"].to_vec::<f64>().unwrap_or_else(|| (1..=count).map(|k| k as f64).collect());
-    let ground = m["gnd_node"].to_scalar::<f64>().filter(|g| *g >= 1.0 && *g <= n as f64).ok_or_else(|| bad("fwd_model.gnd_node is not a node number".into()))?;
+    let ground =
+        m["gnd_node"].to_scalar::<f64>().filter(|g| *g >= 1.0 && *g <= n as f64).ok_or_else(|| bad("fwd_model.gnd_node is not a node number".into()))?;
     let mut model = EitModel {
         nodes,
         tets,

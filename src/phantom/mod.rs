@@ -198,8 +198,11 @@ pub fn generate(params: &Params) -> Result<Phantom, PhantomError> {
     let cut_sigma = shape.sigma_of_tau(1.0);
     let half = if params.closed { cut_sigma } else { rim_start + shape.rim } + 2.0 * params.resolution;
 
-    let skin =
-        if params.closed { closed_mesh(&shape, cut_sigma, params.resolution, &mut rng) } else { open_mesh(&shape, params.resolution, var.map_or(0.22, |v| v.jitter), &edge, &holes, &mut rng) };
+    let skin = if params.closed {
+        closed_mesh(&shape, cut_sigma, params.resolution, &mut rng)
+    } else {
+        open_mesh(&shape, params.resolution, var.map_or(0.22, |v| v.jitter), &edge, &holes, &mut rng)
+    };
     let SkinMesh { chart, f, on_rim, cap } = skin;
 
     // Geometry: analytic points, 0.1 mm normal noise on the skin, then a rigid motion
@@ -360,7 +363,13 @@ fn edge_min(edge: &impl Fn(f64) -> f64) -> f64 {
 
 /// What a scanner's meshing leaves behind: `flipped` triangles reversed, `duplicates`
 /// repeated, and `specks` floating fragments (a few triangles 3-20 mm off the skin).
-fn scanner_faults(v: &mut Vec<[f64; 3]>, f: &mut Vec<[u32; 3]>, uv: &mut Vec<[[f64; 2]; 3]>, (flipped, duplicates, specks): (usize, usize, usize), rng: &mut impl Rng) {
+fn scanner_faults(
+    v: &mut Vec<[f64; 3]>,
+    f: &mut Vec<[u32; 3]>,
+    uv: &mut Vec<[[f64; 2]; 3]>,
+    (flipped, duplicates, specks): (usize, usize, usize),
+    rng: &mut impl Rng,
+) {
     let n = f.len();
     for _ in 0..flipped {
         let t = rng.random_range(0..n);

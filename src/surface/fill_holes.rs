@@ -66,19 +66,7 @@ pub fn fill_holes(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, keep_open: &[u32]) -> 
         return Ok(holes);
     }
     for l in left {
-        let how = match plane_patch(v, &l) {
-            Some(tris) => {
-                f.extend(tris);
-                "plane"
-            }
-            None => {
-                let (c, _) = loop_extent(v, &l);
-                let centre = v.len() as u32;
-                v.push(c);
-                f.extend((0..l.len()).map(|k| [l[(k + 1) % l.len()], l[k], centre]));
-                "fan"
-            }
-        };
+        let how = patch(v, f, &l);
         for (hole, old) in holes.iter_mut().zip(&loops) {
             if hole.filled_by.is_empty() && old.iter().any(|i| l.contains(i)) {
                 hole.filled_by = how.into();
@@ -87,6 +75,24 @@ pub fn fill_holes(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, keep_open: &[u32]) -> 
     }
     orient_consistently(f);
     Ok(holes)
+}
+
+/// Closes the loop `l` by triangles appended to `f`: in its best-fit plane if it projects
+/// to a simple polygon ("plane"), else fanned from its centre ("fan").
+pub fn patch(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, l: &[u32]) -> &'static str {
+    match plane_patch(v, l) {
+        Some(tris) => {
+            f.extend(tris);
+            "plane"
+        }
+        None => {
+            let (c, _) = loop_extent(v, l);
+            let centre = v.len() as u32;
+            v.push(c);
+            f.extend((0..l.len()).map(|k| [l[(k + 1) % l.len()], l[k], centre]));
+            "fan"
+        }
+    }
 }
 
 fn sorted(mut t: [u32; 3]) -> [u32; 3] {

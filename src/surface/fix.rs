@@ -50,11 +50,15 @@ pub struct FixParams {
     pub iterations: usize,
     /// How much higher than it would choose an automatic plane goes.
     pub lift: f64,
+    /// Markers (centre, radius) an automatic plane must pass below, by half an h: one
+    /// close to a jagged edge may sit lower than the edge's higher notches, which are then
+    /// closed down to the plane (`notches`).
+    pub whole: Vec<(P3, f64)>,
 }
 
 impl Default for FixParams {
     fn default() -> Self {
-        FixParams { h: None, plane: PlaneChoice::Auto, max_hole: None, iterations: 6, lift: 0.0 }
+        FixParams { h: None, plane: PlaneChoice::Auto, max_hole: None, iterations: 6, lift: 0.0, whole: Vec::new() }
     }
 }
 
@@ -122,6 +126,12 @@ pub struct FixReport {
     pub plane: Option<[f64; 4]>,
     /// How far an automatic plane was raised past the rim to where the skin is steep.
     pub plane_raised: f64,
+    /// How far it was then lowered to pass below every marker (left out when not), and the
+    /// notches of the open edge above it that were closed down to it.
+    #[serde(skip_serializing_if = "is_zero_f64")]
+    pub plane_lowered: f64,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notches: Vec<crate::surface::notches::Notch>,
     /// The open edge was too far from flat for a base plane (which would have cut the scan
     /// into pieces) and was capped where it is (`plane` is then null): "membrane" (spanned
     /// by the edge) or "cone" (to a point behind it).
@@ -159,6 +169,10 @@ pub struct FixReport {
 
 fn is_zero(n: &usize) -> bool {
     *n == 0
+}
+
+fn is_zero_f64(x: &f64) -> bool {
+    *x == 0.0
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -224,7 +238,14 @@ pub fn fix(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) -> 
 fn fix_lifting(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) -> f64 + Sync)>) -> Result<(SurfaceMesh, FixReport), FixError> {
     let mut attempt = params.clone();
     loop {
-        match fix_once(scan, &attempt, size) {
+        let mut lowered = false;
+        match fix_once(scan, &attempt, size, &mut lowered) {
+            // A plane held below the markers that fails further on is chosen again as if
+            // there were none (those it cuts are then rejected, as they always were).
+            Err(e) if lowered => {
+                log::info!("fix: with the base plane lowered below every marker: {e}; the plane is chosen again without them");
+                attempt.whole.clear();
+            }
             Err(FixError::Crossing { at, at_rim: true, .. })
                 if matches!(params.plane, PlaneChoice::Auto) && attempt.lift < params.lift + 1.4 * attempt.h.unwrap_or(0.0) =>
             {
@@ -246,7 +267,12 @@ fn fix_lifting(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3)
     }
 }
 
-fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) -> f64 + Sync)>) -> Result<(SurfaceMesh, FixReport), FixError> {
+fn fix_once(
+    scan: &SurfaceMesh,
+    params: &FixParams,
+    size: Option<&(dyn Fn(P3) -> f64 + Sync)>,
+    lowered: &mut bool,
+) -> Result<(SurfaceMesh, FixReport), FixError> {
     let mut seconds = Vec::new();
     let mut clock = Instant::now();
     let mut lap = |name: &str, clock: &mut Instant| {
@@ -341,6 +367,9 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     let mut cap_depth = 0.0;
     let mut rim_loops = Vec::new();
     let (mut plane, mut plane_raised) = (plane, plane_raised);
+    let mut plane_lowered = 0.0;
+    let mut notches = Vec::new();
+    let mut skirt_creases: Vec<[u32; 2]> = Vec::new();
     if let Some(mut p) = plane {
         // A plane that passes a fold of the skin at just its height leaves an outline
         // that touches itself; ours then rises a fifth of h at a time (up to 2 h), judged
@@ -353,6 +382,15 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
             lift += 0.2 * h;
         }
         log::debug!("fix: pinch test done ({:.2} s)", clock.elapsed().as_secs_f64());
+        if auto_base {
+            let below = lowering(&base_rim_heights(&cleaned.v, base, &p), &p, &params.whole, h, extent);
+            if below > 0.0 {
+                log::info!("fix: base plane lowered {} to pass below every marker", g(below));
+                p = p.raised(-below);
+                plane_lowered = below;
+                *lowered = true;
+            }
+        }
         match clip_at(&v, &f, &p, h, area) {
             // A rim too far from flat for any plane past it (a face mask: the plane keeps
             // the nose): capped where it is instead of refused, the whole scan kept.
@@ -375,15 +413,14 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
                 v = piece.v;
                 f = piece.f;
                 lap("clip", &mut clock);
-                if let Some(l) = off.first() {
-                    let (centre, _) = loop_extent(&v, l);
-                    return Err(FixError::Check(format!(
-                        "after clipping, an open edge of {} vertices near ({:.1}, {:.1}, {:.1}) is not on the plane",
-                        l.len(),
-                        centre[0],
-                        centre[1],
-                        centre[2]
-                    )));
+                let mut on = on;
+                if !off.is_empty() {
+                    let closed = crate::surface::notches::close_notches(&mut v, &mut f, &off, &p, h, CLIP_TOL * h)
+                        .map_err(|e| FixError::Check(format!("after clipping, {e}")))?;
+                    log::info!("fix: {} notches of the open edge above the plane closed down to it", closed.notches.len());
+                    on.extend(closed.on_plane);
+                    notches = closed.notches;
+                    skirt_creases = closed.creases;
                 }
                 if !on.is_empty() {
                     cap_triangles = cap(&mut v, &mut f, &on, &p, h)?;
@@ -413,6 +450,7 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
             })
         })
         .collect();
+    rim.extend(skirt_creases.iter().map(|&[a, b]| [a.min(b), a.max(b)]));
     if rim.is_empty() {
         // A closed scan's own creases (the cap's rim is the crease of a capped one).
         rim.extend(creases(&v, &f, 3.0 * h));
@@ -525,7 +563,11 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     // the kept side of the plane.
     let mut used = vec![false; cleaned.v.len()];
     cleaned.f.iter().flatten().for_each(|&i| used[i as usize] = true);
-    let kept: Vec<P3> = cleaned.v.iter().zip(&used).filter(|&(x, &u)| u && plane.is_none_or(|p| p.height(*x) > 0.0)).map(|(x, _)| *x).collect();
+    // A skirted edge is the scan's own ragged edge, kept: its teeth finer than h are not
+    // held to the check (a plane above the edge cuts them away with it).
+    let skirted = (!skirt_creases.is_empty()).then(|| LineProjector::new(&v, &skirt_creases));
+    let off_skirt = |x: &P3| skirted.as_ref().is_none_or(|line| crate::geometry::vec3::norm(crate::geometry::vec3::sub(line.project(*x), *x)) > h);
+    let kept: Vec<P3> = cleaned.v.iter().zip(&used).filter(|&(x, &u)| u && plane.is_none_or(|p| p.height(*x) > 0.0) && off_skirt(x)).map(|(x, _)| *x).collect();
     let scan_to_fixed: Vec<(f64, P3)> = kept.par_iter().map(|&p| (on_fixed.project(p).distance, p)).collect();
     let scan_to_fixed_max = scan_to_fixed.iter().map(|x| x.0).fold(0.0, f64::max);
     // The other way: the kept scan near the fixed surface (a surface collapsed to a few
@@ -550,6 +592,8 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
         clean: clean_report,
         plane: plane.map(|p| p.coefficients()),
         plane_raised,
+        plane_lowered,
+        notches,
         capped_in_place,
         cap_depth,
         loops: loop_info,
@@ -574,6 +618,49 @@ fn fix_once(scan: &SurfaceMesh, params: &FixParams, size: Option<&(dyn Fn(P3) ->
     Ok((out, report))
 }
 
+/// Vertices within this share of h of the plane are on it.
+const CLIP_TOL: f64 = 2e-3;
+
+/// How far to lower the plane `p` so that it passes `MARKER_CLEARANCE` h below every
+/// marker of `whole` (centre, radius), as `fix_for_volume` judges a marker cut: its
+/// centre less than a radius above the plane. A plane lowered at all goes at least an h
+/// below the open edge's lowest point, and the edge is skirted down to it all round
+/// (`notches`); but a plane that would go more than
+/// `MAX_SKIRT` of the scan's size below the edge's lowest point (`rim`: the edge's heights
+/// over `p`) is not lowered for the markers that need it.
+fn lowering(rim: &[f64], p: &Plane, whole: &[(P3, f64)], h: f64, extent: f64) -> f64 {
+    let lowest = rim.iter().copied().fold(0.0, f64::min);
+    let floor = -lowest + MAX_SKIRT * extent;
+    let needs: Vec<f64> = whole.iter().map(|&(c, r)| r + MARKER_CLEARANCE * h - p.height(c)).filter(|&x| x > 0.0).collect();
+    log::debug!(
+        "fix: {} markers below the plane, by {:?}; the open edge's lowest point {:.2} below it",
+        needs.len(),
+        needs.iter().map(|x| (x * 10.0).round() / 10.0).collect::<Vec<_>>(),
+        -lowest
+    );
+    let need = needs.iter().copied().filter(|&x| x <= floor).fold(0.0, f64::max);
+    if need > 0.0 {
+        // Below the whole edge, by a full h: a skirt lower than h would leave a strip of skin
+        // and skirt too narrow for a tet between its two creases (a family member with 25 mm
+        // markers, h = 5, and a skirt up to 2.3 mm high kept tets of 8°).
+        need.max(-lowest + h)
+    } else {
+        0.0
+    }
+}
+
+/// Heights over `p` of the open edge's vertices.
+fn base_rim_heights(v: &[P3], base: &[u32], p: &Plane) -> Vec<f64> {
+    base.iter().map(|&i| p.height(v[i as usize])).collect()
+}
+
+/// How far below the open edge's lowest point an automatic plane may go for the markers
+/// (a share of the scan's size).
+const MAX_SKIRT: f64 = 0.1;
+
+/// The clearance (in h) an automatic plane keeps below every marker.
+const MARKER_CLEARANCE: f64 = 0.5;
+
 /// Clips `(v, f)` at plane `p`, keeps the piece on its kept side without the triangles lying
 /// in the plane, and splits its open edges into loops on the plane and loops off it.
 #[allow(clippy::type_complexity)]
@@ -585,7 +672,7 @@ fn clip_at(v: &[P3], f: &[[u32; 3]], p: &Plane, h: f64, area: f64) -> Result<(Su
     // their place (else the cap would be stitched across them). They go before the
     // cleaning, which then mends what their going leaves (a vertex pinched between two
     // fans) and finds the pieces.
-    let tol = 2e-3 * h;
+    let tol = CLIP_TOL * h;
     let cf: Vec<[u32; 3]> = cf.into_iter().filter(|t| !t.iter().all(|&i| p.height(cv[i as usize]).abs() <= tol)).collect();
     // The clip leaves points a hair apart where it passes next to a vertex: merged.
     let clipped_area: f64 = cf.iter().map(|t| triangle_area(&cv, *t)).sum();

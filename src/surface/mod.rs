@@ -7,6 +7,7 @@ pub mod fill_holes;
 pub mod fix;
 pub mod local_sizes;
 pub mod noise;
+pub mod notches;
 pub mod pinch;
 pub mod remesh;
 pub mod rim_cap;

@@ -89,6 +89,32 @@ const TILTS: [f64; 3] = [0.0, 20.0, 40.0];
 /// crosses no scan triangle (the first direction of `TILTS` that allows one); failing
 /// every one, a cone to an apex behind the edge (`APEX_DEPTHS`). Returns what was made.
 pub fn cap_in_place(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, rim: &[u32], h: f64) -> Result<InPlace, CapError> {
+    let (refusal, rim, ears) = match membrane(v, f, rim, h) {
+        Ok(made) => return Ok(made),
+        Err(e) => e,
+    };
+    let rim = &rim[..];
+    let (c, mut n) = fit_plane(v, rim);
+    if v.iter().map(|&x| dot(n, sub(x, c))).sum::<f64>() < 0.0 {
+        n = n.map(|x| -x);
+    }
+    // A shell that curls round its own edge (a cylindrical face scan: its top and bottom
+    // rows run edge-on in every view) is closed by a cone to a point behind it instead.
+    for depth in APEX_DEPTHS {
+        match cone(v, f, rim, c, n, depth, h) {
+            Ok((triangles, depth)) => {
+                log::info!("fix: the open edge is capped by a cone to a point {} behind it (no membrane over it clears the scan)", crate::format::g(depth));
+                return Ok(InPlace { triangles, shape: "cone", depth, rim: rim.to_vec(), ears });
+            }
+            Err(e) => log::debug!("fix: cone with its apex {depth} radii behind the edge: {e}"),
+        }
+    }
+    Err(refusal)
+}
+
+/// The membrane of [`cap_in_place`] alone (no cone): on failure, why, with the loop left
+/// once its ears are dropped and how many went (those triangles stay dropped).
+pub fn membrane(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, rim: &[u32], h: f64) -> Result<InPlace, (CapError, Vec<u32>, usize)> {
     let (rim, ears) = clip_ears(f, rim);
     if ears > 0 {
         log::info!("fix: {ears} triangles hanging from the open edge by one side were dropped");
@@ -116,22 +142,11 @@ pub fn cap_in_place(v: &mut Vec<P3>, f: &mut Vec<[u32; 3]>, rim: &[u32], h: f64)
                     log::debug!("fix: seen {:.0}° off the normal, azimuth {:.0}°: {e}", tilt.to_degrees(), azimuth.to_degrees());
                     refusal.get_or_insert(e);
                 }
-                Err(e) => return Err(e),
+                Err(e) => return Err((e, rim.to_vec(), ears)),
             }
         }
     }
-    // A shell that curls round its own edge (a cylindrical face scan: its top and bottom
-    // rows run edge-on in every view) is closed by a cone to a point behind it instead.
-    for depth in APEX_DEPTHS {
-        match cone(v, f, rim, c, n, depth, h) {
-            Ok((triangles, depth)) => {
-                log::info!("fix: the open edge is capped by a cone to a point {} behind it (no membrane over it clears the scan)", crate::format::g(depth));
-                return Ok(InPlace { triangles, shape: "cone", depth, rim: rim.to_vec(), ears });
-            }
-            Err(e) => log::debug!("fix: cone with its apex {depth} radii behind the edge: {e}"),
-        }
-    }
-    Err(refusal.expect("at least one direction was tried"))
+    Err((refusal.expect("at least one direction was tried"), rim.to_vec(), ears))
 }
 
 /// Depths of the cone's apex behind the edge's centre, in radii of the edge, tried in turn.
