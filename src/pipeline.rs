@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::electrodes::detect::{detect, detect_any_size, Detection, Options};
+use crate::electrodes::given::check_given;
 use crate::electrodes::overlay::overlay;
 use crate::electrodes::positions::from_positions;
 use crate::info::{info, Info};
@@ -36,6 +37,8 @@ pub enum PipelineError {
     NoElectrodes { scan: PathBuf, rejected: usize },
     #[error("{}: {source}", surface.display())]
     MeshOf { surface: PathBuf, source: crate::volume::mesher::MeshError },
+    #[error("{}: {why}", electrodes.display())]
+    Given { electrodes: PathBuf, why: String },
     #[error("{}: forward solve: {source}", model.display())]
     Forward { model: PathBuf, source: crate::forward::CemError },
 }
@@ -64,6 +67,7 @@ pub fn electrodes(job: &ElectrodeJob) -> Result<ElectrodeSet, PipelineError> {
         Some(csv) => {
             let stage = Stage::start("electrode positions");
             let found = from_positions(&scan, csv, job.diameter.unwrap_or(STANDARD_DIAMETER))?;
+            check_given(&scan, &found).map_err(|why| PipelineError::Given { electrodes: csv.clone(), why })?;
             stage.finish(format!("{} centres from {} snapped to the surface", found.len(), csv.display()));
             ElectrodeSet::new(found, Vec::new(), "mm", &job.expect)
         }
@@ -289,7 +293,11 @@ pub fn mesh(job: &MeshJob) -> Result<(crate::volume::mesher::MeshReport, Vec<Pat
     let surface = read_surface(&job.surface, None)?;
     stage.finish(format!("{} vertices, {} triangles", surface.v.len(), surface.f.len()));
     let electrodes = match &job.electrodes {
-        Some(p) => crate::io::electrodes_json::read_electrodes(p)?,
+        Some(p) => {
+            let set = crate::io::electrodes_json::read_electrodes(p)?;
+            check_given(&surface, &set.electrodes).map_err(|why| PipelineError::Given { electrodes: p.clone(), why })?;
+            set
+        }
         None => ElectrodeSet::new(Vec::new(), Vec::new(), "mm", &Expect::Anything),
     };
     mesh_surface(&surface, &electrodes, job.h, (job.ratio, job.gradient), job.fixed_surface, &job.out, &job.outputs).map_err(|e| match e {
@@ -420,6 +428,7 @@ fn electrodes_from_file(scan: &crate::mesh::SurfaceMesh, path: &Path, diameter: 
     } else {
         from_positions(scan, path, diameter)?
     };
+    check_given(scan, &found).map_err(|why| PipelineError::Given { electrodes: path.to_path_buf(), why })?;
     stage.finish(format!("{} electrodes from {}", found.len(), path.display()));
     Ok(found)
 }
@@ -507,47 +516,65 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
         return Err(PipelineError::NoElectrodes { scan: job.scan.clone(), rejected: det_rejected.len() });
     }
 
-    // Without a given h, one that leaves the fixed surface too far from the scan is
-    // shortened (as `fix` does its own default).
-    let stage = Stage::start("fix surface");
-    let params = crate::surface::fix::FixParams { plane: job.plane, max_hole: job.max_hole, ..Default::default() };
-    let shortenings = if job.h.is_some() { 0 } else { SHORTENINGS };
-    let (fv, h) = fix_for_volume_shortening(&scan, found, job.h.unwrap_or(diameter / 5.0), (job.ratio, job.gradient), &params, shortenings)
-        .map_err(|source| PipelineError::Fix { scan: job.scan.clone(), source })?;
-    // So is the scan, with its texture; and the fixing's freed memory goes back before
-    // the meshing (on the paper-size phantom the run's peak was 50 MB over the mesher's own).
-    drop(scan);
-    crate::memory::give_back_freed();
-    stage.finish(format!(
-        "{} triangles, {} holes filled, cap of {} triangles, angles ≥ 30° {:.1} %",
-        fv.surface.f.len(),
-        fv.report.holes.len(),
-        fv.report.cap_triangles,
-        100.0 * fv.report.angles.share_at_least_30
-    ));
-    let (fixed, fix_report, kept) = (fv.surface, fv.report, fv.electrodes);
-    let rejected: Vec<_> = det_rejected.into_iter().chain(fv.cut).collect();
-    let set = ElectrodeSet::new(kept, rejected, "mm", &job.expect);
-    for r in &set.rejected {
-        log::warn!("marker at [{:.1}, {:.1}, {:.1}] rejected ({}): {}", r.centre[0], r.centre[1], r.centre[2], r.colours_read, r.reason);
-    }
-    if let Some(why) = set.shortfall(&job.expect) {
-        write_electrodes(&job.out.join("electrodes.json"), &set)?;
-        return Err(PipelineError::Incomplete { scan: job.scan.clone(), why });
-    }
+    // A plane lowered below every marker whose mesh then fails is chosen again as if there
+    // were no markers (those it cuts rejected, as before), so that lowering never costs a run.
+    let mut scan = Some(scan);
+    let mut lower = true;
+    loop {
+        let Some(held) = scan.as_ref() else { unreachable!("the scan is held while a retry may come") };
+        // Without a given h, one that leaves the fixed surface too far from the scan is
+        // shortened (as `fix` does its own default).
+        let stage = Stage::start("fix surface");
+        let params = crate::surface::fix::FixParams { plane: job.plane, max_hole: job.max_hole, ..Default::default() };
+        let shortenings = if job.h.is_some() { 0 } else { SHORTENINGS };
+        let (fv, h) = fix_for_volume_shortening(held, found.clone(), lower, job.h.unwrap_or(diameter / 5.0), (job.ratio, job.gradient), &params, shortenings)
+            .map_err(|source| PipelineError::Fix { scan: job.scan.clone(), source })?;
+        let lowered = fv.report.plane_lowered > 0.0;
+        if !lowered {
+            // So is the scan, with its texture; and the fixing's freed memory goes back before
+            // the meshing (on the paper-size phantom the run's peak was 50 MB over the mesher's own).
+            scan = None;
+            crate::memory::give_back_freed();
+        }
+        stage.finish(format!(
+            "{} triangles, {} holes filled, cap of {} triangles, angles ≥ 30° {:.1} %",
+            fv.surface.f.len(),
+            fv.report.holes.len(),
+            fv.report.cap_triangles,
+            100.0 * fv.report.angles.share_at_least_30
+        ));
+        let (fixed, fix_report, kept) = (fv.surface, fv.report, fv.electrodes);
+        let rejected: Vec<_> = det_rejected.iter().cloned().chain(fv.cut).collect();
+        let set = ElectrodeSet::new(kept, rejected, "mm", &job.expect);
+        for r in &set.rejected {
+            log::warn!("marker at [{:.1}, {:.1}, {:.1}] rejected ({}): {}", r.centre[0], r.centre[1], r.centre[2], r.colours_read, r.reason);
+        }
+        if let Some(why) = set.shortfall(&job.expect) {
+            write_electrodes(&job.out.join("electrodes.json"), &set)?;
+            return Err(PipelineError::Incomplete { scan: job.scan.clone(), why });
+        }
 
-    // The fixed surface is written first: if meshing fails, it is there to look at.
-    let fixed_path = job.out.join("fixed.vtp");
-    crate::io::vtp::write_vtp(&fixed_path, &fixed, &[], &[])?;
-    let fix_path = job.out.join("fix.json");
-    let json = serde_json::to_string_pretty(&fix_report).expect("report serialises");
-    crate::io::atomic::write_atomic(&fix_path, |w| std::io::Write::write_all(w, json.as_bytes()))?;
-    let (mesh_report, mut files) = mesh_surface(&fixed, &set, Some(h), (job.ratio, job.gradient), true, &job.out, &job.outputs)?;
-    files.extend([fixed_path, fix_path]);
-    if job.from.is_none() {
-        files.push(job.out.join("overlay.png"));
+        // The fixed surface is written first: if meshing fails, it is there to look at.
+        let fixed_path = job.out.join("fixed.vtp");
+        crate::io::vtp::write_vtp(&fixed_path, &fixed, &[], &[])?;
+        let fix_path = job.out.join("fix.json");
+        let json = serde_json::to_string_pretty(&fix_report).expect("report serialises");
+        crate::io::atomic::write_atomic(&fix_path, |w| std::io::Write::write_all(w, json.as_bytes()))?;
+        match mesh_surface(&fixed, &set, Some(h), (job.ratio, job.gradient), true, &job.out, &job.outputs) {
+            Err(e @ PipelineError::Mesh(_)) if lowered => {
+                log::info!("with the base plane lowered below every marker, {e}; fixing again with the plane chosen without them");
+                lower = false;
+            }
+            meshed => {
+                let (mesh_report, mut files) = meshed?;
+                files.extend([fixed_path, fix_path]);
+                if job.from.is_none() {
+                    files.push(job.out.join("overlay.png"));
+                }
+                return Ok(RunSummary { fix: fix_report, electrodes: set, mesh: mesh_report, files });
+            }
+        }
     }
-    Ok(RunSummary { fix: fix_report, electrodes: set, mesh: mesh_report, files })
 }
 
 /// [`fix_for_volume`], shortening h by 0.85 (up to `tries` times) while the fixed surface
@@ -555,6 +582,7 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
 pub fn fix_for_volume_shortening(
     scan: &crate::mesh::SurfaceMesh,
     electrodes: Vec<crate::mesh::Electrode>,
+    lower: bool,
     mut h: f64,
     (ratio, gradient): (f64, f64),
     params: &crate::surface::fix::FixParams,
@@ -563,7 +591,7 @@ pub fn fix_for_volume_shortening(
     use crate::surface::fix::{FixError, FixParams};
     for tried in 0.. {
         let at = FixParams { h: Some(h), ..params.clone() };
-        match fix_for_volume(scan, electrodes.clone(), h, (ratio, gradient), &at) {
+        match fix_for_volume(scan, electrodes.clone(), lower, h, (ratio, gradient), &at) {
             Err(e @ (FixError::Strays { .. } | FixError::Misses { .. })) if tried < tries => {
                 log::info!("fix: at h = {h:.3} {e}; trying h = {:.3}", 0.85 * h);
                 h *= 0.85;
@@ -587,10 +615,12 @@ pub struct FixedForVolume {
 
 /// Fixes `scan` with its surface remeshed to the volume's h(x) (h under the electrodes, up
 /// to ratio·h) and moves the electrodes onto it; a marker reaching below the base plane is
-/// cut away with the base and rejected.
+/// cut away with the base and rejected. With `lower`, an automatic plane goes below the
+/// markers, however it would be chosen without them.
 pub fn fix_for_volume(
     scan: &crate::mesh::SurfaceMesh,
     electrodes: Vec<crate::mesh::Electrode>,
+    lower: bool,
     h: f64,
     (ratio, gradient): (f64, f64),
     params: &crate::surface::fix::FixParams,
@@ -604,8 +634,10 @@ pub fn fix_for_volume(
     let sizing =
         crate::volume::sizing::Sizing::new(h, ratio, electrodes.iter().map(|e| (e.centre, e.radius)).collect()).with_gradient(gradient).tabulated(bbox);
     let size = |x: [f64; 3]| sizing.at(x);
-    // An automatic plane passes below every marker found (those it still cuts are rejected).
-    let params = crate::surface::fix::FixParams { whole: electrodes.iter().map(|e| (e.centre, e.radius)).collect(), ..params.clone() };
+    // With `lower`, an automatic plane passes below every marker found (those it still cuts
+    // are rejected).
+    let whole = if lower { electrodes.iter().map(|e| (e.centre, e.radius)).collect() } else { Vec::new() };
+    let params = crate::surface::fix::FixParams { whole, ..params.clone() };
     let (surface, report) = crate::surface::fix::fix(scan, &params, Some(&size))?;
     let on_fixed = crate::geometry::projector::Projector::new(&surface.v, &surface.f).ok_or(FixError::Empty)?;
     let plane = report.plane.and_then(crate::surface::base_plane::Plane::from_coefficients);

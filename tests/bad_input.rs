@@ -75,7 +75,7 @@ fn ply_errors() {
     // A binary file that claims more vertices than it holds.
     let mut bin = b"ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n".to_vec();
     bin.extend([0u8; 12]);
-    expect("count.ply", &bin, &["byte 127", "vertex 1"]);
+    expect("count.ply", &bin, &["promises 2 of element 'vertex'", "holds 12", "truncated"]);
 }
 
 #[test]
@@ -178,4 +178,85 @@ fn run_on_a_scan_with_no_markers_stops_before_fixing_and_meshing() {
     for file in ["fixed.vtp", "mesh.vtu", "mesh.msh", "fwd_model.mat", "mesh_pyeit.npz", "electrodes.json"] {
         assert!(!out_dir.join(file).exists(), "{file} written");
     }
+}
+
+#[test]
+fn header_counts_beyond_the_file_and_mistyped_properties_are_refused() {
+    // A 100-byte PLY promising four billion vertices, an OFF promising 2^64 - 1 faces or
+    // corners: an error naming the promise, before anything is made for it.
+    let mut bin = b"ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n".to_vec();
+    bin.extend([0u8; 10]);
+    expect("huge.ply", &bin, &["promises 4000000000 of element 'vertex'", "holds 10"]);
+    expect("huge.off", b"OFF\n3 18446744073709551615 0\n0 0 0\n1 0 0\n0 1 0\n", &["line 2", "promises 3 vertices and 18446744073709551615 faces"]);
+    expect("corners.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n18446744073709551615 0 1 2\n", &["line 6", "corners announced"]);
+    expect("binary.off", b"OFF\n3 1 0\n\xff\xfe\x00\x01", &["not text"]);
+    // A list where a number belongs (a coordinate, a colour, a UV) or a number where the
+    // index list belongs.
+    let head = |x: &str, extra: &str| {
+        format!("ply\nformat ascii 1.0\nelement vertex 3\nproperty {x}\nproperty float y\nproperty float z\n{extra}element face 1\nproperty list uchar int vertex_indices\nend_header\n")
+    };
+    let body = format!("{}0 0 0 0\n1 1 0 0\n0 1 1 0\n3 0 1 2\n", head("list uchar float x", ""));
+    expect("listx.ply", body.as_bytes(), &["'x'", "declared as a list"]);
+    let body = format!("{}0 0 0 1 9\n1 0 0 1 9\n0 1 0 1 9\n3 0 1 2\n", head("float x", "property list uchar uchar red\n"));
+    expect("listred.ply", body.as_bytes(), &["'red'", "declared as a list"]);
+    let body = format!("{}0 0 0 1 9 0\n1 0 0 1 9 0\n0 1 0 1 9 0\n3 0 1 2\n", head("float x", "property list uchar float u\nproperty float v\n"));
+    expect("listu.ply", body.as_bytes(), &["'u'", "declared as a list"]);
+    // Face indices that are not whole numbers are refused, not truncated.
+    let body = format!("{}0 0 0\n1 0 0\n0 1 0\n3 0 1.7 2\n", PLY_HEAD.replace("list uchar int", "list uchar float"));
+    expect("float_index.ply", body.as_bytes(), &["face 0", "vertex 1.7"]);
+}
+
+#[test]
+fn given_electrodes_are_checked_against_the_surface_before_meshing() {
+    let dir = tempfile::tempdir().unwrap();
+    let scalp = data("NNscalp.stl");
+    let run = |args: &[&str]| {
+        let out = eitmesh(args);
+        (out.status.code(), String::from_utf8_lossy(&out.stderr).to_string())
+    };
+    // A spreadsheet's byte-order mark loses no electrode.
+    let positions = std::fs::read_to_string(data("NNelecposorig.txt")).unwrap();
+    let bom = write(dir.path(), "bom.csv", format!("\u{feff}{positions}").as_bytes());
+    let json = dir.path().join("nn.json");
+    let (code, stderr) = run(&["electrodes", scalp.to_str().unwrap(), "--from", bom.to_str().unwrap(), "--out", json.to_str().unwrap(), "--expect", "33"]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert_eq!(eitmesh::io::electrodes_json::read_electrodes(&json).unwrap().electrodes.len(), 33);
+    // Positions in metres for a scan in mm: refused, with the likely unit, and nothing written.
+    let metres: String = positions
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split(',').map(|x| format!("{}", x.trim().parse::<f64>().unwrap() / 1000.0)).collect::<Vec<_>>().join(",") + "\n")
+        .collect();
+    let m = write(dir.path(), "m.csv", metres.as_bytes());
+    let mjson = dir.path().join("m.json");
+    let (code, stderr) = run(&["electrodes", scalp.to_str().unwrap(), "--from", m.to_str().unwrap(), "--out", mjson.to_str().unwrap()]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stderr.contains("m.csv: line 1") && stderr.contains("metres"), "{stderr}");
+    assert!(!mjson.exists());
+    // electrodes.json edited by hand: each fault named by its electrode, before any meshing.
+    let text = std::fs::read_to_string(&json).unwrap();
+    let mut set: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let cases: [(&str, &dyn Fn(&mut serde_json::Value), &str); 4] = [
+        ("radius", &|s| s["electrodes"][2]["radius"] = 1e15.into(), "electrode 3 has radius"),
+        ("zero", &|s| s["electrodes"][4]["radius"] = 0.0.into(), "electrode 5 has radius 0"),
+        ("twice", &|s| s["electrodes"][1]["id"] = 1.into(), "ID 1 is given twice"),
+        ("overlap", &|s| s["electrodes"][1]["centre"] = s["electrodes"][0]["centre"].clone(), "electrodes 1 and 2 overlap"),
+    ];
+    for (name, edit, want) in cases {
+        let mut bad = set.clone();
+        edit(&mut bad);
+        let path = write(dir.path(), &format!("{name}.json"), serde_json::to_string(&bad).unwrap().as_bytes());
+        let out_dir = dir.path().join(format!("mesh-{name}"));
+        let (code, stderr) =
+            run(&["mesh", scalp.to_str().unwrap(), "--electrodes", path.to_str().unwrap(), "--fixed-surface", "--out", out_dir.to_str().unwrap()]);
+        assert_eq!(code, Some(1), "{name}: {stderr}");
+        assert!(stderr.contains(&format!("{name}.json: ")) && stderr.contains(want) && !stderr.contains("panicked"), "{name}: {stderr}");
+        assert!(!out_dir.join("mesh.vtu").exists(), "{name}: a mesh was written");
+    }
+    set["electrodes"][0]["centre"] = serde_json::json!([1e308, 0.0, 0.0]);
+    let path = write(dir.path(), "far.json", serde_json::to_string(&set).unwrap().as_bytes());
+    let (code, stderr) =
+        run(&["mesh", scalp.to_str().unwrap(), "--electrodes", path.to_str().unwrap(), "--fixed-surface", "--out", dir.path().join("far").to_str().unwrap()]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stderr.contains("electrode 1 at") && stderr.contains("from the surface"), "{stderr}");
 }

@@ -536,7 +536,7 @@ fn an_h_needing_more_memory_than_the_machine_has_is_refused_at_once() {
     assert!(matches!(err, FixError::Params(_)), "{err}");
     assert!(err.to_string().contains("triangles") && err.to_string().contains("larger --h"), "{err}");
     // As `run` fixes it, to the volume's sizes: their table is refused first.
-    let err = eitmesh::pipeline::fix_for_volume(&scan, Vec::new(), 0.001, (3.0, 0.25), &FixParams { h: Some(0.001), ..FixParams::default() })
+    let err = eitmesh::pipeline::fix_for_volume(&scan, Vec::new(), true, 0.001, (3.0, 0.25), &FixParams { h: Some(0.001), ..FixParams::default() })
         .map(|_| ())
         .unwrap_err();
     assert!(err.to_string().contains("table of sizes") && err.to_string().contains("larger --h"), "{err}");

@@ -138,7 +138,7 @@ fn truth_electrodes(truth: &crate::phantom::Truth) -> Vec<Electrode> {
 /// times if the fixed surface strays from the scan.
 fn fixed(scan: &SurfaceMesh, electrodes: Vec<Electrode>, h: f64, ratio: f64, max_hole: Option<f64>) -> Result<(crate::pipeline::FixedForVolume, f64), String> {
     let params = crate::surface::fix::FixParams { max_hole, ..Default::default() };
-    crate::pipeline::fix_for_volume_shortening(scan, electrodes, h, (ratio, crate::volume::sizing::GRADIENT), &params, 6)
+    crate::pipeline::fix_for_volume_shortening(scan, electrodes, true, h, (ratio, crate::volume::sizing::GRADIENT), &params, 6)
         .map_err(|e| format!("fixing the surface from h = {h:.3}: {e}"))
 }
 

@@ -5,6 +5,7 @@
 pub mod codebook;
 pub mod detect;
 pub mod frame;
+pub mod given;
 pub mod identify;
 pub mod lab;
 pub mod local_chart;

@@ -13,7 +13,9 @@ use crate::mesh::SurfaceMesh;
 /// Reads `path` and snaps each centre to `mesh`. IDs are the fourth column or 1, 2, ...
 pub fn from_positions(mesh: &SurfaceMesh, path: &Path, diameter: f64) -> Result<Vec<Electrode>, IoError> {
     let text = std::fs::read_to_string(path).map_err(|source| IoError::Open { path: path.into(), source })?;
-    let mut rows: Vec<([f64; 3], Option<u32>)> = Vec::new();
+    // A spreadsheet's byte-order mark would make the first row unreadable.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+    let mut rows: Vec<([f64; 3], Option<u32>, usize)> = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
@@ -31,10 +33,10 @@ pub fn from_positions(mesh: &SurfaceMesh, path: &Path, diameter: f64) -> Result<
                 } else {
                     None
                 };
-                rows.push(([n[0], n[1], n[2]], id));
+                rows.push(([n[0], n[1], n[2]], id, i + 1));
             }
-            // A header line is allowed before the first row.
-            None if rows.is_empty() && i == 0 => {}
+            // A header line (words, no numbers) is allowed before the first row.
+            None if rows.is_empty() && i == 0 && words.iter().all(|w| w.parse::<f64>().is_err()) => {}
             _ => return Err(IoError::malformed(path, At::Line(i + 1), format!("expected 'x,y,z' or 'x,y,z,id', found '{line}'"))),
         }
     }
@@ -44,9 +46,21 @@ pub fn from_positions(mesh: &SurfaceMesh, path: &Path, diameter: f64) -> Result<
     // Outward: the triangles' own orientation if the surface encloses a positive volume.
     let flip = if signed_volume(&mesh.v, &mesh.f) < 0.0 { -1.0 } else { 1.0 };
     let r = diameter / 2.0;
+    let extent = mesh.bounding_box().map_or(0.0, |(lo, hi)| crate::geometry::vec3::norm(crate::geometry::vec3::sub(hi, lo)));
     let mut out = Vec::with_capacity(rows.len());
-    for (k, (p, id)) in rows.iter().enumerate() {
-        let (q, _) = closest_point(*p, &mesh.v, &mesh.f, 0..mesh.f.len()).ok_or_else(|| IoError::malformed(path, At::Whole, "the surface has no triangles"))?;
+    for (k, &(p, id, line)) in rows.iter().enumerate() {
+        let (q, _) = closest_point(p, &mesh.v, &mesh.f, 0..mesh.f.len()).ok_or_else(|| IoError::malformed(path, At::Whole, "the surface has no triangles"))?;
+        // A centre is moved onto the surface only from near it: one far off is another
+        // surface's, or in other units, and would be put somewhere silently.
+        let d = crate::geometry::vec3::norm(crate::geometry::vec3::sub(q, p));
+        let limit = crate::electrodes::given::off_surface_limit(r, extent);
+        if !(d <= limit) {
+            return Err(IoError::malformed(
+                path,
+                At::Line(line),
+                format!("the centre ({}, {}, {}) is {d:.3} from the surface, more than {limit:.1}{}", p[0], p[1], p[2], units_hint(&rows, extent)),
+            ));
+        }
         let mut n = [0.0; 3];
         for t in &mesh.f {
             let [a, b, c] = t.map(|i| mesh.v[i as usize]);
@@ -70,4 +84,27 @@ pub fn from_positions(mesh: &SurfaceMesh, path: &Path, diameter: f64) -> Result<
         return Err(IoError::malformed(path, At::Whole, format!("id {} is given twice", w[0])));
     }
     Ok(out)
+}
+
+/// What the size of the positions, beside the surface's, says of their units.
+fn units_hint(rows: &[([f64; 3], Option<u32>, usize)], extent: f64) -> String {
+    let (mut lo, mut hi) = ([f64::MAX; 3], [f64::MIN; 3]);
+    for (p, _, _) in rows {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let spread = crate::geometry::vec3::norm(crate::geometry::vec3::sub(hi, lo));
+    let ratio = extent / spread;
+    if rows.len() > 1 && ratio > 300.0 {
+        format!(": the positions span {spread:.3} and the surface {extent:.1}, about {:.0}× more: are the positions in metres and the surface in mm? (scale them by 1000)", ratio)
+    } else if rows.len() > 1 && ratio < 1.0 / 300.0 {
+        format!(
+            ": the positions span {spread:.1} and the surface {extent:.3}, about {:.0}× less: are the positions in mm and the surface in metres?",
+            1.0 / ratio
+        )
+    } else {
+        ": are these positions for this surface, and in its units (mm)?".to_string()
+    }
 }

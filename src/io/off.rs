@@ -8,7 +8,10 @@ use crate::mesh::SurfaceMesh;
 
 /// Reads an OFF surface.
 pub fn read_off(path: &Path) -> Result<SurfaceMesh, IoError> {
-    let text = std::fs::read_to_string(path).map_err(|source| IoError::Open { path: path.into(), source })?;
+    let bytes = std::fs::read(path).map_err(|source| IoError::Open { path: path.into(), source })?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        IoError::malformed(path, At::Byte(e.utf8_error().valid_up_to() as u64), "bytes that are not text: an OFF file is text (is this another format?)")
+    })?;
     let lines: Vec<(usize, Vec<&str>)> = text
         .lines()
         .enumerate()
@@ -35,6 +38,12 @@ pub fn read_off(path: &Path) -> Result<SurfaceMesh, IoError> {
         counts.get(k).and_then(|w| w.parse().ok()).ok_or_else(|| bad(*l, format!("expected the {what} count")))
     };
     let (nv, nf) = (count(0, "vertex")?, count(1, "face")?);
+    // A line a vertex or face: counts beyond the lines left are refused before anything is
+    // made for them.
+    let left = lines.len() - if head.len() >= 3 { 1 } else { 2 };
+    if nv.saturating_add(nf) > left {
+        return Err(bad(*l, format!("the header promises {nv} vertices and {nf} faces, but only {left} lines follow (truncated, or a wrong count)")));
+    }
 
     let mut v = Vec::with_capacity(nv);
     for i in 0..nv {
@@ -52,7 +61,7 @@ pub fn read_off(path: &Path) -> Result<SurfaceMesh, IoError> {
     for i in 0..nf {
         let (l, w) = row(&format!("face {i}"))?;
         let n: usize = w[0].parse().map_err(|_| bad(*l, format!("face {i}: expected a corner count, found '{}'", w[0])))?;
-        if n < 3 || w.len() < n + 1 {
+        if n < 3 || n > w.len() - 1 {
             return Err(bad(*l, format!("face {i}: {n} corners announced, {} indices given (at least 3 needed)", w.len() - 1)));
         }
         let mut poly = Vec::with_capacity(n);

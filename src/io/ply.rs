@@ -162,14 +162,16 @@ struct Body<'a> {
 }
 
 impl Body<'_> {
-    fn read(&mut self, ty: Scalar, what: &str) -> Result<f64, IoError> {
+    // `what` names the value for an error only: made only then (one string per value made
+    // the reading of a 1M-triangle binary scan take four times as long).
+    fn read(&mut self, ty: Scalar, what: &dyn Fn() -> String) -> Result<f64, IoError> {
         match self.format {
             Format::Ascii => self.read_ascii(what),
             _ => self.read_binary(ty, what),
         }
     }
 
-    fn read_ascii(&mut self, what: &str) -> Result<f64, IoError> {
+    fn read_ascii(&mut self, what: &dyn Fn() -> String) -> Result<f64, IoError> {
         while self.pos < self.bytes.len() && self.bytes[self.pos].is_ascii_whitespace() {
             if self.bytes[self.pos] == b'\n' {
                 self.line += 1;
@@ -181,19 +183,20 @@ impl Body<'_> {
             self.pos += 1;
         }
         if start == self.pos {
-            return Err(IoError::malformed(self.path, At::Line(self.line), format!("file ends while reading {what}")));
+            return Err(IoError::malformed(self.path, At::Line(self.line), format!("file ends while reading {}", what())));
         }
         let word = std::str::from_utf8(&self.bytes[start..self.pos]).unwrap_or("?");
-        word.parse::<f64>().map_err(|_| IoError::malformed(self.path, At::Line(self.line), format!("expected a number for {what}, found '{word}'")))
+        word.parse::<f64>()
+            .map_err(|_| IoError::malformed(self.path, At::Line(self.line), format!("expected a number for {}, found '{}'", what(), word.escape_debug())))
     }
 
-    fn read_binary(&mut self, ty: Scalar, what: &str) -> Result<f64, IoError> {
+    fn read_binary(&mut self, ty: Scalar, what: &dyn Fn() -> String) -> Result<f64, IoError> {
         let n = ty.size();
         if self.pos + n > self.bytes.len() {
             return Err(IoError::malformed(
                 self.path,
                 At::Byte(self.pos as u64),
-                format!("file ends while reading {what} (truncated: {} bytes in all)", self.bytes.len()),
+                format!("file ends while reading {} (truncated: {} bytes in all)", what(), self.bytes.len()),
             ));
         }
         let mut b = [0u8; 8];
@@ -228,6 +231,34 @@ fn read_body(path: &Path, bytes: &[u8], header: &Header) -> Result<Columns, IoEr
     let header_lines = bytes[..header.data_start].iter().filter(|&&b| b == b'\n').count();
     let mut body = Body { path, bytes, pos: header.data_start, format: header.format, line: header_lines + 1 };
     let mut all = Columns::default();
+    // What the header promises must fit in what the file holds, before anything is made
+    // for it: each element takes at least its scalars' and list counts' bytes (binary) or
+    // a character a value (ASCII).
+    let body_bytes = (bytes.len() - header.data_start) as f64;
+    let least: f64 = header
+        .elements
+        .iter()
+        .map(|el| {
+            let each: usize = el
+                .properties
+                .iter()
+                .map(|p| match (header.format, p) {
+                    (Format::Ascii, _) => 1,
+                    (_, Property::Scalar { ty, .. }) => ty.size(),
+                    (_, Property::List { count, .. }) => count.size(),
+                })
+                .sum();
+            el.count as f64 * each as f64
+        })
+        .sum();
+    if least > body_bytes {
+        let counts: Vec<String> = header.elements.iter().map(|e| format!("{} of element '{}'", e.count, e.name)).collect();
+        return Err(IoError::malformed(
+            path,
+            At::Whole,
+            format!("the header promises {}, which needs at least {least:.0} bytes, but the file holds {body_bytes:.0} after its header (truncated, or a wrong count)", counts.join(" and ")),
+        ));
+    }
     for el in &header.elements {
         let mut cols: Vec<Column> = el
             .properties
@@ -241,15 +272,15 @@ fn read_body(path: &Path, bytes: &[u8], header: &Header) -> Result<Columns, IoEr
             for (p, col) in el.properties.iter().zip(cols.iter_mut()) {
                 let what = || format!("property '{}' of {} {i}", p.name(), el.name);
                 match p {
-                    Property::Scalar { ty, .. } => col.values.push(body.read(*ty, &what())?),
+                    Property::Scalar { ty, .. } => col.values.push(body.read(*ty, &what)?),
                     Property::List { count, item, .. } => {
                         let at = body.at();
-                        let n = body.read(*count, &what())?;
+                        let n = body.read(*count, &what)?;
                         if !(0.0..=1_000_000.0).contains(&n) || n.fract() != 0.0 {
                             return Err(IoError::malformed(path, at, format!("list length {n} of {} is not valid", what())));
                         }
                         for _ in 0..n as usize {
-                            col.values.push(body.read(*item, &what())?);
+                            col.values.push(body.read(*item, &what)?);
                         }
                         col.offsets.as_mut().expect("list column").push(col.values.len());
                     }
@@ -271,6 +302,7 @@ pub fn read_ply(path: &Path, texture: Option<&Path>) -> Result<SurfaceMesh, IoEr
 
     let vertex = cols.get("vertex").ok_or_else(|| whole("no 'vertex' element".into()))?;
     let face = cols.get("face").ok_or_else(|| whole("no 'face' element".into()))?;
+    check_scalars(path, &cols)?;
     let coord = |name: &str| vertex.get(name).ok_or_else(|| whole(format!("vertex element has no '{name}' property")));
     let (x, y, z) = (coord("x")?, coord("y")?, coord("z")?);
     let nv = x.values.len();
@@ -294,8 +326,8 @@ pub fn read_ply(path: &Path, texture: Option<&Path>) -> Result<SurfaceMesh, IoEr
             return Err(whole(format!("face {fi} has {} corners (at least 3 expected)", poly.len())));
         }
         for &i in poly {
-            if i < 0.0 || i as usize >= nv {
-                return Err(whole(format!("face {fi} refers to vertex {i}, but there are {nv} vertices")));
+            if !(i >= 0.0 && i.fract() == 0.0 && (i as usize) < nv) {
+                return Err(whole(format!("face {fi} refers to vertex {i}, but there are {nv} vertices (numbered from 0)")));
             }
         }
         for k in 1..poly.len() - 1 {
@@ -316,6 +348,62 @@ pub fn read_ply(path: &Path, texture: Option<&Path>) -> Result<SurfaceMesh, IoEr
         }
     }
     Ok(mesh)
+}
+
+/// The properties read as one number per element (coordinates, colours, UVs) must be
+/// declared as scalars, and the index lists as lists: a list where a number belongs would
+/// be read out of step with its element.
+fn check_scalars(path: &Path, cols: &Columns) -> Result<(), IoError> {
+    const SCALARS: [(&str, &[&str]); 2] = [
+        (
+            "vertex",
+            &[
+                "x",
+                "y",
+                "z",
+                "red",
+                "green",
+                "blue",
+                "r",
+                "g",
+                "b",
+                "diffuse_red",
+                "diffuse_green",
+                "diffuse_blue",
+                "u",
+                "v",
+                "s",
+                "t",
+                "texture_u",
+                "texture_v",
+            ],
+        ),
+        ("multi_texture_vertex", &["u", "v"]),
+    ];
+    const LISTS: [(&str, &[&str]); 2] = [("face", &["vertex_indices", "vertex_index", "texcoord"]), ("multi_texture_face", &["texture_vertex_indices"])];
+    for (element, names) in SCALARS {
+        for name in names {
+            if cols.get(element).and_then(|e| e.get(*name)).is_some_and(|c| c.offsets.is_some()) {
+                return Err(IoError::malformed(
+                    path,
+                    At::Whole,
+                    format!("property '{name}' of element '{element}' is declared as a list; it must be a single number"),
+                ));
+            }
+        }
+    }
+    for (element, names) in LISTS {
+        for name in names {
+            if cols.get(element).and_then(|e| e.get(*name)).is_some_and(|c| c.offsets.is_none()) {
+                return Err(IoError::malformed(
+                    path,
+                    At::Whole,
+                    format!("property '{name}' of element '{element}' is declared as a single number; it must be a list"),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn vertex_colour(vertex: &HashMap<String, Column>) -> Option<Vec<[u8; 3]>> {
@@ -379,7 +467,7 @@ fn corner_uv(
             let mut tri = [[0.0; 2]; 3];
             for (k, c) in corners.iter().enumerate() {
                 let t = idx.values[off[*fi] + (c - face_offsets[*fi])];
-                if t < 0.0 || t as usize >= ntv {
+                if !(t >= 0.0 && t.fract() == 0.0 && (t as usize) < ntv) {
                     return Err(whole(format!("face {fi} refers to texture vertex {t}, but there are {ntv}")));
                 }
                 tri[k] = [u.values[t as usize], w.values[t as usize]];
