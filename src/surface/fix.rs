@@ -759,4 +759,23 @@ mod tests {
         assert_eq!(on[0].len(), 4);
         assert!(off.is_empty(), "{off:?}");
     }
+
+    #[test]
+    fn the_plane_is_lowered_below_every_marker_and_a_full_h_below_the_edge() {
+        let p = Plane { origin: [0.0; 3], normal: [0.0, 0.0, 1.0] };
+        // The open edge 1-3 below the plane; h = 2, a scan 100 across (so at most 10 below
+        // the edge's lowest point).
+        let rim = [-1.0, -2.0, -3.0];
+        let (h, extent) = (2.0, 100.0);
+        // Markers of radius 5 standing clear of the plane (centre 7 up): not lowered.
+        assert_eq!(lowering(&rim, &p, &[([0.0, 0.0, 7.0], 5.0)], h, extent), 0.0);
+        // One reaching 1 below it (centre 4 up): at least h below the edge's lowest point.
+        assert_eq!(lowering(&rim, &p, &[([0.0, 0.0, 7.0], 5.0), ([9.0, 0.0, 4.0], 5.0)], h, extent), 3.0 + h);
+        // One far below (its foot 7 below the edge, with the clearance 8): the plane goes there.
+        assert_eq!(lowering(&rim, &p, &[([0.0, 0.0, -5.0], 5.0)], h, extent), 11.0);
+        // One beyond reach (more than 10 below the edge's lowest point) is left to be cut,
+        // and the plane is lowered only for the others.
+        assert_eq!(lowering(&rim, &p, &[([0.0, 0.0, -20.0], 5.0)], h, extent), 0.0);
+        assert_eq!(lowering(&rim, &p, &[([0.0, 0.0, -20.0], 5.0), ([9.0, 0.0, 4.0], 5.0)], h, extent), 5.0);
+    }
 }
