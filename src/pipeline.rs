@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::electrodes::detect::{detect, detect_any_size, Detection, Options};
-use crate::electrodes::given::check_given;
+use crate::electrodes::given::{check_given, check_set};
 use crate::electrodes::overlay::overlay;
 use crate::electrodes::positions::from_positions;
 use crate::info::{info, Info};
@@ -67,7 +67,7 @@ pub fn electrodes(job: &ElectrodeJob) -> Result<ElectrodeSet, PipelineError> {
         Some(csv) => {
             let stage = Stage::start("electrode positions");
             let found = from_positions(&scan, csv, job.diameter.unwrap_or(STANDARD_DIAMETER))?;
-            check_given(&scan, &found).map_err(|why| PipelineError::Given { electrodes: csv.clone(), why })?;
+            check_set(&scan, &found).map_err(|why| PipelineError::Given { electrodes: csv.clone(), why })?;
             stage.finish(format!("{} centres from {} snapped to the surface", found.len(), csv.display()));
             ElectrodeSet::new(found, Vec::new(), "mm", &job.expect)
         }
@@ -423,12 +423,15 @@ pub fn fix(job: &FixJob) -> Result<(crate::mesh::SurfaceMesh, crate::surface::fi
 /// `scan` with radius `diameter`/2.
 fn electrodes_from_file(scan: &crate::mesh::SurfaceMesh, path: &Path, diameter: f64) -> Result<Vec<crate::mesh::Electrode>, PipelineError> {
     let stage = Stage::start("electrode positions");
-    let found = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
-        crate::io::electrodes_json::read_electrodes(path)?.electrodes
+    // Positions from a file are snapped within reach of the scan already (from_positions).
+    let (checked, found) = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
+        let found = crate::io::electrodes_json::read_electrodes(path)?.electrodes;
+        (check_given(scan, &found), found)
     } else {
-        from_positions(scan, path, diameter)?
+        let found = from_positions(scan, path, diameter)?;
+        (check_set(scan, &found), found)
     };
-    check_given(scan, &found).map_err(|why| PipelineError::Given { electrodes: path.to_path_buf(), why })?;
+    checked.map_err(|why| PipelineError::Given { electrodes: path.to_path_buf(), why })?;
     stage.finish(format!("{} electrodes from {}", found.len(), path.display()));
     Ok(found)
 }

@@ -17,8 +17,33 @@ pub fn off_surface_limit(radius: f64, extent: f64) -> f64 {
     (2.0 * radius).max(0.05 * extent)
 }
 
-/// Why a given electrode set cannot be used.
+/// Why a given electrode set cannot be used: [`check_set`], and each centre near the surface.
 pub fn check_given(surface: &SurfaceMesh, electrodes: &[Electrode]) -> Result<(), String> {
+    check_set(surface, electrodes)?;
+    let Some((lo, hi)) = surface.bounding_box() else { return Err("the surface has no vertices".into()) };
+    let extent = norm(sub(hi, lo));
+    let on = Projector::new(&surface.v, &surface.f).ok_or("the surface has no triangles")?;
+    for e in electrodes {
+        let limit = off_surface_limit(e.radius, extent);
+        // Outside the surface's box grown by the limit it is far whatever the projection
+        // says (parry's answer for a centre at 1e308 is not a distance).
+        let outside = (0..3).map(|k| (lo[k] - e.centre[k]).max(e.centre[k] - hi[k])).fold(0.0, f64::max);
+        let d = if outside > limit { outside } else { on.project(e.centre).distance };
+        // (NaN from a centre far beyond the surface counts as far.)
+        if !(d <= limit) {
+            return Err(format!(
+                "electrode {} at ({:.1}, {:.1}, {:.1}) is {d:.1} mm from the surface, more than {limit:.1}: is it for this surface, and in its units?",
+                e.id, e.centre[0], e.centre[1], e.centre[2]
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Why a set of electrodes cannot be used on `surface`, their centres aside: a radius out
+/// of range, an ID given twice, two that overlap (centres already snapped onto the surface
+/// need no more).
+pub fn check_set(surface: &SurfaceMesh, electrodes: &[Electrode]) -> Result<(), String> {
     let Some((lo, hi)) = surface.bounding_box() else { return Err("the surface has no vertices".into()) };
     let extent = norm(sub(hi, lo));
     for e in electrodes {
@@ -53,21 +78,6 @@ pub fn check_given(surface: &SurfaceMesh, electrodes: &[Electrode]) -> Result<()
                     a.radius + b.radius
                 ));
             }
-        }
-    }
-    let on = Projector::new(&surface.v, &surface.f).ok_or("the surface has no triangles")?;
-    for e in electrodes {
-        let limit = off_surface_limit(e.radius, extent);
-        // Outside the surface's box grown by the limit it is far whatever the projection
-        // says (parry's answer for a centre at 1e308 is not a distance).
-        let outside = (0..3).map(|k| (lo[k] - e.centre[k]).max(e.centre[k] - hi[k])).fold(0.0, f64::max);
-        let d = if outside > limit { outside } else { on.project(e.centre).distance };
-        // (NaN from a centre far beyond the surface counts as far.)
-        if !(d <= limit) {
-            return Err(format!(
-                "electrode {} at ({:.1}, {:.1}, {:.1}) is {d:.1} mm from the surface, more than {limit:.1}: is it for this surface, and in its units?",
-                e.id, e.centre[0], e.centre[1], e.centre[2]
-            ));
         }
     }
     Ok(())

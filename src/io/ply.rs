@@ -381,27 +381,14 @@ fn check_scalars(path: &Path, cols: &Columns) -> Result<(), IoError> {
         ("multi_texture_vertex", &["u", "v"]),
     ];
     const LISTS: [(&str, &[&str]); 2] = [("face", &["vertex_indices", "vertex_index", "texcoord"]), ("multi_texture_face", &["texture_vertex_indices"])];
-    for (element, names) in SCALARS {
-        for name in names {
-            if cols.get(element).and_then(|e| e.get(*name)).is_some_and(|c| c.offsets.is_some()) {
-                return Err(IoError::malformed(
-                    path,
-                    At::Whole,
-                    format!("property '{name}' of element '{element}' is declared as a list; it must be a single number"),
-                ));
-            }
-        }
-    }
-    for (element, names) in LISTS {
-        for name in names {
-            if cols.get(element).and_then(|e| e.get(*name)).is_some_and(|c| c.offsets.is_none()) {
-                return Err(IoError::malformed(
-                    path,
-                    At::Whole,
-                    format!("property '{name}' of element '{element}' is declared as a single number; it must be a list"),
-                ));
-            }
-        }
+    let wrong = |(element, names): (&str, &[&str]), list: bool| {
+        names.iter().find(|name| cols.get(element).and_then(|e| e.get(**name)).is_some_and(|c| c.offsets.is_some() != list)).map(|name| {
+            let (is, must) = if list { ("a single number", "a list") } else { ("a list", "a single number") };
+            IoError::malformed(path, At::Whole, format!("property '{name}' of element '{element}' is declared as {is}; it must be {must}"))
+        })
+    };
+    if let Some(e) = SCALARS.into_iter().find_map(|x| wrong(x, false)).or_else(|| LISTS.into_iter().find_map(|x| wrong(x, true))) {
+        return Err(e);
     }
     Ok(())
 }

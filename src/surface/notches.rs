@@ -199,7 +199,7 @@ mod tests {
     }
 
     #[test]
-    fn a_notch_above_the_plane_is_closed_down_to_a_chord_on_it() {
+    fn a_notch_above_the_plane_is_skirted_down_to_it() {
         let (mut v, mut f, bottom) = wall(3.0);
         let plane = Plane { origin: [0.0; 3], normal: [0.0, 0.0, 1.0] };
         // The bottom edge as an open path closed by the wall's sides and top, as a loop.
