@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::data;
+use common::{data, quality};
 use eitmesh::geometry::orient::signed_volume;
 use eitmesh::geometry::topology::topology;
 use eitmesh::mesh::SurfaceMesh;
@@ -279,17 +279,26 @@ fn run_takes_the_phantom_scan_to_a_tagged_volume_mesh() {
     }
     let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     assert!(report["validation"].is_object());
-    // The goals: mean radius ratio 0.90, no tet under 18°, electrode area within 1 %
-    // The least radius ratio is held at the cap lift's floor of 0.4.
-    let rr = report["quality"]["radius_ratio_mean"].as_f64().unwrap();
+    // The goals (mean radius ratio 0.90, no tet under 18°, electrode area within 1 %)
+    // measured by the tests' own code on the files as VTK reads them; report.json and the
+    // .msh a solver reads hold the same mesh. The least radius ratio is held at the cap
+    // lift's floor of 0.4.
+    quality::assert_msh_is_the_mesh(&out);
+    let goals = quality::goals(&out);
+    quality::assert_report_agrees(&out, &goals);
+    assert!(goals.dihedral_min >= 18.0, "least dihedral {:.2}°", goals.dihedral_min);
+    let rr = goals.radius_ratio_mean;
     assert!(rr >= 0.90, "mean radius ratio {rr}");
-    let least = report["quality"]["radius_ratio_min"].as_f64().unwrap();
+    let least = goals.radius_ratio_min;
     assert!(least >= 0.40, "least radius ratio {least}");
-    // Read back from the .vtu, as ParaView would.
+    // The .vtu's min_dihedral array, as ParaView shows it, is each tet's own.
     let vtu_min: Vec<f64> = vtk.arrays.iter().find(|a| a.name == "min_dihedral").expect("min_dihedral cell data").values.clone();
-    let under = vtu_min.iter().filter(|&&d| d < 18.0).count();
-    assert!(under == 0, "{under} tets under 18°");
-    let worst = report["electrodes"].as_array().unwrap().iter().map(|e| e["error_percent"].as_f64().unwrap().abs()).fold(0.0, f64::max);
+    let read = quality::read_vtk(&out.join("mesh.vtu"));
+    for (t, &d) in read.cells.iter().zip(&vtu_min) {
+        let (_, least) = quality::tet_shape(read.p[t[0]], read.p[t[1]], read.p[t[2]], read.p[t[3]]).unwrap();
+        assert!((least - d).abs() < 1e-4, "min_dihedral {d} for a tet of {least}°");
+    }
+    let worst = goals.worst_area_error();
     assert!(worst <= 1.0, "electrode area error up to {worst:.2} %");
     // The skin's edges far from the electrodes are coarser than theirs (3 asked; measured
     // 2.56 on this seed, 1.5-2.6 on seeds 1-5: the skin keeps sizes of its own there).
@@ -328,10 +337,14 @@ fn run_on_phantom(params: eitmesh::phantom::Params, args: &[&str]) -> (tempfile:
     (dir, run)
 }
 
-/// The report.json of a run that must have succeeded.
-fn report_of((dir, run): &(tempfile::TempDir, std::process::Output)) -> serde_json::Value {
+/// The report.json of a run that must have succeeded, and its mesh's goals measured by the
+/// tests' own code from mesh.vtu and boundary.vtp (report.json saying the same).
+fn report_of((dir, run): &(tempfile::TempDir, std::process::Output)) -> (serde_json::Value, quality::Goals) {
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    serde_json::from_str(&std::fs::read_to_string(dir.path().join("out").join("report.json")).unwrap()).unwrap()
+    let out = dir.path().join("out");
+    let goals = quality::goals(&out);
+    quality::assert_report_agrees(&out, &goals);
+    (serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap(), goals)
 }
 
 #[test]
@@ -341,7 +354,7 @@ fn run_halves_the_edges_where_the_fixed_surface_strays_from_the_scan() {
     // the surface remeshed: the run keeps its h, and the surface keeps to its allowance.
     let params = eitmesh::phantom::Params { diameter: 14.0, ..Default::default() };
     let ran = run_on_phantom(params, &["--diameter", "14"]);
-    let report = report_of(&ran);
+    let (report, _) = report_of(&ran);
     assert_eq!(report["h"].as_f64().unwrap(), 2.8);
     assert_eq!(report["electrodes"].as_array().unwrap().len(), 32);
     let fix: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(ran.0.path().join("out").join("fix.json")).unwrap()).unwrap();
@@ -380,10 +393,10 @@ fn run_halves_the_edges_where_the_fixed_surface_strays_from_the_scan() {
 fn every_electrode_outline_is_kept_in_the_boundary_on_phantom_seed_10() {
     // Electrode 21's outline had one edge the boundary lacked (its flip left a tet of 9.4°,
     // under the floor of 10° then): a triangle crossed the outline, 1.38 % of the area lost.
-    let report = report_of(&run_on_phantom(eitmesh::phantom::Params { seed: 10, ..Default::default() }, &[]));
-    let worst = report["electrodes"].as_array().unwrap().iter().map(|e| e["error_percent"].as_f64().unwrap().abs()).fold(0.0, f64::max);
+    let (_, goals) = report_of(&run_on_phantom(eitmesh::phantom::Params { seed: 10, ..Default::default() }, &[]));
+    let worst = goals.worst_area_error();
     assert!(worst <= 1.0, "electrode area error {worst:.2} %");
-    assert!(report["quality"]["dihedral_min"].as_f64().unwrap() >= 18.0);
+    assert!(goals.dihedral_min >= 18.0);
 }
 
 #[test]
@@ -392,10 +405,10 @@ fn no_tet_is_left_under_radius_ratio_0_35_on_phantom_seeds_1_and_6() {
     // the sliver lift made; their nodes move to raise their star's least (then 0.40 each;
     // the lift works on tets under 0.4, and cannot always reach it).
     for seed in [1, 6] {
-        let report = report_of(&run_on_phantom(eitmesh::phantom::Params { seed, ..Default::default() }, &[]));
-        let least = report["quality"]["radius_ratio_min"].as_f64().unwrap();
+        let (_, goals) = report_of(&run_on_phantom(eitmesh::phantom::Params { seed, ..Default::default() }, &[]));
+        let least = goals.radius_ratio_min;
         assert!(least >= 0.35, "seed {seed}: least radius ratio {least:.3}");
-        assert!(report["quality"]["dihedral_min"].as_f64().unwrap() >= 18.0);
+        assert!(goals.dihedral_min >= 18.0);
     }
 }
 
@@ -404,8 +417,8 @@ fn every_outline_is_drawn_on_phantom_seed_1() {
     // Electrode 24's outline had a side that could not be drawn (it passed next to a vertex
     // its own outline had taken): tagged by distance, its area was 0.90 % off. Drawn half a
     // side on: 0.20 %.
-    let report = report_of(&run_on_phantom(eitmesh::phantom::Params { seed: 1, ..Default::default() }, &[]));
-    let worst = report["electrodes"].as_array().unwrap().iter().map(|e| e["error_percent"].as_f64().unwrap().abs()).fold(0.0, f64::max);
+    let (_, goals) = report_of(&run_on_phantom(eitmesh::phantom::Params { seed: 1, ..Default::default() }, &[]));
+    let worst = goals.worst_area_error();
     assert!(worst <= 0.5, "electrode area error {worst:.2} %");
 }
 
@@ -414,10 +427,10 @@ fn electrode_areas_hold_at_a_steep_gradient() {
     // At --gradient 0.5 the skin next to electrode 30 of seed 1 is coarse; one of its outline
     // points went into a triangle 2.4 off the surface, which held the point more centrally
     // than the one it lay on: the electrode was 5.1 % too large. Now 0.27 %.
-    let report = report_of(&run_on_phantom(eitmesh::phantom::Params { seed: 1, ..Default::default() }, &["--gradient", "0.5"]));
-    let worst = report["electrodes"].as_array().unwrap().iter().map(|e| e["error_percent"].as_f64().unwrap().abs()).fold(0.0, f64::max);
+    let (_, goals) = report_of(&run_on_phantom(eitmesh::phantom::Params { seed: 1, ..Default::default() }, &["--gradient", "0.5"]));
+    let worst = goals.worst_area_error();
     assert!(worst <= 1.0, "electrode area error {worst:.2} %");
-    assert!(report["quality"]["dihedral_min"].as_f64().unwrap() >= 18.0);
+    assert!(goals.dihedral_min >= 18.0);
 }
 
 #[test]
@@ -426,13 +439,13 @@ fn the_base_plane_of_phantom_seed_8_rises_as_far_as_it_may_and_the_mean_holds() 
     // the plane stayed where it was, and the rim's wedge (interior angle 25-42°) held the
     // mean radius ratio at 0.897. Raised as far as it may: 0.902.
     let run = run_on_phantom(eitmesh::phantom::Params { seed: 8, ..Default::default() }, &[]);
-    let report = report_of(&run);
+    let (_, goals) = report_of(&run);
     let fix: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(run.0.path().join("out").join("fix.json")).unwrap()).unwrap();
     let raised = fix["plane_raised"].as_f64().unwrap();
     assert!(raised > 6.0, "base plane raised {raised}");
-    let mean = report["quality"]["radius_ratio_mean"].as_f64().unwrap();
+    let mean = goals.radius_ratio_mean;
     assert!(mean >= 0.90, "mean radius ratio {mean:.4}");
-    assert!(report["quality"]["dihedral_min"].as_f64().unwrap() >= 18.0);
+    assert!(goals.dihedral_min >= 18.0);
 }
 
 #[test]
@@ -442,10 +455,10 @@ fn the_rim_is_not_refined_and_the_mean_holds_with_16_electrodes() {
     // within a few mm (those tets at a mean radius ratio of 0.83), and the mesh with 16
     // electrodes averaged 0.898. Read on each side apart: 0.906.
     let run = run_on_phantom(eitmesh::phantom::Params { electrodes: 16, ..Default::default() }, &[]);
-    let report = report_of(&run);
-    let mean = report["quality"]["radius_ratio_mean"].as_f64().unwrap();
+    let (report, goals) = report_of(&run);
+    let mean = goals.radius_ratio_mean;
     assert!(mean >= 0.904, "mean radius ratio {mean:.4}");
-    assert!(report["quality"]["dihedral_min"].as_f64().unwrap() >= 18.0);
+    assert!(goals.dihedral_min >= 18.0);
     // The rim's edges (the cap's boundary, on the base plane) are about h long.
     let fixed = eitmesh::io::read_surface(&run.0.path().join("out").join("fixed.vtp"), None).unwrap();
     let fix: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(run.0.path().join("out").join("fix.json")).unwrap()).unwrap();

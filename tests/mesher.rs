@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::icosphere;
+use common::{icosphere, quality};
 use eitmesh::bridge::vtk;
 use eitmesh::mesh::Electrode;
 use eitmesh::mesh::{ElectrodeSet, Expect};
@@ -59,11 +59,13 @@ fn ball_is_valid_good_and_sliver_free() {
 #[test]
 fn a_step_too_large_is_halved_and_the_mesh_stays_good() {
     use eitmesh::volume::spring::SpringParams;
-    let s = icosphere(50.0, 5);
     let at = |delta_t: f64| {
-        mesh_volume(&s, None, &[], &MeshParams { spring: SpringParams { delta_t, ..SpringParams::default() }, ..MeshParams::new(4.0, 1.0) }, &|_, _| {})
-            .unwrap()
-            .report
+        common::within(300, move || {
+            let s = icosphere(50.0, 5);
+            mesh_volume(&s, None, &[], &MeshParams { spring: SpringParams { delta_t, ..SpringParams::default() }, ..MeshParams::new(4.0, 1.0) }, &|_, _| {})
+                .unwrap()
+                .report
+        })
     };
     let (usual, large) = (at(SpringParams::default().delta_t), at(0.45));
     assert!(
@@ -83,9 +85,8 @@ fn a_step_too_large_is_halved_and_the_mesh_stays_good() {
 fn a_spring_that_comes_apart_is_refused_not_passed_on() {
     use eitmesh::volume::mesher::MeshError;
     use eitmesh::volume::spring::SpringParams;
-    let s = icosphere(50.0, 5);
     let params = MeshParams { spring: SpringParams { delta_t: 0.45, steady: f64::INFINITY, ..SpringParams::default() }, ..MeshParams::new(4.0, 1.0) };
-    match mesh_volume(&s, None, &[], &params, &|_, _| {}) {
+    match common::within(300, move || mesh_volume(&icosphere(50.0, 5), None, &[], &params, &|_, _| {})) {
         Err(e @ MeshError::Unsettled { share, .. }) => {
             assert!(share > 0.1, "{share}");
             assert!(e.to_string().contains("did not settle") && e.to_string().contains("--h"), "{e}");
@@ -193,7 +194,7 @@ fn outputs_are_read_by_vtk_and_as_gmsh_2_2_and_4_1() {
     for version in ["2.2", "4.1"] {
         let text = std::fs::read_to_string(dir.path().join("mesh.msh")).unwrap();
         assert_eq!(&text.lines().take(3).collect::<Vec<_>>(), &["$MeshFormat", &format!("{version} 0 8"), "$EndMeshFormat"]);
-        let (p, groups) = read_msh(&dir.path().join("mesh.msh"));
+        let (p, groups) = quality::read_msh(&dir.path().join("mesh.msh"));
         assert_eq!(p, vm.mesh.p, "{version}");
         assert_eq!(groups["volume"].len(), vm.mesh.t.len(), "{version}");
         let names: Vec<String> =
@@ -213,7 +214,7 @@ fn outputs_are_read_by_vtk_and_as_gmsh_2_2_and_4_1() {
     // --units m: the mesh files in metres, and saying so.
     options.units = eitmesh::mesh::Units::M;
     eitmesh::pipeline::write_mesh_outputs(dir.path(), &vm, &set, &options).unwrap();
-    let (p, _) = read_msh(&dir.path().join("mesh.msh"));
+    let (p, _) = quality::read_msh(&dir.path().join("mesh.msh"));
     for (a, b) in p.iter().zip(&vm.mesh.p) {
         assert!((0..3).all(|k| (a[k] - b[k] * 1e-3).abs() <= 1e-15 * b[k].abs().max(1.0)), "{a:?} against {b:?} mm");
     }
@@ -299,75 +300,9 @@ fn level_set_agrees_with_vtk() {
     }
 }
 
-/// A Gmsh file (2.2 or 4.1 ASCII) as a solver reads it, parsed here on its own: the nodes,
-/// and the elements (0-based node indices) of each physical group, by the group's name.
-fn read_msh(path: &std::path::Path) -> (Vec<[f64; 3]>, std::collections::BTreeMap<String, Vec<Vec<usize>>>) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let lines: Vec<&str> = text.lines().collect();
-    let version = lines[lines.iter().position(|l| *l == "$MeshFormat").unwrap() + 1].split(' ').next().unwrap().to_string();
-    let names_at = lines.iter().position(|l| *l == "$PhysicalNames").unwrap();
-    let mut names = std::collections::BTreeMap::new();
-    for l in &lines[names_at + 2..names_at + 2 + lines[names_at + 1].parse::<usize>().unwrap()] {
-        let mut w = l.splitn(3, ' ');
-        let (dim, tag): (usize, usize) = (w.next().unwrap().parse().unwrap(), w.next().unwrap().parse().unwrap());
-        names.insert((dim, tag), w.next().unwrap().trim_matches('"').to_string());
-    }
-    let floats = |l: &str| -> Vec<f64> { l.split(' ').map(|v| v.parse().unwrap()).collect() };
-    let ints = |l: &str| -> Vec<usize> { l.split(' ').map(|v| v.parse().unwrap()).collect() };
-    let nodes_at = lines.iter().position(|l| *l == "$Nodes").unwrap();
-    let el = lines.iter().position(|l| *l == "$Elements").unwrap();
-    let mut groups: std::collections::BTreeMap<String, Vec<Vec<usize>>> = std::collections::BTreeMap::new();
-    let p: Vec<[f64; 3]> = if version == "2.2" {
-        let n: usize = lines[nodes_at + 1].parse().unwrap();
-        let p = lines[nodes_at + 2..nodes_at + 2 + n].iter().enumerate().map(|(i, l)| {
-            let x = floats(l);
-            assert_eq!(x[0] as usize, i + 1, "nodes numbered in order");
-            [x[1], x[2], x[3]]
-        });
-        let p = p.collect();
-        let count: usize = lines[el + 1].parse().unwrap();
-        for l in &lines[el + 2..el + 2 + count] {
-            // number type ntags physical elementary nodes...
-            let x = ints(l);
-            let dim = match x[1] {
-                2 => 2,
-                4 => 3,
-                t => panic!("element type {t}"),
-            };
-            let nodes: Vec<usize> = x[3 + x[2]..].iter().map(|i| i - 1).collect();
-            assert_eq!(nodes.len(), dim + 1);
-            groups.entry(names[&(dim, x[3])].clone()).or_default().push(nodes);
-        }
-        assert_eq!(lines[el + 2 + count], "$EndElements");
-        p
-    } else {
-        assert_eq!(version, "4.1");
-        let n: usize = lines[nodes_at + 1].split(' ').nth(1).unwrap().parse().unwrap();
-        let first = nodes_at + 3 + n;
-        let p = lines[first..first + n].iter().map(|l| {
-            let x = floats(l);
-            [x[0], x[1], x[2]]
-        });
-        let p = p.collect();
-        let blocks: usize = lines[el + 1].split(' ').next().unwrap().parse().unwrap();
-        let mut i = el + 2;
-        for _ in 0..blocks {
-            // Our writer's entity tag is its physical tag.
-            let b = ints(lines[i]);
-            let (dim, tag, count) = (b[0], b[1], b[3]);
-            let elements = lines[i + 1..i + 1 + count].iter().map(|l| ints(l)[1..].iter().map(|k| k - 1).collect());
-            groups.entry(names[&(dim, tag)].clone()).or_default().extend(elements);
-            i += count + 1;
-        }
-        assert_eq!(lines[i], "$EndElements");
-        p
-    };
-    (p, groups)
-}
-
 /// A scan without colour through `run`, its electrodes from a file of centres: NNscalp with
-/// its 33 measured positions. Judged from mesh.msh as a solver reads it: every tet positive,
-/// and each electrode's faces covering its disc's area within 1 %.
+/// its 33 measured positions. Judged from its files as VTK and a solver read them: mesh.msh the
+/// same mesh as mesh.vtu, every tet positive, each electrode's faces covering πr² within 1 %.
 #[test]
 fn run_meshes_a_scan_without_colour_from_electrode_positions() {
     let dir = tempfile::tempdir().unwrap();
@@ -387,59 +322,11 @@ fn run_meshes_a_scan_without_colour_from_electrode_positions() {
     assert!(!out.join("overlay.png").exists(), "no markers were looked for");
     let set = eitmesh::io::electrodes_json::read_electrodes(&out.join("electrodes.json")).unwrap();
     assert_eq!(set.electrodes.len(), 33);
-    let (p, groups) = read_msh(&out.join("mesh.msh"));
-    let tets = &groups["volume"];
-    for t in tets {
-        let [a, b, c, d] = [0, 1, 2, 3].map(|k| p[t[k]]);
-        assert!(volume(a, b, c, d) > 0.0, "tet {t:?} is not positive");
-    }
-    let area = |f: &Vec<usize>| {
-        let [a, b, c] = [0, 1, 2].map(|k| p[f[k]]);
-        let (u, v) = ([0, 1, 2].map(|k| b[k] - a[k]), [0, 1, 2].map(|k| c[k] - a[k]));
-        0.5 * ((u[1] * v[2] - u[2] * v[1]).powi(2) + (u[2] * v[0] - u[0] * v[2]).powi(2) + (u[0] * v[1] - u[1] * v[0]).powi(2)).sqrt()
-    };
-    for (k, e) in set.electrodes.iter().enumerate() {
-        let faces = &groups[&format!("electrode-{}", k + 1)];
-        let got: f64 = faces.iter().map(area).sum();
-        let disc = std::f64::consts::PI * e.radius * e.radius;
-        assert!((got - disc).abs() < 0.01 * disc, "electrode {}: {got:.2} mm² against πr² = {disc:.2}", e.id);
-    }
-}
-
-/// Radius ratio 3·r_in/R_circ and least dihedral angle (degrees) of tet (a, b, c, d),
-/// written out here from their definitions, apart from the crate's quality code.
-fn tet_shape(a: [f64; 3], b: [f64; 3], c: [f64; 3], d: [f64; 3]) -> (f64, f64) {
-    let sub = |x: [f64; 3], y: [f64; 3]| [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
-    let cross = |x: [f64; 3], y: [f64; 3]| [x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]];
-    let dot = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
-    let len = |x: [f64; 3]| dot(x, x).sqrt();
-    let six_v = dot(sub(b, a), cross(sub(c, a), sub(d, a)));
-    // Outward face normals (opposite each corner), their areas, and the circumcentre.
-    let faces = [[b, c, d, a], [a, d, c, b], [a, b, d, c], [a, c, b, d]];
-    let normals: Vec<[f64; 3]> = faces
-        .iter()
-        .map(|[p, q, r, opposite]| {
-            let n = cross(sub(*q, *p), sub(*r, *p));
-            if dot(n, sub(*opposite, *p)) > 0.0 {
-                n.map(|x| -x)
-            } else {
-                n
-            }
-        })
-        .collect();
-    let area: f64 = normals.iter().map(|n| 0.5 * len(*n)).sum();
-    let r_in = 0.5 * six_v.abs() / area;
-    let (u, v, w) = (sub(b, a), sub(c, a), sub(d, a));
-    let num = [0, 1, 2].map(|k| dot(u, u) * cross(v, w)[k] + dot(v, v) * cross(w, u)[k] + dot(w, w) * cross(u, v)[k]);
-    let r_circ = len(num) / (2.0 * six_v.abs());
-    let mut least: f64 = 180.0;
-    for i in 0..4 {
-        for j in i + 1..4 {
-            let cos = -dot(normals[i], normals[j]) / (len(normals[i]) * len(normals[j]));
-            least = least.min(cos.clamp(-1.0, 1.0).acos().to_degrees());
-        }
-    }
-    (3.0 * r_in / r_circ, least)
+    quality::assert_msh_is_the_mesh(&out);
+    let g = quality::goals(&out);
+    quality::assert_report_agrees(&out, &g);
+    assert!(g.worst_area_error() <= 1.0, "electrode areas against πr²: {:?}", g.areas);
+    assert!(g.dihedral_min >= 18.0, "least dihedral {:.2}°", g.dihedral_min);
 }
 
 /// Breast scans of another family than the phantom's, with sharp nipples, through `run`
@@ -467,32 +354,11 @@ fn run_takes_unseen_breast_scans_unaided() {
             let r = t["radius"].as_f64().unwrap();
             assert!((e.radius - r).abs() <= 0.05 * r, "{name}: electrode {} radius {:.2} against {r:.2}", e.id, e.radius);
         }
-        let (p, groups) = read_msh(&out.join("mesh.msh"));
-        let shapes: Vec<(f64, f64)> = groups["volume"].iter().map(|t| tet_shape(p[t[0]], p[t[1]], p[t[2]], p[t[3]])).collect();
-        let mean = shapes.iter().map(|s| s.0).sum::<f64>() / shapes.len() as f64;
-        let least = shapes.iter().map(|s| s.1).fold(180.0, f64::min);
-        assert!(mean >= 0.90, "{name}: mean radius ratio {mean:.4}");
-        assert!(least >= 18.0, "{name}: least dihedral {least:.2}°");
-        let area = |f: &Vec<usize>| {
-            let [a, b, c] = [0, 1, 2].map(|k| p[f[k]]);
-            let (u, v) = ([0, 1, 2].map(|k| b[k] - a[k]), [0, 1, 2].map(|k| c[k] - a[k]));
-            0.5 * ((u[1] * v[2] - u[2] * v[1]).powi(2) + (u[2] * v[0] - u[0] * v[2]).powi(2) + (u[0] * v[1] - u[1] * v[0]).powi(2)).sqrt()
-        };
-        for (k, e) in set.electrodes.iter().enumerate() {
-            let got: f64 = groups[&format!("electrode-{}", k + 1)].iter().map(area).sum();
-            let disc = std::f64::consts::PI * e.radius * e.radius;
-            assert!((got - disc).abs() < 0.01 * disc, "{name}: electrode {}: {got:.2} mm² against {disc:.2}", e.id);
-        }
+        quality::assert_msh_is_the_mesh(&out);
+        let g = quality::goals(&out);
+        quality::assert_report_agrees(&out, &g);
+        assert!(g.radius_ratio_mean >= 0.90, "{name}: mean radius ratio {:.4}", g.radius_ratio_mean);
+        assert!(g.dihedral_min >= 18.0, "{name}: least dihedral {:.2}°", g.dihedral_min);
+        assert!(g.worst_area_error() <= 1.0, "{name}: electrode areas against πr²: {:?}", g.areas);
     }
-}
-
-/// The independent shape measure agrees with its definition on the regular tet (radius
-/// ratio 1, dihedral arccos ⅓) and sees a flat sliver as flat.
-#[test]
-fn the_tests_own_shape_measure_is_right_on_known_tets() {
-    let (rr, least) = tet_shape([1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]);
-    assert!((rr - 1.0).abs() < 1e-12, "{rr}");
-    assert!((least - (1.0f64 / 3.0).acos().to_degrees()).abs() < 1e-9, "{least}");
-    let (rr, least) = tet_shape([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.01]);
-    assert!(rr < 0.05 && least < 2.0, "{rr} {least}");
 }
