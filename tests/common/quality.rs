@@ -106,11 +106,8 @@ impl Read {
 pub fn goals(out: &Path) -> Goals {
     let mesh = read_vtk(&out.join("mesh.vtu"));
     assert!(mesh.data.cell_types.iter().all(|&c| c == 10), "tetrahedra only");
-    let shapes: Vec<(f64, f64)> = mesh
-        .cells
-        .iter()
-        .map(|t| tet_shape(mesh.p[t[0]], mesh.p[t[1]], mesh.p[t[2]], mesh.p[t[3]]).unwrap_or_else(|| panic!("flat tet {t:?}")))
-        .collect();
+    let shapes: Vec<(f64, f64)> =
+        mesh.cells.iter().map(|t| tet_shape(mesh.p[t[0]], mesh.p[t[1]], mesh.p[t[2]], mesh.p[t[3]]).unwrap_or_else(|| panic!("flat tet {t:?}"))).collect();
     let boundary = read_vtk(&out.join("boundary.vtp"));
     let tags = boundary.cell_array("electrode");
     let set = eitmesh::io::electrodes_json::read_electrodes(&out.join("electrodes.json")).unwrap();
