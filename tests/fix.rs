@@ -6,46 +6,59 @@ mod common;
 
 use common::{data, quality};
 use eitmesh::geometry::orient::signed_volume;
-use eitmesh::geometry::topology::topology;
 use eitmesh::mesh::SurfaceMesh;
 use eitmesh::surface::fix::{fix, FixError, FixParams, FixReport, PlaneChoice};
-use eitmesh::surface::self_intersection::self_intersections;
 
-/// The goals every fixed surface must meet, checked from the surface itself.
-fn assert_good(name: &str, s: &SurfaceMesh, r: &FixReport) {
-    let t = topology(s.v.len(), &s.f);
-    assert_eq!((t.boundary_edges, t.non_manifold_edges, t.components), (0, 0, 1), "{name}: {t:?}");
-    assert!(signed_volume(&s.v, &s.f) > 0.0, "{name}: faces inward");
-    assert!(self_intersections(&s.v, &s.f).is_empty(), "{name}: self-intersecting");
+/// The goals every fixed surface must meet, measured by the tests' own code (the fixer
+/// refuses a surface by the crate's checks, so those cannot fail here): closed, manifold,
+/// one piece, outward, not crossing itself, and the scan kept above the plane within the
+/// allowance of it (VTK's distance to the fixed surface).
+fn assert_good(name: &str, scan: &SurfaceMesh, s: &SurfaceMesh, r: &FixReport) {
+    use common::surface::{crossing_pairs, edges_not_in_two, enclosed_volume, pieces};
+    assert_eq!((edges_not_in_two(&s.f), pieces(&s.f)), (0, 1), "{name}: open or non-manifold edges, or pieces");
+    assert!(enclosed_volume(&s.v, &s.f) > 0.0, "{name}: faces inward");
+    assert_eq!(crossing_pairs(&s.v, &s.f), 0, "{name}: self-intersecting");
     let a = eitmesh::surface::fix::angle_report(&s.v, &s.f);
     assert!(a.share_at_least_30 >= 0.99, "{name}: only {:.3} of triangles have all angles ≥ 30°", a.share_at_least_30);
     assert_eq!(a.under_15, 0, "{name}: {} triangles under 15° (min {:.1}°)", a.under_15, a.min_angle);
-    assert!(r.distance_to_scan_max <= r.distance_allowed, "{name}: {} from the scan", r.distance_to_scan_max);
     assert!(r.distance_allowed <= 0.1 * r.h + 4.0 * r.scan_noise + 1e-12);
-    assert!(r.scan_far_share <= 0.005, "{name}: {:.2} % of the scan is far from the fixed surface", 100.0 * r.scan_far_share);
+    let above = |x: &[f64; 3]| r.plane.is_none_or(|p| p[0] * x[0] + p[1] * x[1] + p[2] * x[2] - p[3] > 0.0);
+    let mut used = vec![false; scan.v.len()];
+    scan.f.iter().flatten().for_each(|&i| used[i as usize] = true);
+    let kept: Vec<[f64; 3]> = scan.v.iter().zip(&used).filter(|(x, &u)| u && above(x)).map(|(x, _)| *x).collect();
+    let mut d = vec![0.0; kept.len()];
+    eitmesh::bridge::vtk::ImplicitDistance::new(&s.v, &s.f).unwrap().evaluate(&kept, &mut d).unwrap();
+    let far = d.iter().filter(|x| x.abs() > r.distance_allowed).count();
+    assert!(
+        kept.len() > 1000 && far as f64 <= 0.005 * kept.len() as f64,
+        "{name}: {far} of {} scan vertices farther than {:.3} from the fixed surface",
+        kept.len(),
+        r.distance_allowed
+    );
 }
 
-fn fixed(name: &str, params: &FixParams) -> (SurfaceMesh, FixReport) {
+fn fixed(name: &str, params: &FixParams) -> (SurfaceMesh, FixReport, SurfaceMesh) {
     let scan = eitmesh::io::read_surface(&data(name), None).unwrap();
-    fix(&scan, params, None).unwrap_or_else(|e| panic!("{name}: {e}"))
+    let (s, r) = fix(&scan, params, None).unwrap_or_else(|e| panic!("{name}: {e}"));
+    (s, r, scan)
 }
 
 #[test]
 fn real_scans_come_out_closed_and_well_shaped() {
     for name in ["bun_zipper.ply", "owl_decimated.ply", "NNscalp.stl"] {
-        let (s, r) = fixed(name, &FixParams::default());
-        assert_good(name, &s, &r);
+        let (s, r, scan) = fixed(name, &FixParams::default());
+        assert_good(name, &scan, &s, &r);
         assert!(r.volume_change_percent.abs() < 2.0, "{name}: volume changed {:.2} %", r.volume_change_percent);
     }
 }
 
 #[test]
 fn the_bunny_base_is_cut_at_its_largest_hole_and_the_owl_gets_a_base() {
-    let (_, r) = fixed("bun_zipper.ply", &FixParams::default());
+    let (_, r, _) = fixed("bun_zipper.ply", &FixParams::default());
     assert_eq!(r.loops.len(), 5, "the bunny's five base holes");
     assert_eq!(r.loops.iter().filter(|l| l.role == "base").count(), 1);
     assert!(r.plane.is_some() && r.cap_triangles > 0);
-    let (_, owl) = fixed("owl_decimated.ply", &FixParams::default());
+    let (_, owl, _) = fixed("owl_decimated.ply", &FixParams::default());
     assert!(owl.plane.is_some() && owl.cap_triangles > 0);
     assert_eq!(owl.clean.non_manifold_edges.len(), 1, "the owl's one non-manifold edge is reported");
 }
@@ -54,7 +67,7 @@ fn the_bunny_base_is_cut_at_its_largest_hole_and_the_owl_gets_a_base() {
 fn the_phantom_is_cut_parallel_to_its_chest_and_keeps_its_colour() {
     let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params::default()).unwrap();
     let (s, r) = fix(&ph.scan, &FixParams::default(), None).unwrap();
-    assert_good("phantom", &s, &r);
+    assert_good("phantom", &ph.scan, &s, &r);
     let plane = r.plane.expect("an open scan gets a base plane");
     let n = ph.truth.base_plane;
     let cos = plane[0] * n[0] + plane[1] * n[1] + plane[2] * n[2];
@@ -62,21 +75,19 @@ fn the_phantom_is_cut_parallel_to_its_chest_and_keeps_its_colour() {
     assert_eq!(r.holes.len(), ph.truth.holes.len(), "every hole found and filled");
     // The markers' colours came along: vertices at a marker's centre are not skin-coloured.
     let colour = s.colour.as_ref().expect("colour kept");
-    let skin = {
-        let c: Vec<_> = colour.iter().collect();
+    // The skin's colour: the per-channel median (most of the surface is skin).
+    let skin: [i64; 3] = std::array::from_fn(|k| {
+        let mut c: Vec<u8> = colour.iter().map(|x| x[k]).collect();
         let m = c.len() / 2;
-        let mut l: Vec<u32> = c.iter().map(|x| x[0] as u32 + x[1] as u32 + x[2] as u32).collect();
-        l.select_nth_unstable(m);
-        l[m]
-    };
-    let mut differ = 0;
+        *c.select_nth_unstable(m).1 as i64
+    });
+    // Every marker: most of the fixed surface's vertices within 0.7 of its radius of its
+    // centre are far from the skin's colour (its sectors' colours came along).
     for e in &ph.truth.electrodes {
-        let (i, _) =
-            s.v.iter().enumerate().map(|(i, p)| (i, (0..3).map(|k| (p[k] - e.centre[k]).powi(2)).sum::<f64>())).min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
-        let c = colour[i];
-        differ += ((c[0] as i64 + c[1] as i64 + c[2] as i64) - skin as i64).abs().min(1000) as usize / 60;
+        let near: Vec<usize> = (0..s.v.len()).filter(|&i| (0..3).map(|k| (s.v[i][k] - e.centre[k]).powi(2)).sum::<f64>() < (0.7 * e.radius).powi(2)).collect();
+        let differ = near.iter().filter(|&&i| (0..3).map(|k| (colour[i][k] as i64 - skin[k]).abs()).sum::<i64>() > 60).count();
+        assert!(near.len() >= 5 && 2 * differ > near.len(), "marker {}: only {differ} of {} vertices near its centre unlike skin", e.id, near.len());
     }
-    assert!(differ > 0, "marker centres look like skin");
 }
 
 /// At the paper's resolution (h about 1 mm) the automatic plane first meets the phantom's
@@ -86,7 +97,7 @@ fn the_phantom_is_cut_parallel_to_its_chest_and_keeps_its_colour() {
 fn the_phantom_fixes_at_1_mm_past_the_folds_of_its_cut() {
     let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params::default()).unwrap();
     let (s, r) = fix(&ph.scan, &FixParams { h: Some(0.97), ..FixParams::default() }, None).unwrap();
-    assert_good("phantom at h = 0.97", &s, &r);
+    assert_good("phantom at h = 0.97", &ph.scan, &s, &r);
     // The rim, cut just above the cap, keeps a quarter of h clear of itself.
     let [nx, ny, nz, d] = r.plane.expect("a base plane");
     let n = [nx, ny, nz];
@@ -109,8 +120,9 @@ fn an_open_sphere_gives_the_volume_of_its_cap() {
         c[2] > rim && !hole([0.0, 0.0, 40.0]) && !hole([28.28, 0.0, 28.28])
     };
     let f: Vec<[u32; 3]> = ball.f.iter().filter(|t| keep(t)).copied().collect();
-    let (s, r) = fix(&SurfaceMesh::new(ball.v.clone(), f), &FixParams { h: Some(2.5), ..FixParams::default() }, None).unwrap();
-    assert_good("open sphere", &s, &r);
+    let open = SurfaceMesh::new(ball.v.clone(), f);
+    let (s, r) = fix(&open, &FixParams { h: Some(2.5), ..FixParams::default() }, None).unwrap();
+    assert_good("open sphere", &open, &s, &r);
     let p = r.plane.unwrap();
     assert!(p[2] > 0.999, "plane normal {p:?}");
     let d = p[3] / p[2];
@@ -129,7 +141,7 @@ fn a_face_mask_whose_rim_no_plane_can_cut_is_capped_where_it_is_whole() {
     // front, so no membrane over the edge clears the skin; a cone to a point behind it does.
     let scan = eitmesh::io::read_surface(&data("fran_cut.obj"), None).unwrap();
     let (s, r) = fix(&scan, &FixParams::default(), None).unwrap_or_else(|e| panic!("fran_cut: {e}"));
-    assert_good("fran_cut", &s, &r);
+    assert_good("fran_cut", &scan, &s, &r);
     assert_eq!((r.plane, r.capped_in_place), (None, Some("cone")));
     // The whole face is kept: all but a handful of the scan's vertices (the edge's hanging
     // triangles dropped) lie within the allowance of the fixed surface.
@@ -227,11 +239,11 @@ fn a_fixed_scan_meshes_to_the_goals_at_the_default_h_of_its_own_edges() {
 
 #[test]
 fn a_given_plane_is_used_and_a_plane_missing_the_scan_is_an_error() {
-    let (_, r) = fixed("owl_decimated.ply", &FixParams::default());
+    let (_, r, _) = fixed("owl_decimated.ply", &FixParams::default());
     let auto = r.plane.unwrap();
     let lifted = [auto[0], auto[1], auto[2], auto[3] + 5.0];
     let given = eitmesh::surface::base_plane::Plane::from_coefficients(lifted).unwrap();
-    let (_, r2) = fixed("owl_decimated.ply", &FixParams { plane: PlaneChoice::Given(given), ..FixParams::default() });
+    let (_, r2, _) = fixed("owl_decimated.ply", &FixParams { plane: PlaneChoice::Given(given), ..FixParams::default() });
     assert!((r2.plane.unwrap()[3] - lifted[3]).abs() < 1e-9);
     assert!(r2.volume < r.volume);
     let away = eitmesh::surface::base_plane::Plane::from_coefficients([auto[0], auto[1], auto[2], auto[3] + 1e4]).unwrap();

@@ -26,7 +26,17 @@ pub struct CleanReport {
     pub flipped_triangles: usize,
     /// Smaller pieces dropped: triangle count and centre of each.
     pub dropped_components: Vec<(usize, P3)>,
+    /// The largest dropped piece's area over the kept piece's (0 when none was dropped).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub dropped_area_share: f64,
+    /// That piece's triangle count and centre.
+    #[serde(skip)]
+    pub largest_dropped: Option<(usize, P3)>,
     pub unused_vertices: usize,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// Cleans `scan`; the result has manifold edges and vertices and one piece. Vertices closer
@@ -111,6 +121,12 @@ pub fn clean_within(scan: &SurfaceMesh, tolerance: f64) -> (SurfaceMesh, CleanRe
     let mut dropped: Vec<(usize, P3)> = piece_area.iter().filter(|(c, _)| Some(**c) != keep).map(|(_, (_, n, s))| (*n, s.map(|x| x / *n as f64))).collect();
     dropped.sort_by(|a, b| b.0.cmp(&a.0).then(a.1[0].total_cmp(&b.1[0])));
     report.dropped_components = dropped;
+    let kept_area = keep.map_or(0.0, |k| piece_area[&k].0);
+    let largest = piece_area.iter().filter(|(c, _)| Some(**c) != keep).max_by(|a, b| a.1 .0.total_cmp(&b.1 .0).then(b.0.cmp(a.0))).map(|(_, p)| p);
+    if let Some(&(area, n, sum)) = largest.filter(|_| kept_area > 0.0) {
+        report.dropped_area_share = area / kept_area;
+        report.largest_dropped = Some((n, sum.map(|x| x / n as f64)));
+    }
 
     // Compact: kept triangles, the vertices they use, colour carried along.
     let mut index = vec![u32::MAX; v.len()];

@@ -84,6 +84,8 @@ pub enum FixError {
     Vtk(#[from] VtkError),
     #[error(transparent)]
     Cap(#[from] CapError),
+    #[error("the scan is in separate pieces of similar size: besides the largest, one of {:.0} % of its area ({triangles} triangles centred at ({}, {}, {})); eitmesh meshes one body: crop the scan to the one you want", 100.0 * share, g(centre[0]), g(centre[1]), g(centre[2]))]
+    Pieces { share: f64, triangles: usize, centre: P3 },
     #[error("invalid parameter: {0}")]
     Params(String),
     #[error("the fixed surface fails its check: {0}; nothing was written")]
@@ -198,6 +200,11 @@ pub const STEEP_ANGLE: f64 = 60.0;
 /// read in their own charts left two places 4 % over at h = 2, and h was shortened twice).
 const REFINE_ROUNDS: usize = 5;
 
+/// A dropped piece with this share of the kept piece's area is a second body, not a speck:
+/// the `--vary` family's specks have at most 0.02 % of its triangles (`bench corpus`,
+/// fix.json's `dropped_components`), two scans in one file about 100 %.
+const SECOND_BODY: f64 = 0.2;
+
 /// The error for an h that would need more memory than the machine has.
 pub fn too_fine(h: f64, what: &str, bytes: f64, total_gib: f64) -> FixError {
     FixError::Params(format!(
@@ -285,6 +292,11 @@ fn fix_once(
     let (cleaned, clean_report) = clean(scan);
     if cleaned.f.is_empty() {
         return Err(FixError::Empty);
+    }
+    // Specks and fragments are dropped; a second body (another breast scanned apart, two
+    // scans in one file) is not one to drop silently.
+    if let Some((triangles, centre)) = clean_report.largest_dropped.filter(|_| clean_report.dropped_area_share >= SECOND_BODY) {
+        return Err(FixError::Pieces { share: clean_report.dropped_area_share, triangles, centre });
     }
     let area: f64 = cleaned.f.iter().map(|t| triangle_area(&cleaned.v, *t)).sum();
     let h = match params.h {

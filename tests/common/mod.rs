@@ -43,3 +43,4 @@ pub fn within<T: Send + 'static>(seconds: u64, f: impl FnOnce() -> T + Send + 's
         Err(_) => panic!("not finished within {seconds} s: a guard against running on has regressed"),
     }
 }
+pub mod surface;
