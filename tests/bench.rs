@@ -20,6 +20,9 @@ fn the_ball_suite_meets_its_node_target_and_the_peers_are_matched_to_our_tet_cou
     assert!((ours.nodes as f64 / 10_000.0 - 1.0).abs() < 0.3, "{} nodes for a target of 10,000", ours.nodes);
     // A ball of radius 50: the volume of each mesh against the analytic one is in the
     // mesher tests; here every row must be a real mesh of it.
+    // Ours to the goals README.md claims for it (the quality code is held to the
+    // definitions in tests/oracle.rs).
+    assert!(ours.radius_ratio_mean >= 0.93 && ours.dihedral_min >= 18.0 && ours.under_10 == 0, "{ours:?}");
     for r in &rows {
         assert!(r.tets > 1000 && r.radius_ratio_mean > 0.5 && r.boundary_distance < 0.5 * case.h, "{r:?}");
         assert!(r.electrode_area_error.is_none());
@@ -41,8 +44,11 @@ fn the_ball_suite_meets_its_node_target_and_the_peers_are_matched_to_our_tet_cou
 #[test]
 fn the_phantom_suite_measures_electrode_areas_for_every_mesher() {
     let case = suite("phantom", 4000, &common::data("")).unwrap();
-    assert!(case.electrodes.len() >= 30, "{} electrodes on the fixed phantom", case.electrodes.len());
+    assert_eq!(case.electrodes.len(), 32, "electrodes on the fixed phantom");
     let rows = run(&case, false).unwrap();
+    assert_eq!(rows[0].mesher, "eitmesh");
+    let ours = rows[0].electrode_area_error.unwrap();
+    assert!(ours <= 1.0, "our electrode area error {ours} %");
     for r in &rows {
         let e = r.electrode_area_error.unwrap_or_else(|| panic!("{}: no electrode area", r.mesher));
         assert!(e.is_finite() && e < 100.0, "{}: electrode area error {e} %", r.mesher);
@@ -58,6 +64,8 @@ fn the_phantom_suite_meets_its_node_target_with_no_tet_under_18_degrees() {
     let rows = run(&case, false).unwrap();
     let ours = &rows[0];
     assert!((ours.nodes as f64 / 10_000.0 - 1.0).abs() < 0.08, "{} nodes for a target of 10,000 (h = {})", ours.nodes, case.h);
+    assert!(ours.radius_ratio_mean >= 0.90 && ours.dihedral_min >= 18.0, "{ours:?}");
+    assert!(ours.electrode_area_error.is_some_and(|e| e <= 1.0), "{ours:?}");
     assert!(ours.dihedral_min >= 18.0 && ours.under_10 == 0, "{ours:?}");
 }
 
@@ -84,5 +92,5 @@ fn the_phantom_suite_is_fixed_at_a_fine_h_with_the_holes_its_default_fix_fills()
     let case = suite("phantom", 200_000, &common::data("")).unwrap_or_else(|e| panic!("{e}"));
     assert!(case.h < 0.8, "h = {} (the test wants the finer h)", case.h);
     assert_closed_in_one_piece(&case);
-    assert!(case.electrodes.len() >= 30, "{} electrodes on the fixed phantom", case.electrodes.len());
+    assert_eq!(case.electrodes.len(), 32, "electrodes on the fixed phantom");
 }

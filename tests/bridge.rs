@@ -47,7 +47,7 @@ fn fill_holes_on_the_bunny_fills_some_of_its_base() {
     let bunny = read_surface(&data("bun_zipper.ply"), None).unwrap();
     let (v, f) = fill_holes(&bunny.v, &bunny.f, 1.0).unwrap();
     let i = info(&SurfaceMesh::new(v, f));
-    assert!(i.boundary_loops < 5 && i.non_manifold_edges == 0, "{i:?}");
+    assert!(i.boundary_loops == 3 && i.non_manifold_edges == 0, "{i:?}");
 }
 
 #[test]

@@ -207,6 +207,10 @@ fn positions_from_a_file_are_snapped_to_the_surface() {
         assert!(on, "electrode {} is on the scalp", e.id);
         let moved = dist(e.centre, *g);
         assert!(moved <= 2.5, "electrode {} moved {moved} mm (the file's points are 0.3-2.2 mm off)", e.id);
+        // And to the nearest point of the scalp: no farther than VTK's distance from the given point.
+        let mut nearest = [0.0];
+        eitmesh::bridge::vtk::ImplicitDistance::new(&scalp.v, &scalp.f).unwrap().evaluate(&[*g], &mut nearest).unwrap();
+        assert!((moved - nearest[0].abs()).abs() < 1e-6, "electrode {} moved {moved} mm, the scalp is {} mm from its given point", e.id, nearest[0].abs());
         let out = [0, 1, 2].map(|k| e.centre[k] - centroid[k]);
         assert!((0..3).map(|k| out[k] * e.normal[k]).sum::<f64>() > 0.0, "electrode {} normal points out of the head", e.id);
         assert_eq!(e.radius, 5.0);

@@ -539,7 +539,7 @@ fn a_capped_sphere_meshes_to_the_quality_goals_with_its_surface_fixed() {
     let vm = eitmesh::volume::mesher::mesh_volume(&surface, None, &[], &params, &|_, _| {}).unwrap();
     let q = &vm.report.quality;
     assert!(q.radius_ratio_mean >= 0.90, "radius ratio mean {:.3}", q.radius_ratio_mean);
-    assert!(q.dihedral_min >= 17.0, "min dihedral {:.1}°", q.dihedral_min);
+    assert!(q.dihedral_min >= 18.0, "min dihedral {:.1}°", q.dihedral_min);
     let v: f64 = signed_volume(&surface.v, &surface.f);
     let mesh_volume: f64 = vm
         .mesh

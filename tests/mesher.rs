@@ -121,7 +121,7 @@ fn electrodes_get_finer_elements_and_their_faces() {
     let r = &vm.report;
     for e in &r.electrodes {
         assert!(e.faces > 0, "electrode {} has faces", e.id);
-        assert!(e.error_percent.abs() < 15.0, "electrode {} area {:.1} vs {:.1}", e.id, e.area, e.disc_area);
+        assert!(e.error_percent.abs() <= 1.0, "electrode {} area {:.1} vs {:.1}", e.id, e.area, e.disc_area);
     }
     assert!(r.size_ratio.is_some_and(|x| x > 1.5), "elements away from the electrodes are coarser: ratio {:?}", r.size_ratio);
     assert!(r.quality.dihedral_min >= 18.0, "min dihedral {:.2}°", r.quality.dihedral_min);
@@ -361,4 +361,93 @@ fn run_takes_unseen_breast_scans_unaided() {
         assert!(g.dihedral_min >= 18.0, "{name}: least dihedral {:.2}°", g.dihedral_min);
         assert!(g.worst_area_error() <= 1.0, "{name}: electrode areas against πr²: {:?}", g.areas);
     }
+}
+
+/// A ball of radius 50 written as OFF by the test, four electrodes of radius 5 given in an
+/// electrodes.json, through `mesh --electrodes --fixed-surface` as a user calls it: each
+/// electrode's triangles (boundary.vtp as VTK reads it) cover πr² within 1 %, lie within
+/// its disc (no corner more than r + one edge from its centre) and take every boundary node
+/// within 0.8 r; the goals hold on the tests' own measure, and mesh.msh is that mesh.
+#[test]
+fn mesh_with_given_electrodes_gives_each_its_disc_on_a_ball() {
+    let dir = tempfile::tempdir().unwrap();
+    let ball = icosphere(50.0, 5);
+    let mut off = format!("OFF\n{} {} 0\n", ball.v.len(), ball.f.len());
+    ball.v.iter().for_each(|p| off += &format!("{} {} {}\n", p[0], p[1], p[2]));
+    ball.f.iter().for_each(|t| off += &format!("3 {} {} {}\n", t[0], t[1], t[2]));
+    std::fs::write(dir.path().join("ball.off"), off).unwrap();
+    let electrodes = ball_electrodes();
+    let listed: Vec<String> = electrodes
+        .iter()
+        .map(|e| format!(r#"{{"id": {}, "code": "", "centre": {:?}, "normal": {:?}, "radius": 5.0, "confidence": 1.0}}"#, e.id, e.centre, e.normal))
+        .collect();
+    std::fs::write(
+        dir.path().join("e.json"),
+        format!(r#"{{"electrodes": [{}], "rejected": [], "units": "mm", "complete": true, "missing": []}}"#, listed.join(", ")),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let ran = common::eitmesh(&[
+        std::ffi::OsStr::new("mesh"),
+        dir.path().join("ball.off").as_os_str(),
+        "--electrodes".as_ref(),
+        dir.path().join("e.json").as_os_str(),
+        "--fixed-surface".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert!(ran.status.success(), "{}", String::from_utf8_lossy(&ran.stderr));
+    quality::assert_msh_is_the_mesh(&out);
+    let g = quality::goals(&out);
+    quality::assert_report_agrees(&out, &g);
+    assert!(g.radius_ratio_mean >= 0.90 && g.dihedral_min >= 18.0, "{g:?}");
+    assert!(g.worst_area_error() <= 1.0, "{:?}", g.areas);
+    let boundary = quality::read_vtk(&out.join("boundary.vtp"));
+    let tags = boundary.cell_array("electrode");
+    let edge = 50.0 * 1.1 / 32.0 * 1.5;
+    for e in &electrodes {
+        let d = |x: [f64; 3]| ((x[0] - e.centre[0]).powi(2) + (x[1] - e.centre[1]).powi(2) + (x[2] - e.centre[2]).powi(2)).sqrt();
+        let mut own = std::collections::HashSet::new();
+        for (f, &t) in boundary.cells.iter().zip(&tags) {
+            if t == e.id as f64 {
+                own.extend(f.iter().copied());
+                assert!(f.iter().all(|&i| d(boundary.p[i]) <= 5.0 + edge), "electrode {}: a triangle reaches beyond its disc", e.id);
+            }
+        }
+        let inside: Vec<usize> = (0..boundary.p.len()).filter(|&i| d(boundary.p[i]) < 0.8 * 5.0).collect();
+        assert!(!inside.is_empty() && inside.iter().all(|i| own.contains(i)), "electrode {}: a node within 0.8 r is not its own", e.id);
+    }
+}
+
+/// NNscalp as a user takes a scan without colour: `fix`, `electrodes --from` its 33
+/// measured positions on the fixed surface, `mesh --electrodes --fixed-surface`: every
+/// electrode's area within 1 % of πr² and no tet under 18°, on the tests' own measure.
+#[test]
+fn nnscalp_through_fix_electrodes_and_mesh_keeps_its_33_discs() {
+    let dir = tempfile::tempdir().unwrap();
+    let (fixed, json, out) = (dir.path().join("fixed.vtp"), dir.path().join("e.json"), dir.path().join("out"));
+    let steps: [Vec<std::ffi::OsString>; 3] = [
+        vec!["fix".into(), common::data("NNscalp.stl").into(), "--out".into(), fixed.clone().into()],
+        vec![
+            "electrodes".into(),
+            fixed.clone().into(),
+            "--from".into(),
+            common::data("NNelecposorig.txt").into(),
+            "--expect".into(),
+            "33".into(),
+            "--out".into(),
+            json.clone().into(),
+        ],
+        vec!["mesh".into(), fixed.clone().into(), "--electrodes".into(), json.clone().into(), "--fixed-surface".into(), "--out".into(), out.clone().into()],
+    ];
+    for args in &steps {
+        let ran = common::eitmesh(args);
+        assert!(ran.status.success(), "{args:?}: {}", String::from_utf8_lossy(&ran.stderr));
+    }
+    quality::assert_msh_is_the_mesh(&out);
+    let g = quality::goals(&out);
+    quality::assert_report_agrees(&out, &g);
+    assert_eq!(g.areas.len(), 33);
+    assert!(g.worst_area_error() <= 1.0, "{:?}", g.areas);
+    assert!(g.dihedral_min >= 18.0, "least dihedral {:.2}°", g.dihedral_min);
 }

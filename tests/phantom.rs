@@ -154,7 +154,58 @@ fn open_scan_topology_sizes_and_plane() {
         // The jagged rim lies below the plane: the clip must cut it all away.
         let bottom = ph.scan.v.iter().map(|&p| height(p)).fold(f64::MAX, f64::min);
         assert!(bottom < -0.5, "seed {seed}: rim below the base plane");
-        // The footprint on the plane: the widest horizontal extent at the base is about the base diameter.
+        // The footprint on the plane, measured: the outline of the scan above a height (the
+        // farthest vertex from the base's centre in each of 72 sectors) encloses a disc's
+        // area. The fold meets the chest plane tangentially, so the base lies between the
+        // outline 0.5 mm up (5 σ of the noise) and that of all the scan above the plane
+        // (which the noise spreads onto the nearly flat chest).
+        let n = [nx, ny, nz];
+        let e1 = unit(cross(n, if nx.abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] }));
+        let e2 = cross(n, e1);
+        let ring: Vec<[f64; 2]> = ph.scan.v.iter().filter(|&&p| height(p) > 0.5 && height(p) < 2.0).map(|&p| [dot(p, e1), dot(p, e2)]).collect();
+        let centre = [0, 1].map(|k| ring.iter().map(|q| q[k]).sum::<f64>() / ring.len() as f64);
+        let footprint = |over: f64| {
+            let mut far = [0.0f64; 72];
+            for p in ph.scan.v.iter().filter(|&&p| height(p) > over) {
+                let (x, y) = (dot(*p, e1) - centre[0], dot(*p, e2) - centre[1]);
+                let sector = (((y.atan2(x) + std::f64::consts::PI) / std::f64::consts::TAU * 72.0) as usize).min(71);
+                far[sector] = far[sector].max((x * x + y * y).sqrt());
+            }
+            let area: f64 = far.iter().map(|r| 0.5 * r * r * std::f64::consts::TAU / 72.0).sum();
+            2.0 * (area / std::f64::consts::PI).sqrt()
+        };
+        let (inner, outer) = (footprint(0.5), footprint(0.0));
+        assert!(
+            inner < ph.truth.base_diameter && ph.truth.base_diameter < outer,
+            "seed {seed}: base diameter {:.1} outside the measured {inner:.1}-{outer:.1}",
+            ph.truth.base_diameter
+        );
+        assert!(outer - inner < 0.2 * ph.truth.base_diameter, "seed {seed}: footprints {inner:.1}-{outer:.1}");
+        // Each hole, measured: twice the mean distance from its centre of the open-edge
+        // vertices round it.
+        let mut uses = std::collections::HashMap::new();
+        for t in &ph.scan.f {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                *uses.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+            }
+        }
+        let edge_vertices: std::collections::BTreeSet<u32> = uses.iter().filter(|(_, &n)| n == 1).flat_map(|(&(a, b), _)| [a, b]).collect();
+        for hole in &ph.truth.holes {
+            let d: Vec<f64> = edge_vertices
+                .iter()
+                .map(|&i| dot(sub(ph.scan.v[i as usize], hole.centre), sub(ph.scan.v[i as usize], hole.centre)).sqrt())
+                .filter(|&d| d < 0.5 * hole.diameter + 4.0)
+                .collect();
+            let mean = d.iter().sum::<f64>() / d.len().max(1) as f64;
+            // Triangles are cut out whole, so the edge lies up to a triangle (2 mm here) outside.
+            assert!(
+                d.len() >= 3 && (hole.diameter - 0.25..=hole.diameter + 2.0).contains(&(2.0 * mean)),
+                "seed {seed}: hole of {:.2} measured {:.2} across",
+                hole.diameter,
+                2.0 * mean
+            );
+        }
         for e in &ph.truth.electrodes {
             assert!(height(e.centre) > 0.0, "electrode {} above the base plane", e.id);
             let nearest = ph.scan.v.iter().map(|&p| dot(sub(p, e.centre), sub(p, e.centre))).fold(f64::MAX, f64::min).sqrt();
