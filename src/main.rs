@@ -32,7 +32,7 @@ enum ScanFormat {
 struct MarkerArgs {
     /// Marker (electrode) diameter in mm (default: measured from the markers; 10 mm, the
     /// standard's, for centres from a file).
-    #[arg(long)]
+    #[arg(long, value_parser = parse_length)]
     diameter: Option<f64>,
     /// Fail unless at least this many electrodes are identified.
     #[arg(long, conflicts_with = "expect_ids")]
@@ -47,10 +47,10 @@ struct MarkerArgs {
 struct SizeArgs {
     /// Edge length under the electrodes (mm); default a fifth of the electrode diameter
     /// (without electrodes: the mean edge of a --fixed-surface, else a thirtieth of its extent).
-    #[arg(long)]
+    #[arg(long, value_parser = parse_length)]
     h: Option<f64>,
     /// Edge length away from the electrodes, as a multiple of h.
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, default_value_t = 3.0, value_parser = parse_ratio)]
     ratio: f64,
     /// Growth of the edge length per mm away from the electrodes, up to ratio·h; less
     /// grades more slowly, with more nodes and time.
@@ -114,6 +114,20 @@ fn parse_positive(s: &str) -> Result<f64, String> {
     }
 }
 
+fn parse_length(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x > 0.0 && x.is_finite() => Ok(x),
+        _ => Err("expected a length above 0 (mm)".into()),
+    }
+}
+
+fn parse_ratio(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x >= 1.0 && x.is_finite() => Ok(x),
+        _ => Err("expected a multiple of h of at least 1".into()),
+    }
+}
+
 fn parse_z_contact(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
         Ok(z) if z > 0.0 && z.is_finite() => Ok(z),
@@ -133,10 +147,10 @@ enum Command {
         #[arg(long, default_value_t = 32)]
         electrodes: usize,
         /// Marker (electrode) diameter in mm.
-        #[arg(long, default_value_t = 10.0)]
+        #[arg(long, default_value_t = 10.0, value_parser = parse_length)]
         diameter: f64,
         /// Triangle edge length in mm.
-        #[arg(long, default_value_t = 1.0)]
+        #[arg(long, default_value_t = 1.0, value_parser = parse_length)]
         resolution: f64,
         /// Texture width and height in pixels.
         #[arg(long, default_value_t = 2048)]
@@ -186,13 +200,13 @@ enum Command {
         #[arg(long, default_value = "fixed.vtp")]
         out: PathBuf,
         /// Target edge length in mm (default: about 10,000 triangles).
-        #[arg(long)]
+        #[arg(long, value_parser = parse_length)]
         h: Option<f64>,
         /// auto (fitted to the open edge), none, or nx,ny,nz,d (keeps n·x ≥ d).
         #[arg(long, default_value = "auto")]
         plane: String,
         /// Largest hole, in mm across, filled without asking (default 6 h).
-        #[arg(long)]
+        #[arg(long, value_parser = parse_length)]
         max_hole: Option<f64>,
         /// Write what was done and measured as JSON.
         #[arg(long)]
@@ -214,7 +228,7 @@ enum Command {
         #[arg(long, default_value = "auto")]
         plane: String,
         /// Largest hole, in mm across, filled without asking.
-        #[arg(long)]
+        #[arg(long, value_parser = parse_length)]
         max_hole: Option<f64>,
         /// Texture image for an OBJ or PLY scan that names none.
         #[arg(long)]
@@ -272,7 +286,7 @@ enum Command {
     Markers {
         #[arg(long, default_value = "1-64")]
         ids: String,
-        #[arg(long, default_value_t = 10.0)]
+        #[arg(long, default_value_t = 10.0, value_parser = parse_length)]
         diameter: f64,
         #[arg(long, default_value = "markers.svg")]
         out: PathBuf,
@@ -345,13 +359,13 @@ enum BenchCommand {
         #[arg(long, value_delimiter = ',', default_value = "10000")]
         nodes: Vec<usize>,
         /// Edge length for a surface file (under its electrodes, if given).
-        #[arg(long)]
+        #[arg(long, value_parser = parse_length)]
         h: Option<f64>,
         /// Electrodes (electrodes.json) on a surface file: area error per mesher.
         #[arg(long)]
         electrodes: Option<PathBuf>,
         /// Edge length away from the electrodes, as a multiple of h (surface file).
-        #[arg(long, default_value_t = 1.0)]
+        #[arg(long, default_value_t = 1.0, value_parser = parse_ratio)]
         ratio: f64,
         /// Keep the surface file's vertices as our boundary nodes (a surface remeshed to h).
         #[arg(long)]

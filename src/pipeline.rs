@@ -497,7 +497,18 @@ pub struct RunSummary {
 /// at the electrodes' h, the electrodes moved onto it (those the base plane cut away are
 /// rejected), the volume meshed; every output into `out`.
 pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
+    // Made at once, so that an --out that cannot be written fails before any work; a run
+    // that fails before writing anything takes away the folder it made.
+    let existed = job.out.exists();
     std::fs::create_dir_all(&job.out).map_err(|source| crate::io::IoError::Write { path: job.out.clone(), source })?;
+    let done = run_into(job);
+    if done.is_err() && !existed {
+        let _ = std::fs::remove_dir(&job.out);
+    }
+    done
+}
+
+fn run_into(job: &RunJob) -> Result<RunSummary, PipelineError> {
     let stage = Stage::start("read scan");
     let scan = read_surface(&job.scan, job.texture.as_deref())?;
     stage.finish(format!("{} vertices, {} triangles", scan.v.len(), scan.f.len()));

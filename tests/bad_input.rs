@@ -260,3 +260,133 @@ fn given_electrodes_are_checked_against_the_surface_before_meshing() {
     assert_eq!(code, Some(1), "{stderr}");
     assert!(stderr.contains("electrode 1 at") && stderr.contains("from the surface"), "{stderr}");
 }
+
+/// Sizes out of range are refused by the argument parser (exit 2, naming the option)
+/// before the scan is read; a missing input is named with exit 1; a bad --plane says what
+/// it expects; none of them leaves an output file or folder behind.
+#[test]
+fn bad_arguments_and_missing_inputs_are_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let bunny = data("bun_zipper.ply");
+    let scan = bunny.to_str().unwrap();
+    let o = out.to_str().unwrap();
+    let bad_values: &[(&[&str], &str)] = &[
+        (&["fix", scan, "--out", o, "--h", "0"], "--h"),
+        (&["fix", scan, "--out", o, "--h=-2"], "--h"),
+        (&["fix", scan, "--out", o, "--max-hole", "nan"], "--max-hole"),
+        (&["mesh", scan, "--out", o, "--h", "inf"], "--h"),
+        (&["mesh", scan, "--out", o, "--ratio", "0.5"], "--ratio"),
+        (&["mesh", scan, "--out", o, "--ratio", "nan"], "--ratio"),
+        (&["run", scan, "--out", o, "--ratio", "0.99"], "--ratio"),
+        (&["run", scan, "--out", o, "--diameter", "0"], "--diameter"),
+        (&["run", scan, "--out", o, "--h", "nan"], "--h"),
+        (&["electrodes", scan, "--out", o, "--diameter=-1e9"], "--diameter"),
+    ];
+    for (args, option) in bad_values {
+        let ran = eitmesh(args);
+        let stderr = String::from_utf8_lossy(&ran.stderr);
+        assert_eq!(ran.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(&format!("for '{option} <")) && !stderr.contains("read scan"), "{args:?}: {stderr}");
+        assert!(!out.exists(), "{args:?} left {}", out.display());
+    }
+    let missing = dir.path().join("nothere.vtp");
+    for command in ["fix", "mesh", "run", "electrodes", "info"] {
+        let mut args = vec![command, missing.to_str().unwrap()];
+        if command != "info" {
+            args.extend(["--out", o]);
+        }
+        let ran = eitmesh(&args);
+        let stderr = String::from_utf8_lossy(&ran.stderr);
+        assert_eq!(ran.status.code(), Some(1), "{command}: {stderr}");
+        assert!(stderr.contains("nothere.vtp: cannot read: No such file") && !stderr.contains("Os {"), "{command}: {stderr}");
+        assert!(!out.exists(), "{command} left {}", out.display());
+    }
+    for (plane, says) in [("1,2", "expected four numbers"), ("up", "expected auto, none or nx,ny,nz,d"), ("0,0,0,5", "non-zero"), ("nan,0,1,0", "finite")] {
+        let ran = eitmesh(&["fix", scan, "--out", o, "--plane", plane]);
+        let stderr = String::from_utf8_lossy(&ran.stderr);
+        assert_eq!(ran.status.code(), Some(1), "--plane {plane}: {stderr}");
+        assert!(stderr.contains(&format!("--plane {plane}: ")) && stderr.contains(says), "--plane {plane}: {stderr}");
+        assert!(!out.exists());
+    }
+}
+
+/// `--plane none` on a closed surface: no plane, nothing cut, the surface closed (counted
+/// from VTK's cells); on an open scan it leaves the open base as a hole, refused by size.
+#[test]
+fn plane_none_cuts_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, report) = (dir.path().join("spot.vtp"), dir.path().join("spot.json"));
+    let ran = eitmesh(&[
+        "fix",
+        data("spot_triangulated.obj").to_str().unwrap(),
+        "--plane",
+        "none",
+        "--out",
+        out.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    assert!(ran.status.success(), "{}", String::from_utf8_lossy(&ran.stderr));
+    let fix: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert!(fix["plane"].is_null() && fix["cap_triangles"].as_u64() == Some(0), "{fix}");
+    let vtk = eitmesh::bridge::vtk::read_file(&out).unwrap();
+    let f: Vec<[u32; 3]> = vtk.offsets.windows(2).map(|w| [0, 1, 2].map(|k| vtk.connectivity[w[0] as usize + k] as u32)).collect();
+    assert_eq!(common::surface::edges_not_in_two(&f), 0);
+    let open = dir.path().join("owl.vtp");
+    let ran = eitmesh(&["fix", data("owl_decimated.ply").to_str().unwrap(), "--plane", "none", "--out", open.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&ran.stderr);
+    assert_eq!(ran.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("is larger than --max-hole") && stderr.contains("is not the base"), "{stderr}");
+    assert!(!open.exists());
+}
+
+/// `info --json` gives exactly the keys README.md lists, with the bunny's counts as the
+/// readers' test knows them; `markers` writes one group per ID asked at true scale; `demo`
+/// runs the whole pipeline on the phantom into its folder.
+#[test]
+fn info_json_markers_and_demo_do_what_the_readme_says() {
+    let ran = eitmesh(&["info", data("bun_zipper.ply").to_str().unwrap(), "--json"]);
+    assert!(ran.status.success());
+    let info: serde_json::Value = serde_json::from_slice(&ran.stdout).unwrap();
+    let keys: Vec<&str> = info.as_object().unwrap().keys().map(String::as_str).collect();
+    assert_eq!(keys, ["boundary_loops", "bounding_box", "components", "has_colour", "has_texture", "non_manifold_edges", "triangles", "vertices"]);
+    assert_eq!((info["vertices"].as_u64(), info["triangles"].as_u64(), info["boundary_loops"].as_u64()), (Some(35947), Some(69451), Some(5)));
+    let bunny = io::read_surface(&data("bun_zipper.ply"), None).unwrap();
+    let lo = [0, 1, 2].map(|k| bunny.v.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min));
+    for k in 0..3 {
+        assert!((info["bounding_box"][0][k].as_f64().unwrap() - lo[k]).abs() < 1e-6);
+    }
+
+    let dir = tempfile::tempdir().unwrap();
+    let sheet = dir.path().join("sheet.svg");
+    let ran = eitmesh(&["markers", "--ids", "3-6", "--diameter", "12", "--out", sheet.to_str().unwrap()]);
+    assert!(ran.status.success(), "{}", String::from_utf8_lossy(&ran.stderr));
+    let svg = std::fs::read_to_string(&sheet).unwrap();
+    let ids: Vec<&str> = svg.split("<g id=\"marker-").skip(1).map(|g| &g[..g.find('"').unwrap()]).collect();
+    assert_eq!(ids, ["3", "4", "5", "6"]);
+    assert!(svg.contains("width=\"210mm\""));
+
+    let demo = dir.path().join("demo");
+    let ran = eitmesh(&["demo", "--out", demo.to_str().unwrap()]);
+    assert!(ran.status.success(), "{}", String::from_utf8_lossy(&ran.stderr));
+    let found: Vec<std::path::PathBuf> = walk(&demo);
+    for name in ["truth.json", "scan.obj", "mesh.vtu", "mesh.msh", "electrodes.json", "report.json"] {
+        assert!(found.iter().any(|p| p.file_name().unwrap() == name), "demo wrote no {name}: {found:?}");
+    }
+    let json = found.iter().find(|p| p.file_name().unwrap() == "electrodes.json").unwrap();
+    assert_eq!(eitmesh::io::electrodes_json::read_electrodes(json).unwrap().electrodes.len(), 32);
+}
+
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let p = entry.unwrap().path();
+        if p.is_dir() {
+            found.extend(walk(&p));
+        } else {
+            found.push(p);
+        }
+    }
+    found
+}

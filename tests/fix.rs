@@ -43,9 +43,11 @@ fn fixed(name: &str, params: &FixParams) -> (SurfaceMesh, FixReport, SurfaceMesh
     (s, r, scan)
 }
 
+/// Real scans and meshes (open and closed, a CAD part with sharp creases, an Artec scan with
+/// its texture atlas, a textured cow), fixed with no options.
 #[test]
 fn real_scans_come_out_closed_and_well_shaped() {
-    for name in ["bun_zipper.ply", "owl_decimated.ply", "NNscalp.stl"] {
+    for name in ["bun_zipper.ply", "owl_decimated.ply", "NNscalp.stl", "fandisk.off", "pepper.ply", "spot_triangulated.obj"] {
         let (s, r, scan) = fixed(name, &FixParams::default());
         assert_good(name, &scan, &s, &r);
         assert!(r.volume_change_percent.abs() < 2.0, "{name}: volume changed {:.2} %", r.volume_change_percent);

@@ -13,6 +13,8 @@ use crate::mesh::SurfaceMesh;
 /// colour if a 3-component unsigned-char point array is present.
 pub fn read_vtp(path: &Path) -> Result<SurfaceMesh, IoError> {
     let whole = |msg: String| IoError::malformed(path, At::Whole, msg);
+    // Opened here first: the XML parser's own error for a missing file is a debug dump.
+    std::fs::File::open(path).map_err(|source| IoError::Open { path: path.into(), source })?;
     let vtk = Vtk::import(path).map_err(|e| whole(format!("not a readable VTK XML PolyData file: {e}")))?;
     let DataSet::PolyData { pieces, .. } = vtk.data else {
         return Err(whole("not PolyData (expected a surface)".into()));
