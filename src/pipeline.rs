@@ -33,7 +33,7 @@ pub enum PipelineError {
     Sliding { surface: PathBuf, source: crate::volume::validate::ValidationError },
     #[error("{}: {source}. The surface's own vertices and triangles were the boundary (--fixed-surface), which wants a surface remeshed evenly, as `eitmesh fix` writes it: fix it first (`eitmesh fix SURFACE --out fixed.vtp`) and mesh that, or leave out --fixed-surface to let the boundary nodes slide on it", surface.display())]
     Fixed { surface: PathBuf, source: crate::volume::validate::ValidationError },
-    #[error("{}: no electrode marker identified ({rejected} rejected; overlay.png shows what was seen): an EIT mesh wants its electrodes. Check the texture and --diameter, or give the electrode centres (`eitmesh electrodes SCAN --from positions.csv`) and mesh the fixed surface with `eitmesh mesh --electrodes`", scan.display())]
+    #[error("{}: no electrode marker identified ({rejected} rejected; the overlay image shows what was seen): an EIT mesh wants its electrodes. Check the texture and --diameter, or give the electrode centres with --from positions.csv (x,y,z[,id] per line)", scan.display())]
     NoElectrodes { scan: PathBuf, rejected: usize },
     #[error("{}: {source}", surface.display())]
     MeshOf { surface: PathBuf, source: crate::volume::mesher::MeshError },
@@ -63,7 +63,7 @@ pub fn electrodes(job: &ElectrodeJob) -> Result<ElectrodeSet, PipelineError> {
     let stage = Stage::start("read scan");
     let scan = read_surface(&job.scan, job.texture.as_deref())?;
     stage.finish(format!("{} vertices, {} triangles", scan.v.len(), scan.f.len()));
-    let set = match &job.from {
+    let mut set = match &job.from {
         Some(csv) => {
             let stage = Stage::start("electrode positions");
             let found = from_positions(&scan, csv, job.diameter.unwrap_or(STANDARD_DIAMETER))?;
@@ -82,7 +82,12 @@ pub fn electrodes(job: &ElectrodeJob) -> Result<ElectrodeSet, PipelineError> {
     for r in &set.rejected {
         log::warn!("marker at [{:.1}, {:.1}, {:.1}] rejected ({}): {}", r.centre[0], r.centre[1], r.centre[2], r.colours_read, r.reason);
     }
+    // No marker at all is never complete, whatever was expected.
+    set.complete &= !set.electrodes.is_empty();
     write_electrodes(&job.out, &set)?;
+    if set.electrodes.is_empty() && job.from.is_none() {
+        return Err(PipelineError::NoElectrodes { scan: job.scan.clone(), rejected: set.rejected.len() });
+    }
     match set.shortfall(&job.expect) {
         Some(why) => Err(PipelineError::Incomplete { scan: job.scan.clone(), why }),
         None => Ok(set),

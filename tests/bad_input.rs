@@ -178,6 +178,15 @@ fn run_on_a_scan_with_no_markers_stops_before_fixing_and_meshing() {
     for file in ["fixed.vtp", "mesh.vtu", "mesh.msh", "fwd_model.mat", "mesh_pyeit.npz", "electrodes.json"] {
         assert!(!out_dir.join(file).exists(), "{file} written");
     }
+    // `electrodes` alone: an error too (it once said "0 electrodes identified (complete)"
+    // and exited 0); its electrodes.json lists what was rejected and is not complete.
+    let json = dir.path().join("e.json");
+    let out = eitmesh(&["electrodes", data("fran_cut.obj").to_str().unwrap(), "--out", json.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("fran_cut.obj: no electrode marker identified") && stderr.contains("--from positions.csv"), "{stderr}");
+    let set = eitmesh::io::electrodes_json::read_electrodes(&json).unwrap();
+    assert!(set.electrodes.is_empty() && !set.complete);
 }
 
 #[test]

@@ -138,8 +138,14 @@ fn run_with_no_options_on_members_of_the_family_names_every_marker_it_does_not_k
         // above it skirted down to it): none is cut away.
         assert_eq!(row.cut_by_plane, 0, "seed {}: {} whole markers cut by the base plane", row.seed, row.cut_by_plane);
         // The mean radius ratio goal (0.90) is not met on every member yet: `bench corpus`
-        // measures it over the sweep. No tet under 18° is held here.
-        assert!(row.radius_ratio_mean.is_some_and(|q| q > 0.85), "seed {}: mean radius ratio {:?}", row.seed, row.radius_ratio_mean);
-        assert!(row.dihedral_min.is_some_and(|d| d >= 18.0), "seed {}: least dihedral {:?}", row.seed, row.dihedral_min);
+        // measures it over the sweep. No tet under 18° is held here. Measured by the tests'
+        // own code on the files the run wrote; the row and report.json say the same.
+        let out = dir.path().join("out");
+        let goals = common::quality::goals(&out);
+        common::quality::assert_report_agrees(&out, &goals);
+        assert!(goals.radius_ratio_mean > 0.85, "seed {}: mean radius ratio {:.4}", row.seed, goals.radius_ratio_mean);
+        assert!(goals.dihedral_min >= 18.0, "seed {}: least dihedral {:.2}°", row.seed, goals.dihedral_min);
+        assert!(goals.worst_area_error() <= 1.0, "seed {}: electrode areas {:?}", row.seed, goals.areas);
+        assert!(row.radius_ratio_mean.is_some_and(|q| (q - goals.radius_ratio_mean).abs() < 1e-6), "seed {}: row {:?}", row.seed, row.radius_ratio_mean);
     }
 }

@@ -539,9 +539,9 @@ fn a_capped_sphere_meshes_to_the_quality_goals_with_its_surface_fixed() {
     let (surface, _) = fix(&SurfaceMesh::new(ball.v.clone(), f), &FixParams { h: Some(4.0), ..FixParams::default() }, None).unwrap();
     let params = eitmesh::volume::mesher::MeshParams { fixed_surface: true, ..eitmesh::volume::mesher::MeshParams::new(4.0, 1.0) };
     let vm = eitmesh::volume::mesher::mesh_volume(&surface, None, &[], &params, &|_, _| {}).unwrap();
-    let q = &vm.report.quality;
-    assert!(q.radius_ratio_mean >= 0.90, "radius ratio mean {:.3}", q.radius_ratio_mean);
-    assert!(q.dihedral_min >= 18.0, "min dihedral {:.1}°", q.dihedral_min);
+    let (mean, _, least) = quality::of_tets(&vm.mesh.p, &vm.mesh.t);
+    assert!(mean >= 0.90, "radius ratio mean {mean:.3}");
+    assert!(least >= 18.0, "min dihedral {least:.1}°");
     let v: f64 = signed_volume(&surface.v, &surface.f);
     let mesh_volume: f64 = vm
         .mesh

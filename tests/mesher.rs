@@ -27,8 +27,9 @@ fn ball_is_valid_good_and_sliver_free() {
     assert_eq!(r.validation.negative_tets, 0);
     assert_eq!(r.validation.boundary_edges_not_shared_twice, 0);
     assert!(r.validation.volume_error_percent.abs() <= 0.5, "volume error {:.3} %", r.validation.volume_error_percent);
-    assert!(r.quality.radius_ratio_mean >= 0.90, "mean radius ratio {:.3}", r.quality.radius_ratio_mean);
-    assert!(r.quality.dihedral_min >= 18.0, "min dihedral {:.2}°", r.quality.dihedral_min);
+    let (mean, _, least) = quality::of_tets(&vm.mesh.p, &vm.mesh.t);
+    assert!(mean >= 0.90, "mean radius ratio {mean:.3}");
+    assert!(least >= 18.0, "min dihedral {least:.2}°");
     // Every tet positive by its own volume too, and the tets fill the ball.
     let total: f64 = vm
         .mesh
@@ -119,12 +120,21 @@ fn electrodes_get_finer_elements_and_their_faces() {
     let electrodes = ball_electrodes();
     let vm = mesh_volume(&s, None, &electrodes, &MeshParams::new(2.0, 2.0), &|_, _| {}).unwrap();
     let r = &vm.report;
-    for e in &r.electrodes {
-        assert!(e.faces > 0, "electrode {} has faces", e.id);
-        assert!(e.error_percent.abs() <= 1.0, "electrode {} area {:.1} vs {:.1}", e.id, e.area, e.disc_area);
+    for e in &electrodes {
+        let m = &vm.mesh;
+        let area: f64 = m
+            .faces
+            .iter()
+            .zip(&m.face_tag)
+            .filter(|(_, &t)| t == e.id as i32)
+            .map(|(f, _)| quality::triangle_area(m.p[f[0] as usize], m.p[f[1] as usize], m.p[f[2] as usize]))
+            .sum();
+        let disc = std::f64::consts::PI * e.radius * e.radius;
+        assert!((area - disc).abs() <= 0.01 * disc, "electrode {} area {area:.2} against πr² = {disc:.2}", e.id);
     }
     assert!(r.size_ratio.is_some_and(|x| x > 1.5), "elements away from the electrodes are coarser: ratio {:?}", r.size_ratio);
-    assert!(r.quality.dihedral_min >= 18.0, "min dihedral {:.2}°", r.quality.dihedral_min);
+    let (_, _, least) = quality::of_tets(&vm.mesh.p, &vm.mesh.t);
+    assert!(least >= 18.0, "min dihedral {least:.2}°");
 }
 
 /// A gentler growth of h away from the electrodes and the surface: more nodes, the same h

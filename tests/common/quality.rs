@@ -276,3 +276,14 @@ pub fn assert_msh_is_the_mesh(out: &Path) {
     }
     assert_eq!(vtp.cells.len(), boundary.len());
 }
+
+/// Mean and least radius ratio and least dihedral angle of tets `t` over nodes `p`, by
+/// `tet_shape`: for meshes held in memory.
+pub fn of_tets(p: &[[f64; 3]], t: &[[u32; 4]]) -> (f64, f64, f64) {
+    let shapes: Vec<(f64, f64)> = t
+        .iter()
+        .map(|t| tet_shape(p[t[0] as usize], p[t[1] as usize], p[t[2] as usize], p[t[3] as usize]).unwrap_or_else(|| panic!("flat tet {t:?}")))
+        .collect();
+    let mean = shapes.iter().map(|s| s.0).sum::<f64>() / shapes.len() as f64;
+    (mean, shapes.iter().map(|s| s.0).fold(f64::INFINITY, f64::min), shapes.iter().map(|s| s.1).fold(180.0, f64::min))
+}
