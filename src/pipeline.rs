@@ -647,8 +647,8 @@ pub fn fix_for_volume(
     use crate::surface::fix::FixError;
     let bbox = scan.bounding_box().ok_or(FixError::Empty)?;
     let table = crate::volume::sizing::Sizing::table_bytes(h, bbox);
-    if let Some(total_gib) = crate::memory::over_memory(table) {
-        return Err(crate::surface::fix::too_fine(h, "a table of sizes too large", table, total_gib));
+    if let Some(limit) = crate::memory::over_memory(table) {
+        return Err(crate::surface::fix::too_fine(h, "a table of sizes too large", table, &limit));
     }
     let sizing =
         crate::volume::sizing::Sizing::new(h, ratio, electrodes.iter().map(|e| (e.centre, e.radius)).collect()).with_gradient(gradient).tabulated(bbox);

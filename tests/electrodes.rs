@@ -244,3 +244,29 @@ fn printed_sheet_reads_back_counter_clockwise() {
     }
     assert_eq!(found, 64);
 }
+
+/// Detection's memory is estimated before its image is made: the phantom in micrometres
+/// (1000× too large) is refused naming its size and the units, where it once asked for
+/// 2.9 TB and aborted; under `ulimit -v` of 3 GB, markers of 1.5 mm (an image of 5 GB) are
+/// refused naming the ulimit, before anything is written.
+#[test]
+fn detection_too_large_for_memory_is_refused_before_it_starts() {
+    let mut ph = eitmesh::phantom::generate(&eitmesh::phantom::Params { texture_size: 512, ..Default::default() }).unwrap();
+    ph.scan.v.iter_mut().for_each(|p| *p = p.map(|c| 1000.0 * c));
+    let err = eitmesh::electrodes::detect::detect(&ph.scan, &Default::default()).map(|_| ()).unwrap_err().to_string();
+    assert!(err.contains("GiB), more than the") && err.contains("units across: if it is not in mm, scale it"), "{err}");
+
+    let dir = tempfile::tempdir().unwrap();
+    let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params { texture_size: 512, ..Default::default() }).unwrap();
+    eitmesh::phantom::write(&ph, dir.path(), eitmesh::io::texture::ImageFormat::Png, false).unwrap();
+    let (scan, json) = (dir.path().join("scan.obj"), dir.path().join("e.json"));
+    let ran = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!("ulimit -v 3000000 && exec {} electrodes {} --diameter 1.5 --out {}", common::BIN, scan.display(), json.display()))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&ran.stderr);
+    assert_eq!(ran.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("more than the 2.9 GiB of ulimit -v") && !stderr.contains("panicked"), "{stderr}");
+    assert!(!json.exists());
+}

@@ -431,7 +431,8 @@ fn mesh_with_given_electrodes_gives_each_its_disc_on_a_ball() {
 
 /// NNscalp as a user takes a scan without colour: `fix`, `electrodes --from` its 33
 /// measured positions on the fixed surface, `mesh --electrodes --fixed-surface`: every
-/// electrode's area within 1 % of πr² and no tet under 18°, on the tests' own measure.
+/// electrode's area within 1 % of πr², mean radius ratio 0.90 and no tet under 18°, on the
+/// tests' own measure.
 #[test]
 fn nnscalp_through_fix_electrodes_and_mesh_keeps_its_33_discs() {
     let dir = tempfile::tempdir().unwrap();
@@ -458,6 +459,7 @@ fn nnscalp_through_fix_electrodes_and_mesh_keeps_its_33_discs() {
     let g = quality::goals(&out);
     quality::assert_report_agrees(&out, &g);
     assert_eq!(g.areas.len(), 33);
+    assert!(g.radius_ratio_mean >= 0.90, "mean radius ratio {:.4}", g.radius_ratio_mean);
     assert!(g.worst_area_error() <= 1.0, "{:?}", g.areas);
     assert!(g.dihedral_min >= 18.0, "least dihedral {:.2}°", g.dihedral_min);
 }

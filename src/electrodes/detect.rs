@@ -43,6 +43,28 @@ pub enum DetectError {
     NoColour,
     #[error("the surface is empty")]
     Empty,
+    #[error("finding markers of {diameter} mm would take an image of {side:.0}×{side:.0} pixels (about {gib:.1} GiB), more than {limit}; the scan is {extent:.4} units across: if it is not in mm, scale it to mm (lengths are kept in the file's units), else give the markers' --diameter")]
+    TooLarge { diameter: f64, side: f64, gib: f64, limit: String, extent: f64 },
+}
+
+/// Bytes per pixel of the projected image and what detection makes of it (colour,
+/// triangle, 3D point, depth, the segmentation's labels): the peak of `electrodes` on
+/// phantom seed 1 at --diameter 2 over that at 10 (2.63 GB more for 23.4M more pixels,
+/// 115 bytes each), rounded up.
+const DETECT_BYTES_PER_PIXEL: f64 = 120.0;
+
+/// Refuses, before it is made, an image at `pixel` mm that would not fit in memory.
+fn check_size(mesh: &SurfaceMesh, frame: &Frame, pixel: f64) -> Result<(), DetectError> {
+    let side = crate::electrodes::projection::image_side(mesh, frame, pixel);
+    let bytes = side * side * DETECT_BYTES_PER_PIXEL;
+    log::debug!("detection image {side}×{side} pixels at {pixel} mm, about {:.2} GiB", crate::memory::gib(bytes));
+    match crate::memory::over_memory(bytes) {
+        Some(limit) => {
+            let extent = mesh.bounding_box().map_or(0.0, |(lo, hi)| (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>().sqrt());
+            Err(DetectError::TooLarge { diameter: 50.0 * pixel, side, gib: crate::memory::gib(bytes), limit, extent })
+        }
+        None => Ok(()),
+    }
 }
 
 /// Detects the markers of diameter `opts.diameter`.
@@ -52,6 +74,7 @@ pub fn detect(mesh: &SurfaceMesh, opts: &Options) -> Result<Detection, DetectErr
     }
     let frame = breast_frame(mesh).ok_or(DetectError::Empty)?;
     let pixel = opts.pixel.unwrap_or(opts.diameter / 50.0);
+    check_size(mesh, &frame, pixel)?;
     let image = project(mesh, &frame, pixel, None);
     let outward = outward_faces(mesh, &frame);
     Ok(find(mesh, frame, &outward, image, Some(opts.diameter)))
@@ -71,6 +94,7 @@ pub fn detect_any_size(mesh: &SurfaceMesh) -> Result<(Detection, Option<f64>), D
         return Err(DetectError::NoColour);
     }
     let frame = breast_frame(mesh).ok_or(DetectError::Empty)?;
+    check_size(mesh, &frame, ANY_SIZE_PIXEL)?;
     let image = project(mesh, &frame, ANY_SIZE_PIXEL, None);
     let outward = outward_faces(mesh, &frame);
     let first = find(mesh, frame.clone(), &outward, image, None);
@@ -79,7 +103,12 @@ pub fn detect_any_size(mesh: &SurfaceMesh) -> Result<(Detection, Option<f64>), D
     let measured = diameters.get(diameters.len() / 2).map(|d| (2.0 * d).round() / 2.0);
     let diameter = measured.unwrap_or(Options::default().diameter);
     // The first pass's projection is the second's when the size is the standard one.
-    let image = if (diameter / 50.0 - ANY_SIZE_PIXEL).abs() < 1e-12 { first.image } else { project(mesh, &frame, diameter / 50.0, None) };
+    let image = if (diameter / 50.0 - ANY_SIZE_PIXEL).abs() < 1e-12 {
+        first.image
+    } else {
+        check_size(mesh, &frame, diameter / 50.0)?;
+        project(mesh, &frame, diameter / 50.0, None)
+    };
     Ok((find(mesh, frame, &outward, image, Some(diameter)), measured))
 }
 

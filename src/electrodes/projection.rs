@@ -43,12 +43,24 @@ fn map(frame: &Frame, p: [f64; 3]) -> (f64, f64, f64) {
     (frame.rho0 * theta * c, frame.rho0 * theta * sn, theta)
 }
 
+/// Pixels from the image's centre to its edge: the farthest angle mapped, two to spare (in
+/// f64, so that a scan in the wrong units cannot overflow it before it is checked).
+fn half_side(mapped: &[(f64, f64, f64)], frame: &Frame, pixel: f64) -> f64 {
+    let theta_max = mapped.iter().map(|m| m.2).fold(0.0, f64::max).min(MAX_THETA);
+    (frame.rho0 * theta_max / pixel).ceil() + 2.0
+}
+
+/// The side (pixels) of `mesh`'s image at `pixel` mm per pixel, without making it.
+pub fn image_side(mesh: &SurfaceMesh, frame: &Frame, pixel: f64) -> f64 {
+    let mapped: Vec<(f64, f64, f64)> = mesh.v.iter().map(|&p| map(frame, p)).collect();
+    2.0 * half_side(&mapped, frame, pixel) + 1.0
+}
+
 /// Projects `mesh` (with per-vertex colour or a texture) at `pixel` mm per pixel; with
 /// `only`, just the triangles it marks.
 pub fn project(mesh: &SurfaceMesh, frame: &Frame, pixel: f64, only: Option<&[bool]>) -> Projected {
     let mapped: Vec<(f64, f64, f64)> = mesh.v.iter().map(|&p| map(frame, p)).collect();
-    let theta_max = mapped.iter().map(|m| m.2).fold(0.0, f64::max).min(MAX_THETA);
-    let radius = (frame.rho0 * theta_max / pixel).ceil() as usize + 2;
+    let radius = half_side(&mapped, frame, pixel) as usize;
     let (width, height) = (2 * radius + 1, 2 * radius + 1);
     let n = width * height;
     let mut out = Projected { width, height, pixel, colour: vec![[0; 3]; n], triangle: vec![NO_TRIANGLE; n], point: vec![[0.0; 3]; n] };

@@ -205,10 +205,11 @@ const REFINE_ROUNDS: usize = 5;
 /// fix.json's `dropped_components`), two scans in one file about 100 %.
 const SECOND_BODY: f64 = 0.2;
 
-/// The error for an h that would need more memory than the machine has.
-pub fn too_fine(h: f64, what: &str, bytes: f64, total_gib: f64) -> FixError {
+/// The error for an h that would need more memory than the process may use (`limit`, in
+/// words).
+pub fn too_fine(h: f64, what: &str, bytes: f64, limit: &str) -> FixError {
     FixError::Params(format!(
-        "--h {} would make {what} (about {:.0} GiB), more than this machine's {total_gib:.0} GiB: give a larger --h (lengths are in the file's units)",
+        "--h {} would make {what} (about {:.1} GiB), more than {limit}: give a larger --h (lengths are in the file's units)",
         g(h),
         crate::memory::gib(bytes)
     ))
@@ -311,8 +312,8 @@ fn fix_once(
     // A mistyped --h would run for long and then be killed: refused if the remeshed scan
     // would not fit in memory (the scan's area in triangles of edge h).
     let triangles = area / (0.433 * h * h);
-    if let Some(total_gib) = crate::memory::over_memory(triangles * FIX_BYTES_PER_TRIANGLE) {
-        return Err(too_fine(h, &format!("about {triangles:.1e} triangles"), triangles * FIX_BYTES_PER_TRIANGLE, total_gib));
+    if let Some(limit) = crate::memory::over_memory(triangles * FIX_BYTES_PER_TRIANGLE) {
+        return Err(too_fine(h, &format!("about {triangles:.1e} triangles"), triangles * FIX_BYTES_PER_TRIANGLE, &limit));
     }
     let max_hole = params.max_hole.unwrap_or(6.0 * h);
     let scan_noise = crate::surface::noise::noise_level(&cleaned.v, &cleaned.f);

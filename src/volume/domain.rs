@@ -24,7 +24,7 @@ fn too_large(surface: &SurfaceMesh, params: &MeshParams, bbox: (P3, P3)) -> Resu
     let nodes = if params.fixed_surface { inside.max(surface.v.len() as f64) } else { inside };
     let bytes = nodes * TETS_PER_NODE * BYTES_PER_TET + Sizing::table_bytes(params.h, bbox);
     match crate::memory::over_memory(bytes) {
-        Some(total_gib) => Err(MeshError::TooLarge { h: params.h, nodes, gib: crate::memory::gib(bytes), total_gib }),
+        Some(limit) => Err(MeshError::TooLarge { h: params.h, nodes, gib: crate::memory::gib(bytes), limit }),
         None => Ok(()),
     }
 }

@@ -14,8 +14,8 @@ pub enum MeshError {
     Invalid(#[from] ValidationError),
     #[error("invalid mesh parameters: {0}")]
     Params(String),
-    #[error("h = {h} gives at least {nodes:.1e} nodes (about {gib:.0} GiB at {BYTES_PER_TET} bytes a tet, with the sizes' table), more than this machine's {total_gib:.0} GiB: give a larger --h (lengths are in the surface's units); nothing was written")]
-    TooLarge { h: f64, nodes: f64, gib: f64, total_gib: f64 },
+    #[error("h = {h} gives at least {nodes:.1e} nodes (about {gib:.1} GiB at {BYTES_PER_TET} bytes a tet, with the sizes' table), more than {limit}: give a larger --h (lengths are in the surface's units); nothing was written")]
+    TooLarge { h: f64, nodes: f64, gib: f64, limit: String },
     #[error("electrode {id}'s centre lies {distance:.3} from the surface, more than its radius ({radius}): the electrodes are not on this surface (another scan's, or in other units?); nothing was written")]
     ElectrodeOff { id: u32, distance: f64, radius: f64 },
     #[error("the spring mesher did not settle: after {iterations} iterations {:.0} % of its {tets} tets are flat (radius ratio under {UNSETTLED_RADIUS_RATIO}); nothing was written. Check that the surface is closed and smooth at this h (try a larger --h), and report the input if it is", 100.0 * share)]
