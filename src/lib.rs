@@ -53,6 +53,8 @@ pub mod phantom;
 pub mod pipeline;
 #[doc(hidden)]
 pub mod progress;
+/// Temporary files removed when a command is stopped by a signal.
+pub mod signals;
 #[doc(hidden)]
 pub mod surface;
 #[cfg(test)]

@@ -400,6 +400,7 @@ enum BenchCommand {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    eitmesh::signals::remove_temporaries_on_termination();
     let level = match cli.verbose {
         0 if matches!(cli.command, Command::Demo { .. } | Command::Electrodes { .. } | Command::Mesh { .. } | Command::Fix { .. } | Command::Run { .. }) => {
             "info"

@@ -164,6 +164,13 @@ impl Default for OutputOptions {
     }
 }
 
+/// The files [`write_mesh_outputs`] writes, in its order.
+const MESH_OUTPUTS: [&str; 9] =
+    ["mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png", "fwd_model.mat", "mesh_pyeit.npz", "electrodes.vtp"];
+
+/// The files `run` writes besides them.
+const RUN_OUTPUTS: [&str; 3] = ["overlay.png", "fixed.vtp", "fix.json"];
+
 /// Writes a checked volume mesh and its companions into `dir`: mesh.vtu, boundary.vtp,
 /// mesh.msh, fwd_model.mat (EIDORS), mesh_pyeit.npz (pyEIT), electrodes.json,
 /// electrodes.vtp, report.json, quality.png.
@@ -183,8 +190,7 @@ pub fn write_mesh_outputs(
             }
         }
     }
-    let files = ["mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png", "fwd_model.mat", "mesh_pyeit.npz", "electrodes.vtp"]
-        .map(|f| dir.join(f));
+    let files = MESH_OUTPUTS.map(|f| dir.join(f));
     let meta = crate::mesh::MeshMeta { units: options.units, h: vm.report.h, seed: vm.report.seed };
     let scaled;
     let written = if options.units == crate::mesh::Units::Mm {
@@ -506,6 +512,22 @@ pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
     // that fails before writing anything takes away the folder it made.
     let existed = job.out.exists();
     std::fs::create_dir_all(&job.out).map_err(|source| crate::io::IoError::Write { path: job.out.clone(), source })?;
+    // An earlier run's outputs go first, so that the folder never mixes two runs' files
+    // (a failed or stopped run leaves only what it wrote itself).
+    // The run's own inputs stay, wherever they are.
+    let inputs: Vec<PathBuf> = [Some(&job.scan), job.from.as_ref(), job.texture.as_ref()].into_iter().flatten().filter_map(|p| p.canonicalize().ok()).collect();
+    let earlier: Vec<PathBuf> = MESH_OUTPUTS
+        .iter()
+        .chain(&RUN_OUTPUTS)
+        .map(|f| job.out.join(f))
+        .filter(|p| p.is_file() && p.canonicalize().is_ok_and(|c| !inputs.contains(&c)))
+        .collect();
+    for path in &earlier {
+        std::fs::remove_file(path).map_err(|source| crate::io::IoError::Write { path: path.clone(), source })?;
+    }
+    if !earlier.is_empty() {
+        log::info!("run: {} outputs of an earlier run removed from {}", earlier.len(), job.out.display());
+    }
     let done = run_into(job);
     if done.is_err() && !existed {
         let _ = std::fs::remove_dir(&job.out);

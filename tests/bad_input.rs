@@ -399,3 +399,39 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
     }
     found
 }
+
+/// A folder used again holds one run's files only: a run that fails after detection leaves
+/// its overlay.png and none of the earlier run's mesh files; a run stopped by SIGTERM exits
+/// 143 and leaves no temporary file.
+#[test]
+fn a_reused_folder_never_mixes_two_runs_and_a_stopped_run_leaves_no_temporary_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let ph = eitmesh::phantom::generate(&eitmesh::phantom::Params { texture_size: 512, ..Default::default() }).unwrap();
+    eitmesh::phantom::write(&ph, dir.path(), eitmesh::io::texture::ImageFormat::Png, false).unwrap();
+    let (scan, out) = (dir.path().join("scan.obj"), dir.path().join("out"));
+    let listing = || {
+        let mut names: Vec<String> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        names.sort();
+        names
+    };
+    let ran = eitmesh(&["run", scan.to_str().unwrap(), "--out", out.to_str().unwrap(), "--no-forward-check"]);
+    assert!(ran.status.success(), "{}", String::from_utf8_lossy(&ran.stderr));
+    assert_eq!(listing().len(), 12, "{:?}", listing());
+    let ran = eitmesh(&["run", scan.to_str().unwrap(), "--out", out.to_str().unwrap(), "--h", "0.0001"]);
+    assert_eq!(ran.status.code(), Some(1), "{}", String::from_utf8_lossy(&ran.stderr));
+    assert_eq!(listing(), ["overlay.png"], "only the failed run's own file");
+
+    let child = std::process::Command::new(common::BIN)
+        .args(["run", scan.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(2500));
+    // SAFETY: kill sends a signal to the child's process ID; it touches no memory.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGTERM) }, 0);
+    let stopped = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&stopped.stderr);
+    assert_eq!(stopped.status.code(), Some(143), "{stderr}");
+    assert!(stderr.contains("stopped by signal 15"), "{stderr}");
+    assert!(listing().iter().all(|n| !n.ends_with(".tmp")), "{:?}", listing());
+}

@@ -24,8 +24,24 @@ pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut BufWriter<File>) -> std:
     })
 }
 
+/// Every temporary name handed out, for [`remove_temporaries`].
+static TEMPORARIES: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
 /// The temporary file beside `path` that a write goes to first.
 pub(crate) fn temp_path(path: &Path) -> PathBuf {
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let mut names = TEMPORARIES.lock().unwrap_or_else(|e| e.into_inner());
+    if !names.contains(&tmp) {
+        names.push(tmp.clone());
+    }
+    tmp
+}
+
+/// Removes the temporary files of writes still under way (those done were renamed): for a
+/// process stopped by a signal.
+pub fn remove_temporaries() {
+    for tmp in TEMPORARIES.lock().unwrap_or_else(|e| e.into_inner()).iter() {
+        let _ = std::fs::remove_file(tmp);
+    }
 }
