@@ -60,6 +60,9 @@ pub struct ElectrodeJob {
 /// Finds the electrodes of a scan (from its markers, or from a positions file), writes
 /// electrodes.json (and the overlay), and fails if what was expected is not all there.
 pub fn electrodes(job: &ElectrodeJob) -> Result<ElectrodeSet, PipelineError> {
+    for path in std::iter::once(&job.out).chain(&job.png) {
+        crate::io::atomic::check_writable(path)?;
+    }
     let stage = Stage::start("read scan");
     let scan = read_surface(&job.scan, job.texture.as_deref())?;
     stage.finish(format!("{} vertices, {} triangles", scan.v.len(), scan.f.len()));
@@ -300,6 +303,10 @@ pub fn default_h(surface: &crate::mesh::SurfaceMesh, electrodes: &ElectrodeSet, 
 
 /// Meshes a closed surface with its electrodes and writes the outputs.
 pub fn mesh(job: &MeshJob) -> Result<(crate::volume::mesher::MeshReport, Vec<PathBuf>), PipelineError> {
+    in_folder(&job.out, || mesh_into(job))
+}
+
+fn mesh_into(job: &MeshJob) -> Result<(crate::volume::mesher::MeshReport, Vec<PathBuf>), PipelineError> {
     let stage = Stage::start("read surface");
     let surface = read_surface(&job.surface, None)?;
     stage.finish(format!("{} vertices, {} triangles", surface.v.len(), surface.f.len()));
@@ -404,6 +411,9 @@ pub struct FixJob {
 /// Reads a scan, fixes it into a closed surface and writes it (.vtp with the scan's colour
 /// per vertex, or any surface format by extension) and the report.
 pub fn fix(job: &FixJob) -> Result<(crate::mesh::SurfaceMesh, crate::surface::fix::FixReport), PipelineError> {
+    for path in std::iter::once(&job.out).chain(&job.report) {
+        crate::io::atomic::check_writable(path)?;
+    }
     let stage = Stage::start("read scan");
     let scan = read_surface(&job.scan, job.texture.as_deref())?;
     stage.finish(format!("{} vertices, {} triangles", scan.v.len(), scan.f.len()));
@@ -508,29 +518,36 @@ pub struct RunSummary {
 /// at the electrodes' h, the electrodes moved onto it (those the base plane cut away are
 /// rejected), the volume meshed; every output into `out`.
 pub fn run(job: &RunJob) -> Result<RunSummary, PipelineError> {
-    // Made at once, so that an --out that cannot be written fails before any work; a run
-    // that fails before writing anything takes away the folder it made.
-    let existed = job.out.exists();
-    std::fs::create_dir_all(&job.out).map_err(|source| crate::io::IoError::Write { path: job.out.clone(), source })?;
-    // An earlier run's outputs go first, so that the folder never mixes two runs' files
-    // (a failed or stopped run leaves only what it wrote itself).
-    // The run's own inputs stay, wherever they are.
-    let inputs: Vec<PathBuf> = [Some(&job.scan), job.from.as_ref(), job.texture.as_ref()].into_iter().flatten().filter_map(|p| p.canonicalize().ok()).collect();
-    let earlier: Vec<PathBuf> = MESH_OUTPUTS
-        .iter()
-        .chain(&RUN_OUTPUTS)
-        .map(|f| job.out.join(f))
-        .filter(|p| p.is_file() && p.canonicalize().is_ok_and(|c| !inputs.contains(&c)))
-        .collect();
-    for path in &earlier {
-        std::fs::remove_file(path).map_err(|source| crate::io::IoError::Write { path: path.clone(), source })?;
-    }
-    if !earlier.is_empty() {
-        log::info!("run: {} outputs of an earlier run removed from {}", earlier.len(), job.out.display());
-    }
-    let done = run_into(job);
+    in_folder(&job.out, || {
+        // An earlier run's outputs go first, so that the folder never mixes two runs' files
+        // (a failed or stopped run leaves only what it wrote itself). The run's own inputs
+        // stay, wherever they are.
+        let inputs: Vec<PathBuf> =
+            [Some(&job.scan), job.from.as_ref(), job.texture.as_ref()].into_iter().flatten().filter_map(|p| p.canonicalize().ok()).collect();
+        let earlier: Vec<PathBuf> = MESH_OUTPUTS
+            .iter()
+            .chain(&RUN_OUTPUTS)
+            .map(|f| job.out.join(f))
+            .filter(|p| p.is_file() && p.canonicalize().is_ok_and(|c| !inputs.contains(&c)))
+            .collect();
+        for path in &earlier {
+            std::fs::remove_file(path).map_err(|source| crate::io::IoError::Write { path: path.clone(), source })?;
+        }
+        if !earlier.is_empty() {
+            log::info!("run: {} outputs of an earlier run removed from {}", earlier.len(), job.out.display());
+        }
+        run_into(job)
+    })
+}
+
+/// Makes the folder `out` at once (an --out that cannot be written fails before any work),
+/// then does `work`; work that fails takes away the folder it made, if it left it empty.
+fn in_folder<T>(out: &Path, work: impl FnOnce() -> Result<T, PipelineError>) -> Result<T, PipelineError> {
+    let existed = out.exists();
+    std::fs::create_dir_all(out).map_err(|source| crate::io::IoError::Write { path: out.into(), source })?;
+    let done = work();
     if done.is_err() && !existed {
-        let _ = std::fs::remove_dir(&job.out);
+        let _ = std::fs::remove_dir(out);
     }
     done
 }

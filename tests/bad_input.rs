@@ -311,6 +311,15 @@ fn bad_arguments_and_missing_inputs_are_refused_before_any_work() {
         assert!(stderr.contains("nothere.vtp: cannot read: No such file") && !stderr.contains("Os {"), "{command}: {stderr}");
         assert!(!out.exists(), "{command} left {}", out.display());
     }
+    // An --out that cannot be written (under a file) fails before the input is read.
+    let nowhere = write(dir.path(), "a-file", b"");
+    for command in ["fix", "electrodes", "mesh"] {
+        let target = nowhere.join(if command == "mesh" { "m" } else { "f.vtp" });
+        let ran = eitmesh(&[command, scan, "--out", target.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&ran.stderr);
+        assert_eq!(ran.status.code(), Some(1), "{command}: {stderr}");
+        assert!(stderr.contains("cannot write") && !stderr.contains("read s"), "{command}: {stderr}");
+    }
     for (plane, says) in [("1,2", "expected four numbers"), ("up", "expected auto, none or nx,ny,nz,d"), ("0,0,0,5", "non-zero"), ("nan,0,1,0", "finite")] {
         let ran = eitmesh(&["fix", scan, "--out", o, "--plane", plane]);
         let stderr = String::from_utf8_lossy(&ran.stderr);
@@ -434,4 +443,13 @@ fn a_reused_folder_never_mixes_two_runs_and_a_stopped_run_leaves_no_temporary_fi
     assert_eq!(stopped.status.code(), Some(143), "{stderr}");
     assert!(stderr.contains("stopped by signal 15"), "{stderr}");
     assert!(listing().iter().all(|n| !n.ends_with(".tmp")), "{:?}", listing());
+}
+
+/// Text in a .stl and binary bytes in a .obj are named as such, not as a truncated STL of a
+/// billion triangles or an I/O error.
+#[test]
+fn text_in_an_stl_and_bytes_in_an_obj_are_named_for_what_they_are() {
+    let words = b"hello, this is not an stl file at all: just some words, enough of them to pass eighty-four bytes.\n";
+    expect("words.stl", words, &["text that is not an STL", "starts with 'solid'"]);
+    expect("bytes.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n\x00\x01\xff\xfe", &["byte 34", "bytes that are not text: an OBJ file is text"]);
 }

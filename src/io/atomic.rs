@@ -24,6 +24,18 @@ pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut BufWriter<File>) -> std:
     })
 }
 
+/// Fails now if `path` could not be written later (its folder missing or read-only, or a
+/// folder in its place): checked before long work, by making and removing its temporary file.
+pub fn check_writable(path: &Path) -> Result<(), IoError> {
+    if path.is_dir() {
+        return Err(IoError::Write { path: path.into(), source: std::io::Error::other("a folder has this name") });
+    }
+    let tmp = temp_path(path);
+    File::create(&tmp).map_err(|source| IoError::Write { path: path.into(), source })?;
+    let _ = std::fs::remove_file(&tmp);
+    Ok(())
+}
+
 /// Every temporary name handed out, for [`remove_temporaries`].
 static TEMPORARIES: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
 

@@ -12,7 +12,10 @@ use crate::mesh::SurfaceMesh;
 /// Reads an OBJ file. Its texture is the `map_Kd` of the material library it names, or
 /// `texture` when given (for OBJ files without `mtllib`, which is common).
 pub fn read_obj(path: &Path, texture: Option<&Path>) -> Result<SurfaceMesh, IoError> {
-    let text = std::fs::read_to_string(path).map_err(|source| IoError::Open { path: path.into(), source })?;
+    let bytes = std::fs::read(path).map_err(|source| IoError::Open { path: path.into(), source })?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        IoError::malformed(path, At::Byte(e.utf8_error().valid_up_to() as u64), "bytes that are not text: an OBJ file is text (is this another format?)")
+    })?;
     let bad = |line: usize, msg: String| IoError::malformed(path, At::Line(line), msg);
 
     let mut v: Vec<[f64; 3]> = Vec::new();

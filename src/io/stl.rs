@@ -32,6 +32,10 @@ fn read_binary(path: &Path, bytes: &[u8]) -> Result<Vec<[[f64; 3]; 3]>, IoError>
     }
     let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
     let expected = 84 + 50 * n as u64;
+    let text = bytes.iter().all(|&b| matches!(b, b'\n' | b'\r' | b'\t' | 0x20..=0x7e));
+    if text && (bytes.len() as u64) != expected {
+        return Err(IoError::malformed(path, At::Whole, "text that is not an STL: an ASCII STL starts with 'solid' (is this another format?)"));
+    }
     if (bytes.len() as u64) < expected {
         return Err(IoError::malformed(
             path,
