@@ -591,3 +591,16 @@ fn a_cap_left_open_by_the_plane_is_cut_again_higher() {
     let bad = edges.values().filter(|&&n| n != 2).count();
     assert!(!edges.is_empty() && bad == 0, "{bad} of {} edges not in exactly two triangles", edges.len());
 }
+
+/// `run` at the paper's size (h = 0.97 on the phantom, the README's table row of some 280k
+/// tets): the goals on the tests' own measure of the files, and mesh.msh that mesh.
+#[test]
+fn run_at_the_papers_size_meets_the_goals() {
+    let ran = run_on_phantom(eitmesh::phantom::Params::default(), &["--h", "0.97", "--no-forward-check"]);
+    let (_, goals) = report_of(&ran);
+    quality::assert_msh_is_the_mesh(&ran.0.path().join("out"));
+    assert!(goals.tets > 250_000, "{} tets", goals.tets);
+    assert!(goals.radius_ratio_mean >= 0.90, "mean radius ratio {:.4}", goals.radius_ratio_mean);
+    assert!(goals.dihedral_min >= 18.0, "least dihedral {:.3}°", goals.dihedral_min);
+    assert!(goals.worst_area_error() <= 1.0, "electrode areas {:?}", goals.areas);
+}
