@@ -75,6 +75,16 @@ pub fn over_memory(bytes: f64) -> Option<String> {
     usable_memory().filter(|&(b, _)| bytes > b as f64).map(|(b, what)| format!("the {:.1} GiB of {what}", gib(b as f64)))
 }
 
+/// GiB in words: one decimal, in powers of ten past a thousand (a mistyped --h can ask for
+/// 10⁸ GiB).
+pub fn gib_text(gib: f64) -> String {
+    if gib < 1000.0 {
+        format!("{gib:.1}")
+    } else {
+        format!("{gib:.1e}")
+    }
+}
+
 pub fn gib(bytes: f64) -> f64 {
     bytes / (1u64 << 30) as f64
 }

@@ -43,7 +43,7 @@ pub enum DetectError {
     NoColour,
     #[error("the surface is empty")]
     Empty,
-    #[error("finding markers of {diameter} mm would take an image of {side:.0}×{side:.0} pixels (about {gib:.1} GiB), more than {limit}; the scan is {extent:.4} units across: if it is not in mm, scale it to mm (lengths are kept in the file's units), else give the markers' --diameter")]
+    #[error("finding markers of {diameter} mm would take an image of {side:.0}×{side:.0} pixels (about {} GiB), more than {limit}; the scan is {extent:.4} units across: if it is not in mm, scale it to mm (lengths are kept in the file's units), else give the markers' --diameter", crate::memory::gib_text(*gib))]
     TooLarge { diameter: f64, side: f64, gib: f64, limit: String, extent: f64 },
 }
 

@@ -209,9 +209,9 @@ const SECOND_BODY: f64 = 0.2;
 /// words).
 pub fn too_fine(h: f64, what: &str, bytes: f64, limit: &str) -> FixError {
     FixError::Params(format!(
-        "--h {} would make {what} (about {:.1} GiB), more than {limit}: give a larger --h (lengths are in the file's units)",
+        "--h {} would make {what} (about {} GiB), more than {limit}: give a larger --h (lengths are in the file's units)",
         g(h),
-        crate::memory::gib(bytes)
+        crate::memory::gib_text(crate::memory::gib(bytes))
     ))
 }
 

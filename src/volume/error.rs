@@ -14,7 +14,7 @@ pub enum MeshError {
     Invalid(#[from] ValidationError),
     #[error("invalid mesh parameters: {0}")]
     Params(String),
-    #[error("h = {h} gives at least {nodes:.1e} nodes (about {gib:.1} GiB at {BYTES_PER_TET} bytes a tet, with the sizes' table), more than {limit}: give a larger --h (lengths are in the surface's units); nothing was written")]
+    #[error("h = {h} gives at least {nodes:.1e} nodes (about {} GiB at {BYTES_PER_TET} bytes a tet, with the sizes' table), more than {limit}: give a larger --h (lengths are in the surface's units); nothing was written", crate::memory::gib_text(*gib))]
     TooLarge { h: f64, nodes: f64, gib: f64, limit: String },
     #[error("electrode {id}'s centre lies {distance:.3} from the surface, more than its radius ({radius}): the electrodes are not on this surface (another scan's, or in other units?); nothing was written")]
     ElectrodeOff { id: u32, distance: f64, radius: f64 },
