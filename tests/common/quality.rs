@@ -106,8 +106,8 @@ impl Read {
 pub fn goals(out: &Path) -> Goals {
     let mesh = read_vtk(&out.join("mesh.vtu"));
     assert!(mesh.data.cell_types.iter().all(|&c| c == 10), "tetrahedra only");
-    let shapes: Vec<(f64, f64)> =
-        mesh.cells.iter().map(|t| tet_shape(mesh.p[t[0]], mesh.p[t[1]], mesh.p[t[2]], mesh.p[t[3]]).unwrap_or_else(|| panic!("flat tet {t:?}"))).collect();
+    let tets: Vec<[u32; 4]> = mesh.cells.iter().map(|t| [0, 1, 2, 3].map(|k| t[k] as u32)).collect();
+    let (radius_ratio_mean, radius_ratio_min, dihedral_min) = of_tets(&mesh.p, &tets);
     let boundary = read_vtk(&out.join("boundary.vtp"));
     let tags = boundary.cell_array("electrode");
     let set = eitmesh::io::electrodes_json::read_electrodes(&out.join("electrodes.json")).unwrap();
@@ -126,13 +126,7 @@ pub fn goals(out: &Path) -> Goals {
             (e.id, area, disc, 100.0 * (area - disc) / disc)
         })
         .collect();
-    Goals {
-        tets: shapes.len(),
-        radius_ratio_mean: shapes.iter().map(|s| s.0).sum::<f64>() / shapes.len() as f64,
-        radius_ratio_min: shapes.iter().map(|s| s.0).fold(f64::INFINITY, f64::min),
-        dihedral_min: shapes.iter().map(|s| s.1).fold(180.0, f64::min),
-        areas,
-    }
+    Goals { tets: tets.len(), radius_ratio_mean, radius_ratio_min, dihedral_min, areas }
 }
 
 /// The run's report.json says what `goals` measured (to round-off): its figures are the
