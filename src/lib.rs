@@ -56,6 +56,8 @@ pub mod progress;
 /// Temporary files removed when a command is stopped by a signal.
 pub mod signals;
 #[doc(hidden)]
+pub mod report;
+#[doc(hidden)]
 pub mod surface;
 #[cfg(test)]
 mod testing;

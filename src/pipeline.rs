@@ -5,12 +5,11 @@ use std::path::{Path, PathBuf};
 
 use crate::electrodes::detect::{detect, detect_any_size, Detection, Options};
 use crate::electrodes::given::{check_given, check_set};
-use crate::electrodes::overlay::overlay;
 use crate::electrodes::positions::from_positions;
 use crate::info::{info, Info};
 use crate::io::electrodes_json::write_electrodes;
 use crate::io::texture::ImageFormat;
-use crate::io::{read_surface, Field};
+use crate::io::{read_surface, Field, IoError};
 use crate::mesh::{ElectrodeSet, Expect};
 use crate::phantom::{self, Params};
 use crate::progress::Stage;
@@ -77,7 +76,7 @@ pub fn electrodes(job: &ElectrodeJob) -> Result<ElectrodeSet, PipelineError> {
         None => {
             let (det, _) = detect_markers(&scan, job.diameter)?;
             if let Some(png) = &job.png {
-                crate::io::texture::write_image(png, &overlay(&det), ImageFormat::Png)?;
+                write_overlay(png, &det)?;
             }
             ElectrodeSet::new(det.electrodes, det.rejected, "mm", &job.expect)
         }
@@ -264,13 +263,21 @@ pub fn write_mesh_outputs(
             }
             let json = serde_json::to_string_pretty(&report).expect("report serialises");
             crate::io::atomic::write_atomic(&files[4], |w| std::io::Write::write_all(w, json.as_bytes()))?;
-            crate::io::quality_png::write_quality_png(&files[5], &vm.first_radius_ratio, &vm.radius_ratio)?;
+            let figure = crate::report::quality_figure::quality_figure(&vm.first_radius_ratio, &vm.radius_ratio, &vm.min_dihedral)
+                .map_err(|source| IoError::Write { path: files[5].clone(), source })?;
+            crate::io::texture::write_image(&files[5], &figure, ImageFormat::Png)?;
             Ok(())
         },
     );
     vtu?;
     rest?;
     Ok(files.into_iter().enumerate().filter(|(k, _)| model.is_some() || !(6..8).contains(k)).map(|(_, f)| f).collect())
+}
+
+/// Writes the labelled overlay of what detection saw.
+fn write_overlay(path: &Path, det: &Detection) -> Result<(), IoError> {
+    let figure = crate::report::overlay_figure::overlay_figure(det).map_err(|source| IoError::Write { path: path.to_path_buf(), source })?;
+    crate::io::texture::write_image(path, &figure, ImageFormat::Png)
 }
 
 /// What `eitmesh mesh` is asked for.
@@ -564,7 +571,7 @@ fn run_into(job: &RunJob) -> Result<RunSummary, PipelineError> {
         }
         None => {
             let (det, diameter) = detect_markers(&scan, job.diameter)?;
-            crate::io::texture::write_image(&job.out.join("overlay.png"), &overlay(&det), ImageFormat::Png)?;
+            write_overlay(&job.out.join("overlay.png"), &det)?;
             // The projection and its labels are done with: dropped here (moving two fields
             // out would leave the rest alive until the run ends, through the meshing).
             (det.electrodes, det.rejected, diameter)

@@ -235,7 +235,7 @@ fn outputs_are_read_by_vtk_and_as_gmsh_2_2_and_4_1() {
     let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap()).unwrap();
     assert_eq!(report["tets"].as_u64().unwrap() as usize, vm.mesh.t.len());
     let png = image::open(dir.path().join("quality.png")).unwrap();
-    assert_eq!(png.width(), 820);
+    assert_eq!((png.width(), png.height()), (1400, 520));
 }
 
 #[test]

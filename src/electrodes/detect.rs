@@ -67,6 +67,24 @@ fn check_size(mesh: &SurfaceMesh, frame: &Frame, pixel: f64) -> Result<(), Detec
     }
 }
 
+/// A word or two for a rejection's reason (the overlay's labels), from the reasons
+/// `read_disc` and the duplicate check give.
+pub fn short_reason(reason: &str) -> &'static str {
+    if reason.starts_with("the marker is cut") {
+        "cut"
+    } else if reason.starts_with("area") {
+        "size"
+    } else if reason.starts_with("sectors unreadable") {
+        "unreadable"
+    } else if reason.starts_with("code") {
+        "unknown code"
+    } else if reason.starts_with("ID") {
+        "ID twice"
+    } else {
+        "rejected"
+    }
+}
+
 /// Detects the markers of diameter `opts.diameter`.
 pub fn detect(mesh: &SurfaceMesh, opts: &Options) -> Result<Detection, DetectError> {
     if !mesh.has_colour() {

@@ -10,7 +10,6 @@ pub mod npz;
 pub mod obj;
 pub mod off;
 pub mod ply;
-pub mod quality_png;
 pub mod stl;
 pub mod texture;
 pub mod vtp;

@@ -1,0 +1,5 @@
+//! What a person reads: the labelled figures and the one-page `report.html`.
+
+pub mod figure;
+pub mod quality_figure;
+pub mod overlay_figure;
