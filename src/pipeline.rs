@@ -182,6 +182,24 @@ pub fn write_mesh_outputs(
     electrodes: &ElectrodeSet,
     options: &OutputOptions,
 ) -> Result<Vec<PathBuf>, PipelineError> {
+    write_mesh_outputs_from(dir, vm, electrodes, options, &Provenance::default())
+}
+
+/// Where a mesh came from, for its report: `run`'s fixed surface, with its fix (whose scan
+/// the boundary's deviation is measured against).
+#[derive(Debug, Default, Clone, Copy)]
+pub struct Provenance<'a> {
+    pub fixed: Option<(&'a crate::mesh::SurfaceMesh, &'a crate::surface::fix::FixReport)>,
+}
+
+/// [`write_mesh_outputs`] for a mesh of `from`.
+pub fn write_mesh_outputs_from(
+    dir: &Path,
+    vm: &crate::volume::mesher::VolumeMesh,
+    electrodes: &ElectrodeSet,
+    options: &OutputOptions,
+    from: &Provenance,
+) -> Result<Vec<PathBuf>, PipelineError> {
     std::fs::create_dir_all(dir).map_err(|source| crate::io::IoError::Write { path: dir.into(), source })?;
     let m = &vm.mesh;
     let mut node_electrode = vec![0i32; m.p.len()];
@@ -225,6 +243,24 @@ pub fn write_mesh_outputs(
         }
         _ => None,
     };
+    // The boundary's distance to the scan, where the fixed surface under it stands for the
+    // scan (in mm, as the scan).
+    let boundary_deviation = from.fixed.and_then(|(surface, fix)| {
+        let scan = fix.scan.as_ref()?;
+        let on_fixed = crate::geometry::projector::Projector::new(&surface.v, &surface.f)?;
+        let reference = crate::geometry::deviation::ScanReference {
+            scan,
+            fixed: &on_fixed,
+            fixed_f: &surface.f,
+            fixed_at_vertices: &fix.deviation_at_vertices,
+            fixed_at_triangles: &fix.deviation_at_triangles,
+        };
+        let nodes: Vec<u32> = boundary_nodes(m);
+        let points: Vec<[f64; 3]> = nodes.iter().map(|&i| m.p[i as usize]).collect();
+        let d = crate::geometry::deviation::deviation_from(&reference, &points);
+        let summary = crate::geometry::deviation::summarize(&d, &points, fix.deviation.allowed);
+        Some((d, summary))
+    });
     // The mesh's two large files are written side by side.
     let (vtu, rest) = rayon::join(
         || -> Result<(), PipelineError> {
@@ -245,21 +281,27 @@ pub fn write_mesh_outputs(
             }
             // Only the nodes its faces use, renumbered in their order.
             let mut new_index = vec![u32::MAX; written.p.len()];
-            let mut points = Vec::new();
-            for &i in m.faces.iter().flatten() {
-                if new_index[i as usize] == u32::MAX {
-                    new_index[i as usize] = points.len() as u32;
-                    points.push(written.p[i as usize]);
-                }
+            let nodes = boundary_nodes(m);
+            let points: Vec<[f64; 3]> = nodes.iter().map(|&i| written.p[i as usize]).collect();
+            for (k, &i) in nodes.iter().enumerate() {
+                new_index[i as usize] = k as u32;
             }
             let faces = m.faces.iter().map(|f| f.map(|i| new_index[i as usize])).collect();
             let boundary = crate::mesh::SurfaceMesh::new(points, faces);
-            crate::io::vtp::write_vtp_with(&files[1], &boundary, &[], &[Field::i32("electrode", m.face_tag.clone())], Some(&meta))?;
+            let point_data: Vec<Field> = boundary_deviation
+                .iter()
+                .map(|(d, _)| Field::f64("deviation", 1, d.iter().map(|x| x * meta.scale()).collect()))
+                .collect();
+            crate::io::vtp::write_vtp_with(&files[1], &boundary, &point_data, &[Field::i32("electrode", m.face_tag.clone())], Some(&meta))?;
             write_electrodes(&files[3], electrodes)?;
             crate::io::vtp::write_electrodes_vtp(&files[8], &electrodes.electrodes, &meta)?;
             let mut report = serde_json::to_value(&vm.report).expect("report serialises");
             if let (Some(check), Some(map)) = (&forward, report.as_object_mut()) {
                 map.insert("forward".into(), serde_json::to_value(check).expect("check serialises"));
+            }
+            if let (Some((_, fix)), Some((_, summary)), Some(map)) = (from.fixed, &boundary_deviation, report.as_object_mut()) {
+                let deviation = serde_json::json!({ "units": "mm", "fixed_surface": fix.deviation, "boundary": summary });
+                map.insert("deviation".into(), deviation);
             }
             let json = serde_json::to_string_pretty(&report).expect("report serialises");
             crate::io::atomic::write_atomic(&files[4], |w| std::io::Write::write_all(w, json.as_bytes()))?;
@@ -278,6 +320,18 @@ pub fn write_mesh_outputs(
 fn write_overlay(path: &Path, det: &Detection) -> Result<(), IoError> {
     let figure = crate::report::overlay_figure::overlay_figure(det).map_err(|source| IoError::Write { path: path.to_path_buf(), source })?;
     crate::io::texture::write_image(path, &figure, ImageFormat::Png)
+}
+
+/// The nodes the boundary faces of `m` use, in the order they first appear.
+fn boundary_nodes(m: &crate::mesh::TetMesh) -> Vec<u32> {
+    let mut seen = vec![false; m.p.len()];
+    let mut nodes = Vec::new();
+    for &i in m.faces.iter().flatten() {
+        if !std::mem::replace(&mut seen[i as usize], true) {
+            nodes.push(i);
+        }
+    }
+    nodes
 }
 
 /// What `eitmesh mesh` is asked for.
@@ -325,7 +379,7 @@ fn mesh_into(job: &MeshJob) -> Result<(crate::volume::mesher::MeshReport, Vec<Pa
         }
         None => ElectrodeSet::new(Vec::new(), Vec::new(), "mm", &Expect::Anything),
     };
-    mesh_surface(&surface, &electrodes, job.h, (job.ratio, job.gradient), job.fixed_surface, &job.out, &job.outputs).map_err(|e| match e {
+    mesh_surface(&surface, &electrodes, job.h, (job.ratio, job.gradient), job.fixed_surface, &job.out, &job.outputs, &Provenance::default()).map_err(|e| match e {
         PipelineError::Mesh(crate::volume::mesher::MeshError::Invalid(source)) if !job.fixed_surface => {
             PipelineError::Sliding { surface: job.surface.clone(), source }
         }
@@ -368,6 +422,7 @@ pub fn mesh_surface(
     fixed_surface: bool,
     out: &Path,
     outputs: &OutputOptions,
+    from: &Provenance,
 ) -> Result<(crate::volume::mesher::MeshReport, Vec<PathBuf>), PipelineError> {
     let h = h.unwrap_or_else(|| default_h(surface, electrodes, fixed_surface));
     let params = crate::volume::mesher::MeshParams { fixed_surface, gradient, ..crate::volume::mesher::MeshParams::new(h, ratio) };
@@ -400,7 +455,7 @@ pub fn mesh_surface(
         log::warn!("{warning}");
     }
     let stage = Stage::start("write mesh");
-    let files = write_mesh_outputs(out, &vm, electrodes, outputs)?;
+    let files = write_mesh_outputs_from(out, &vm, electrodes, outputs, from)?;
     stage.finish(format!("{} files in {}", files.len(), out.display()));
     Ok((vm.report, files))
 }
@@ -438,12 +493,21 @@ pub fn fix(job: &FixJob) -> Result<(crate::mesh::SurfaceMesh, crate::surface::fi
         report.angles.min_angle,
         report.distance_to_scan_max
     ));
-    crate::io::write_surface(&job.out, &fixed)?;
+    if job.out.extension().is_some_and(|e| e.eq_ignore_ascii_case("vtp")) {
+        crate::io::vtp::write_vtp(&job.out, &fixed, &[deviation_field(&report.deviation_at_vertices)], &[deviation_field(&report.deviation_at_triangles)])?;
+    } else {
+        crate::io::write_surface(&job.out, &fixed)?;
+    }
     if let Some(path) = &job.report {
         let json = serde_json::to_string_pretty(&report).expect("report serialises");
         crate::io::atomic::write_atomic(path, |w| std::io::Write::write_all(w, json.as_bytes()))?;
     }
     Ok((fixed, report))
+}
+
+/// The fixed surface's `deviation` array (distance to the scan, NaN off it).
+fn deviation_field(values: &[f64]) -> Field {
+    Field::f64("deviation", 1, values.to_vec())
 }
 
 /// The electrodes given in a file for a scan without colour markers: an `electrodes.json`
@@ -621,11 +685,12 @@ fn run_into(job: &RunJob) -> Result<RunSummary, PipelineError> {
 
         // The fixed surface is written first: if meshing fails, it is there to look at.
         let fixed_path = job.out.join("fixed.vtp");
-        crate::io::vtp::write_vtp(&fixed_path, &fixed, &[], &[])?;
+        crate::io::vtp::write_vtp(&fixed_path, &fixed, &[deviation_field(&fix_report.deviation_at_vertices)], &[deviation_field(&fix_report.deviation_at_triangles)])?;
         let fix_path = job.out.join("fix.json");
         let json = serde_json::to_string_pretty(&fix_report).expect("report serialises");
         crate::io::atomic::write_atomic(&fix_path, |w| std::io::Write::write_all(w, json.as_bytes()))?;
-        match mesh_surface(&fixed, &set, Some(h), (job.ratio, job.gradient), true, &job.out, &job.outputs) {
+        let from = Provenance { fixed: Some((&fixed, &fix_report)) };
+        match mesh_surface(&fixed, &set, Some(h), (job.ratio, job.gradient), true, &job.out, &job.outputs, &from) {
             Err(e @ PipelineError::Mesh(_)) if lowered => {
                 log::info!("with the base plane lowered below every marker, {e}; fixing again with the plane chosen without them");
                 lower = false;

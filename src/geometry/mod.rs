@@ -5,6 +5,7 @@
 pub mod boundary_loops;
 pub mod closest_point;
 pub mod colour_transfer;
+pub mod deviation;
 pub mod features;
 pub mod icosphere;
 pub mod level_set;

@@ -12,6 +12,7 @@ use crate::bridge::vtk::{self, VtkError};
 use crate::format::g;
 use crate::geometry::boundary_loops::{boundary_loops, loop_extent, loop_length};
 use crate::geometry::colour_transfer::transfer_colour;
+use crate::geometry::deviation::{deviation, summarize, DeviationSummary};
 use crate::geometry::measures::{min_angle, triangle_area, triangle_centroid};
 use crate::geometry::orient::{orient_outward, signed_volume};
 use crate::geometry::projector::{LineProjector, Projector};
@@ -163,6 +164,18 @@ pub struct FixReport {
     /// (over all rounds; left out of fix.json when none).
     #[serde(skip_serializing_if = "is_zero")]
     pub refined_places: usize,
+    /// The fixed surface's distance to the scan (the check above, measured at its vertices
+    /// and triangle centres).
+    pub deviation: DeviationSummary,
+    /// Per vertex of the fixed surface and per triangle centre, NaN where it does not stand
+    /// for the scan (fixed.vtp's `deviation` arrays).
+    #[serde(skip)]
+    pub deviation_at_vertices: Vec<f64>,
+    #[serde(skip)]
+    pub deviation_at_triangles: Vec<f64>,
+    /// The scan's closest points, kept for the mesh boundary's deviation.
+    #[serde(skip)]
+    pub scan: Option<std::sync::Arc<Projector>>,
     pub volume_closed: f64,
     pub volume: f64,
     pub volume_change_percent: f64,
@@ -511,7 +524,7 @@ fn fix_once(
     let on_scan = scan_index.join().expect("building the scan's index does not panic").ok_or(FixError::Empty)?;
     let allowed = 0.1 * h + 4.0 * scan_noise;
     let mut refined = LocalSizes::new(h);
-    let (rv, rf, remesh_report, volume, distance_to_scan_max, distance_to_scan_mean) = loop {
+    let (rv, rf, remesh_report, volume, distance_to_scan_max, distance_to_scan_mean, (deviation, at_vertices, at_triangles)) = loop {
         let local = |x: P3| combined(x).min(refined.at(x));
         let at: Vec<f64> = if refined.is_empty() { at_vertices.clone() } else { v.iter().zip(&at_vertices).map(|(&x, &s)| s.min(refined.at(x))).collect() };
         let size: &(dyn Fn(P3) -> f64 + Sync) = &local;
@@ -542,20 +555,17 @@ fn fix_once(
         // Distance to the scan over the part kept: vertices and triangle centres of the fixed
         // surface whose closest point on the closed surface lies on the scan itself (not on
         // the cap or a patch).
-        let probes: Vec<P3> = rv.iter().copied().chain(rf.iter().map(|t| triangle_centroid(&rv, *t))).collect();
-        use rayon::prelude::*;
-        let d: Vec<(f64, P3)> = probes
-            .par_iter()
-            .filter_map(|&p| {
-                let q = on_surface.project(p).point;
-                (on_scan.project(q).distance <= 1e-6 * h).then(|| (on_scan.project(p).distance, p))
-            })
-            .collect();
-        let (distance_to_scan_max, worst) = d.iter().copied().fold((0.0, [0.0; 3]), |a, b| if b.0 > a.0 { b } else { a });
-        let distance_to_scan_mean = if d.is_empty() { 0.0 } else { d.iter().map(|x| x.0).sum::<f64>() / d.len() as f64 };
+        let centroids: Vec<P3> = rf.iter().map(|t| triangle_centroid(&rv, *t)).collect();
+        let over_scan = |p: P3| on_scan.project(on_surface.project(p).point).distance <= 1e-6 * h;
+        let at_vertices = deviation(&rv, &over_scan, &on_scan);
+        let at_triangles = deviation(&centroids, &over_scan, &on_scan);
+        let probes: Vec<P3> = rv.iter().chain(&centroids).copied().collect();
+        let measured: Vec<f64> = at_vertices.iter().chain(&at_triangles).copied().collect();
+        let summary = summarize(&measured, &probes, allowed);
+        let (distance_to_scan_max, worst, distance_to_scan_mean) = (summary.max, summary.at, summary.mean);
         // The allowance: 0.1 h, plus the scan's own noise (a smooth surface cannot follow it).
         if distance_to_scan_max > allowed {
-            let strays: Vec<P3> = d.iter().filter(|x| x.0 > allowed).map(|x| x.1).collect();
+            let strays: Vec<P3> = measured.iter().zip(&probes).filter(|x| *x.0 > allowed).map(|x| *x.1).collect();
             if refined.rounds < REFINE_ROUNDS {
                 let added = refined.add(&strays, &combined);
                 log::info!(
@@ -568,7 +578,7 @@ fn fix_once(
             }
             return Err(FixError::Strays { distance: distance_to_scan_max, at: worst, allowed, noise: scan_noise });
         }
-        break (rv, rf, remesh_report, volume, distance_to_scan_max, distance_to_scan_mean);
+        break (rv, rf, remesh_report, volume, distance_to_scan_max, distance_to_scan_mean, (summary, at_vertices, at_triangles));
     };
     use rayon::prelude::*;
     let on_fixed = Projector::new(&rv, &rf).ok_or(FixError::Empty)?;
@@ -623,6 +633,10 @@ fn fix_once(
         scan_noise,
         distance_allowed: allowed,
         refined_places: refined.places,
+        deviation,
+        deviation_at_vertices: at_vertices,
+        deviation_at_triangles: at_triangles,
+        scan: Some(std::sync::Arc::new(on_scan)),
         volume_closed,
         volume,
         volume_change_percent: 100.0 * (volume - volume_closed) / volume_closed,
