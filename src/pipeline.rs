@@ -167,8 +167,8 @@ impl Default for OutputOptions {
 }
 
 /// The files [`write_mesh_outputs`] writes, in its order.
-const MESH_OUTPUTS: [&str; 9] =
-    ["mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png", "fwd_model.mat", "mesh_pyeit.npz", "electrodes.vtp"];
+const MESH_OUTPUTS: [&str; 10] =
+    ["mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png", "fwd_model.mat", "mesh_pyeit.npz", "electrodes.vtp", "report.html"];
 
 /// The files `run` writes besides them.
 const RUN_OUTPUTS: [&str; 3] = ["overlay.png", "fixed.vtp", "fix.json"];
@@ -308,6 +308,7 @@ pub fn write_mesh_outputs_from(
             let figure = crate::report::quality_figure::quality_figure(&vm.first_radius_ratio, &vm.radius_ratio, &vm.min_dihedral)
                 .map_err(|source| IoError::Write { path: files[5].clone(), source })?;
             crate::io::texture::write_image(&files[5], &figure, ImageFormat::Png)?;
+            write_report_html(&files[9], vm, electrodes, &report, from, boundary_deviation.as_ref().map(|(d, s)| (d.as_slice(), s)))?;
             Ok(())
         },
     );
@@ -320,6 +321,57 @@ pub fn write_mesh_outputs_from(
 fn write_overlay(path: &Path, det: &Detection) -> Result<(), IoError> {
     let figure = crate::report::overlay_figure::overlay_figure(det).map_err(|source| IoError::Write { path: path.to_path_buf(), source })?;
     crate::io::texture::write_image(path, &figure, ImageFormat::Png)
+}
+
+/// report.html beside the files of `dir` it shows (quality.png, and overlay.png in a run
+/// that looked for markers).
+fn write_report_html(
+    path: &Path,
+    vm: &crate::volume::mesher::VolumeMesh,
+    electrodes: &ElectrodeSet,
+    report: &serde_json::Value,
+    from: &Provenance,
+    boundary_deviation: Option<(&[f64], &crate::geometry::deviation::DeviationSummary)>,
+) -> Result<(), IoError> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut figures = Vec::new();
+    let mut shown = vec![("quality.png", "The tets' quality: radius ratio before and after, least dihedral angle")];
+    if from.fixed.is_some() {
+        shown.push(("overlay.png", "The markers detection saw"));
+    }
+    for (file, caption) in shown {
+        if let Ok(bytes) = std::fs::read(dir.join(file)) {
+            figures.push((caption.to_string(), bytes));
+        }
+    }
+    // The overlay is a photograph more than a chart: as JPEG it is a fifth of the page.
+    for figure in figures.iter_mut().skip(1) {
+        if let Ok(img) = image::load_from_memory(&figure.1) {
+            let mut jpeg = Vec::new();
+            if img.to_rgb8().write_with_encoder(image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 85)).is_ok() {
+                figure.1 = jpeg;
+            }
+        }
+    }
+    let deviation = boundary_deviation.map(|(d, s)| {
+        let mut per_node = vec![f64::NAN; vm.mesh.p.len()];
+        for (&i, &x) in boundary_nodes(&vm.mesh).iter().zip(d) {
+            per_node[i as usize] = x;
+        }
+        (per_node, serde_json::to_value(s).expect("summary serialises"))
+    });
+    let page = crate::report::html::Page {
+        mesh: &vm.mesh,
+        radius_ratio: &vm.radius_ratio,
+        deviation,
+        electrodes,
+        report,
+        fix: from.fixed.map(|(_, f)| serde_json::to_value(f).expect("report serialises")),
+        figures,
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+    };
+    let html = crate::report::html::report_html(&page);
+    crate::io::atomic::write_atomic(path, |w| std::io::Write::write_all(w, html.as_bytes()))
 }
 
 /// The nodes the boundary faces of `m` use, in the order they first appear.

@@ -88,3 +88,14 @@ fn the_tests_gmsh_parser_reads_a_file_written_by_hand() {
         assert_eq!(groups["volume"], vec![vec![0, 1, 2, 3]]);
     }
 }
+
+#[test]
+fn the_point_triangle_distance_finds_the_face_the_edges_and_the_corners() {
+    use common::surface::point_triangle_distance as d;
+    let (a, b, c) = ([0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0]);
+    assert_eq!(d([0.5, 0.5, 3.0], a, b, c), 3.0);
+    assert_eq!(d([1.0, -2.0, 0.0], a, b, c), 2.0);
+    assert_eq!(d([-3.0, -4.0, 0.0], a, b, c), 5.0);
+    assert!((d([2.0, 2.0, 0.0], a, b, c) - 2f64.sqrt()).abs() < 1e-15);
+    assert_eq!(d([5.0, 0.0, 4.0], a, b, c), 5.0);
+}
