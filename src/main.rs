@@ -339,6 +339,17 @@ enum BenchCommand {
         #[arg(long, default_value_t = 3)]
         repeats: usize,
     },
+    /// report.html pages opened in headless Chromium: size, time to the first frame.
+    Report {
+        /// The pages (report.html of run or mesh).
+        #[arg(required = true)]
+        pages: Vec<PathBuf>,
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+        /// The browser.
+        #[arg(long, default_value = "/usr/bin/chromium")]
+        chromium: PathBuf,
+    },
     /// Electrode detection on a 4k-textured phantom and a ~1M-vertex coloured one.
     Electrodes {
         #[arg(long, default_value_t = 4096)]
@@ -608,6 +619,11 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             let svg = eitmesh::electrodes::sheet::sheet_svg(&ids, diameter);
             io::atomic::write_atomic(&out, |w| std::io::Write::write_all(w, svg.as_bytes()))?;
             println!("{} markers of {diameter} mm: {} (print at 100 % scale)", ids.len(), out.display());
+            Ok(())
+        }
+        Command::Bench { what: BenchCommand::Report { pages, repeats, chromium } } => {
+            let rows = eitmesh::bench::report::run(&chromium, &pages, repeats)?;
+            print!("{}", eitmesh::bench::report::table(&rows, repeats));
             Ok(())
         }
         Command::Bench { what: BenchCommand::Fix { resolution, h, repeats } } => {

@@ -171,7 +171,7 @@ const MESH_OUTPUTS: [&str; 10] =
     ["mesh.vtu", "boundary.vtp", "mesh.msh", "electrodes.json", "report.json", "quality.png", "fwd_model.mat", "mesh_pyeit.npz", "electrodes.vtp", "report.html"];
 
 /// The files `run` writes besides them.
-const RUN_OUTPUTS: [&str; 3] = ["overlay.png", "fixed.vtp", "fix.json"];
+const RUN_OUTPUTS: [&str; 4] = ["overlay.png", "fixed.vtp", "fix.json", "deviation.png"];
 
 /// Writes a checked volume mesh and its companions into `dir`: mesh.vtu, boundary.vtp,
 /// mesh.msh, fwd_model.mat (EIDORS), mesh_pyeit.npz (pyEIT), electrodes.json,
@@ -317,6 +317,20 @@ pub fn write_mesh_outputs_from(
     Ok(files.into_iter().enumerate().filter(|(k, _)| model.is_some() || !(6..8).contains(k)).map(|(_, f)| f).collect())
 }
 
+/// Writes deviation.png: the fixed surface by its distance to the scan, seen from the front
+/// (down the base plane's normal; without a plane, down the electrodes' mean normal).
+fn write_deviation_figure(path: &Path, fixed: &crate::mesh::SurfaceMesh, fix: &crate::surface::fix::FixReport, set: &ElectrodeSet) -> Result<(), IoError> {
+    let mean = set.electrodes.iter().fold([0.0; 3], |a, e| [a[0] + e.normal[0], a[1] + e.normal[1], a[2] + e.normal[2]]);
+    let front = match fix.plane {
+        Some(c) => [c[0], c[1], c[2]],
+        None if crate::geometry::vec3::norm(mean) > 0.0 => mean,
+        None => [0.0, 0.0, 1.0],
+    };
+    let figure = crate::report::deviation_figure::deviation_figure(&fixed.v, &fixed.f, &fix.deviation_at_triangles, front, fix.deviation.allowed)
+        .map_err(|source| IoError::Write { path: path.to_path_buf(), source })?;
+    crate::io::texture::write_image(path, &figure, ImageFormat::Png)
+}
+
 /// Writes the labelled overlay of what detection saw.
 fn write_overlay(path: &Path, det: &Detection) -> Result<(), IoError> {
     let figure = crate::report::overlay_figure::overlay_figure(det).map_err(|source| IoError::Write { path: path.to_path_buf(), source })?;
@@ -337,6 +351,7 @@ fn write_report_html(
     let mut figures = Vec::new();
     let mut shown = vec![("quality.png", "The tets' quality: radius ratio before and after, least dihedral angle")];
     if from.fixed.is_some() {
+        shown.push(("deviation.png", "The fixed surface's distance to the scan"));
         shown.push(("overlay.png", "The markers detection saw"));
     }
     for (file, caption) in shown {
@@ -345,7 +360,7 @@ fn write_report_html(
         }
     }
     // The overlay is a photograph more than a chart: as JPEG it is a fifth of the page.
-    for figure in figures.iter_mut().skip(1) {
+    for figure in figures.iter_mut().filter(|f| f.0.starts_with("The markers")) {
         if let Ok(img) = image::load_from_memory(&figure.1) {
             let mut jpeg = Vec::new();
             if img.to_rgb8().write_with_encoder(image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 85)).is_ok() {
@@ -738,6 +753,8 @@ fn run_into(job: &RunJob) -> Result<RunSummary, PipelineError> {
         // The fixed surface is written first: if meshing fails, it is there to look at.
         let fixed_path = job.out.join("fixed.vtp");
         crate::io::vtp::write_vtp(&fixed_path, &fixed, &[deviation_field(&fix_report.deviation_at_vertices)], &[deviation_field(&fix_report.deviation_at_triangles)])?;
+        let deviation_path = job.out.join("deviation.png");
+        write_deviation_figure(&deviation_path, &fixed, &fix_report, &set)?;
         let fix_path = job.out.join("fix.json");
         let json = serde_json::to_string_pretty(&fix_report).expect("report serialises");
         crate::io::atomic::write_atomic(&fix_path, |w| std::io::Write::write_all(w, json.as_bytes()))?;
@@ -749,7 +766,7 @@ fn run_into(job: &RunJob) -> Result<RunSummary, PipelineError> {
             }
             meshed => {
                 let (mesh_report, mut files) = meshed?;
-                files.extend([fixed_path, fix_path]);
+                files.extend([fixed_path, fix_path, deviation_path]);
                 if job.from.is_none() {
                     files.push(job.out.join("overlay.png"));
                 }

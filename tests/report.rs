@@ -155,12 +155,25 @@ fn the_deviation_map_is_the_fixers_distance_check_and_the_distance_to_the_scan()
     let to_scan = |p: [f64; 3]| {
         scan.f.iter().map(|t| point_triangle_distance(p, scan.v[t[0] as usize], scan.v[t[1] as usize], scan.v[t[2] as usize])).fold(f64::INFINITY, f64::min)
     };
+    // (The fixed surface's vertices lie on the scan; its triangles' centres show how far it
+    // strays, the largest among them.)
     let measured: Vec<usize> = (0..fixed.p.len()).filter(|&i| !at_vertices[i].is_nan()).collect();
     assert!(measured.len() > fixed.p.len() / 2);
-    for &i in measured.iter().step_by(measured.len() / 40) {
+    for &i in measured.iter().step_by(measured.len() / 20) {
         let d = to_scan(fixed.p[i]);
         assert!((d - at_vertices[i]).abs() < 1e-9, "fixed vertex {i}: {} against {d}", at_vertices[i]);
     }
+    let mut measured: Vec<usize> = (0..fixed.cells.len()).filter(|&t| !at_triangles[t].is_nan()).collect();
+    assert!(measured.len() > fixed.cells.len() / 2);
+    // The 20 that stray most and 20 others.
+    measured.sort_by(|&a, &b| at_triangles[b].total_cmp(&at_triangles[a]));
+    let step = measured.len() / 20;
+    for &t in measured.iter().take(20).chain(measured.iter().step_by(step)) {
+        let c = fixed.cells[t].iter().fold([0.0; 3], |a, &i| [0, 1, 2].map(|k| a[k] + fixed.p[i][k] / 3.0));
+        let d = to_scan(c);
+        assert!((d - at_triangles[t]).abs() < 1e-9, "fixed triangle {t}: {} against {d}", at_triangles[t]);
+    }
+    assert!(at_triangles[measured[0]] > 0.1, "the largest is {}", at_triangles[measured[0]]);
     let boundary = read_vtk(&out.join("boundary.vtp"));
     let b = array(&boundary, 0);
     let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();

@@ -7,3 +7,4 @@ pub mod fix;
 pub mod mesh;
 pub mod points;
 pub mod pyeit;
+pub mod report;
