@@ -32,8 +32,8 @@ pub enum PipelineError {
     Sliding { surface: PathBuf, source: crate::volume::validate::ValidationError },
     #[error("{}: {source}. The surface's own vertices and triangles were the boundary (--fixed-surface), which wants a surface remeshed evenly, as `eitmesh fix` writes it: fix it first (`eitmesh fix SURFACE --out fixed.vtp`) and mesh that, or leave out --fixed-surface to let the boundary nodes slide on it", surface.display())]
     Fixed { surface: PathBuf, source: crate::volume::validate::ValidationError },
-    #[error("{}: no electrode marker identified ({rejected} rejected; the overlay image shows what was seen): an EIT mesh wants its electrodes. Check the texture and --diameter, or give the electrode centres with --from positions.csv (x,y,z[,id] per line)", scan.display())]
-    NoElectrodes { scan: PathBuf, rejected: usize },
+    #[error("{}: no electrode marker identified ({rejected} rejected; the overlay image shows what was seen): an EIT mesh wants its electrodes. Check the texture and --diameter, or give the electrode centres with --from positions.csv (x,y,z[,id] per line){units}", scan.display())]
+    NoElectrodes { scan: PathBuf, rejected: usize, units: String },
     #[error("{}: {source}", surface.display())]
     MeshOf { surface: PathBuf, source: crate::volume::mesher::MeshError },
     #[error("{}: {why}", electrodes.display())]
@@ -88,7 +88,7 @@ pub fn electrodes(job: &ElectrodeJob) -> Result<ElectrodeSet, PipelineError> {
     set.complete &= !set.electrodes.is_empty();
     write_electrodes(&job.out, &set)?;
     if set.electrodes.is_empty() && job.from.is_none() {
-        return Err(PipelineError::NoElectrodes { scan: job.scan.clone(), rejected: set.rejected.len() });
+        return Err(PipelineError::NoElectrodes { scan: job.scan.clone(), rejected: set.rejected.len(), units: units_hint(&scan) });
     }
     match set.shortfall(&job.expect) {
         Some(why) => Err(PipelineError::Incomplete { scan: job.scan.clone(), why }),
@@ -98,6 +98,20 @@ pub fn electrodes(job: &ElectrodeJob) -> Result<ElectrodeSet, PipelineError> {
 
 /// The marker diameter (mm) of the standard (`markers.md`), where none is given or readable.
 pub const STANDARD_DIAMETER: f64 = 10.0;
+
+/// A scan this many units across or less is small for a breast in mm (80-400 mm).
+const SMALL_FOR_MM: f64 = 50.0;
+
+/// A sentence for an error when the scan is too small to be in mm (a scan in cm or m shows
+/// markers too small to read).
+fn units_hint(scan: &crate::mesh::SurfaceMesh) -> String {
+    let across = scan.bounding_box().map_or(0.0, |(lo, hi)| (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>().sqrt());
+    if across > 0.0 && across < SMALL_FOR_MM {
+        format!(". The scan is {} units across, small for a breast in mm (80-400 mm): if it is in cm or m, scale it to mm first (lengths are kept in the file's units)", crate::format::g(across))
+    } else {
+        String::new()
+    }
+}
 
 /// Detects the markers at `diameter`, or at the size measured from them where it is not
 /// given; returns the detection and the diameter it was made at.
@@ -694,6 +708,14 @@ fn run_into(job: &RunJob) -> Result<RunSummary, PipelineError> {
     let stage = Stage::start("read scan");
     let scan = read_surface(&job.scan, job.texture.as_deref())?;
     stage.finish(format!("{} vertices, {} triangles", scan.v.len(), scan.f.len()));
+    // A given h is checked against the memory before detection, on the least volume the
+    // scan can close (a quarter of its box's: a hemisphere fills half of its box), so that a
+    // mistyped --h fails at once, not after the markers are found.
+    if let (Some(h), Some(bbox)) = (job.h, scan.bounding_box()) {
+        let box_volume: f64 = (0..3).map(|k| bbox.1[k] - bbox.0[k]).product();
+        let params = crate::volume::mesher::MeshParams::new(h, job.ratio);
+        crate::volume::domain::fits(0.25 * box_volume, 0.0, &params, bbox)?;
+    }
 
     let (found, det_rejected, diameter) = match &job.from {
         Some(path) => {
@@ -709,7 +731,7 @@ fn run_into(job: &RunJob) -> Result<RunSummary, PipelineError> {
         }
     };
     if found.is_empty() {
-        return Err(PipelineError::NoElectrodes { scan: job.scan.clone(), rejected: det_rejected.len() });
+        return Err(PipelineError::NoElectrodes { scan: job.scan.clone(), rejected: det_rejected.len(), units: units_hint(&scan) });
     }
 
     // A plane lowered below every marker whose mesh then fails is chosen again as if there

@@ -410,8 +410,9 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
 }
 
 /// A folder used again holds one run's files only: a run that fails after detection leaves
-/// its overlay.png and none of the earlier run's mesh files; a run stopped by SIGTERM exits
-/// 143 and leaves no temporary file.
+/// its overlay.png and electrodes.json and none of the earlier run's mesh files, one with
+/// an --h far too fine fails before detection and leaves nothing; a run stopped by SIGTERM
+/// exits 143 and leaves no temporary file.
 #[test]
 fn a_reused_folder_never_mixes_two_runs_and_a_stopped_run_leaves_no_temporary_file() {
     let dir = tempfile::tempdir().unwrap();
@@ -425,10 +426,17 @@ fn a_reused_folder_never_mixes_two_runs_and_a_stopped_run_leaves_no_temporary_fi
     };
     let ran = eitmesh(&["run", scan.to_str().unwrap(), "--out", out.to_str().unwrap(), "--no-forward-check"]);
     assert!(ran.status.success(), "{}", String::from_utf8_lossy(&ran.stderr));
-    assert_eq!(listing().len(), 12, "{:?}", listing());
+    assert_eq!(listing().len(), 14, "{:?}", listing());
+    // 32 markers where 40 are expected: the run fails after detection.
+    let ran = eitmesh(&["run", scan.to_str().unwrap(), "--out", out.to_str().unwrap(), "--expect", "40"]);
+    assert_eq!(ran.status.code(), Some(1), "{}", String::from_utf8_lossy(&ran.stderr));
+    assert_eq!(listing(), ["electrodes.json", "overlay.png"], "only the failed run's own files");
+    // A given h far too fine fails before detection, and leaves nothing.
     let ran = eitmesh(&["run", scan.to_str().unwrap(), "--out", out.to_str().unwrap(), "--h", "0.0001"]);
     assert_eq!(ran.status.code(), Some(1), "{}", String::from_utf8_lossy(&ran.stderr));
-    assert_eq!(listing(), ["overlay.png"], "only the failed run's own file");
+    let stderr = String::from_utf8_lossy(&ran.stderr);
+    assert!(stderr.contains("give a larger --h") && !stderr.contains("detect markers"), "{stderr}");
+    assert!(listing().is_empty(), "{:?}", listing());
 
     let child = std::process::Command::new(common::BIN)
         .args(["run", scan.to_str().unwrap(), "--out", out.to_str().unwrap()])

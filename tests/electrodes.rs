@@ -270,3 +270,18 @@ fn detection_too_large_for_memory_is_refused_before_it_starts() {
     assert!(stderr.contains("more than the 2.9 GiB of ulimit -v") && !stderr.contains("panicked"), "{stderr}");
     assert!(!json.exists());
 }
+
+/// A scan in cm (the phantom at a tenth of its size) shows markers too small to read: the
+/// error says so and names the units, with what to do.
+#[test]
+fn a_scan_in_centimetres_is_refused_naming_the_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut ph = eitmesh::phantom::generate(&eitmesh::phantom::Params { texture_size: 512, ..Default::default() }).unwrap();
+    ph.scan.v.iter_mut().for_each(|p| *p = p.map(|c| 0.1 * c));
+    eitmesh::phantom::write(&ph, dir.path(), eitmesh::io::texture::ImageFormat::Png, false).unwrap();
+    let (scan, json) = (dir.path().join("scan.obj"), dir.path().join("e.json"));
+    let ran = common::eitmesh(&["electrodes", scan.to_str().unwrap(), "--out", json.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&ran.stderr);
+    assert_eq!(ran.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("no electrode marker identified") && stderr.contains("small for a breast in mm") && stderr.contains("scale it to mm"), "{stderr}");
+}

@@ -90,11 +90,12 @@ mod tests {
 
     #[test]
     fn the_summary_skips_what_is_not_over_the_scan() {
-        let values = [0.01, f64::NAN, 0.25, 0.05];
+        // Bins of 0.01: 0.005 in the first, 0.055 in the sixth, 0.25 beyond the last.
+        let values = [0.005, f64::NAN, 0.25, 0.055];
         let points = [[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [3.0, 0.0, 0.0]];
         let s = summarize(&values, &points, 0.1);
         assert_eq!((s.max, s.at, s.probes), (0.25, [2.0, 0.0, 0.0], 3));
-        assert!((s.mean - 0.31 / 3.0).abs() < 1e-15);
+        assert!((s.mean - 0.31 / 3.0).abs() < 1e-15, "{}", s.mean);
         assert_eq!((s.histogram[0], s.histogram[5], s.histogram[BINS - 1]), (1, 1, 1));
     }
 

@@ -19,9 +19,15 @@ const TETS_PER_NODE: f64 = 5.0;
 /// volume's at ratio·h everywhere (√2/s³ a unit volume at spacing s, as the face-centred
 /// lattice), or the surface's own vertices if they are kept; the sizes' table comes on top.
 fn too_large(surface: &SurfaceMesh, params: &MeshParams, bbox: (P3, P3)) -> Result<(), MeshError> {
+    let kept = if params.fixed_surface { surface.v.len() as f64 } else { 0.0 };
+    fits(signed_volume(&surface.v, &surface.f).abs(), kept, params, bbox)
+}
+
+/// Refuses an h whose mesh of a volume `volume` in the box `bbox` (with at least `kept`
+/// nodes) would need more memory than the process may use.
+pub fn fits(volume: f64, kept: f64, params: &MeshParams, bbox: (P3, P3)) -> Result<(), MeshError> {
     let spacing = params.ratio * params.h;
-    let inside = std::f64::consts::SQRT_2 * signed_volume(&surface.v, &surface.f).abs() / (spacing * spacing * spacing);
-    let nodes = if params.fixed_surface { inside.max(surface.v.len() as f64) } else { inside };
+    let nodes = (std::f64::consts::SQRT_2 * volume / (spacing * spacing * spacing)).max(kept);
     let bytes = nodes * TETS_PER_NODE * BYTES_PER_TET + Sizing::table_bytes(params.h, bbox);
     match crate::memory::over_memory(bytes) {
         Some(limit) => Err(MeshError::TooLarge { h: params.h, nodes, gib: crate::memory::gib(bytes), limit }),
