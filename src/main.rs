@@ -339,6 +339,16 @@ enum BenchCommand {
         #[arg(long, default_value_t = 3)]
         repeats: usize,
     },
+    /// Reading scans (the readers alone), beside trimesh when a Python with it is given.
+    Read {
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+        /// A Python with trimesh, to time it on the same files.
+        #[arg(long)]
+        trimesh: Option<PathBuf>,
+    },
     /// report.html pages opened in headless Chromium: size, time to the first frame.
     Report {
         /// The pages (report.html of run or mesh).
@@ -619,6 +629,11 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
             let svg = eitmesh::electrodes::sheet::sheet_svg(&ids, diameter);
             io::atomic::write_atomic(&out, |w| std::io::Write::write_all(w, svg.as_bytes()))?;
             println!("{} markers of {diameter} mm: {} (print at 100 % scale)", ids.len(), out.display());
+            Ok(())
+        }
+        Command::Bench { what: BenchCommand::Read { files, repeats, trimesh } } => {
+            let rows = eitmesh::bench::read::run(&files, repeats, trimesh.as_deref())?;
+            print!("{}", eitmesh::bench::read::table(&rows, repeats));
             Ok(())
         }
         Command::Bench { what: BenchCommand::Report { pages, repeats, chromium } } => {

@@ -7,4 +7,5 @@ pub mod fix;
 pub mod mesh;
 pub mod points;
 pub mod pyeit;
+pub mod read;
 pub mod report;

@@ -199,22 +199,9 @@ impl Body<'_> {
                 format!("file ends while reading {} (truncated: {} bytes in all)", what(), self.bytes.len()),
             ));
         }
-        let mut b = [0u8; 8];
-        b[..n].copy_from_slice(&self.bytes[self.pos..self.pos + n]);
-        if self.format == Format::BigEndian {
-            b[..n].reverse();
-        }
+        let x = decode(ty, &self.bytes[self.pos..], self.format == Format::BigEndian);
         self.pos += n;
-        Ok(match ty {
-            Scalar::I8 => b[0] as i8 as f64,
-            Scalar::U8 => b[0] as f64,
-            Scalar::I16 => i16::from_le_bytes([b[0], b[1]]) as f64,
-            Scalar::U16 => u16::from_le_bytes([b[0], b[1]]) as f64,
-            Scalar::I32 => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-            Scalar::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-            Scalar::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-            Scalar::F64 => f64::from_le_bytes(b),
-        })
+        Ok(x)
     }
 
     fn at(&self) -> At {
@@ -223,6 +210,98 @@ impl Body<'_> {
             _ => At::Byte(self.pos as u64),
         }
     }
+}
+
+/// The scalar of type `ty` at the start of `b` (which holds at least its bytes).
+#[inline]
+fn decode(ty: Scalar, b: &[u8], big_endian: bool) -> f64 {
+    macro_rules! num {
+        ($t:ty, $n:expr) => {{
+            let a: [u8; $n] = b[..$n].try_into().expect("the caller checked the length");
+            (if big_endian { <$t>::from_be_bytes(a) } else { <$t>::from_le_bytes(a) }) as f64
+        }};
+    }
+    match ty {
+        Scalar::I8 => b[0] as i8 as f64,
+        Scalar::U8 => b[0] as f64,
+        Scalar::I16 => num!(i16, 2),
+        Scalar::U16 => num!(u16, 2),
+        Scalar::I32 => num!(i32, 4),
+        Scalar::U32 => num!(u32, 4),
+        Scalar::F32 => num!(f32, 4),
+        Scalar::F64 => num!(f64, 8),
+    }
+}
+
+/// An element of scalars only in a binary body (a scanner's vertices): every instance the
+/// same bytes, read in one pass with the length checked once.
+fn read_fixed(body: &mut Body, el: &Element, cols: &mut [Column]) -> Result<(), IoError> {
+    let layout: Vec<(usize, Scalar)> = el
+        .properties
+        .iter()
+        .scan(0, |offset, p| match p {
+            Property::Scalar { ty, .. } => {
+                let at = *offset;
+                *offset += ty.size();
+                Some((at, *ty))
+            }
+            Property::List { .. } => unreachable!("only elements of scalars"),
+        })
+        .collect();
+    let stride: usize = layout.iter().map(|(_, ty)| ty.size()).sum();
+    let need = el.count * stride;
+    if body.pos + need > body.bytes.len() {
+        let whole = (body.bytes.len() - body.pos) / stride.max(1);
+        return Err(IoError::malformed(
+            body.path,
+            At::Byte((body.pos + whole * stride) as u64),
+            format!("file ends while reading {} {whole} (truncated: {} bytes in all)", el.name, body.bytes.len()),
+        ));
+    }
+    let big = body.format == Format::BigEndian;
+    for chunk in body.bytes[body.pos..body.pos + need].chunks_exact(stride.max(1)) {
+        for (col, &(at, ty)) in cols.iter_mut().zip(&layout) {
+            col.values.push(decode(ty, &chunk[at..], big));
+        }
+    }
+    body.pos += need;
+    Ok(())
+}
+
+/// An element of one list only in a binary body (a scanner's faces): each instance's count
+/// and items decoded directly.
+fn read_one_list(body: &mut Body, el: &Element, col: &mut Column) -> Result<(), IoError> {
+    let Some(Property::List { name, count, item }) = el.properties.first() else { unreachable!("only elements of one list") };
+    let big = body.format == Format::BigEndian;
+    let (cs, is) = (count.size(), item.size());
+    let offsets = col.offsets.as_mut().expect("list column");
+    let ends = |body: &Body, i: usize| {
+        IoError::malformed(
+            body.path,
+            At::Byte(body.pos as u64),
+            format!("file ends while reading property '{name}' of {} {i} (truncated: {} bytes in all)", el.name, body.bytes.len()),
+        )
+    };
+    for i in 0..el.count {
+        if body.pos + cs > body.bytes.len() {
+            return Err(ends(body, i));
+        }
+        let n = decode(*count, &body.bytes[body.pos..], big);
+        if !(0.0..=1_000_000.0).contains(&n) || n.fract() != 0.0 {
+            return Err(IoError::malformed(body.path, At::Byte(body.pos as u64), format!("list length {n} of property '{name}' of {} {i} is not valid", el.name)));
+        }
+        body.pos += cs;
+        let n = n as usize;
+        if body.pos + n * is > body.bytes.len() {
+            return Err(ends(body, i));
+        }
+        for k in 0..n {
+            col.values.push(decode(*item, &body.bytes[body.pos + k * is..], big));
+        }
+        body.pos += n * is;
+        offsets.push(col.values.len());
+    }
+    Ok(())
 }
 
 type Columns = HashMap<String, HashMap<String, Column>>;
@@ -268,6 +347,18 @@ fn read_body(path: &Path, bytes: &[u8], header: &Header) -> Result<Columns, IoEr
                 Property::List { item, .. } => Column { values: Vec::with_capacity(3 * el.count), offsets: Some(vec![0]), is_float: item.is_float() },
             })
             .collect();
+        let scalars_only = el.properties.iter().all(|p| matches!(p, Property::Scalar { .. }));
+        let one_list = matches!(el.properties[..], [Property::List { .. }]);
+        if header.format != Format::Ascii && (scalars_only && !el.properties.is_empty() || one_list) {
+            if one_list {
+                read_one_list(&mut body, el, &mut cols[0])?;
+            } else {
+                read_fixed(&mut body, el, &mut cols)?;
+            }
+            let named = el.properties.iter().map(|p| p.name().to_string()).zip(cols).collect();
+            all.insert(el.name.clone(), named);
+            continue;
+        }
         for i in 0..el.count {
             for (p, col) in el.properties.iter().zip(cols.iter_mut()) {
                 let what = || format!("property '{}' of {} {i}", p.name(), el.name);
@@ -317,8 +408,10 @@ pub fn read_ply(path: &Path, texture: Option<&Path>) -> Result<SurfaceMesh, IoEr
 
     let indices = face.get("vertex_indices").or_else(|| face.get("vertex_index")).ok_or_else(|| whole("face element has no 'vertex_indices' list".into()))?;
     let offsets = indices.offsets.as_ref().ok_or_else(|| whole("'vertex_indices' is not a list".into()))?;
-    // Each polygon is fan-triangulated; `corner_of` maps triangle corners back to polygon corners.
-    let mut f = Vec::new();
+    // Each polygon is fan-triangulated; `corner_of` maps triangle corners back to polygon
+    // corners, for per-corner UVs (only kept when the file has them).
+    let corners_wanted = face.contains_key("texcoord") || cols.contains_key("multi_texture_face");
+    let mut f = Vec::with_capacity(offsets.len().saturating_sub(1));
     let mut corner_of: Vec<(usize, [usize; 3])> = Vec::new();
     for (fi, w) in offsets.windows(2).enumerate() {
         let poly = &indices.values[w[0]..w[1]];
@@ -332,7 +425,9 @@ pub fn read_ply(path: &Path, texture: Option<&Path>) -> Result<SurfaceMesh, IoEr
         }
         for k in 1..poly.len() - 1 {
             f.push([poly[0] as u32, poly[k] as u32, poly[k + 1] as u32]);
-            corner_of.push((fi, [w[0], w[0] + k, w[0] + k + 1]));
+            if corners_wanted {
+                corner_of.push((fi, [w[0], w[0] + k, w[0] + k + 1]));
+            }
         }
     }
     let mut mesh = SurfaceMesh::new(v, f);
