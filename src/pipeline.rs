@@ -196,14 +196,17 @@ pub fn write_mesh_outputs(
     electrodes: &ElectrodeSet,
     options: &OutputOptions,
 ) -> Result<Vec<PathBuf>, PipelineError> {
-    write_mesh_outputs_from(dir, vm, electrodes, options, &Provenance::default())
+    write_mesh_outputs_from(dir, vm, electrodes, options, Provenance::default())
 }
 
 /// Where a mesh came from, for its report: `run`'s fixed surface, with its fix (whose scan
 /// the boundary's deviation is measured against).
-#[derive(Debug, Default, Clone, Copy)]
+#[derive(Debug, Default)]
 pub struct Provenance<'a> {
     pub fixed: Option<(&'a crate::mesh::SurfaceMesh, &'a crate::surface::fix::FixReport)>,
+    /// The scan's closest points (taken from the fix's report, so that they are freed as
+    /// soon as the boundary is measured, before the forward check's peak).
+    pub scan: Option<std::sync::Arc<crate::geometry::projector::Projector>>,
 }
 
 /// [`write_mesh_outputs`] for a mesh of `from`.
@@ -212,7 +215,7 @@ pub fn write_mesh_outputs_from(
     vm: &crate::volume::mesher::VolumeMesh,
     electrodes: &ElectrodeSet,
     options: &OutputOptions,
-    from: &Provenance,
+    from: Provenance,
 ) -> Result<Vec<PathBuf>, PipelineError> {
     std::fs::create_dir_all(dir).map_err(|source| crate::io::IoError::Write { path: dir.into(), source })?;
     let m = &vm.mesh;
@@ -233,6 +236,26 @@ pub fn write_mesh_outputs_from(
         scaled = crate::mesh::TetMesh { p: m.p.iter().map(|p| p.map(|x| x * meta.scale())).collect(), ..m.clone() };
         &scaled
     };
+    // The boundary's distance to the scan, where the fixed surface under it stands for the
+    // scan (in mm, as the scan).
+    let Provenance { fixed: from_fixed, scan } = from;
+    let boundary_deviation = from_fixed.zip(scan.as_ref()).and_then(|((surface, fix), scan)| {
+        let on_fixed = crate::geometry::projector::Projector::new(&surface.v, &surface.f)?;
+        let reference = crate::geometry::deviation::ScanReference {
+            scan,
+            fixed: &on_fixed,
+            fixed_f: &surface.f,
+            fixed_at_vertices: &fix.deviation_at_vertices,
+            fixed_at_triangles: &fix.deviation_at_triangles,
+        };
+        let nodes: Vec<u32> = boundary_nodes(m);
+        let points: Vec<[f64; 3]> = nodes.iter().map(|&i| m.p[i as usize]).collect();
+        let d = crate::geometry::deviation::deviation_from(&reference, &points);
+        let summary = crate::geometry::deviation::summarize(&d, &points, fix.deviation.allowed);
+        Some((d, summary))
+    });
+    drop(scan);
+    let from = Provenance { fixed: from_fixed, scan: None };
     // Without electrodes there is nothing for a solver: no model, no check.
     let model = (!electrodes.electrodes.is_empty())
         .then(|| crate::mesh::EitModel::new(m, &electrodes.electrodes, crate::mesh::Units::M.from_mm(), options.z_contact))
@@ -257,24 +280,6 @@ pub fn write_mesh_outputs_from(
         }
         _ => None,
     };
-    // The boundary's distance to the scan, where the fixed surface under it stands for the
-    // scan (in mm, as the scan).
-    let boundary_deviation = from.fixed.and_then(|(surface, fix)| {
-        let scan = fix.scan.as_ref()?;
-        let on_fixed = crate::geometry::projector::Projector::new(&surface.v, &surface.f)?;
-        let reference = crate::geometry::deviation::ScanReference {
-            scan,
-            fixed: &on_fixed,
-            fixed_f: &surface.f,
-            fixed_at_vertices: &fix.deviation_at_vertices,
-            fixed_at_triangles: &fix.deviation_at_triangles,
-        };
-        let nodes: Vec<u32> = boundary_nodes(m);
-        let points: Vec<[f64; 3]> = nodes.iter().map(|&i| m.p[i as usize]).collect();
-        let d = crate::geometry::deviation::deviation_from(&reference, &points);
-        let summary = crate::geometry::deviation::summarize(&d, &points, fix.deviation.allowed);
-        Some((d, summary))
-    });
     // The mesh's two large files are written side by side.
     let (vtu, rest) = rayon::join(
         || -> Result<(), PipelineError> {
@@ -322,7 +327,7 @@ pub fn write_mesh_outputs_from(
             let figure = crate::report::quality_figure::quality_figure(&vm.first_radius_ratio, &vm.radius_ratio, &vm.min_dihedral)
                 .map_err(|source| IoError::Write { path: files[5].clone(), source })?;
             crate::io::texture::write_image(&files[5], &figure, ImageFormat::Png)?;
-            write_report_html(&files[9], vm, electrodes, &report, from, boundary_deviation.as_ref().map(|(d, s)| (d.as_slice(), s)))?;
+            write_report_html(&files[9], vm, electrodes, &report, &from, boundary_deviation.as_ref().map(|(d, s)| (d.as_slice(), s)))?;
             Ok(())
         },
     );
@@ -363,24 +368,22 @@ fn write_report_html(
 ) -> Result<(), IoError> {
     let dir = path.parent().unwrap_or(Path::new("."));
     let mut figures = Vec::new();
-    let mut shown = vec![("quality.png", "The tets' quality: radius ratio before and after, least dihedral angle")];
+    // The overlay and the deviation map are pictures more than charts: as JPEG (q85) they
+    // take a fifth of their PNG's place in the page.
+    let mut shown = vec![("quality.png", "The tets' quality: radius ratio before and after, least dihedral angle", false)];
     if from.fixed.is_some() {
-        shown.push(("deviation.png", "The fixed surface's distance to the scan"));
-        shown.push(("overlay.png", "The markers detection saw"));
+        shown.push(("deviation.png", "The fixed surface's distance to the scan", true));
+        shown.push(("overlay.png", "The markers detection saw", true));
     }
-    for (file, caption) in shown {
-        if let Ok(bytes) = std::fs::read(dir.join(file)) {
-            figures.push((caption.to_string(), bytes));
-        }
-    }
-    // The overlay is a photograph more than a chart: as JPEG it is a fifth of the page.
-    for figure in figures.iter_mut().filter(|f| f.0.starts_with("The markers")) {
-        if let Ok(img) = image::load_from_memory(&figure.1) {
+    for (file, caption, picture) in shown {
+        let Ok(mut bytes) = std::fs::read(dir.join(file)) else { continue };
+        if let (true, Ok(img)) = (picture, image::load_from_memory(&bytes)) {
             let mut jpeg = Vec::new();
             if img.to_rgb8().write_with_encoder(image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 85)).is_ok() {
-                figure.1 = jpeg;
+                bytes = jpeg;
             }
         }
+        figures.push((caption.to_string(), bytes));
     }
     let deviation = boundary_deviation.map(|(d, s)| {
         let mut per_node = vec![f64::NAN; vm.mesh.p.len()];
@@ -460,7 +463,7 @@ fn mesh_into(job: &MeshJob) -> Result<(crate::volume::mesher::MeshReport, Vec<Pa
         }
         None => ElectrodeSet::new(Vec::new(), Vec::new(), "mm", &Expect::Anything),
     };
-    mesh_surface(&surface, &electrodes, job.h, (job.ratio, job.gradient), job.fixed_surface, &job.out, &job.outputs, &Provenance::default()).map_err(|e| match e {
+    mesh_surface(&surface, &electrodes, job.h, (job.ratio, job.gradient), job.fixed_surface, &job.out, &job.outputs, Provenance::default()).map_err(|e| match e {
         PipelineError::Mesh(crate::volume::mesher::MeshError::Invalid(source)) if !job.fixed_surface => {
             PipelineError::Sliding { surface: job.surface.clone(), source }
         }
@@ -503,7 +506,7 @@ pub fn mesh_surface(
     fixed_surface: bool,
     out: &Path,
     outputs: &OutputOptions,
-    from: &Provenance,
+    from: Provenance,
 ) -> Result<(crate::volume::mesher::MeshReport, Vec<PathBuf>), PipelineError> {
     let h = h.unwrap_or_else(|| default_h(surface, electrodes, fixed_surface));
     let params = crate::volume::mesher::MeshParams { fixed_surface, gradient, ..crate::volume::mesher::MeshParams::new(h, ratio) };
@@ -761,7 +764,7 @@ fn run_into(job: &RunJob) -> Result<RunSummary, PipelineError> {
             fv.report.cap_triangles,
             100.0 * fv.report.angles.share_at_least_30
         ));
-        let (fixed, fix_report, kept) = (fv.surface, fv.report, fv.electrodes);
+        let (fixed, mut fix_report, kept) = (fv.surface, fv.report, fv.electrodes);
         let rejected: Vec<_> = det_rejected.iter().cloned().chain(fv.cut).collect();
         let set = ElectrodeSet::new(kept, rejected, "mm", &job.expect);
         for r in &set.rejected {
@@ -780,8 +783,9 @@ fn run_into(job: &RunJob) -> Result<RunSummary, PipelineError> {
         let fix_path = job.out.join("fix.json");
         let json = serde_json::to_string_pretty(&fix_report).expect("report serialises");
         crate::io::atomic::write_atomic(&fix_path, |w| std::io::Write::write_all(w, json.as_bytes()))?;
-        let from = Provenance { fixed: Some((&fixed, &fix_report)) };
-        match mesh_surface(&fixed, &set, Some(h), (job.ratio, job.gradient), true, &job.out, &job.outputs, &from) {
+        let scan = fix_report.scan.take();
+        let from = Provenance { fixed: Some((&fixed, &fix_report)), scan };
+        match mesh_surface(&fixed, &set, Some(h), (job.ratio, job.gradient), true, &job.out, &job.outputs, from) {
             Err(e @ PipelineError::Mesh(_)) if lowered => {
                 log::info!("with the base plane lowered below every marker, {e}; fixing again with the plane chosen without them");
                 lower = false;
