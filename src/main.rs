@@ -543,7 +543,7 @@ fn run(command: Command) -> Result<(), Box<dyn std::error::Error>> {
                 summary.electrodes, summary.scan.vertices, summary.scan.triangles, summary.scan.boundary_loops
             );
             print_run(&summary.run);
-            println!("open mesh.vtu and boundary.vtp in ParaView (cell data: radius_ratio, min_dihedral; electrode IDs on the boundary); overlay.png shows the markers identified");
+            println!("open report.html in a browser for the whole result; mesh.vtu and boundary.vtp in ParaView (cell data: radius_ratio, min_dihedral; electrode IDs on the boundary)");
             Ok(())
         }
         Command::Electrodes { scan, out, png, markers, from, texture } => {
