@@ -284,4 +284,6 @@ fn a_scan_in_centimetres_is_refused_naming_the_units() {
     let stderr = String::from_utf8_lossy(&ran.stderr);
     assert_eq!(ran.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("no electrode marker identified") && stderr.contains("small for a breast in mm") && stderr.contains("scale it to mm"), "{stderr}");
+    // The reader says it first, naming the likely unit.
+    assert!(stderr.contains("If it is in cm, scale it by 10"), "{stderr}");
 }

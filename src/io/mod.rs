@@ -49,15 +49,19 @@ pub fn write_surface(path: &Path, mesh: &SurfaceMesh) -> Result<(), IoError> {
     }
 }
 
-/// Scans are in mm; a body part under half a metre across but under 1 unit suggests metres.
+/// Scans are in mm; a body part under half a metre across but under 1 unit suggests metres,
+/// one under 40 units (a breast is 80-400 mm) centimetres.
 fn warn_if_metres(path: &Path, mesh: &SurfaceMesh) {
     if let Some((lo, hi)) = mesh.bounding_box() {
         let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
-        if extent > 0.0 && extent < 1.0 {
-            log::warn!(
-                "{}: the surface is only {extent:.3} units across; eitmesh expects mm. If it is in metres, scale it by 1000 (lengths are kept in the file's units)",
-                path.display()
-            );
-        }
+        let (unit, factor) = match extent {
+            e if e > 0.0 && e < 1.0 => ("metres", 1000),
+            e if (1.0..40.0).contains(&e) => ("cm", 10),
+            _ => return,
+        };
+        log::warn!(
+            "{}: the surface is only {extent:.3} units across; eitmesh expects mm. If it is in {unit}, scale it by {factor} (lengths are kept in the file's units)",
+            path.display()
+        );
     }
 }
