@@ -239,6 +239,7 @@ pub fn write_mesh_outputs_from(
     // The boundary's distance to the scan, where the fixed surface under it stands for the
     // scan (in mm, as the scan).
     let Provenance { fixed: from_fixed, scan } = from;
+    let nodes = boundary_nodes(m);
     let boundary_deviation = from_fixed.zip(scan.as_ref()).and_then(|((surface, fix), scan)| {
         let on_fixed = crate::geometry::projector::Projector::new(&surface.v, &surface.f)?;
         let reference = crate::geometry::deviation::ScanReference {
@@ -248,14 +249,12 @@ pub fn write_mesh_outputs_from(
             fixed_at_vertices: &fix.deviation_at_vertices,
             fixed_at_triangles: &fix.deviation_at_triangles,
         };
-        let nodes: Vec<u32> = boundary_nodes(m);
         let points: Vec<[f64; 3]> = nodes.iter().map(|&i| m.p[i as usize]).collect();
         let d = crate::geometry::deviation::deviation_from(&reference, &points);
         let summary = crate::geometry::deviation::summarize(&d, &points, fix.deviation.allowed);
         Some((d, summary))
     });
     drop(scan);
-    let from = Provenance { fixed: from_fixed, scan: None };
     // Without electrodes there is nothing for a solver: no model, no check.
     let model = (!electrodes.electrodes.is_empty())
         .then(|| crate::mesh::EitModel::new(m, &electrodes.electrodes, crate::mesh::Units::M.from_mm(), options.z_contact))
@@ -300,7 +299,6 @@ pub fn write_mesh_outputs_from(
             }
             // Only the nodes its faces use, renumbered in their order.
             let mut new_index = vec![u32::MAX; written.p.len()];
-            let nodes = boundary_nodes(m);
             let points: Vec<[f64; 3]> = nodes.iter().map(|&i| written.p[i as usize]).collect();
             for (k, &i) in nodes.iter().enumerate() {
                 new_index[i as usize] = k as u32;
@@ -318,7 +316,7 @@ pub fn write_mesh_outputs_from(
             if let (Some(check), Some(map)) = (&forward, report.as_object_mut()) {
                 map.insert("forward".into(), serde_json::to_value(check).expect("check serialises"));
             }
-            if let (Some((_, fix)), Some((_, summary)), Some(map)) = (from.fixed, &boundary_deviation, report.as_object_mut()) {
+            if let (Some((_, fix)), Some((_, summary)), Some(map)) = (from_fixed, &boundary_deviation, report.as_object_mut()) {
                 let deviation = serde_json::json!({ "units": "mm", "fixed_surface": fix.deviation, "boundary": summary });
                 map.insert("deviation".into(), deviation);
             }
@@ -326,8 +324,13 @@ pub fn write_mesh_outputs_from(
             crate::io::atomic::write_atomic(&files[4], |w| std::io::Write::write_all(w, json.as_bytes()))?;
             let figure = crate::report::quality_figure::quality_figure(&vm.first_radius_ratio, &vm.radius_ratio, &vm.min_dihedral)
                 .map_err(|source| IoError::Write { path: files[5].clone(), source })?;
-            crate::io::texture::write_image(&files[5], &figure, ImageFormat::Png)?;
-            write_report_html(&files[9], vm, electrodes, &report, &from, boundary_deviation.as_ref().map(|(d, s)| (d.as_slice(), s)))?;
+            let mut png = Vec::new();
+            figure
+                .write_with_encoder(image::codecs::png::PngEncoder::new(&mut png))
+                .map_err(|e| IoError::Write { path: files[5].clone(), source: std::io::Error::other(e) })?;
+            crate::io::atomic::write_atomic(&files[5], |w| std::io::Write::write_all(w, &png))?;
+            let deviation = boundary_deviation.as_ref().map(|(d, s)| (d.as_slice(), s));
+            write_report_html(&files[9], vm, electrodes, &report, from_fixed, &nodes, deviation, png)?;
             Ok(())
         },
     );
@@ -356,28 +359,32 @@ fn write_overlay(path: &Path, det: &Detection) -> Result<(), IoError> {
     crate::io::texture::write_image(path, &figure, ImageFormat::Png)
 }
 
-/// report.html beside the files of `dir` it shows (quality.png, and overlay.png in a run
-/// that looked for markers).
+/// report.html beside the files of `dir` it shows: quality.png (given as its bytes), and in
+/// a run deviation.png and overlay.png (read back). `boundary_deviation` is per node of
+/// `nodes`, the boundary's.
+#[allow(clippy::too_many_arguments)]
 fn write_report_html(
     path: &Path,
     vm: &crate::volume::mesher::VolumeMesh,
     electrodes: &ElectrodeSet,
     report: &serde_json::Value,
-    from: &Provenance,
+    fixed: Option<(&crate::mesh::SurfaceMesh, &crate::surface::fix::FixReport)>,
+    nodes: &[u32],
     boundary_deviation: Option<(&[f64], &crate::geometry::deviation::DeviationSummary)>,
+    quality_png: Vec<u8>,
 ) -> Result<(), IoError> {
     let dir = path.parent().unwrap_or(Path::new("."));
-    let mut figures = Vec::new();
+    let mut figures = vec![("The tets' quality: radius ratio before and after, least dihedral angle".to_string(), quality_png)];
     // The overlay and the deviation map are pictures more than charts: as JPEG (q85) they
     // take a fifth of their PNG's place in the page.
-    let mut shown = vec![("quality.png", "The tets' quality: radius ratio before and after, least dihedral angle", false)];
-    if from.fixed.is_some() {
-        shown.push(("deviation.png", "The fixed surface's distance to the scan", true));
-        shown.push(("overlay.png", "The markers detection saw", true));
-    }
-    for (file, caption, picture) in shown {
+    let shown = if fixed.is_some() {
+        vec![("deviation.png", "The fixed surface's distance to the scan"), ("overlay.png", "The markers detection saw")]
+    } else {
+        Vec::new()
+    };
+    for (file, caption) in shown {
         let Ok(mut bytes) = std::fs::read(dir.join(file)) else { continue };
-        if let (true, Ok(img)) = (picture, image::load_from_memory(&bytes)) {
+        if let Ok(img) = image::load_from_memory(&bytes) {
             let mut jpeg = Vec::new();
             if img.to_rgb8().write_with_encoder(image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 85)).is_ok() {
                 bytes = jpeg;
@@ -387,7 +394,7 @@ fn write_report_html(
     }
     let deviation = boundary_deviation.map(|(d, s)| {
         let mut per_node = vec![f64::NAN; vm.mesh.p.len()];
-        for (&i, &x) in boundary_nodes(&vm.mesh).iter().zip(d) {
+        for (&i, &x) in nodes.iter().zip(d) {
             per_node[i as usize] = x;
         }
         (per_node, serde_json::to_value(s).expect("summary serialises"))
@@ -398,7 +405,7 @@ fn write_report_html(
         deviation,
         electrodes,
         report,
-        fix: from.fixed.map(|(_, f)| serde_json::to_value(f).expect("report serialises")),
+        fix: fixed.map(|(_, f)| serde_json::to_value(f).expect("report serialises")),
         figures,
         command: std::env::args().collect::<Vec<_>>().join(" "),
     };

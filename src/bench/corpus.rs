@@ -5,6 +5,7 @@
 use std::path::Path;
 use std::time::Instant;
 
+use crate::bench::median;
 use crate::phantom::family::{member, volume_ml, Variation};
 use crate::phantom::{self, Truth};
 use crate::pipeline::{run, RunJob, RunSummary};
@@ -144,11 +145,6 @@ pub fn sweep(n: usize, seed: u64, work: &Path, keep: bool, progress: &dyn Fn(usi
         rows.push(row);
     }
     Ok(rows)
-}
-
-fn median(mut x: Vec<f64>) -> f64 {
-    x.sort_by(f64::total_cmp);
-    x.get(x.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 /// The factors the table splits the sweep by: a name and each row's bin.

@@ -3,6 +3,7 @@
 
 use std::time::Instant;
 
+use crate::bench::median;
 use crate::bench::points::{points, Distribution};
 use crate::volume::delaunay::Delaunay;
 
@@ -16,11 +17,6 @@ pub struct Row {
     pub seconds: f64,
     /// Heap bytes of the triangulation per finite tet (eitmesh only).
     pub bytes_per_tet: Option<f64>,
-}
-
-fn median(mut t: Vec<f64>) -> f64 {
-    t.sort_by(f64::total_cmp);
-    t[t.len() / 2]
 }
 
 /// Times each kernel `repeats` times on `n` points of `dist`, alternating kernels so that

@@ -4,6 +4,7 @@
 
 use std::time::Instant;
 
+use crate::bench::median;
 use crate::surface::fix::{fix, FixParams};
 
 #[derive(Debug, Clone, serde::Serialize)]
@@ -15,11 +16,6 @@ pub struct Row {
     pub seconds: f64,
     pub stages: Vec<(String, f64)>,
     pub error: Option<String>,
-}
-
-fn median(mut x: Vec<f64>) -> f64 {
-    x.sort_by(f64::total_cmp);
-    x.get(x.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 /// Fixes the seed-1 phantom at each resolution, `repeats` times, at edge length `h`.

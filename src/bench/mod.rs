@@ -9,3 +9,9 @@ pub mod points;
 pub mod pyeit;
 pub mod read;
 pub mod report;
+
+/// The median of `x` (the upper of the two middle values; NaN for none).
+pub(crate) fn median(mut x: Vec<f64>) -> f64 {
+    x.sort_by(f64::total_cmp);
+    x.get(x.len() / 2).copied().unwrap_or(f64::NAN)
+}

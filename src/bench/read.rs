@@ -5,17 +5,14 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use crate::bench::median;
+
 /// One file's medians (s).
 pub struct Row {
     pub file: PathBuf,
     pub triangles: usize,
     pub ours: f64,
     pub trimesh: Option<f64>,
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 /// Reads each of `files` `repeats` times, alternating with trimesh under `python`.

@@ -5,6 +5,8 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use crate::bench::median;
+
 /// One page's measures.
 pub struct Row {
     pub page: PathBuf,
@@ -14,15 +16,6 @@ pub struct Row {
     pub render_ms: f64,
     /// Median of the whole Chromium run (start, load, draw, quit), s.
     pub browser_s: f64,
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    if v.is_empty() {
-        f64::NAN
-    } else {
-        v[v.len() / 2]
-    }
 }
 
 /// The body tag's attribute `name` in `dom`.

@@ -32,6 +32,62 @@ fn summary(values: &[f64], digits: usize) -> String {
     format!("N = {n}, mean {mean:.digits$}, least {least:.digits$}")
 }
 
+type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+
+/// A histogram's axes on `area`: x over `x` with `x_labels` ticks at `digits`, y in per
+/// cent up to `top`.
+fn axes<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
+    caption: &str,
+    x: std::ops::Range<f64>,
+    top: f64,
+    (x_desc, x_labels, digits): (&str, usize, usize),
+) -> Result<Chart<'a, 'b>, std::io::Error> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, text(24.0, BLACK))
+        .margin(16)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x, 0.0..top)
+        .map_err(drawing_error)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc("share of tets (%)")
+        .x_labels(x_labels)
+        .x_label_formatter(&|v| format!("{v:.digits$}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .light_line_style(WHITE)
+        .label_style(text(15.0, BLACK))
+        .axis_desc_style(text(17.0, BLACK))
+        .disable_x_mesh()
+        .draw()
+        .map_err(drawing_error)?;
+    Ok(chart)
+}
+
+/// Bars of `shares` in bins `w` wide from `lo`, each over the part [from, to] of its bin.
+fn bars(chart: &mut Chart, shares: &[f64], (lo, w): (f64, f64), (from, to): (f64, f64), colour: RGBColor, label: String) -> Result<(), std::io::Error> {
+    chart
+        .draw_series(shares.iter().enumerate().map(|(k, &s)| Rectangle::new([(lo + (k as f64 + from) * w, 0.0), (lo + (k as f64 + to) * w, s)], colour.filled())))
+        .map_err(drawing_error)?
+        .label(label)
+        .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], colour.filled()));
+    Ok(())
+}
+
+/// The series' legend at `position`.
+fn legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, position: SeriesLabelPosition) -> Result<(), std::io::Error> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font(text(15.0, BLACK))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(drawing_error)
+}
+
 /// The figure of `first` and `last` (radius ratios) and `dihedral` (degrees, per tet).
 pub fn quality_figure(first: &[f64], last: &[f64], dihedral: &[f64]) -> Result<image::RgbImage, std::io::Error> {
     let mut canvas = Canvas::new(1400, 520);
@@ -42,88 +98,24 @@ pub fn quality_figure(first: &[f64], last: &[f64], dihedral: &[f64]) -> Result<i
         let bins = 20;
         let (a, b) = (shares(first, 0.0, 1.0, bins), shares(last, 0.0, 1.0, bins));
         let top = a.iter().chain(&b).copied().fold(0.0, f64::max).max(1.0) * 1.1;
-        let mut chart = ChartBuilder::on(&left)
-            .caption("Tet quality: radius ratio (1 = regular tet)", text(24.0, BLACK))
-            .margin(16)
-            .x_label_area_size(50)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..1.0, 0.0..top)
-            .map_err(drawing_error)?;
-        chart
-            .configure_mesh()
-            .x_desc("radius ratio 3·inradius / circumradius")
-            .y_desc("share of tets (%)")
-            .x_labels(11)
-            .x_label_formatter(&|v| format!("{v:.1}"))
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .light_line_style(WHITE)
-            .label_style(text(15.0, BLACK))
-            .axis_desc_style(text(17.0, BLACK))
-            .disable_x_mesh()
-            .draw()
-            .map_err(drawing_error)?;
+        let mut chart = axes(&left, "Tet quality: radius ratio (1 = regular tet)", 0.0..1.0, top, ("radius ratio 3·inradius / circumradius", 11, 1))?;
         let w = 1.0 / bins as f64;
-        chart
-            .draw_series(a.iter().enumerate().map(|(k, &s)| Rectangle::new([(k as f64 * w + 0.05 * w, 0.0), (k as f64 * w + 0.5 * w, s)], FIRST.filled())))
-            .map_err(drawing_error)?
-            .label(format!("first triangulation: {}", summary(first, 3)))
-            .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], FIRST.filled()));
-        chart
-            .draw_series(b.iter().enumerate().map(|(k, &s)| Rectangle::new([(k as f64 * w + 0.5 * w, 0.0), (k as f64 * w + 0.95 * w, s)], FINAL.filled())))
-            .map_err(drawing_error)?
-            .label(format!("final mesh: {}", summary(last, 3)))
-            .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], FINAL.filled()));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .label_font(text(15.0, BLACK))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(drawing_error)?;
+        bars(&mut chart, &a, (0.0, w), (0.05, 0.5), FIRST, format!("first triangulation: {}", summary(first, 3)))?;
+        bars(&mut chart, &b, (0.0, w), (0.5, 0.95), FINAL, format!("final mesh: {}", summary(last, 3)))?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
 
         let bins = 45;
         let c = shares(dihedral, 0.0, 90.0, bins);
         let top = c.iter().copied().fold(0.0, f64::max).max(1.0) * 1.25;
-        let mut chart = ChartBuilder::on(&right)
-            .caption("Final mesh: least dihedral angle of each tet", text(24.0, BLACK))
-            .margin(16)
-            .x_label_area_size(50)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..90.0, 0.0..top)
-            .map_err(drawing_error)?;
-        chart
-            .configure_mesh()
-            .x_desc("least dihedral angle (degrees)")
-            .y_desc("share of tets (%)")
-            .x_labels(10)
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .light_line_style(WHITE)
-            .label_style(text(15.0, BLACK))
-            .axis_desc_style(text(17.0, BLACK))
-            .disable_x_mesh()
-            .draw()
-            .map_err(drawing_error)?;
-        let w = 90.0 / bins as f64;
-        chart
-            .draw_series(c.iter().enumerate().map(|(k, &s)| Rectangle::new([(k as f64 * w + 0.05 * w, 0.0), (k as f64 * w + 0.95 * w, s)], FINAL.filled())))
-            .map_err(drawing_error)?
-            .label(format!("final mesh: {}°", summary(dihedral, 1)).replace(", least", "°, least"))
-            .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], FINAL.filled()));
+        let mut chart = axes(&right, "Final mesh: least dihedral angle of each tet", 0.0..90.0, top, ("least dihedral angle (degrees)", 10, 0))?;
+        let label = format!("final mesh: {}°", summary(dihedral, 1)).replace(", least", "°, least");
+        bars(&mut chart, &c, (0.0, 90.0 / bins as f64), (0.05, 0.95), FINAL, label)?;
         chart
             .draw_series(LineSeries::new([(DIHEDRAL_GOAL, 0.0), (DIHEDRAL_GOAL, top)], GOAL.stroke_width(2)))
             .map_err(drawing_error)?
             .label(format!("goal: no tet under {DIHEDRAL_GOAL}°"))
             .legend(|(x, y)| PathElement::new([(x, y), (x + 14, y)], GOAL.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font(text(15.0, BLACK))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(drawing_error)?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         root.present().map_err(drawing_error)?;
     }
     Ok(canvas.into_image())
